@@ -28,6 +28,12 @@ SCALAR, VECTOR, COLOR = "scalar", "vector", "color"
 TYPES = (SCALAR, VECTOR, COLOR)
 
 
+#: Limits on formula text, checked on the syntax tree before any IR is built, so a hostile
+#: file costs little and fails with its line (docs/extending.md, "Limits").
+MAX_FORMULA_NODES = 20_000  # syntax-tree nodes in one formula text
+MAX_NESTING = 100  # sub-expressions inside sub-expressions; a chain a + b + c ... is flat
+
+
 class FormulaError(ValueError):
     """A formula that cannot be accepted. ``line`` is 1-based within ``source`` when known."""
 
@@ -304,12 +310,54 @@ class FormulaParser:
         return FormulaError(message, source=self.source,
                             line=None if line is None else line + self.line_offset)
 
-    def parse(self, text: str) -> Formula:
+    def _syntax_tree(self, text: str, mode: str) -> ast.AST:
+        """``ast.parse`` of ``text``, its size and nesting checked against the limits."""
         try:
-            tree = ast.parse(text, mode="exec")
+            tree = ast.parse(text, mode=mode)
         except SyntaxError as exc:
+            line = ((exc.lineno or 0) + self.line_offset if mode == "exec"
+                    else self.line_offset or None)  # an expression sits on its key's line
             raise FormulaError(f"syntax error: {exc.msg}", source=self.source,
-                               line=(exc.lineno or 0) + self.line_offset) from None
+                               line=line) from None
+        except (RecursionError, MemoryError):
+            raise FormulaError(f"the formula is nested too deeply (at most {MAX_NESTING} "
+                               "levels): name the inner parts", source=self.source,
+                               line=self._deepest_line(text, mode)) from None
+        # Depth as _expression recurses: the left operand of a binary operator is walked
+        # in a loop (a long sum is flat), every other child is one level deeper.
+        count, stack = 0, [(tree, 0)]
+        while stack:
+            node, depth = stack.pop()
+            count += 1
+            if count > MAX_FORMULA_NODES:
+                raise FormulaError(f"the formula is too long (more than {MAX_FORMULA_NODES} "
+                                   "syntax nodes)", source=self.source,
+                                   line=self.line_offset or None)
+            if depth > MAX_NESTING:
+                raise self.error(node, f"the formula is nested too deeply (at most "
+                                       f"{MAX_NESTING} levels): name the inner parts")
+            if isinstance(node, ast.BinOp):
+                stack.append((node.left, depth))
+                stack.append((node.right, depth + 1))
+            else:
+                stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+        return tree
+
+    def _deepest_line(self, text: str, mode: str) -> int | None:
+        """The line Python's own parser gave up on (it says no line): the first that fails
+        alone. Formula lines are short statements, so this costs little."""
+        if mode == "exec":
+            for number, line in enumerate(text.splitlines(), 1):
+                try:
+                    ast.parse(line.strip() or "pass")
+                except (RecursionError, MemoryError):
+                    return number + self.line_offset
+                except SyntaxError:
+                    continue
+        return self.line_offset or None
+
+    def parse(self, text: str) -> Formula:
+        tree = self._syntax_tree(text, "exec")
         names, lines = {}, {}
         for stmt in tree.body:
             if not (isinstance(stmt, ast.Assign) and len(stmt.targets) == 1
@@ -324,12 +372,7 @@ class FormulaParser:
         return Formula(names, lines)
 
     def parse_expression(self, text: str) -> Expr:
-        try:
-            tree = ast.parse(text.strip(), mode="eval")
-        except SyntaxError as exc:
-            raise FormulaError(f"syntax error: {exc.msg}", source=self.source,
-                               line=self.line_offset or None) from None
-        return self.expression(tree.body)
+        return self.expression(self._syntax_tree(text.strip(), "eval").body)
 
     def expression(self, node: ast.AST) -> Expr:
         try:
@@ -350,8 +393,18 @@ class FormulaParser:
             known = ", ".join(sorted(self.scope))
             raise self.error(node, f"unknown name '{node.id}' (known: {known})")
         if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            return make(_BINOPS[type(node.op)], self.expression(node.left),
-                        self.expression(node.right))
+            spine = []  # a + b + c nests to the left: walk it in a loop, not by recursion
+            while isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+                spine.append(node)
+                node = node.left
+            value = self.expression(node)
+            for binop in reversed(spine):
+                right = self.expression(binop.right)
+                try:
+                    value = make(_BINOPS[type(binop.op)], value, right)
+                except TypeError as exc:
+                    raise self.error(binop, str(exc)) from None
+            return value
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
             operand = self.expression(node.operand)
             return make("neg", operand) if isinstance(node.op, ast.USub) else operand

@@ -77,11 +77,12 @@ COMMON_INPUTS = {
                      description="How light dims with distance r: inverse_square (1/r^2, "
                                  "physical), inverse (1/r, Wylie 1967), none, or opengl "
                                  "(1/(constant + linear r + quadratic r^2))"),
-    "falloff_constant": Input("falloff_constant", "float", 1.0, min=0.0, soft_max=10.0,
+    "falloff_constant": Input("falloff_constant", "float", 1.0, min=0.0, max=1e6,
+                              soft_max=10.0,
                               description="opengl falloff: constant coefficient"),
-    "falloff_linear": Input("falloff_linear", "float", 0.0, min=0.0, soft_max=10.0,
+    "falloff_linear": Input("falloff_linear", "float", 0.0, min=0.0, max=1e6, soft_max=10.0,
                             description="opengl falloff: linear coefficient (per metre)"),
-    "falloff_quadratic": Input("falloff_quadratic", "float", 1.0, min=0.0, soft_max=10.0,
+    "falloff_quadratic": Input("falloff_quadratic", "float", 1.0, min=0.0, max=1e6, soft_max=10.0,
                                description="opengl falloff: quadratic coefficient (per m^2)"),
 }
 

@@ -17,7 +17,9 @@ added once.
 from __future__ import annotations
 
 import math
+import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +30,22 @@ from .inputs import INPUT_TYPES, Input
 PER_LIGHT_BUILTINS = ("N", "V", "L", "E", "P", "r")
 AMBIENT_BUILTINS = ("N", "V", "P")
 BUNDLED_MODELS = Path(__file__).resolve().parents[2] / "nodegroups"
+
+# Limits on a model file (docs/extending.md, "Limits"), checked before the expensive work:
+# the size before the file is read, names before anything is registered in Blender, the
+# formula's size and nesting (ir.MAX_FORMULA_NODES, ir.MAX_NESTING) before IR is built.
+MAX_FILE_BYTES = 256 * 1024  # the largest bundled model is under 5 KB
+#: ids and input names; Blender refuses class names over 63 characters and the settings
+#: class of a model is named SM_PG_params_<id>.
+MAX_NAME_LENGTH = 40
+MAX_TEXT_LENGTH = 2000  # name, summary, source, notes, descriptions: shown in the UI
+MAX_CHOICES = 64
+_NAME = re.compile(r"[a-z_][a-z0-9_]*")
+#: Names an input may not take: what formulas read already, and what Blender's property
+#: groups own (every PropertyGroup has a ``name``).
+RESERVED_NAMES = frozenset({*PER_LIGHT_BUILTINS, *lighting.PRELUDE_INPUTS,
+                            *lighting.COMMON_INPUTS, *ir.FUNCTIONS, "pi", "radiance",
+                            "name", "rna_type", "True", "False"})
 
 
 class ModelError(ValueError):
@@ -78,14 +96,51 @@ def _line_of(text: str, pattern: str) -> int | None:
     return text.count("\n", 0, match.start()) + 1 if match else None
 
 
+def _number(value, what: str) -> float:
+    """A finite number from a TOML value (not a bool, not a string)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{what} must be a finite number; got {value!r}")
+    return float(value)
+
+
+def _text(value, what: str) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"{what} must be a string; got {value!r}")
+    if len(value) > MAX_TEXT_LENGTH:
+        raise ValueError(f"{what} is longer than {MAX_TEXT_LENGTH} characters")
+    return value
+
+
+TEXT_KEYS = ("name", "summary", "source", "notes")
+
+
+def _year(value, what: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{what} must be a whole number; got {value!r}")
+
+
+def check_name(name, what: str = "name") -> None:
+    """ValueError unless ``name`` is a usable id or input name (see MAX_NAME_LENGTH)."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ValueError(f"{what} {name!r} must be lower_case_with_underscores (a-z, 0-9, _)")
+    if len(name) > MAX_NAME_LENGTH:
+        raise ValueError(f"{what} '{name[:MAX_NAME_LENGTH]}...' is longer than "
+                         f"{MAX_NAME_LENGTH} characters")
+
+
 def _parse_input(path, text: str, name: str, table: dict) -> Input:
     line = _line_of(text, rf"^[ \t]*\[inputs\.{re.escape(name)}\]")
 
     def fail(message):
-        return ModelError(path, f"input '{name}': {message}", line)
+        return ModelError(path, f"input '{name[:MAX_NAME_LENGTH]}': {message}", line)
 
-    if not name.isidentifier() or name in PER_LIGHT_BUILTINS or name in lighting.PRELUDE_INPUTS:
-        raise fail("is not a usable name (it must be an identifier, not a built-in)")
+    try:
+        check_name(name, "the input name")
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+    if name in RESERVED_NAMES:
+        raise fail("is a built-in name (formulas read it already, or every model has it): "
+                   "choose another")
     if not isinstance(table, dict):
         raise fail("must be a table with type and default")
     known = {"type", "default", "description", "min", "max", "soft_max", "choices"}
@@ -97,14 +152,34 @@ def _parse_input(path, text: str, name: str, table: dict) -> Input:
         raise fail(f"type must be one of {', '.join(INPUT_TYPES)}; got {type_!r}")
     if "default" not in table:
         raise fail("has no default")
-    choices = tuple(table.get("choices", ()))
-    if type_ == "enum" and (not choices or not all(isinstance(c, str) for c in choices)):
-        raise fail("an enum needs a list of string choices")
     try:
+        ranged = type_ in ("float", "color")
+        if ranged and not ("min" in table and "max" in table):
+            raise ValueError("needs a finite min and max (the values the model accepts)")
+        if not ranged and {"min", "max", "soft_max"} & set(table):
+            raise ValueError(f"a {type_} takes no min, max or soft_max")
+        low = _number(table["min"], "min") if ranged else -math.inf
+        high = _number(table["max"], "max") if ranged else math.inf
+        if not low < high:
+            raise ValueError(f"min {low} must be less than max {high}")
+        soft_max = None
+        if "soft_max" in table:
+            soft_max = _number(table["soft_max"], "soft_max")
+            if not low <= soft_max <= high:
+                raise ValueError(f"soft_max {soft_max} must be within [{low}, {high}]")
+        choices = table.get("choices", ())
+        if type_ == "enum":
+            if (not isinstance(choices, list) or not choices or len(choices) > MAX_CHOICES
+                    or len(set(choices)) != len(choices)):
+                raise ValueError(f"an enum needs a list of 1 to {MAX_CHOICES} different "
+                                 "choices")
+            for choice in choices:
+                check_name(choice, "the choice")
+        elif "choices" in table:
+            raise ValueError(f"a {type_} takes no choices")
         spec = Input(name=name, type=type_, default=None,
-                     description=str(table.get("description", "")),
-                     min=float(table.get("min", -math.inf)), max=float(table.get("max", math.inf)),
-                     soft_max=table.get("soft_max"), choices=choices)
+                     description=_text(table.get("description", ""), "description"),
+                     min=low, max=high, soft_max=soft_max, choices=tuple(choices))
         default = spec.validate(table["default"])
     except (TypeError, ValueError) as exc:
         raise fail(str(exc)) from None
@@ -130,9 +205,12 @@ def parse_model(text: str, path="<model>") -> Model:
     for key in ("id", "name"):
         if not isinstance(data.get(key), str) or not data[key]:
             raise ModelError(path, f"needs a '{key}' (a string)")
-    if not re.fullmatch(r"[a-z][a-z0-9_]*", data["id"]):
-        raise ModelError(path, f"id '{data['id']}' must be lower_case_with_underscores",
-                         _line_of(text, r"^[ \t]*id\s*="))
+    for key, check in (("id", check_name), *((k, _text) for k in TEXT_KEYS), ("year", _year)):
+        if key in data:
+            try:
+                check(data[key], key)
+            except ValueError as exc:
+                raise ModelError(path, str(exc), _line_of(text, rf"^[ \t]*{key}\s*=")) from None
     formula = data.get("formula")
     if not isinstance(formula, dict) or not isinstance(formula.get("per_light"), str):
         raise ModelError(path, "needs [formula] with per_light = '''...''' text")
@@ -243,13 +321,52 @@ def _parse_traced(path, text: str, formula: dict, input_exprs: dict, enums: dict
     return traced, terms
 
 
-def load_model(path) -> Model:
+def read_model_text(path) -> str:
+    """The text of a model file, after checking it is a regular file within MAX_FILE_BYTES
+    (a named pipe would block ``read`` forever; a huge file would cost minutes). A UTF-8
+    byte-order mark, as editors on Windows write, is dropped."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(path, f"cannot be read: {exc}") from None
-    return parse_model(text, path)
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ModelError(path, "is not a regular file (a folder, pipe or device): skipped")
+        if info.st_size > MAX_FILE_BYTES:
+            raise ModelError(path, f"is {info.st_size} bytes; a model file may have at most "
+                                   f"{MAX_FILE_BYTES} (MAX_FILE_BYTES)")
+        # O_NONBLOCK: should the file become a pipe after stat, open does not wait for it.
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ModelError(path, f"cannot be read: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ModelError(path, f"has more than {MAX_FILE_BYTES} bytes (MAX_FILE_BYTES)")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ModelError(path, f"is not UTF-8 text: {exc.reason} at byte {exc.start}") from None
+
+
+def load_model(path) -> Model:
+    """Read and parse one model file. Any problem is a ModelError naming the file (and the
+    line where one is known); nothing else escapes, so one bad file cannot stop the rest."""
+    text = read_model_text(path)
+    try:
+        return parse_model(text, path)
+    except ModelError:
+        raise
+    except (RecursionError, MemoryError):
+        raise ModelError(path, "the formula is too large or nested too deeply") from None
+    except Exception as exc:  # a file is data: whatever it does, it must not escape
+        raise ModelError(path, f"cannot be loaded: {type(exc).__name__}: {exc}") from None
+
+
+class UnknownModelError(ValueError, KeyError):
+    """A model id the registry does not have: a ValueError (bad input) that callers which
+    catch KeyError still catch. Its text lists the models there are."""
+
+    def __str__(self) -> str:
+        return self.args[0]
 
 
 @dataclass
@@ -263,7 +380,8 @@ class Registry:
         try:
             return self.models[model_id]
         except KeyError:
-            raise KeyError(f"unknown model '{model_id}' (models: {', '.join(self.models)})") from None
+            raise UnknownModelError(f"unknown model {model_id!r} (models: "
+                                    f"{', '.join(self.models)})") from None
 
     def __contains__(self, model_id) -> bool:
         return model_id in self.models
@@ -298,8 +416,63 @@ _bundled: Registry | None = None
 
 
 def bundled() -> Registry:
-    """The bundled models, loaded once."""
+    """The bundled models only, loaded once (for references and tests: the product reads
+    ``registry()``, which has the user's models too)."""
     global _bundled
     if _bundled is None:
         _bundled = load_models()
     return _bundled
+
+
+# The one registry the panel, the API, the CLI and the comparison read: the bundled models,
+# then the user's folders by source ("preferences": the add-on's preference; "session":
+# folders added by ``api.add_models_dir`` or the CLI's ``--models-dir``).
+_user_folders: dict[str, tuple[str, ...]] = {}
+_registry: Registry | None = None
+
+
+def registry() -> Registry:
+    """Every model the extension offers: bundled first, then the user's folders. A user file
+    that fails is in ``errors``; it never stops the others (nor the bundled ones) loading."""
+    global _registry
+    if _registry is None:
+        folders = [BUNDLED_MODELS, *(f for fs in _user_folders.values() for f in fs)]
+        _registry = load_models(*dict.fromkeys(str(f) for f in folders))
+    return _registry
+
+
+def user_folders() -> tuple[str, ...]:
+    return tuple(dict.fromkeys(f for fs in _user_folders.values() for f in fs))
+
+
+def set_user_folders(source: str, folders) -> Registry:
+    """Replace the folders of one ``source`` and reload. Raises ValueError, changing
+    nothing, for a folder that does not exist."""
+    global _registry
+    resolved = []
+    for folder in folders:
+        path = Path(folder).expanduser()
+        if not path.is_dir():
+            raise ValueError(f"models folder {str(folder)!r} is not a folder")
+        resolved.append(str(path.resolve()))
+    _user_folders[source] = tuple(resolved)
+    _registry = None
+    return registry()
+
+
+def add_user_folder(source: str, folder) -> Registry:
+    """Add one folder to ``source`` (kept once) and reload."""
+    return set_user_folders(source, (*_user_folders.get(source, ()), folder))
+
+
+def folder_report(folder, reg: Registry | None = None) -> dict:
+    """What loaded from ``folder`` and what was rejected: {'loaded': [ids],
+    'rejected': ['file:line: reason', ...]}."""
+    reg = reg or registry()
+    inside = str(Path(folder).expanduser().resolve())
+
+    def within(path) -> bool:
+        return str(Path(path).resolve().parent) == inside
+
+    return {"loaded": [m.id for m in reg if within(m.path)],
+            "rejected": [str(e) for e in reg.errors if within(e.path)]}

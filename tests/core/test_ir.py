@@ -143,6 +143,8 @@ name = "Toon"
 [inputs.base]
 type = "color"
 default = [0.5, 0.5, 0.5]
+min = 0.0
+max = 1.0
 
 [formula]
 per_light = """
@@ -160,13 +162,13 @@ class TestModelFiles:
         assert result.colors[0] == pytest.approx([0.5, 0.5, 0.5])
 
     @pytest.mark.parametrize("edit, line, message", [
-        (("band = 1 if", "band = 1 iff"), 11, "syntax error"),
-        (("base * band", "base * bandx"), 12, "unknown name 'bandx'"),
-        (("base * band * E", "dot(N, L)"), 12, "'radiance' must be a color"),
+        (("band = 1 if", "band = 1 iff"), 13, "syntax error"),
+        (("base * band", "base * bandx"), 14, "unknown name 'bandx'"),
+        (("base * band * E", "dot(N, L)"), 14, "'radiance' must be a color"),
         (('default = [0.5, 0.5, 0.5]', 'default = [0.5, 0.5]'), 5, "three numbers"),
         (('type = "color"', 'type = "texture"'), 5, "type must be one of"),
         (('id = "toon"', 'id = "Toon Model"'), 2, "lower_case"),
-        (('[formula]', '[formula\n'), 9, "not valid TOML"),
+        (('[formula]', '[formula\n'), 11, "not valid TOML"),
         (("radiance = base", "colour = base"), None, "must assign 'radiance'"),
     ])
     def test_broken_file_names_file_line_and_problem(self, edit, line, message):
@@ -199,7 +201,7 @@ class TestModelFiles:
         model = bundled()["blinn_phong"]
         with pytest.raises(ValueError, match="no parameter 'shinyness'"):
             model.resolve({"shinyness": 3})
-        with pytest.raises(ValueError, match=r"'shininess' must be within \[0.0, inf\]"):
+        with pytest.raises(ValueError, match=r"'shininess' must be within \[0.0, 1000000.0\]"):
             model.resolve({"shininess": -1})
         with pytest.raises(ValueError, match="'diffuse' must be within"):
             model.resolve({"diffuse": (2, 0, 0)})
