@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import Light, View, bundled, primitives, shade_flat, shade_gouraud
+from .core import Light, View, models as model_files, primitives, shade_flat, shade_gouraud
 
 PROG = "shading_models"
 REPO = Path(__file__).resolve().parents[1]
@@ -73,7 +73,7 @@ def _demo_scene():
 def _demo(args) -> int:
     positions, corner_verts, face_offsets, normals, lights, view = _demo_scene()
     rows = []
-    for model in bundled():
+    for model in model_files.registry():
         for frequency in ("flat", "gouraud"):
             start = time.perf_counter()
             if frequency == "flat":
@@ -101,7 +101,7 @@ def _demo(args) -> int:
 
 
 def _models(args) -> int:
-    registry = bundled()
+    registry = model_files.registry()
     if args.json:
         print(json.dumps({m.id: {"name": m.name, "year": m.year, "summary": m.summary,
                                  "inputs": {n: {"type": i.type, "default": i.default}
@@ -126,7 +126,7 @@ def _split(values) -> list:
 
 
 def parse_models(values, default=None) -> list:
-    registry = bundled()
+    registry = model_files.registry()
     names = _split(values) or list(default or [m.id for m in registry])
     if names == ["all"]:
         names = [m.id for m in registry]
@@ -164,7 +164,7 @@ def _value(text: str):
 def parse_params(values, models) -> dict:
     """--param NAME=VALUE (repeatable): numbers, colours 'r,g,b', true/false or a choice,
     checked against every chosen model that has that parameter."""
-    registry = bundled()
+    registry = model_files.registry()
     params = {}
     for item in values or []:
         name, sep, text = item.partition("=")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import bpy
 
-from ..core import bundled
+from ..core import models as model_files
 from . import materials, nodes
 
 LIBRARY_NAME = "Shading Models"
@@ -43,7 +43,7 @@ def _write_catalogs(directory: Path) -> None:
 def library_groups(models=None) -> list:
     """The groups that go in the library (made or updated as needed)."""
     groups = []
-    for model in models or bundled():
+    for model in models or model_files.registry():
         group = nodes.ensure_group(model)
         groups.append((group, model.summary, model.id))
         if materials.traced_terms(model):

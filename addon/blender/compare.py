@@ -22,7 +22,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import bundled
+from ..core import models as model_files
 from ..core import compare as cmp
 from ..core.raster import FREQUENCIES, render
 from . import scene as scene_io
@@ -302,7 +302,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
             file_label="", report=progress) -> dict:
     """The comparison sheet: writes sheet.png, report.html and report.json into
     ``out_dir`` and returns the report (also holding the paths)."""
-    registry = bundled()
+    registry = model_files.registry()
     models = [registry[m] if isinstance(m, str) else m for m in models]
     out_dir = Path(out_dir)
     data = SceneData(scene, objects, camera_object)
@@ -417,7 +417,7 @@ def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(
     software render time and the error against the per-pixel render of the same model at
     ``reference_level`` (default: one above the highest level), over all objects and per
     object. Returns {'rows': [...], 'per_object': [...], ...}."""
-    registry = bundled()
+    registry = model_files.registry()
     models = [registry[m] if isinstance(m, str) else m for m in models]
     levels = list(levels)
     reference_level = max(levels) + 1 if reference_level is None else int(reference_level)
@@ -543,8 +543,9 @@ class OBJECT_OT_sm_compare(bpy.types.Operator):
         else:
             folder = Path(tempfile.gettempdir()) / "sm_compare"
         try:
-            result = compare(context.scene, objects, [m.id for m in bundled()], FREQUENCIES,
-                             folder, samples=self.samples, heat_maps=self.heat_maps,
+            every_model = [m.id for m in model_files.registry()]
+            result = compare(context.scene, objects, every_model, FREQUENCIES, folder,
+                             samples=self.samples, heat_maps=self.heat_maps,
                              file_label=Path(bpy.data.filepath).name or "unsaved scene",
                              report=lambda message: None)
         except (ValueError, OSError) as exc:

@@ -1,7 +1,10 @@
-"""The models the add-on offers: the bundled ones plus the user's folder (preferences).
+"""The models the add-on offers, in Blender: the core's one registry (``models.registry()``:
+bundled models, the preference's folder, folders added by ``api.add_models_dir`` or the
+CLI's ``--models-dir``), fed with the preference's folder.
 
-Loaded once at register; ``reload()`` reads the files again. A broken user file is kept in
-``errors`` (shown in the preferences) and every other model still loads.
+A broken user file is in ``errors`` (shown in the preferences, the CLI and the API) and
+every other model still loads; a model Blender refuses to register is dropped with its
+reason (``rejected``), so registration never fails because of a user's file.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import bpy
 from .. import ADDON_PACKAGE
 from ..core import models
 
-_registry: models.Registry | None = None
+PREFERENCES_SOURCE = "preferences"
 
 
 def user_folder() -> str:
@@ -21,17 +24,26 @@ def user_folder() -> str:
 
 
 def reload() -> models.Registry:
-    global _registry
-    folders = [models.BUNDLED_MODELS]
+    """Read the model files again, the preference's folder included. A folder that does not
+    exist is an error in the registry, not an exception."""
     folder = user_folder()
-    if folder:
-        folders.append(folder)
-    _registry = models.load_models(*folders)
-    return _registry
+    try:
+        return models.set_user_folders(PREFERENCES_SOURCE, [folder] if folder else [])
+    except ValueError as exc:
+        reg = models.set_user_folders(PREFERENCES_SOURCE, [])
+        reg.errors.append(models.ModelError(folder, str(exc).split(": ", 1)[-1]))
+        return reg
 
 
 def registry() -> models.Registry:
-    return _registry if _registry is not None else reload()
+    return models.registry()
+
+
+def reject(model, exc: Exception) -> None:
+    """Drop ``model`` from what the add-on offers, keeping why."""
+    message = str(exc).strip().splitlines()
+    models.reject(model.id, models.ModelError(
+        model.path, f"Blender cannot register its settings: {message[-1] if message else exc}"))
 
 
 def model_items():

@@ -30,7 +30,7 @@ import math
 
 import bpy
 
-from ..core import bundled, ir
+from ..core import ir, models as model_files
 from ..core.models import Model
 from . import nodes
 
@@ -591,7 +591,7 @@ def _add_absorption(tree, model, weights, output):
 # --------------------------------------------------------------------------------------
 
 def _model(model) -> Model:
-    return model if isinstance(model, Model) else bundled()[model]
+    return model if isinstance(model, Model) else model_files.registry()[model]
 
 
 def _slots_capable(obj) -> bool:

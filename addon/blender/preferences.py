@@ -3,7 +3,6 @@
 import bpy
 
 from .. import ADDON_PACKAGE
-from ..core import bundled
 from .properties import FREQUENCIES
 
 
@@ -18,9 +17,11 @@ def reload_models(_self=None, _context=None):
 
 
 def model_items(_self=None, _context=None):
-    """Enum items for the bundled models; kept in a module global as Blender requires."""
+    """Enum items for the models; kept in a module global as Blender requires."""
+    from . import library
+
     global _MODEL_ITEMS
-    _MODEL_ITEMS = [(m.id, m.name, m.summary) for m in bundled()]
+    _MODEL_ITEMS = library.model_items()
     return _MODEL_ITEMS
 
 
@@ -55,8 +56,12 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "user_models_folder")
         from . import library
 
-        for error in library.registry().errors:
-            layout.label(text=str(error), icon="ERROR")
+        errors = library.registry().errors
+        if errors:
+            box = layout.box()
+            box.label(text=f"{len(errors)} model file(s) not loaded:", icon="ERROR")
+            for error in errors:
+                box.label(text=str(error))
 
 
 classes = (SM_AddonPreferences,)

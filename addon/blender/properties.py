@@ -96,11 +96,17 @@ def effective(obj, scene):
 
 
 def register():
-    registry = library.reload()
-    param_classes = {m.id: _params_class(m) for m in registry}
-    for cls in param_classes.values():
-        bpy.utils.register_class(cls)
+    library.reload()
+    param_classes = {}
+    for model in library.registry():
+        try:  # a user's model Blender refuses is dropped with its reason; the rest register
+            cls = _params_class(model)
+            bpy.utils.register_class(cls)
+        except Exception as exc:
+            library.reject(model, exc)
+            continue
         _classes.append(cls)
+        param_classes[model.id] = cls
     object_cls = _settings_class("SM_PG_object_settings", param_classes, {
         "override": bpy.props.BoolProperty(
             name="Own Settings", default=False,

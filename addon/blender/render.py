@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from ..core import bundled
+from ..core import models as model_files
 from ..core import compare as cmp
 from . import compare as bc
 
@@ -23,7 +23,7 @@ from . import compare as bc
 def _software(scene, objects, models, frequencies, frames, path_for, suffix, params,
               camera_object, view_transform, report):
     rows = []
-    registry = bundled()
+    registry = model_files.registry()
     for frame in frames:
         scene.frame_set(frame)
         data = bc.SceneData(scene, objects, camera_object)
@@ -73,7 +73,7 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
                     if frequency in ("flat", "gouraud"):
                         from ..api import shade
 
-                        model = bundled()[model_id]
+                        model = model_files.registry()[model_id]
                         for obj in objects:  # each with its own look, as the software engine
                             own = bc.cell_params(model, bc.look_of(obj), params)
                             shaded = shade([obj], model_id, frequency, params=own, scene=scene)

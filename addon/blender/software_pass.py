@@ -31,7 +31,7 @@ import numpy as np
 
 import bpy
 
-from ..core import bundled, geometry, lighting, shading
+from ..core import geometry, lighting, models as model_files, shading
 from ..core.lighting import Light, View
 from . import handlers, mesh_io, scene as scene_io
 
@@ -475,7 +475,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     objects = _resolve_objects(objects)
 
     # -- whole-pass input: model, frequency, parameters, scene -------------------------
-    registry = bundled()
+    registry = model_files.registry()
     model_id = model
     if isinstance(model_id, str) and model_id in registry:
         model = registry[model_id]

@@ -441,6 +441,14 @@ def registry() -> Registry:
     return _registry
 
 
+def reject(model_id: str, error: ModelError) -> None:
+    """Take a loaded model out of the registry with the reason (Blender refused to register
+    its settings, say), until the next reload."""
+    reg = registry()
+    reg.models.pop(model_id, None)
+    reg.errors.append(error)
+
+
 def user_folders() -> tuple[str, ...]:
     return tuple(dict.fromkeys(f for fs in _user_folders.values() for f in fs))
 
