@@ -7,6 +7,23 @@ Parameter names are those of the model files in ``nodegroups/`` (see ``python -m
 """
 
 
+def add_models_dir(folder) -> dict:
+    """Add a folder of model files for this Blender session, as the preference's folder is:
+    its models then work everywhere the bundled ones do (shade, apply, the panel, the CLI's
+    ``models`` and the comparison). Returns {'loaded': [model ids], 'rejected':
+    ['file:line: reason', ...]} for that folder; a bad file is rejected, never raised.
+    Raises ValueError, changing nothing, when ``folder`` is not a folder."""
+    import bpy
+
+    from .blender import library, preferences
+    from .core import models
+
+    models.add_user_folder(library.SESSION_SOURCE, folder)
+    if hasattr(bpy.types.Scene, "sm_settings"):  # registered: rebuild the generated settings
+        preferences.reload_models()
+    return models.folder_report(folder)
+
+
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None):
     """Shade mesh objects with a model under the scene's lights and active camera.
 

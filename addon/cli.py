@@ -103,10 +103,12 @@ def _demo(args) -> int:
 def _models(args) -> int:
     registry = model_files.registry()
     if args.json:
-        print(json.dumps({m.id: {"name": m.name, "year": m.year, "summary": m.summary,
-                                 "inputs": {n: {"type": i.type, "default": i.default}
-                                            for n, i in m.inputs.items()}}
-                          for m in registry}, indent=2, default=list))
+        listing = {m.id: {"name": m.name, "year": m.year, "summary": m.summary,
+                          "path": m.path,
+                          "inputs": {n: {"type": i.type, "default": i.default}
+                                     for n, i in m.inputs.items()}}
+                   for m in registry}
+        print(json.dumps(listing, indent=2, default=list))
         return 0
     for m in registry:
         print(f"{m.id} ({m.name}, {m.year}): {m.summary}")
@@ -531,6 +533,9 @@ def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(
         prog=PROG, description="Classic shading models, headless. With no arguments: the "
                                "comparison sheet of sample_blends/lookdev.blend into out/.")
+    top.add_argument("--models-dir", action="append", metavar="DIR", default=[],
+                     help="a folder of your own model .toml files, loaded beside the bundled "
+                          "ones (repeatable; give it before the command)")
     sub = top.add_subparsers(dest="command")
 
     compare = sub.add_parser("compare", help="the comparison sheet: models x frequencies "
@@ -608,6 +613,19 @@ def main(argv=None) -> int:
     return _main(list(sys.argv[1:] if argv is None else argv))
 
 
+def use_models_dirs(folders) -> None:
+    """--models-dir DIR...: load the folders (exit 2 if one is not a folder). Each model
+    file that does not load, from these or the preference's folder, is one warning line
+    (file:line: reason); the other models are used."""
+    try:
+        registry = (model_files.set_user_folders("session", folders) if folders
+                    else model_files.registry())
+    except ValueError as exc:
+        raise CliError(f"--models-dir: {exc}") from None
+    for error in registry.errors:
+        print(f"{PROG}: warning: model file not loaded: {error}", file=sys.stderr)
+
+
 def _main(argv) -> int:
     try:
         if not argv:
@@ -619,6 +637,7 @@ def _main(argv) -> int:
         if not hasattr(args, "run"):
             parser().print_usage(sys.stderr)
             return 2
+        use_models_dirs(args.models_dir)
         return args.run(args)
     except CliError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)

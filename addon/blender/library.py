@@ -15,6 +15,8 @@ from .. import ADDON_PACKAGE
 from ..core import models
 
 PREFERENCES_SOURCE = "preferences"
+#: Folders added for the running Blender: api.add_models_dir and the CLI's --models-dir.
+SESSION_SOURCE = "session"
 
 
 def user_folder() -> str:

@@ -98,7 +98,7 @@ def effective(obj, scene):
 def register():
     library.reload()
     param_classes = {}
-    for model in library.registry():
+    for model in list(library.registry()):
         try:  # a user's model Blender refuses is dropped with its reason; the rest register
             cls = _params_class(model)
             bpy.utils.register_class(cls)
