@@ -27,7 +27,9 @@ def add_models_dir(folder) -> dict:
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None):
     """Shade mesh objects with a model under the scene's lights and active camera.
 
-    objects   : an object or an iterable of objects (non-meshes are reported, not shaded)
+    objects   : an object, an object's name, or an iterable of those (non-meshes, unknown
+                names and removed objects are reported as skipped; anything else, None
+                included, is a TypeError)
     model     : a model id from ``nodegroups/`` (e.g. "lambert", "blinn_phong")
     frequency : "flat" (one color per face) or "gouraud" (one color per vertex)
     params    : {parameter name: value} by the model file's names; the rest are defaults
@@ -38,7 +40,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     split normals) or ``sm_flat`` (CORNER, constant per face). An object unchanged since its
     last pass is not recomputed. Returns a ``ShadeReport`` (addon.blender.software_pass):
     ``print(report)`` gives a summary, ``report[name]`` one object's entry (status 'done',
-    'cached' or 'skipped', reason, seconds, lights); bad input is reported, never raised.
+    'cached' or 'skipped', reason, seconds, lights, bad: points made black); a bad model,
+    frequency or parameter is in ``report.errors`` and nothing changes.
     """
     from .blender import software_pass
 
@@ -55,8 +58,11 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict
 
     Lights drive the material without Python (drivers on their transform, power and color),
     so the file renders on a farm with scripts off. The slots' own materials are kept for
-    ``revert``. Returns {'materials': [...], 'lights': [...], 'skipped': [(name, why)]};
-    raises ValueError for a bad model, frequency or parameter before anything changes.
+    ``revert``. ``objects`` as for ``shade``. Returns {'materials': [...], 'lights': [...],
+    'skipped': [(name, why)]}. The whole selection is checked first: a bad model, frequency
+    or parameter, a value the model refuses in any slot's material (a NaN Roughness), an
+    unknown name or a removed object raises ValueError before anything changes; what is
+    not objects raises TypeError.
     """
     from .blender import materials
 
@@ -65,8 +71,8 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict
 
 def revert(objects) -> dict:
     """Put back exactly the material every slot had before ``apply`` (also after the file
-    was saved and reopened) and remove generated materials nothing uses. Returns
-    {'restored': number of slots}."""
+    was saved and reopened) and remove the generated materials and node groups nothing
+    uses. ``objects`` as for ``apply``. Returns {'restored': number of slots}."""
     from .blender import materials
 
     return materials.revert(objects)

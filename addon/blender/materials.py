@@ -32,7 +32,7 @@ import bpy
 
 from ..core import ir, models as model_files
 from ..core.models import Model
-from . import nodes
+from . import nodes, scene as scene_io
 
 FREQUENCIES = ("phong", "flat_normal", "flat", "gouraud")
 #: The software pass's color attributes shown by the flat and gouraud frequencies.
@@ -598,6 +598,37 @@ def _slots_capable(obj) -> bool:
     return obj.data is not None and hasattr(obj.data, "materials")
 
 
+def _why_not_applicable(obj) -> str:
+    if not _slots_capable(obj):
+        return "has no material slots (not a mesh, curve or text)"
+    if obj.data.library is not None:
+        return "its data is linked from a library"
+    return ""
+
+
+def _validated_starts(objects, model, params) -> dict:
+    """Every slot's resolved parameters (its Principled BSDF read, ``params`` on top), by
+    original material name (None: an empty slot). A value the model refuses (a NaN
+    Roughness, say) is a ValueError naming the object and material, before any change."""
+    starts = {None: model.resolve(params)}
+    for obj in objects:
+        if _why_not_applicable(obj):
+            continue
+        for slot in obj.material_slots:
+            original, _ = _original_of(slot.material)
+            key = original.name_full if original is not None else None
+            if key in starts:
+                continue
+            start = params_from_material(model, original)
+            start.update(params or {})
+            try:
+                starts[key] = model.resolve(start)
+            except ValueError as exc:
+                raise ValueError(f"{obj.name}, material {original.name}: {exc}; nothing was "
+                                 "changed") from None
+    return starts
+
+
 def apply(objects, model, frequency: str = "phong", params: dict | None = None,
           scene=None) -> dict:
     """Give every material slot of ``objects`` a generated material of ``model``.
@@ -606,10 +637,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
     'skipped': [(object name, reason)]}. Raises ValueError for an unknown frequency,
     model or parameter before anything is changed.
     """
+    objects = scene_io.usable_or_raise(objects)
     model = _model(model)
     if frequency not in FREQUENCIES:
         raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
-    model.resolve(params)  # validate before changing anything
+    starts = _validated_starts(objects, model, params)  # raises before anything changes
     scene = scene or bpy.context.scene
     lights = _lit_objects(scene) if frequency not in ATTRIBUTES else []
     for light in lights:  # once per call; every material below shares these rigs
@@ -618,11 +650,9 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
     replaced = set()
     skipped = []
     for obj in objects:
-        if not _slots_capable(obj):
-            skipped.append((obj.name, "has no material slots (not a mesh, curve or text)"))
-            continue
-        if obj.data.library is not None:
-            skipped.append((obj.name, "its data is linked from a library"))
+        why_not = _why_not_applicable(obj)
+        if why_not:
+            skipped.append((obj.name, why_not))
             continue
         if len(obj.material_slots) == 0:
             obj.data.materials.append(None)
@@ -635,9 +665,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                 continue  # already done in this call (a shared mesh or material)
             generated = made.get(key)
             if generated is None:
-                start = params_from_material(model, original)
-                start.update(params or {})
-                resolved = model.resolve(start)
+                resolved = starts[key]
                 label = original.name if original is not None else "empty slot"
                 generated = build_material(model, frequency, resolved, lights,
                                            f"SM {model.name} | {label}")
@@ -658,7 +686,7 @@ def revert(objects) -> dict:
     """Put back the material every slot had before ``apply`` (also after save and reopen);
     remove the slots apply added; remove generated materials nothing uses any more."""
     restored, replaced = 0, set()
-    for obj in objects:
+    for obj in scene_io.usable_or_raise(objects):
         if not _slots_capable(obj):
             continue
         for slot in obj.material_slots:
@@ -683,14 +711,17 @@ def revert(objects) -> dict:
 
 
 def _remove_unused(names) -> None:
-    """Remove generated materials among ``names`` that nothing uses, then light rigs that no
-    material uses."""
+    """Remove generated materials among ``names`` that nothing uses, then every node group of
+    ours (model groups, light rigs) that nothing uses: Blender would keep them until save."""
     for name in names:
         material = bpy.data.materials.get(name)
         if material is not None and _is_generated(material) and material.users == 0:
             bpy.data.materials.remove(material)
-    for group in list(bpy.data.node_groups):
-        if nodes.is_ours(group, LIGHT_KIND) and group.users == 0:
+    unused = True
+    while unused:  # a group inside a removed group has no user left: go round again
+        unused = [g for g in bpy.data.node_groups
+                  if g.get(nodes.ID_PROP) is not None and g.users == 0 and g.library is None]
+        for group in unused:
             bpy.data.node_groups.remove(group)
 
 

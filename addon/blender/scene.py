@@ -73,3 +73,56 @@ def scene_view(scene):
 def is_linked(id_data) -> bool:
     """True for data that comes from a library file and so cannot be written here."""
     return id_data.library is not None
+
+
+# --------------------------------------------------------------------------------------
+# The objects an entry point is given
+# --------------------------------------------------------------------------------------
+
+class Unusable:
+    """An entry of an object list that is not a usable object: ``label`` and ``reason``
+    ('no object named ...', 'was removed')."""
+
+    __slots__ = ("label", "reason")
+
+    def __init__(self, label: str, reason: str):
+        self.label, self.reason = label, reason
+
+
+def objects_from(objects) -> list:
+    """An object, a name, or an iterable of those -> a list of Objects and Unusable entries
+    (a name that is not in the file, an object that was removed). Anything else (None, a
+    number, a mesh) is one TypeError, raised before anything is read or changed."""
+    expected = "an object, an object's name, or a list of those"
+    if objects is None:
+        raise TypeError(f"expected {expected}; got None")
+    if isinstance(objects, (str, bpy.types.Object)):
+        objects = [objects]
+    elif isinstance(objects, (bytes, bpy.types.ID)) or not hasattr(objects, "__iter__"):
+        raise TypeError(f"expected {expected}; got {type(objects).__name__}")
+    result = []
+    for item in objects:
+        if isinstance(item, str):
+            found = bpy.data.objects.get(item)
+            result.append(found if found is not None else
+                          Unusable(item, f"no object named {item!r} in this file"))
+        elif isinstance(item, bpy.types.Object):
+            try:
+                item.name  # a removed object's RNA raises here
+                result.append(item)
+            except ReferenceError:
+                result.append(Unusable("<removed object>", "was removed from the file"))
+        else:
+            raise TypeError(f"expected {expected}; got a list holding a "
+                            f"{type(item).__name__}")
+    return result
+
+
+def usable_or_raise(objects) -> list:
+    """``objects_from`` for entry points that change things: any Unusable entry is a
+    ValueError naming them all, before anything changes."""
+    items = objects_from(objects)
+    bad = [f"{u.label} ({u.reason})" for u in items if isinstance(u, Unusable)]
+    if bad:
+        raise ValueError(f"cannot use {', '.join(bad)}; nothing was changed")
+    return items

@@ -455,24 +455,13 @@ def _shade_object(obj, context, model, frequency, params, resolved, lights, ligh
     return report
 
 
-def _resolve_objects(objects):
-    if objects is None:
-        return []
-    if isinstance(objects, bpy.types.ID):
-        return [objects]
-    try:
-        return list(objects)
-    except TypeError:
-        return [objects]
-
-
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
           use_cache=True) -> ShadeReport:
     """Shade ``objects`` and store the colors; see the module docstring. Never raises for
     bad input: problems are in ``report.errors`` (nothing changed) or per object."""
     started = time.perf_counter()
     report = ShadeReport()
-    objects = _resolve_objects(objects)
+    objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
 
     # -- whole-pass input: model, frequency, parameters, scene -------------------------
     registry = model_files.registry()
@@ -524,7 +513,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     written = []  # (cache key, object) of the objects whose colors were written
     seen = set()
     for obj in objects:
-        name = getattr(obj, "name", str(obj))
+        if isinstance(obj, scene_io.Unusable):
+            report.objects.append(ObjectReport(obj.label, "skipped", reason=obj.reason))
+            continue
+        name = obj.name
         checked = time.perf_counter()
         try:
             _validate(obj)
