@@ -20,15 +20,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
+import string
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .core import Light, View, models as model_files, primitives, shade_flat, shade_gouraud
+from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
+from .core.console import captured_output
 
 PROG = "shading_models"
 REPO = Path(__file__).resolve().parents[1]
@@ -41,6 +44,10 @@ ENGINES = ("software", "cycles", "eevee", "workbench")
 #: The reference's samples per pixel (blender.compare.REFERENCE_SAMPLES; that module needs
 #: bpy): about 17 s of Cycles for the lookdev sample here, so the main command takes ~20 s.
 REFERENCE_SAMPLES = 128
+#: A render job writing more files than this asks for --yes (a typo in --frames is common).
+MAX_OUTPUTS = 10_000
+#: Subdivision levels bench accepts (each level is 4x the faces).
+MAX_LEVEL = 10
 
 
 class CliError(Exception):
@@ -136,6 +143,9 @@ def parse_models(values, default=None) -> list:
     if unknown:
         raise CliError(f"unknown model {', '.join(map(repr, unknown))} "
                        f"(valid models: {', '.join(m.id for m in registry)})")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise CliError(f"--models: {', '.join(map(repr, twice))} given more than once")
     return names
 
 
@@ -146,6 +156,9 @@ def parse_frequencies(values, valid=RENDER_FREQUENCIES, default=RENDER_FREQUENCI
     if unknown:
         raise CliError(f"unknown frequency {', '.join(map(repr, unknown))} "
                        f"(valid frequencies: {', '.join(valid)})")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise CliError(f"--frequencies: {', '.join(map(repr, twice))} given more than once")
     return names
 
 
@@ -228,8 +241,33 @@ def positive(kind):
             raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
         if not value > 0:
             raise argparse.ArgumentTypeError(f"{text!r} must be positive")
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r} must be finite")
         return value
     return check
+
+
+def within(low, high, kind=float):
+    """An argparse type: a number in [low, high] (NaN and infinities refused)."""
+    def check(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not low <= value <= high:  # also false for NaN
+            raise argparse.ArgumentTypeError(f"{text!r} must be within [{low}, {high}]")
+        return value
+    return check
+
+
+def check_memory(estimate: int, args, what: str) -> None:
+    """Refuse (exit 2, with the estimate) a job whose memory estimate exceeds the budget."""
+    try:
+        budget.check(estimate, budget.budget_bytes(args.max_memory), what,
+                     "give --max-memory GB to raise it" if args.max_memory is None
+                     else "--max-memory")
+    except budget.OverBudget as exc:
+        raise CliError(str(exc)) from None
 
 
 def writable_folder(path) -> Path:
@@ -271,15 +309,17 @@ def open_file(path, default=None):
                            f"{PROG} ...)")
         path = default
     path = Path(path)
+    if path.is_dir():
+        raise CliError(f"{path} is a folder: give a .blend file")
     if not path.is_file():
         raise CliError(f"no such file: {path}")
-    from .core.compare import stdout_to_stderr
-
     try:
-        with stdout_to_stderr():
+        with captured_output():  # Blender's "Read blend:" and its own error lines
             bpy.ops.wm.open_mainfile(filepath=str(path.resolve()), load_ui=False)
     except RuntimeError as exc:
-        raise CliError(f"cannot open {path}: {str(exc).strip().splitlines()[-1]}", 1) from None
+        reason = str(exc).strip().splitlines()
+        reason = reason[-1] if reason else "not a .blend file Blender can read"
+        raise CliError(f"cannot open {path}: {reason.removeprefix('Error: ')}", 1) from None
     return bpy.context.scene, path.name
 
 
@@ -314,14 +354,23 @@ def _print_json(report) -> None:
 
 # --------------------------------------------------------------------------- compare
 
+def _resolution_of(scene) -> tuple:
+    percent = scene.render.resolution_percentage / 100
+    return (max(1, int(scene.render.resolution_x * percent)),
+            max(1, int(scene.render.resolution_y * percent)))
+
+
 def _compare(args) -> int:
     need_bpy(args.command)
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
-    out = writable_folder(args.output)
     scene, label = open_file(args.file, MAIN_SAMPLE if args.file is None else None)
     objects, camera = _scene_parts(args, scene)
+    width, height = _resolution_of(scene)
+    check_memory(budget.render_bytes(width, height, cells=len(models) * len(frequencies) + 1),
+                 args, f"a {width}x{height} comparison of {len(models) * len(frequencies)} cells")
+    out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
     from .blender import compare as bc
 
     start = time.perf_counter()
@@ -334,6 +383,10 @@ def _compare(args) -> int:
         _print_json(report)
     else:
         files = report["files"]
+        for cell in report["cells"]:
+            if cell.get("bad"):
+                print(f"warning: {cell['model']} {cell['frequency']}: {cell['bad']} pixels "
+                      "black (non-finite values or a zero normal)", file=sys.stderr)
         print(f"Comparison sheet of {label}: {files['sheet']}")
         print(f"Report: {files['html']} and {files['json']} "
               f"({len(report['cells'])} cells, {report['seconds']:.1f} s)")
@@ -349,14 +402,35 @@ def _main_command() -> int:
 
 # --------------------------------------------------------------------------- render
 
+OUTPUT_TOKENS = ("model", "frequency", "engine", "frame")
+#: A plain format spec: fill/align and a width of at most two digits ({frame:04d}, {model:>8}).
+_PLAIN_SPEC = re.compile(r"(?:.?[<>^])?0?\d{0,2}d?")
+
+
+def _check_tokens(pattern: str) -> None:
+    """Only the documented tokens, no attribute or index access, plain specs only."""
+    usage = (f"(tokens: {{model}}, {{frequency}}, {{engine}}, {{frame}} with a plain width "
+             "such as {frame:04d}, or # for the frame)")
+    try:
+        fields = list(string.Formatter().parse(pattern))
+    except ValueError as exc:
+        raise CliError(f"--output {pattern!r}: {exc} {usage}") from None
+    for _, name, spec, conversion in fields:
+        if name is None:
+            continue
+        if name not in OUTPUT_TOKENS or conversion or not _PLAIN_SPEC.fullmatch(spec or ""):
+            shown = "{" + name + (f"!{conversion}" if conversion else "") + \
+                    (f":{spec}" if spec else "") + "}"
+            raise CliError(f"--output {pattern!r}: {shown} is not allowed {usage}")
+        if spec and spec.endswith("d") and name != "frame":
+            raise CliError(f"--output {pattern!r}: {{{name}:{spec}}} is not a number {usage}")
+
+
 def _output_path(pattern: str, **tokens) -> Path:
+    _check_tokens(pattern)
     frame = tokens["frame"]
     text = re.sub(r"#+", lambda m: f"{frame:0{len(m.group())}d}", pattern)
-    try:
-        return Path(text.format(**tokens))
-    except (KeyError, IndexError, ValueError) as exc:
-        raise CliError(f"--output {pattern!r}: unknown token {exc} (tokens: {{model}}, "
-                       f"{{frequency}}, {{engine}}, {{frame}}, or # for the frame)") from None
+    return Path(text.format(**tokens))
 
 
 def _check_pattern(pattern, models, frequencies, frames, engine):
@@ -380,10 +454,20 @@ def _render(args) -> int:
     if args.engine == "software" and args.view_transform not in ("Standard", "Raw"):
         raise CliError(f"--view-transform {args.view_transform!r}: the software engine "
                        "writes Standard or Raw")
+    _check_tokens(args.output)
     scene, label = open_file(args.file)
     frames = parse_frames(args.frames) or [scene.frame_current]
-    suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
     objects, camera = _scene_parts(args, scene)
+    width, height = _resolution_of(scene)
+    check_memory(budget.render_bytes(width, height), args, f"a {width}x{height} render")
+    outputs = len(models) * len(frequencies) * len(frames)
+    if outputs > MAX_OUTPUTS and not args.yes:
+        raise CliError(f"this job would write {outputs} files (models x frequencies x "
+                       f"frames); more than {MAX_OUTPUTS} needs --yes")
+    suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
+    say = progress if not args.quiet else (lambda message: None)
+    say(f"render: {outputs} file(s): {len(models)} model(s) x {len(frequencies)} "
+        f"frequency(ies) x {len(frames)} frame(s), {width}x{height}, engine {args.engine}")
     for folder in {_output_path(args.output, model=m, frequency=f, engine=args.engine,
                                 frame=t).parent for m in models for f in frequencies
                    for t in frames}:
@@ -393,14 +477,15 @@ def _render(args) -> int:
     rows = br.render_jobs(scene, objects, models, frequencies, frames, args.engine,
                           lambda **t: _output_path(args.output, **t), suffix=suffix,
                           samples=args.samples, params=params, camera_object=camera,
-                          view_transform=args.view_transform, report=progress)
+                          view_transform=args.view_transform, report=say)
     report = {"file": label, "engine": args.engine, "renders": rows}
     if args.json:
         _print_json(report)
     else:
         for row in rows:
+            bad = f", {row['bad']} black pixels" if row.get("bad") else ""
             print(f"{row['path']}  ({row['model']}, {row['frequency']}, frame {row['frame']}, "
-                  f"{row['seconds']:.2f} s)")
+                  f"{row['seconds']:.2f} s{bad})")
     return 0
 
 
@@ -426,15 +511,15 @@ def _shade(args) -> int:
     errors = list(getattr(result, "errors", []))
     if errors:
         raise CliError(errors[0], 1)
-    from .core.compare import staged, stdout_to_stderr
+    from .core.compare import staged
 
     try:
-        with staged(target) as inner, stdout_to_stderr():
+        with staged(target) as inner, captured_output():  # Blender's "Saved:" line
             bpy.ops.wm.save_as_mainfile(filepath=str(inner), copy=True, compress=True)
     except (OSError, RuntimeError) as exc:
         raise CliError(f"cannot save {target}: {exc}", 1) from None
     entries = [{"object": o.name, "status": o.status, "reason": getattr(o, "reason", ""),
-                "seconds": o.seconds} for o in getattr(result, "objects", [])]
+                "seconds": o.seconds, "bad": o.bad} for o in getattr(result, "objects", [])]
     if args.json:
         _print_json({"file": label, "saved": str(target), "model": models[0],
                      "frequency": frequency, "objects": entries,
@@ -455,11 +540,16 @@ def _bench(args) -> int:
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
     levels = parse_levels(args.levels)
-    if args.max_error is not None and not args.max_error > 0:
-        raise CliError(f"--max-error {args.max_error}: must be positive")
-    out = writable_folder(args.output)
+    if args.max_error is not None and not (args.max_error > 0 and math.isfinite(args.max_error)):
+        raise CliError(f"--max-error {args.max_error}: must be a positive finite number")
     scene, label = open_file(args.file, BENCH_SAMPLE if args.file is None else None)
     objects, camera = _scene_parts(args, scene)
+    deepest = max(levels[-1] + 1 if args.reference_level is None else args.reference_level,
+                  levels[-1])
+    faces = sum(len(o.data.polygons) for o in objects if o.type == "MESH")
+    check_memory(budget.subdivision_bytes(faces, deepest), args,
+                 f"subdividing {faces} faces {deepest} times")
+    out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
     from .blender import compare as bc
     from .core import compare as cmp
 
@@ -527,6 +617,9 @@ def _common(sub, file_help="the .blend file"):
                      help="a model parameter, e.g. shininess=64 or diffuse=0.8,0.2,0.1")
     sub.add_argument("--json", action="store_true", help="print a machine-readable report")
     sub.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sub.add_argument("--max-memory", type=positive(float), metavar="GB",
+                     help=f"memory budget of the job (default: {budget.DEFAULT_FRACTION:.0%} "
+                          "of the memory available when it starts)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -550,7 +643,7 @@ def parser() -> argparse.ArgumentParser:
     compare.add_argument("--resolution", metavar="WxH", help="override the scene's resolution")
     compare.add_argument("--camera", help="camera object (default: the scene's)")
     compare.add_argument("--heatmaps", action="store_true", help="add difference heat maps")
-    compare.add_argument("--incidence", type=float, default=45.0,
+    compare.add_argument("--incidence", type=within(0.0, 90.0), default=45.0,
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
     compare.set_defaults(run=_compare)
@@ -568,6 +661,8 @@ def parser() -> argparse.ArgumentParser:
     render.add_argument("--frames", metavar="A-B", help="frame or range (default: current)")
     render.add_argument("--view-transform", default="Standard",
                         help="for PNG output (default Standard; EXR is always linear)")
+    render.add_argument("--yes", action="store_true",
+                        help=f"allow a job of more than {MAX_OUTPUTS} files")
     render.add_argument("--output", default="out/{model}_{frequency}_####.png",
                         help="file pattern with {model} {frequency} {engine} {frame} or #### "
                              "(.png or .exr; default out/{model}_{frequency}_####.png)")
@@ -588,7 +683,7 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--models", action="append", help="model ids (default: all)")
     bench.add_argument("--frequencies", action="append")
     bench.add_argument("--levels", default="0-5", help="Subdivision Surface levels (0-5)")
-    bench.add_argument("--reference-level", type=int,
+    bench.add_argument("--reference-level", type=within(0, MAX_LEVEL, int),
                        help="level of the per-pixel reference (default: highest level + 1)")
     bench.add_argument("--repeats", type=positive(int), default=3, help="best of N timings")
     bench.add_argument("--max-error", type=float, metavar="E",

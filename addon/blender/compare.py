@@ -18,6 +18,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import bpy
 import numpy as np
@@ -208,9 +209,19 @@ class SceneData:
         self.names = [m.name for m in self.meshes]
 
 
-def software_render(data: SceneData, model, frequency: str, extra_params=None):
-    """One cell: each object rendered with its own parameters, composited by depth.
-    Returns (image (h, w, 3) float32, coverage (h, w), mesh index (h, w) int, seconds)."""
+class Cell(NamedTuple):
+    """One software cell: image (h, w, 3) float32 linear, covered (h, w) bool, index (h, w)
+    int32 (the mesh seen, -1 for none), seconds, and bad: pixels the core made black."""
+
+    image: np.ndarray
+    covered: np.ndarray
+    index: np.ndarray
+    seconds: float
+    bad: int
+
+
+def software_render(data: SceneData, model, frequency: str, extra_params=None) -> Cell:
+    """One cell: each object rendered with its own parameters, composited by depth."""
     cam = data.camera
     h, w = cam.resolution_y, cam.resolution_x
     params = [cell_params(model, look, extra_params) for look in data.looks]
@@ -218,13 +229,15 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None):
     image = np.zeros((h, w, 3), np.float32)
     depth = np.full((h, w), np.inf, np.float32)
     index = np.full((h, w), -1, np.int32)
+    bad = 0
     for k, mesh in enumerate(data.meshes):
         frame = render([mesh], cam, model, data.lights, params[k], frequency, buffers=True)
         nearer = frame.coverage & (frame.depth < depth)
         image[nearer] = frame.image[nearer]
         depth[nearer] = frame.depth[nearer]
         index[nearer] = k
-    return image, index >= 0, index, time.perf_counter() - start
+        bad += frame.bad
+    return Cell(image, index >= 0, index, time.perf_counter() - start, bad)
 
 
 # --------------------------------------------------------------------------- reference
@@ -317,11 +330,11 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     cells, total = {}, len(models) * len(frequencies)
     for model in models:
         for frequency in frequencies:
-            image, covered, _, seconds = software_render(data, model, frequency, params)
+            image, covered, _, seconds, bad = software_render(data, model, frequency, params)
             metrics = cmp.error_metrics(image, reference, covered & ref_covered)
             cells[(model.id, frequency)] = {"model": model.id, "frequency": frequency,
-                                            "seconds": seconds, **metrics, "image": image,
-                                            "mask": covered & ref_covered}
+                                            "seconds": seconds, "bad": bad, **metrics,
+                                            "image": image, "mask": covered & ref_covered}
             report(f"[{len(cells)}/{total}] {model.id} {frequency}: {seconds * 1e3:.1f} ms, "
                    f"RMSE {metrics['rmse']:.4f}, max {metrics['max']:.3f}")
     heat = None
@@ -436,7 +449,7 @@ def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(
     ref_data, ref_faces = frame_at(reference_level)
     references = {}
     for model in models:
-        image, covered, index, _ = software_render(ref_data, model, "phong", params)
+        image, covered, index, _, _ = software_render(ref_data, model, "phong", params)
         references[model.id] = (image, covered, index)
     rows, per_object = [], []
     for level in levels:
@@ -446,7 +459,7 @@ def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(
             for frequency in frequencies:
                 best = math.inf
                 for _ in range(max(1, repeats)):
-                    image, covered, index, seconds = software_render(data, model, frequency,
+                    image, covered, index, seconds, _ = software_render(data, model, frequency,
                                                                      params)
                     best = min(best, seconds)
                 both = covered & ref_covered

@@ -29,8 +29,8 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
         data = bc.SceneData(scene, objects, camera_object)
         for model_id in models:
             for frequency in frequencies:
-                image, covered, _, seconds = bc.software_render(data, registry[model_id],
-                                                                frequency, params)
+                image, covered, _, seconds, bad = bc.software_render(
+                    data, registry[model_id], frequency, params)
                 path = path_for(model=model_id, frequency=frequency, engine="software",
                                 frame=frame)
                 if suffix == ".exr":
@@ -38,7 +38,7 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
                 else:
                     cmp.write_png(path, cmp.to_display(image, view_transform))
                 rows.append({"model": model_id, "frequency": frequency, "frame": frame,
-                             "path": str(path), "seconds": seconds})
+                             "path": str(path), "seconds": seconds, "bad": bad})
                 report(f"{path}: {seconds * 1e3:.1f} ms")
     return rows
 

@@ -85,6 +85,8 @@ class ObjectReport:
                  f"{self.count} colors) in {self.seconds * 1e3:.2f} ms")
         if self.reason:
             text += f" ({self.reason})"
+        if self.bad:
+            text += f"; {self.bad} points black (non-finite values or a zero normal)"
         for light, why in self.lights_skipped:
             text += f"; light {light} skipped: {why}"
         for note in self.notes:

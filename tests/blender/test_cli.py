@@ -211,7 +211,7 @@ def test_missing_file(tmp_path):
                    "no such file", "nope.blend")
     one_line_error(run("render", tmp_path / "nope.blend", "--output", tmp_path / "x.png"), 2,
                    "no such file")
-    assert files_in(tmp_path) == ["o"] or files_in(tmp_path) == []
+    assert files_in(tmp_path) == []  # nothing is created before the inputs are known good
 
 
 def test_unknown_model_lists_the_valid_ones(tmp_path):

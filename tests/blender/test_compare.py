@@ -59,7 +59,7 @@ def test_cells_composite_objects_by_depth():
     scene = open_sample("lookdev", (96, 72))
     data = bc.SceneData(scene, bc.pick_objects(scene))
     model = bundled()["lambert"]
-    image, covered, index, seconds = bc.software_render(data, model, "phong")
+    image, covered, index, seconds, bad = bc.software_render(data, model, "phong")
     joint = render(data.meshes, data.camera, model, data.lights, {}, "phong", buffers=True)
     assert np.array_equal(covered, joint.coverage)
     assert (index != joint.mesh).sum() <= 0.002 * index.size  # ties on touching silhouettes
@@ -117,7 +117,7 @@ def test_reference_is_what_lambert_approximates():
     scene.render.resolution_x, scene.render.resolution_y = 64, 48
     data = bc.SceneData(scene, [ball])
     reference, alpha, _ = bc.render_reference(data, samples=16)
-    image, covered, _, _ = bc.software_render(data, bundled()["lambert"], "phong")
+    image, covered, _, _, _ = bc.software_render(data, bundled()["lambert"], "phong")
     both = covered & (alpha > 0.5) & (image.max(axis=-1) > 0.02)
     assert both.sum() > 500
     ratio = reference[both].sum() / image[both].sum()
