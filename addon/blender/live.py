@@ -72,9 +72,31 @@ def _on_depsgraph_update(scene, depsgraph):
             _state["everything"] = True  # light power or color, the settings, the camera
         elif isinstance(data, bpy.types.Mesh):
             _state["pending"].update(o.name for o in scene.objects if o.data == data)
+    _schedule()
+
+
+def _schedule():
     if (_state["pending"] or _state["everything"]) and not _state["timer"]:
         _state["timer"] = True
         bpy.app.timers.register(_on_timer, first_interval=THROTTLE)
+
+
+def settings_changed(group, _context=None):
+    """The ``update`` of every generated setting (a model parameter, the model, the
+    frequency): setting a property from Python tags no depsgraph update, so the settings
+    say themselves what changed. An object's own settings re-shade that object; the
+    scene's re-shade every live object (those with their own settings are skipped by the
+    pass's cache, their inputs unchanged)."""
+    owner = getattr(group, "id_data", None)
+    if isinstance(owner, bpy.types.Object):
+        _state["pending"].add(owner.name)
+    elif isinstance(owner, bpy.types.Scene):
+        if not getattr(owner.sm_settings, "live", False):
+            return
+        _state["everything"] = True
+    else:
+        return
+    _schedule()
 
 
 def _on_timer():

@@ -40,22 +40,26 @@ def _float_limits(spec) -> dict:
     return limits
 
 
+def _changed(group, context):
+    """Every setting's update: live mode re-shades what the change affects."""
+    from . import live
+
+    live.settings_changed(group, context)
+
+
 def _property(spec):
     """The bpy property for one model input."""
     name = spec.name.replace("_", " ").title()
+    common = {"name": name, "description": spec.description, "update": _changed}
     if spec.type == "color":
-        return bpy.props.FloatVectorProperty(name=name, description=spec.description,
-                                             subtype="COLOR", size=3, default=spec.default,
-                                             **_float_limits(spec))
+        return bpy.props.FloatVectorProperty(subtype="COLOR", size=3, default=spec.default,
+                                             **common, **_float_limits(spec))
     if spec.type == "float":
-        return bpy.props.FloatProperty(name=name, description=spec.description,
-                                       default=spec.default, **_float_limits(spec))
+        return bpy.props.FloatProperty(default=spec.default, **common, **_float_limits(spec))
     if spec.type == "bool":
-        return bpy.props.BoolProperty(name=name, description=spec.description,
-                                      default=spec.default)
+        return bpy.props.BoolProperty(default=spec.default, **common)
     items = [(c, c.replace("_", " ").title(), spec.description) for c in spec.choices]
-    return bpy.props.EnumProperty(name=name, description=spec.description, items=items,
-                                  default=spec.default)
+    return bpy.props.EnumProperty(items=items, default=spec.default, **common)
 
 
 def _params_class(model):
@@ -68,9 +72,9 @@ def _settings_class(name: str, param_classes: dict, extra: dict):
     items = library.model_items()
     annotations = {
         "model": bpy.props.EnumProperty(name="Model", items=items, default=items[0][0],
-                                        description="The shading model"),
+                                        description="The shading model", update=_changed),
         "frequency": bpy.props.EnumProperty(name="Frequency", items=FREQUENCIES,
-                                            default="gouraud",
+                                            default="gouraud", update=_changed,
                                             description="Where the model is evaluated"),
         **{params_attr(mid): bpy.props.PointerProperty(type=cls)
            for mid, cls in param_classes.items()},

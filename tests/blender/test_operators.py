@@ -197,6 +197,36 @@ def test_live_mode_recomputes_exactly_the_affected_objects(scene):
     assert all(not r.done for r in live.flush())
 
 
+def test_live_mode_follows_parameter_changes_made_from_python(scene):
+    cube, sphere = scene.objects["Cube"], scene.objects["Sphere"]
+    settings = scene.sm_settings
+    settings.model, settings.frequency = "blinn_phong", "gouraud"
+    select(cube, sphere)
+    bpy.ops.object.sm_bake(frequency="gouraud")
+    settings.live = True
+    live.flush()
+
+    def colors(obj):
+        data = obj.data.attributes["sm_gouraud"].data
+        out = np.empty(len(data) * 4, np.float32)
+        data.foreach_get("color", out)
+        return out
+
+    before = colors(cube)
+    settings.params_blinn_phong.shininess = 2.0  # no depsgraph update is fired for this
+    (report,) = live.flush()
+    assert sorted(o.name for o in report.done) == ["Cube", "Sphere"]
+    assert not np.array_equal(colors(cube), before)
+
+    sphere.sm_settings.override = True  # the sphere's own settings: only the sphere
+    sphere.sm_settings.model, sphere.sm_settings.frequency = "lambert", "gouraud"
+    live.flush()
+    sphere.sm_settings.params_lambert.diffuse = (0.1, 0.2, 0.3)
+    reports = live.flush()
+    assert [o.name for r in reports for o in r.done] == ["Sphere"]
+    assert [o.name for r in reports for o in r.objects] == ["Sphere"]
+
+
 def test_live_mode_off_runs_nothing(scene):
     scene.sm_settings.live = False
     select(scene.objects["Cube"])
