@@ -54,6 +54,14 @@ def read_face_normals(mesh) -> np.ndarray:
     return _vectors(mesh.polygon_normals, len(mesh.polygons))
 
 
+def read_face_areas(mesh) -> np.ndarray:
+    """(f,) float32 polygon areas as Blender computes them (23 ms for 500k faces here): the
+    cheap first step of finding degenerate faces (geometry.degenerate_faces)."""
+    areas = np.empty(len(mesh.polygons), np.float32)
+    mesh.polygons.foreach_get("area", areas)
+    return areas
+
+
 def read_corner_verts(mesh) -> np.ndarray:
     """(c,) int32: the vertex of each face corner, face after face."""
     out = np.empty(len(mesh.loops), np.int32)

@@ -372,7 +372,13 @@ def _read(obj, evaluated, frequency):
         data["corner_verts"] = mesh_io.read_corner_verts(original)
         data["face_offsets"] = mesh_io.read_face_offsets(original)
         if keep is None:
-            data["face_normals"] = mesh_io.read_face_normals(mesh)
+            normals = mesh_io.read_face_normals(mesh)
+            # Blender gives a zero-area face the normal (0, 0, 1); the core calls it
+            # degenerate (zero normal, black, counted): found from the positions here too.
+            normals[geometry.degenerate_faces(positions, data["corner_verts"],
+                                              data["face_offsets"],
+                                              mesh_io.read_face_areas(mesh))] = 0
+            data["face_normals"] = normals
         else:
             data["face_normals"], _ = geometry.face_normals(
                 positions, data["corner_verts"], data["face_offsets"], np.float32)
@@ -412,6 +418,11 @@ def _shade_object(obj, context, model, frequency, params, resolved, lights, ligh
     evaluated = evaluated_object.to_mesh()
     try:
         report.timings["evaluate"] = time.perf_counter() - t
+        if len(evaluated.polygons) == 0 and any(m.type == "NODES" and m.show_render
+                                                for m in obj.modifiers):
+            # The colors live on the object's own mesh, which instances do not have.
+            raise Skip("its Geometry Nodes output has no mesh faces of its own (instances "
+                       "are not shaded): end the node tree with a Realize Instances node")
         if len(evaluated.polygons) == 0:
             raise Skip("its mesh has no faces (nothing to shade)")
         data, timings = _read(obj, evaluated, frequency)

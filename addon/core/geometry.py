@@ -10,6 +10,8 @@ shapes always line up (as trimesh does).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .numerics import DEGENERATE_FACE_RELATIVE_AREA
@@ -101,6 +103,37 @@ def face_normals(positions, corner_verts, face_offsets, dtype=None):
             valid &= area_scale > DEGENERATE_FACE_RELATIVE_AREA * size * size
     unit[~valid] = 0
     return unit, valid
+
+
+def degenerate_faces(positions, corner_verts, face_offsets, areas) -> np.ndarray:
+    """(f,) bool: the faces ``face_normals`` calls degenerate, found from ``areas`` (f,),
+    each face's area as a host computed it (Blender's polygon area), without the cost of
+    Newell's method over every face.
+
+    A face is degenerate when its Newell extent |n|_max (between 2 area / sqrt(3) and
+    2 area) is at most DEGENERATE_FACE_RELATIVE_AREA times its squared extent, which is at
+    most the mesh's squared extent D^2. So only faces with 2 area / sqrt(3) <= eps D^2 can
+    be degenerate; the exact test runs on those alone (usually none).
+    """
+    positions, corner_verts, face_offsets = _check(positions, corner_verts, face_offsets)
+    areas = np.asarray(areas, np.float64)
+    degenerate = ~np.isfinite(areas)
+    if len(positions) == 0 or len(areas) == 0:
+        return degenerate
+    with np.errstate(all="ignore"):
+        extent = float(np.max(np.nanmax(positions, axis=0) - np.nanmin(positions, axis=0)))
+    bound = DEGENERATE_FACE_RELATIVE_AREA * extent * extent if math.isfinite(extent) else math.inf
+    candidates = np.flatnonzero(degenerate | (areas * (2 / math.sqrt(3)) <= bound * 1.0001))
+    if candidates.size == 0:
+        return degenerate
+    sizes = np.diff(face_offsets)[candidates]
+    sub_offsets = np.concatenate([[0], np.cumsum(sizes)])
+    # corner k of candidate j: face_offsets[candidates[j]] + k
+    corners = (np.repeat(face_offsets[candidates], sizes)
+               + np.arange(sub_offsets[-1]) - np.repeat(sub_offsets[:-1], sizes))
+    _, valid = face_normals(positions, corner_verts[corners], sub_offsets)
+    degenerate[candidates] = ~valid
+    return degenerate
 
 
 def face_centroids(positions, corner_verts, face_offsets, dtype=None) -> np.ndarray:

@@ -85,3 +85,46 @@ def test_revert_removes_the_node_groups_nothing_uses(registered):
     sm.revert("Cube")
     assert {g.name for g in bpy.data.node_groups} == before
     assert cube.material_slots[0].material.name == "Material"
+
+
+def test_a_zero_area_face_is_black_and_counted_as_in_the_core(registered):
+    import numpy as np
+
+    from addon.core import bundled, shade_flat
+    from addon.blender import scene as scene_io
+
+    mesh = bpy.data.meshes.new("Sliver")
+    vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (2, 0, 0), (3, 0, 0), (4, 0, 0)]
+    mesh.from_pydata(vertices, [], [(0, 1, 2), (3, 4, 5)])  # the second has zero area
+    obj = bpy.data.objects.new("Sliver", mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    report = sm.shade([obj], "lambert", "flat")
+    assert report["Sliver"].status == "done" and report["Sliver"].bad == 1, report
+    data = mesh.attributes["sm_flat"].data
+    colors = np.empty(len(data) * 4, np.float32)
+    data.foreach_get("color", colors)
+    colors = colors.reshape(-1, 4)[:, :3]
+    assert np.all(colors[3:] == 0) and np.all(colors[:3] > 0)
+    lights, _ = scene_io.scene_lights(bpy.context.scene, bpy.context.view_layer)
+    view, _ = scene_io.scene_view(bpy.context.scene)
+    core = shade_flat(bundled()["lambert"], np.array(vertices, np.float32),
+                      np.arange(6), np.array([0, 3, 6]), lights, view)
+    assert core.bad == 1 and np.allclose(core.colors[0], colors[0], rtol=1e-5)
+
+
+def test_a_geometry_nodes_instancer_is_skipped_saying_why(registered):
+    cube = bpy.context.scene.objects["Cube"]
+    tree = bpy.data.node_groups.new("Instancer", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    source = tree.nodes.new("NodeGroupInput")
+    instance = tree.nodes.new("GeometryNodeInstanceOnPoints")
+    ico = tree.nodes.new("GeometryNodeMeshIcoSphere")
+    out = tree.nodes.new("NodeGroupOutput")
+    tree.links.new(source.outputs[0], instance.inputs["Points"])
+    tree.links.new(ico.outputs["Mesh"], instance.inputs["Instance"])
+    tree.links.new(instance.outputs["Instances"], out.inputs[0])
+    cube.modifiers.new("Instancer", "NODES").node_group = tree
+    report = sm.shade([cube], "lambert", "gouraud")
+    assert report["Cube"].status == "skipped"
+    assert "Realize Instances" in report["Cube"].reason

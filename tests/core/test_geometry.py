@@ -139,3 +139,20 @@ def test_unit_normals_skip_normalize_and_still_catch_zero_normals():
     assert fast.bad == full.bad == 1 and (fast.colors[5] == 0).all()
     lit = full.colors.max(axis=1) > 1e-3
     np.testing.assert_allclose(fast.colors[lit], full.colors[lit], rtol=2e-5)
+
+
+def test_degenerate_faces_from_areas_agrees_with_face_normals():
+    from addon.core import primitives
+    from addon.core.geometry import degenerate_faces, face_normals, newell_vectors
+
+    positions, corner_verts, face_offsets, _ = primitives.uv_sphere(16, 8)
+    positions = positions.copy()
+    # collapse one triangle to a point (its neighbours sharing two of its corners too)
+    tri = next(f for f in range(len(face_offsets) - 1) if face_offsets[f + 1] - face_offsets[f] == 3)
+    verts = corner_verts[face_offsets[tri]:face_offsets[tri + 1]]
+    positions[verts] = positions[verts[0]]
+    areas = np.linalg.norm(newell_vectors(positions, corner_verts, face_offsets), axis=1) / 2
+    _, valid = face_normals(positions, corner_verts, face_offsets)
+    got = degenerate_faces(positions, corner_verts, face_offsets, areas)
+    assert got.tolist() == (~valid).tolist()
+    assert got.sum() >= 1 and got[tri]
