@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
+from .core import interrupts
 from .core.console import captured_output
 
 PROG = "shading_models"
@@ -270,11 +271,26 @@ def check_memory(estimate: int, args, what: str) -> None:
         raise CliError(str(exc)) from None
 
 
+#: Folders this run created, removed again (when still empty) if the run fails.
+_created_folders: list = []
+
+
+def _remove_created_folders() -> None:
+    for folder in sorted(set(_created_folders), key=lambda p: len(p.parts), reverse=True):
+        try:
+            folder.rmdir()  # only if empty: a complete file is never removed
+        except OSError:
+            pass
+    _created_folders.clear()
+
+
 def writable_folder(path) -> Path:
     """Create ``path`` (a folder) if needed and check a file can be made in it."""
     path = Path(path)
     try:
+        missing = [p for p in (path, *path.parents) if not p.exists()]
         path.mkdir(parents=True, exist_ok=True)
+        _created_folders.extend(missing)
         probe = path / f".sm_probe_{os.getpid()}"
         probe.write_bytes(b"")
         probe.unlink()
@@ -287,7 +303,8 @@ def writable_folder(path) -> Path:
 
 def need_bpy(what: str):
     try:
-        import bpy
+        with interrupts.deferred():  # Ctrl+C inside Blender's start-up breaks it
+            import bpy
     except ImportError:
         raise CliError(f"{what} needs Blender's bpy module: run it with the bpy wheel "
                        f"(e.g. .venv-bpy5.0/bin/python -m addon ...) or as "
@@ -314,7 +331,7 @@ def open_file(path, default=None):
     if not path.is_file():
         raise CliError(f"no such file: {path}")
     try:
-        with captured_output():  # Blender's "Read blend:" and its own error lines
+        with interrupts.deferred(), captured_output():  # Blender's "Read blend:" lines
             bpy.ops.wm.open_mainfile(filepath=str(path.resolve()), load_ui=False)
     except RuntimeError as exc:
         reason = str(exc).strip().splitlines()
@@ -513,8 +530,9 @@ def _shade(args) -> int:
         raise CliError(errors[0], 1)
     from .core.compare import staged
 
+    interrupts.check()
     try:
-        with staged(target) as inner, captured_output():  # Blender's "Saved:" line
+        with staged(target) as inner, interrupts.deferred(), captured_output():  # Blender's "Saved:" line
             bpy.ops.wm.save_as_mainfile(filepath=str(inner), copy=True, compress=True)
     except (OSError, RuntimeError) as exc:
         raise CliError(f"cannot save {target}: {exc}", 1) from None
@@ -722,6 +740,16 @@ def use_models_dirs(folders) -> None:
 
 
 def _main(argv) -> int:
+    _created_folders.clear()
+    with interrupts.handled():
+        code = _run(argv)
+    if code:
+        _remove_created_folders()
+    _created_folders.clear()
+    return code
+
+
+def _run(argv) -> int:
     try:
         if not argv:
             return _main_command()

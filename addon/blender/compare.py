@@ -25,6 +25,7 @@ import numpy as np
 
 from ..core import models as model_files
 from ..core import compare as cmp
+from ..core import interrupts
 from ..core.raster import FREQUENCIES, render
 from . import scene as scene_io
 from .camera import camera_from_object, meshes_from_scene
@@ -103,6 +104,7 @@ def render_still(scene, path) -> None:
             saved.set(scene.render, "use_file_extension", False)
             with cmp.stdout_to_stderr():
                 bpy.ops.render.render(write_still=True, scene=scene.name)
+            interrupts.check()  # a Ctrl+C inside the render ended it early: keep nothing
         finally:
             saved.restore()
 

@@ -131,3 +131,32 @@ def test_one_clear_line_each(capfd, tmp_path):
     code, out, err = call(capfd, "shade", SMALL, "--output", tmp_path / "shaded.blend")
     assert code == 0 and (tmp_path / "shaded.blend").is_file()
     assert "Saved" in out and "Read blend" not in out + err and "Saved:" not in err
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_cycles_render_leaves_nothing(tmp_path):
+    """Ctrl+C inside a render ends it early inside Cycles' callback, which used to return as
+    if done and save the partial image: now the run stops and keeps nothing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "addon", "render", str(SMALL), "--engine", "cycles",
+         "--samples", "4096", "--resolution", "200x150", "--frames", "1-2",
+         "--output", str(out / "{model}_#.png")],
+        cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    for line in process.stderr:  # the job has started: it says how many files it writes
+        if line.startswith("render: 2 file(s)"):
+            break
+    time.sleep(1.5)
+    process.send_signal(signal.SIGINT)
+    rest = process.stderr.read()
+    assert process.wait(60) == 1, rest
+    assert "shading_models: interrupted" in rest
+    assert not out.exists(), sorted(out.rglob("*"))
