@@ -1,9 +1,6 @@
 """The comparison sheet's pure parts (numpy, zlib, struct; no bpy, no Pillow, no matplotlib).
 
     error_metrics(image, reference, mask)      RMSE and maximum, linear values, shared pixels
-    to_display(image)                          linear -> 8-bit sRGB ("Standard" view transform)
-    write_png / png_bytes                      a minimal PNG writer (8-bit RGB)
-    write_exr / read_exr                       uncompressed float scanline OpenEXR, linear
     heat_map(image, reference, mask, scale)    |difference| as a colour ramp
     draw_text / text_width                     a built-in 5 x 7 bitmap font (upper case)
     lobe_curves(models, incidence)             each model's reflected radiance over the
@@ -14,9 +11,11 @@
     compose_sheet(...)                         the sheet: cells, labels, reference, polar plot
     report_html / write_text                   the self-contained HTML report, atomic writes
 
-Every file is written to a temporary name next to its destination and renamed into place
-(``os.replace``), so a failed or interrupted run never leaves a half-written file.
-Images are (h, w, 3) float32 linear radiance, row 0 at the top, as the rasterizer makes them.
+Display (linear -> 8 bits through a view transform) is ``core.colour``; image files are
+``core.imageio`` (every file is written to a temporary name next to its destination and
+renamed into place, so a failed or interrupted run never leaves a half-written file); both
+are imported here under their old names. Images are (h, w, 3) float32 linear radiance, row
+0 at the top, as the rasterizer makes them.
 """
 
 from __future__ import annotations
@@ -27,15 +26,13 @@ import html
 import json
 import math
 import os
-import shutil
-import struct
 import sys
-import tempfile
-import zlib
-from pathlib import Path
 
 import numpy as np
 
+from .colour import STANDARD, ViewSettings, srgb_encode, to_display  # noqa: F401
+from .imageio import (atomic_write, exr_rgba, png_bytes, read_exr, read_png,  # noqa: F401
+                      staged, write_exr, write_png, write_text)
 from .lighting import Light, View
 from .shading import shade_points
 
@@ -50,34 +47,6 @@ PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 1
            (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 
 FREQUENCY_LABELS = {"flat": "flat", "gouraud": "gouraud", "phong": "per pixel"}
-
-
-# --------------------------------------------------------------------------- files
-
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder + os.replace.
-    Raises OSError (unwritable folder, ...) with nothing left behind."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give what open() would
-        os.replace(temporary, path)
-    except BaseException:
-        try:
-            os.unlink(temporary)
-        except OSError:
-            pass
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 @contextlib.contextmanager
@@ -100,232 +69,6 @@ def stdout_to_stderr():
             pass
         os.dup2(saved, 1)
         os.close(saved)
-
-
-def write_text(path, text: str) -> Path:
-    return atomic_write(path, text.encode("utf-8"))
-
-
-@contextlib.contextmanager
-def staged(path):
-    """For tools that write a file themselves (Blender's renderer, save_as_mainfile):
-    yields a path of the same name inside a fresh temporary folder next to ``path``; when
-    the block succeeds the file is renamed onto ``path`` (os.replace), and the temporary
-    folder is removed whatever happens."""
-    path = Path(path)
-    folder = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp",
-                              dir=path.parent if str(path.parent) else ".")
-    try:
-        inner = Path(folder) / path.name
-        yield inner
-        if not inner.exists():
-            raise OSError(f"{path}: nothing was written")
-        os.replace(inner, path)
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
-
-
-# --------------------------------------------------------------------------- display
-
-def srgb_encode(linear) -> np.ndarray:
-    """The sRGB transfer function (Blender's "Standard" view transform) on [0, 1]."""
-    x = np.clip(np.nan_to_num(np.asarray(linear, np.float64), nan=0.0), 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
-
-
-def to_display(image, view_transform: str = "Standard", exposure: float = 0.0) -> np.ndarray:
-    """(h, w, 3) linear radiance -> (h, w, 3) uint8 for a PNG. ``Standard``: sRGB encoded
-    and clipped, as Blender's Standard view transform; ``Raw``: linear values clipped."""
-    x = np.asarray(image, np.float64)[..., :3] * (2.0 ** exposure)
-    if view_transform == "Standard":
-        x = srgb_encode(x)
-    elif view_transform == "Raw":
-        x = np.clip(np.nan_to_num(x), 0.0, 1.0)
-    else:
-        raise ValueError(f"view transform must be Standard or Raw; got {view_transform!r}")
-    return np.round(x * 255.0).astype(np.uint8)
-
-
-def png_bytes(rgb) -> bytes:
-    """A PNG file (8-bit RGB or RGBA, no interlace) of an (h, w, 3|4) uint8 array."""
-    rgb = np.ascontiguousarray(rgb, np.uint8)
-    if rgb.ndim != 3 or rgb.shape[2] not in (3, 4):
-        raise ValueError(f"png_bytes needs (h, w, 3|4) uint8; got {rgb.shape}")
-    h, w, c = rgb.shape
-    raw = np.empty((h, 1 + w * c), np.uint8)
-    raw[:, 0] = 0  # filter type None on every row
-    raw[:, 1:] = rgb.reshape(h, w * c)
-
-    def chunk(kind: bytes, body: bytes) -> bytes:
-        return (struct.pack(">I", len(body)) + kind + body
-                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
-
-    header = struct.pack(">IIBBBBB", w, h, 8, 2 if c == 3 else 6, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6)) + chunk(b"IEND", b""))
-
-
-def write_png(path, rgb) -> Path:
-    """Write an (h, w, 3|4) uint8 image (see to_display) as a PNG, atomically."""
-    return atomic_write(path, png_bytes(rgb))
-
-
-def read_png(path) -> np.ndarray:
-    """(h, w, c) uint8 of a PNG written by write_png (8-bit, filter 0 rows only) or any
-    8-bit RGB/RGBA PNG with the standard filters; enough for tests."""
-    data = Path(path).read_bytes()
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
-        raise ValueError(f"{path} is not a PNG file")
-    pos, idat, w = 8, b"", 0
-    while pos < len(data):
-        length, kind = struct.unpack_from(">I4s", data, pos)
-        body = data[pos + 8:pos + 8 + length]
-        if kind == b"IHDR":
-            w, h, depth, color = struct.unpack_from(">IIBB", body)
-            c = {2: 3, 6: 4, 0: 1, 4: 2}[color]
-            if depth != 8:
-                raise ValueError("only 8-bit PNG files are read here")
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + length
-    raw = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, 1 + w * c)
-    out = np.zeros((h, w * c), np.int32)
-    for row in range(h):
-        f, line = raw[row, 0], raw[row, 1:].astype(np.int32)
-        prev = out[row - 1] if row else np.zeros(w * c, np.int32)
-        if f == 0:
-            out[row] = line
-        elif f == 2:
-            out[row] = (line + prev) & 255
-        else:  # Sub, Average, Paeth need the left neighbour: byte by byte
-            cur = np.zeros(w * c, np.int32)
-            for i in range(w * c):
-                a = cur[i - c] if i >= c else 0
-                b = prev[i]
-                d = prev[i - c] if i >= c else 0
-                if f == 1:
-                    pred = a
-                elif f == 3:
-                    pred = (a + b) // 2
-                else:
-                    p = a + b - d
-                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - d)
-                    pred = a if pa <= pb and pa <= pc else (b if pb <= pc else d)
-                cur[i] = (line[i] + pred) & 255
-            out[row] = cur
-    return out.astype(np.uint8).reshape(h, w, c)
-
-
-# --------------------------------------------------------------------------- OpenEXR
-
-def write_exr(path, image) -> Path:
-    """An uncompressed scanline OpenEXR file of 32-bit float channels, linear values:
-    (h, w, 3) gives R, G, B; (h, w, 4) adds A. Row 0 is the top of the image. Atomic."""
-    image = np.asarray(image, np.float32)
-    if image.ndim != 3 or image.shape[2] not in (3, 4):
-        raise ValueError(f"write_exr needs (h, w, 3|4); got {image.shape}")
-    h, w, c = image.shape
-    names = "RGBA"[:c]
-    order = sorted(range(c), key=lambda i: names[i])  # EXR stores channels by name: A B G R
-
-    def attribute(name, kind, value: bytes) -> bytes:
-        return name.encode() + b"\0" + kind.encode() + b"\0" + struct.pack("<i", len(value)) + value
-
-    chlist = b"".join(names[i].encode() + b"\0" + struct.pack("<iB3xii", 2, 0, 1, 1)
-                      for i in order) + b"\0"
-    box = struct.pack("<4i", 0, 0, w - 1, h - 1)
-    header = (b"\x76\x2f\x31\x01" + struct.pack("<i", 2)
-              + attribute("channels", "chlist", chlist)
-              + attribute("compression", "compression", b"\0")
-              + attribute("dataWindow", "box2i", box)
-              + attribute("displayWindow", "box2i", box)
-              + attribute("lineOrder", "lineOrder", b"\0")
-              + attribute("pixelAspectRatio", "float", struct.pack("<f", 1.0))
-              + attribute("screenWindowCenter", "v2f", struct.pack("<ff", 0.0, 0.0))
-              + attribute("screenWindowWidth", "float", struct.pack("<f", 1.0)) + b"\0")
-    line_size = 8 + w * c * 4
-    start = len(header) + 8 * h
-    offsets = np.arange(h, dtype="<u8") * line_size + start
-    planes = np.ascontiguousarray(image[:, :, order].transpose(0, 2, 1), "<f4")  # (h, c, w)
-    lines = np.empty((h, line_size), np.uint8)
-    lines[:, :8] = np.frombuffer(np.stack([np.arange(h, dtype="<i4"),
-                                           np.full(h, w * c * 4, "<i4")], 1).tobytes(),
-                                 np.uint8).reshape(h, 8)
-    lines[:, 8:] = planes.view(np.uint8).reshape(h, -1)
-    return atomic_write(path, header + offsets.tobytes() + lines.tobytes())
-
-
-def _exr_header(data, pos):
-    header = {}
-    while data[pos] != 0:
-        name_end = data.index(b"\0", pos)
-        type_end = data.index(b"\0", name_end + 1)
-        name = data[pos:name_end].decode()
-        size = struct.unpack_from("<i", data, type_end + 1)[0]
-        header[name] = data[type_end + 5:type_end + 5 + size]
-        pos = type_end + 5 + size
-    return header, pos + 1
-
-
-def read_exr(path) -> dict:
-    """Channels of an uncompressed scanline OpenEXR file, single- or multi-part (Blender 5
-    writes a part per pass): name -> (h, w) float32, row 0 at the top. Only what Blender
-    (and write_exr) write with codec NONE is read (float or half channels)."""
-    data = Path(path).read_bytes()
-    if data[:4] != b"\x76\x2f\x31\x01":
-        raise ValueError(f"{path} is not an OpenEXR file")
-    multipart = bool(struct.unpack_from("<i", data, 4)[0] & 0x1000)
-    parts, pos = [], 8
-    while True:
-        header, pos = _exr_header(data, pos)
-        parts.append(header)
-        if not multipart or data[pos] == 0:
-            pos += 1 if multipart else 0
-            break
-    layouts = []
-    for header in parts:
-        if header["compression"][0] != 0:
-            raise ValueError(f"{path}: only uncompressed EXR files are read here")
-        channels, raw, at = [], header["channels"], 0
-        while raw[at] != 0:
-            end = raw.index(b"\0", at)
-            channels.append((raw[at:end].decode(), struct.unpack_from("<i", raw, end + 1)[0]))
-            at = end + 17
-        xmin, ymin, xmax, ymax = struct.unpack("<4i", header["dataWindow"])
-        chunks = struct.unpack("<i", header["chunkCount"])[0] if multipart else ymax - ymin + 1
-        layouts.append((channels, xmin, ymin, xmax - xmin + 1, ymax - ymin + 1, chunks))
-    dtypes = {1: np.dtype("<f2"), 2: np.dtype("<f4")}
-    out = {}
-    for channels, xmin, ymin, width, height, chunks in layouts:
-        offsets = np.frombuffer(data, "<u8", chunks, pos)
-        pos += 8 * chunks
-        planes = {name: np.empty((height, width), np.float32) for name, _ in channels}
-        for offset in offsets:
-            at = int(offset) + (4 if multipart else 0)
-            y, size = struct.unpack_from("<ii", data, at)
-            at += 8
-            lines = size // (width * sum(dtypes[t].itemsize for _, t in channels))
-            for line in range(lines):
-                for name, pixel_type in channels:
-                    dtype = dtypes[pixel_type]
-                    planes[name][y - ymin + line] = np.frombuffer(data, dtype, width, at)
-                    at += width * dtype.itemsize
-        out.update(planes)
-    return out
-
-
-def exr_rgba(channels: dict, layer: str = "Combined"):
-    """(rgb (h, w, 3), alpha (h, w) or None) from read_exr's channels: a single-layer file's
-    R, G, B, A, or a multilayer file's ``<view layer>.<layer>.R`` ..."""
-    if all(c in channels for c in "RGB"):
-        stem = ""
-    else:
-        names = [n for n in channels if n.endswith(f".{layer}.R")]
-        if not names:
-            raise ValueError(f"no RGB channels in {sorted(channels)}")
-        stem = names[0][:-1]
-    rgb = np.stack([channels[f"{stem}{c}"] for c in "RGB"], -1)
-    return rgb, channels.get(f"{stem}A")
 
 
 # --------------------------------------------------------------------------- errors
@@ -693,19 +436,45 @@ def cell_label(cell: dict) -> tuple:
     return first, second
 
 
+def displayed_images(cells, reference, view=STANDARD, config=None, displayed=None) -> dict:
+    """{'reference': uint8, (model, frequency): uint8}: each linear image through ``view``
+    (core.colour.to_display), except those already in ``displayed`` (which the Blender layer
+    has Blender itself make, with the scene's colour management)."""
+    out = dict(displayed or {})
+    if "reference" not in out:
+        out["reference"] = to_display(reference, view, config)
+    for key, cell in cells.items():
+        if key not in out:
+            out[key] = to_display(cell["image"], view, config)
+    return out
+
+
+def heat_scale_bar(width: int = 96, height: int = 7) -> np.ndarray:
+    """(height, width, 3) uint8: the heat ramp from 0 (left) to the scale (right)."""
+    return np.repeat(heat_ramp(np.linspace(0.0, 1.0, width))[None], height, axis=0)
+
+
 def compose_sheet(cells, reference, *, models, frequencies, title: str, reference_label,
-                  polar=None, heat_maps=None, view_transform: str = "Standard") -> np.ndarray:
+                  polar=None, heat_maps=None, view=STANDARD, displayed=None,
+                  heat_scale=None, config=None) -> np.ndarray:
     """The comparison sheet, (H, W, 3) uint8.
 
     cells     : {(model, frequency): {'image': (h, w, 3) linear, 'seconds', 'rmse', 'max'}}
     reference : (h, w, 3) linear (Cycles), shown at the top of the last column with
                 ``reference_label`` (a line or a tuple of lines); ``polar`` (uint8 image)
                 goes under it.
-    heat_maps : optional {(model, frequency): (h, w, 3) uint8}, each shown right of its cell.
+    heat_maps : optional {(model, frequency): (h, w, 3) uint8}, each shown right of its cell,
+                with ``heat_scale`` (the linear difference at the top of the ramp) printed
+                next to the ramp under the title.
+    view      : the ViewSettings the cells and the reference are shown through (printed
+                under the title); ``displayed`` holds images already shown through it
+                (see displayed_images), the others are made with ``config``.
     Rows are models, columns frequencies (each with its heat map), then the reference.
     """
+    view = ViewSettings(view_transform=view) if isinstance(view, str) else view
+    shown = displayed_images(cells, reference, view, config, displayed)
     h, w = reference.shape[:2]
-    pad, label_h, head = 8, 24, 34
+    pad, label_h, head = 8, 24, 52
     per_freq = 2 if heat_maps else 1
     columns = len(frequencies) * per_freq + 1
     polar_h = polar.shape[0] if polar is not None else 0
@@ -714,7 +483,16 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
     width = pad + columns * (w + pad)
     height = head + max(rows_h, side_h) + pad
     sheet = _blank(height, width, (16, 17, 20))
-    draw_text(sheet, pad, 10, title, (240, 240, 240), 2)
+    draw_text(sheet, pad, 8, title, (240, 240, 240), 2)
+    draw_text(sheet, pad, 28, f"VIEW: {view.label()}", (200, 200, 200))
+    if heat_maps:
+        x = draw_text(sheet, pad, 40, "DIFFERENCE |CELL - REFERENCE|, LARGEST CHANNEL, LINEAR: 0",
+                      (200, 200, 200)) + 4
+        bar = heat_scale_bar()
+        bar = bar[:, :max(0, min(bar.shape[1], width - x))]
+        sheet[40:40 + bar.shape[0], x:x + bar.shape[1]] = bar
+        scale = "?" if heat_scale is None else f"{heat_scale:.3g}"
+        draw_text(sheet, x + bar.shape[1] + 4, 40, scale, (200, 200, 200))
     for r, model in enumerate(models):
         y = head + r * (h + label_h + pad)
         for c, frequency in enumerate(frequencies):
@@ -722,14 +500,14 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
             cell = cells.get((model, frequency))
             if cell is None:
                 continue
-            sheet[y:y + h, x:x + w] = to_display(cell["image"], view_transform)
+            sheet[y:y + h, x:x + w] = shown[(model, frequency)]
             for k, line in enumerate(cell_label(cell)):
                 draw_text(sheet, x + 2, y + h + 4 + 10 * k, line, (225, 225, 225))
             if heat_maps and (model, frequency) in heat_maps:
                 sheet[y:y + h, x + w + pad:x + 2 * w + pad] = heat_maps[(model, frequency)]
                 draw_text(sheet, x + w + pad + 2, y + h + 4, "DIFFERENCE", (160, 160, 160))
     x = pad + (columns - 1) * (w + pad)
-    sheet[head:head + h, x:x + w] = to_display(reference, view_transform)
+    sheet[head:head + h, x:x + w] = shown["reference"]
     lines = (reference_label,) if isinstance(reference_label, str) else tuple(reference_label)
     for k, line in enumerate(lines[:2]):
         draw_text(sheet, x + 2, head + h + 4 + 10 * k, line, (250, 220, 120))
@@ -803,6 +581,21 @@ td.name { text-align: left; } td img { display: block; width: 160px; image-rende
 """
 
 
+def _colour_note(report: dict) -> str:
+    """The HTML paragraph saying which view the images are shown through, and the heat
+    maps' scale (empty when the report says neither)."""
+    view, scale = report.get("view") or {}, report.get("heat_map_scale")
+    parts = []
+    if view.get("label"):
+        parts.append(f"Images are shown through {html.escape(view['label'])} "
+                     f"({html.escape(str(view.get('source', '')))}), as Blender shows "
+                     "the render; errors stay linear.")
+    if scale:
+        parts.append("Difference maps: the largest channel of |cell &minus; reference| in "
+                     f"linear values, black at 0 to white at {scale:.4g}.")
+    return f'<p class="muted" id="colour">{" ".join(parts)}</p>' if parts else ""
+
+
 def report_html(report: dict, images: dict, polar: str = "") -> str:
     """The self-contained HTML report: ``report`` as written to report.json; ``images``
     {'sheet': uint8, 'reference': uint8, (model, frequency): uint8, ('heat', model,
@@ -844,6 +637,7 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
     sheet_img = (f'<img alt="comparison sheet" style="max-width:100%" '
                  f'src="{data_uri_png(images["sheet"])}">' if "sheet" in images else "")
     notes = "".join(f"<li>{esc(str(n))}</li>" for n in report.get("notes", []))
+    colour = _colour_note(report)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Shading Models: comparison of {esc(str(scene.get('file', '')))}</title>
 <style>{_CSS}</style></head><body>
@@ -851,6 +645,7 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
 <p class="muted">Objects: {esc(', '.join(scene.get('objects', [])))}. Lights: {esc(', '.join(scene.get('lights', [])))}.
 {scene.get('resolution', ['?', '?'])[0]} x {scene.get('resolution', ['?', '?'])[1]} px. Errors are in linear radiance over the pixels covered
 both in the cell and in the reference; time is the software render of the cell. Click a column heading to sort.</p>
+{colour}
 <div class="grid">{ref_img}<figure>{polar}<figcaption>Each model's lobe (reflected radiance per unit irradiance) over the plane of incidence</figcaption></figure></div>
 <h2>Cells</h2>
 <table class="sortable" id="cells"><thead>{head}</thead><tbody>

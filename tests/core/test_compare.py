@@ -29,16 +29,6 @@ def test_error_metrics_over_the_mask_only():
         cmp.error_metrics(img, ref[:2])
 
 
-def test_standard_view_transform_is_srgb():
-    out = cmp.to_display(np.array([[[0.0, 0.0031308, 1.0], [0.5, 2.0, -1.0]]]))
-    assert out.dtype == np.uint8
-    assert out[0, 0].tolist() == [0, 10, 255]          # 0.0031308 * 12.92 * 255 = 10.3
-    assert out[0, 1].tolist() == [188, 255, 0]          # 1.055 * 0.5^(1/2.4) - 0.055 = 0.7354
-    assert cmp.to_display(np.full((1, 1, 3), 0.5), "Raw")[0, 0, 0] == 128
-    with pytest.raises(ValueError, match="view transform"):
-        cmp.to_display(np.zeros((1, 1, 3)), "Filmic")
-
-
 def test_png_round_trip_and_structure(tmp_path):
     rng = np.random.default_rng(1)
     rgb = rng.integers(0, 256, (7, 11, 3), dtype=np.uint8)
