@@ -346,6 +346,17 @@ def _scene_parts(args, scene):
     return objects, camera
 
 
+def _check_view_transform(args, scene) -> None:
+    """--view-transform must be one of this Blender's for the scene's display (exit 2)."""
+    if getattr(args, "view_transform", None):
+        from .blender import colour
+
+        try:
+            colour.view_settings(scene, args.view_transform)
+        except ValueError as exc:
+            raise CliError(f"--view-transform: {exc}") from None
+
+
 def _print_json(report) -> None:
     from .core.compare import report_json
 
@@ -370,6 +381,7 @@ def _compare(args) -> int:
     width, height = _resolution_of(scene)
     check_memory(budget.render_bytes(width, height, cells=len(models) * len(frequencies) + 1),
                  args, f"a {width}x{height} comparison of {len(models) * len(frequencies)} cells")
+    _check_view_transform(args, scene)
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
     from .blender import compare as bc
 
@@ -377,6 +389,7 @@ def _compare(args) -> int:
     report = bc.compare(scene, objects, models, frequencies, out, samples=args.samples,
                         params=params, heat_maps=args.heatmaps, incidence=args.incidence,
                         camera_object=camera, file_label=label,
+                        view_transform=args.view_transform, linear_exr=args.linear_exr,
                         report=progress if not args.quiet else (lambda m: None))
     report["seconds"] = time.perf_counter() - start
     if args.json:
@@ -451,9 +464,6 @@ def _render(args) -> int:
     valid = RENDER_FREQUENCIES + (("flat_normal",) if args.engine != "software" else ())
     frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
     params = parse_params(args.param, models)
-    if args.engine == "software" and args.view_transform not in ("Standard", "Raw"):
-        raise CliError(f"--view-transform {args.view_transform!r}: the software engine "
-                       "writes Standard or Raw")
     _check_tokens(args.output)
     scene, label = open_file(args.file)
     frames = parse_frames(args.frames) or [scene.frame_current]
@@ -464,6 +474,7 @@ def _render(args) -> int:
     if outputs > MAX_OUTPUTS and not args.yes:
         raise CliError(f"this job would write {outputs} files (models x frequencies x "
                        f"frames); more than {MAX_OUTPUTS} needs --yes")
+    _check_view_transform(args, scene)
     suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
     say = progress if not args.quiet else (lambda message: None)
     say(f"render: {outputs} file(s): {len(models)} model(s) x {len(frequencies)} "
@@ -642,7 +653,12 @@ def parser() -> argparse.ArgumentParser:
                               f"{REFERENCE_SAMPLES})")
     compare.add_argument("--resolution", metavar="WxH", help="override the scene's resolution")
     compare.add_argument("--camera", help="camera object (default: the scene's)")
-    compare.add_argument("--heatmaps", action="store_true", help="add difference heat maps")
+    compare.add_argument("--heatmaps", action=argparse.BooleanOptionalAction, default=True,
+                         help="difference heat maps next to the cells (default: on)")
+    compare.add_argument("--view-transform", help="show the sheet through this view transform "
+                         "(default: the scene's colour management, e.g. AgX, Filmic, Standard)")
+    compare.add_argument("--linear-exr", action="store_true", help="also write each cell and "
+                         "the reference as a linear float EXR (and its PNG) into OUTPUT/cells")
     compare.add_argument("--incidence", type=within(0.0, 90.0), default=45.0,
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
@@ -659,8 +675,8 @@ def parser() -> argparse.ArgumentParser:
     render.add_argument("--samples", type=positive(int), help="Cycles / EEVEE samples")
     render.add_argument("--camera", help="camera object (default: the scene's)")
     render.add_argument("--frames", metavar="A-B", help="frame or range (default: current)")
-    render.add_argument("--view-transform", default="Standard",
-                        help="for PNG output (default Standard; EXR is always linear)")
+    render.add_argument("--view-transform", help="for PNG output (default: the scene's colour "
+                        "management; EXR is always linear)")
     render.add_argument("--yes", action="store_true",
                         help=f"allow a job of more than {MAX_OUTPUTS} files")
     render.add_argument("--output", default="out/{model}_{frequency}_####.png",

@@ -26,7 +26,10 @@ import numpy as np
 from ..core import models as model_files
 from ..core import compare as cmp
 from ..core.raster import FREQUENCIES, render
+from . import colour as colour_io
 from . import scene as scene_io
+from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
+from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
 #: The reference's samples per pixel. 128 takes about 17 s for the lookdev sample on 2 CPU
@@ -59,40 +62,6 @@ def engine_id(engine: str) -> str:
 
 
 # --------------------------------------------------------------------------- settings
-
-class Saved:
-    """Remembers attributes before they are changed, and puts them back (in reverse)."""
-
-    def __init__(self):
-        self._items = []
-
-    def set(self, owner, name, value):
-        self._items.append((owner, name, getattr(owner, name)))
-        setattr(owner, name, value)
-
-    def restore(self):
-        while self._items:
-            owner, name, value = self._items.pop()
-            try:
-                setattr(owner, name, value)
-            except (AttributeError, TypeError, ReferenceError):
-                pass
-
-
-def set_output_format(saved: Saved, scene, file_format: str) -> None:
-    """Still image output: 'OPEN_EXR' (32-bit float, uncompressed, RGBA: linear values)
-    or 'PNG' (8-bit RGBA through the view transform). Blender 5 picks the kind first."""
-    settings = scene.render.image_settings
-    if hasattr(settings, "media_type"):
-        saved.set(settings, "media_type", "IMAGE")
-    saved.set(settings, "file_format", file_format)
-    saved.set(settings, "color_mode", "RGBA")
-    if file_format == "OPEN_EXR":
-        saved.set(settings, "color_depth", "32")
-        saved.set(settings, "exr_codec", "NONE")
-    else:
-        saved.set(settings, "color_depth", "8")
-
 
 def render_still(scene, path) -> None:
     """Render the scene's current frame with its engine and write ``path`` atomically."""
@@ -311,13 +280,18 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
 # --------------------------------------------------------------------------- compare
 
 def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_SAMPLES,
-            params=None, heat_maps=False, incidence=45.0, camera_object=None,
-            file_label="", report=progress) -> dict:
+            params=None, heat_maps=True, incidence=45.0, camera_object=None,
+            file_label="", view_transform=None, linear_exr=False, report=progress) -> dict:
     """The comparison sheet: writes sheet.png, report.html and report.json into
-    ``out_dir`` and returns the report (also holding the paths)."""
+    ``out_dir`` and returns the report (also holding the paths). The cells and the
+    reference are shown through the scene's colour management (``view_transform``
+    overrides its view transform); errors are linear. ``linear_exr`` also writes each
+    cell and the reference into ``out_dir/cells`` as a linear float EXR (alpha: coverage)
+    next to its display PNG."""
     registry = model_files.registry()
     models = [registry[m] if isinstance(m, str) else m for m in models]
     out_dir = Path(out_dir)
+    view = colour_io.view_settings(scene, view_transform)  # a bad name fails before renders
     data = SceneData(scene, objects, camera_object)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
@@ -334,7 +308,8 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
             metrics = cmp.error_metrics(image, reference, covered & ref_covered)
             cells[(model.id, frequency)] = {"model": model.id, "frequency": frequency,
                                             "seconds": seconds, "bad": bad, **metrics,
-                                            "image": image, "mask": covered & ref_covered}
+                                            "image": image, "mask": covered & ref_covered,
+                                            "covered": covered}
             report(f"[{len(cells)}/{total}] {model.id} {frequency}: {seconds * 1e3:.1f} ms, "
                    f"RMSE {metrics['rmse']:.4f}, max {metrics['max']:.3f}")
     heat = None
@@ -348,11 +323,15 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     curves = cmp.lobe_curves(lobe_models, incidence)
     polar = cmp.polar_plot_image(curves, incidence, min(cam.resolution_x, 360))
     title = f"SHADING MODELS: {file_label or 'scene'}"
+    report(f"display: {view.label()} (Blender's colour management)")
+    shown = colour_io.display({"reference": reference,
+                               **{k: c["image"] for k, c in cells.items()}}, scene, view)
     sheet = cmp.compose_sheet(cells, reference, models=[m.id for m in models],
                               frequencies=list(frequencies), title=title,
                               reference_label=(f"REFERENCE: CYCLES {samples} SPP",
                                                f"{ref_seconds:.2f} S, PRINCIPLED BSDF"),
-                              polar=polar, heat_maps=heat)
+                              polar=polar, heat_maps=heat, view=view, displayed=shown,
+                              heat_scale=heat_scale)
     result = {
         "scene": {"file": file_label, "objects": data.names,
                   "lights": [l.name for l in data.lights],
@@ -362,9 +341,13 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
                   "blender": bpy.app.version_string},
         "looks": {n: {k: v for k, v in look.items()} for n, look in zip(data.names, data.looks)},
         "reference": {"engine": "CYCLES", "samples": int(samples), "seconds": ref_seconds,
-                      "denoising": False, "filter_width": 0.01, "view_transform": "Standard",
-                      "pixels": int(ref_covered.sum())},
-        "cells": [{k: v for k, v in c.items() if k not in ("image", "mask")}
+                      "denoising": False, "filter_width": 0.01,
+                      "file": "linear 32-bit float OpenEXR", "pixels": int(ref_covered.sum())},
+        "view": {**view.as_dict(), "label": view.label(),
+                 "source": f"Blender {bpy.app.version_string} colour management, "
+                           "Image.save_render",
+                 "config": str(colour_io.config_path())},
+        "cells": [{k: v for k, v in c.items() if k not in ("image", "mask", "covered")}
                   for c in cells.values()],
         "lobes": {"incidence_degrees": incidence, "object": data.names[0],
                   "angles_degrees": [float(a) for a in cmp.LOBE_ANGLES],
@@ -376,22 +359,43 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
             "lights with shadows and indirect light, denoiser off, filter width 0.01 px.",
             "Errors: RMSE and maximum of the linear RGB difference over pixels covered in "
             "both the cell and the reference.",
+            f"Display: every image through {view.label()}, by Blender's own colour "
+            "management (as its render result shows them); errors stay linear.",
             f"Difference heat maps: largest channel of |cell - reference| / {heat_scale:.4g}."
-            if heat_maps else "Difference heat maps: off (--heatmaps).",
+            if heat_maps else "Difference heat maps: off (--no-heatmaps).",
         ],
     }
-    images = {"sheet": sheet, "reference": cmp.to_display(reference)}
-    images.update({k: cmp.to_display(c["image"]) for k, c in cells.items()})
+    images = {"sheet": sheet, **shown}
     if heat:
         images.update({("heat", *k): v for k, v in heat.items()})
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {"sheet": str(out_dir / "sheet.png"), "html": str(out_dir / "report.html"),
              "json": str(out_dir / "report.json")}
     result["files"] = files
+    if linear_exr:
+        files["cells"] = write_cells(out_dir / "cells", scene, cells, reference, alpha, shown)
     cmp.write_png(files["sheet"], sheet)
     cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
     cmp.write_text(files["json"], cmp.report_json(result))
     return result
+
+
+def write_cells(folder, scene, cells, reference, alpha, shown) -> dict:
+    """``reference.exr`` and ``{model}_{frequency}.exr`` (linear 32-bit float RGBA, written
+    by Blender; alpha: Cycles' alpha, the cell's coverage) and the same names in .png (the
+    display values, as on the sheet) in ``folder``. Returns {name: [exr, png]}."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    linear = {"reference": (reference, alpha)}
+    linear.update({f"{m}_{f}": (c["image"], c["covered"]) for (m, f), c in cells.items()})
+    keys = {"reference": "reference", **{f"{m}_{f}": (m, f) for m, f in cells}}
+    written = {}
+    for name, (rgb, a) in linear.items():
+        exr, png = folder / f"{name}.exr", folder / f"{name}.png"
+        colour_io.write_exr(exr, rgb, a, scene)
+        cmp.write_png(png, shown[keys[name]])
+        written[name] = [str(exr), str(png)]
+    return written
 
 
 def open_sheet_image(path, context=None):
@@ -531,7 +535,7 @@ class OBJECT_OT_sm_compare(bpy.types.Operator):
 
     samples: bpy.props.IntProperty(name="Reference Samples", default=REFERENCE_SAMPLES, min=1,
                                    max=4096)
-    heat_maps: bpy.props.BoolProperty(name="Difference Heat Maps", default=False)
+    heat_maps: bpy.props.BoolProperty(name="Difference Heat Maps", default=True)
     output: bpy.props.StringProperty(
         name="Output Folder", subtype="DIR_PATH", default="",
         description="Where sheet.png, report.html and report.json go (default: sm_compare "

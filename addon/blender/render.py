@@ -1,22 +1,23 @@
 """Headless batch renders for the CLI's ``render``: models x frequencies x frames with the
 software rasterizer or one of Blender's engines (Cycles, EEVEE, Workbench).
 
-The software engine writes its own files (EXR: linear float RGBA, alpha = coverage; PNG:
-the Standard or Raw view transform). Blender's engines render the models' node-group
-materials (``materials.apply``; for ``flat`` and ``gouraud`` after the software pass,
-``api.shade``), write through Blender's image output (EXR 32-bit float: linear; PNG 8-bit
-through the view transform, Standard unless asked otherwise) and put the original
-materials back afterwards. Every file goes to a temporary name first and is renamed.
+Every file is written by Blender (``addon/blender/colour.py``): EXR as linear 32-bit float
+RGBA, PNG as 8 bits through the scene's colour management (view transform, look, exposure,
+gamma, display device), with ``view_transform`` overriding the scene's view transform.
+The software engine's images go through a float Image and ``save_render`` (EXR alpha: the
+coverage). Blender's engines render the models' node-group materials
+(``materials.apply``; for ``flat`` and ``gouraud`` after the software pass, ``api.shade``),
+write through Blender's render output and put the original materials back afterwards.
+Every file goes to a temporary name first and is renamed.
 """
 
 from __future__ import annotations
 
 import time
 
-import numpy as np
-
 from ..core import models as model_files
 from ..core import compare as cmp
+from . import colour as colour_io
 from . import compare as bc
 
 
@@ -24,6 +25,7 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
               camera_object, view_transform, report):
     rows = []
     registry = model_files.registry()
+    view = colour_io.view_settings(scene, view_transform)
     for frame in frames:
         scene.frame_set(frame)
         data = bc.SceneData(scene, objects, camera_object)
@@ -34,9 +36,9 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
                 path = path_for(model=model_id, frequency=frequency, engine="software",
                                 frame=frame)
                 if suffix == ".exr":
-                    cmp.write_exr(path, np.dstack([image, covered]))
+                    colour_io.write_exr(path, image, covered, scene)
                 else:
-                    cmp.write_png(path, cmp.to_display(image, view_transform))
+                    cmp.write_png(path, colour_io.display({"x": image}, scene, view)["x"])
                 rows.append({"model": model_id, "frequency": frequency, "frame": frame,
                              "path": str(path), "seconds": seconds, "bad": bad})
                 report(f"{path}: {seconds * 1e3:.1f} ms")
@@ -61,11 +63,8 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
             elif engine == "eevee":
                 saved.set(scene.eevee, "taa_render_samples", int(samples))
         bc.set_output_format(saved, scene, "OPEN_EXR" if suffix == ".exr" else "PNG")
-        if suffix == ".png":
-            try:
-                saved.set(scene.view_settings, "view_transform", view_transform)
-            except TypeError:
-                raise ValueError(f"unknown view transform {view_transform!r}") from None
+        if suffix == ".png" and view_transform:
+            colour_io.applied(saved, scene, colour_io.view_settings(scene, view_transform))
         for frame in frames:
             scene.frame_set(frame)
             for model_id in models:
@@ -97,7 +96,7 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
 
 
 def render_jobs(scene, objects, models, frequencies, frames, engine, path_for, *, suffix,
-                samples=None, params=None, camera_object=None, view_transform="Standard",
+                samples=None, params=None, camera_object=None, view_transform=None,
                 report=bc.progress) -> list:
     """Render every (frame, model, frequency); returns one row per file written."""
     if engine == "software":

@@ -92,6 +92,15 @@ def test_compare_with_options_and_json(tmp_path):
     assert files_in(out) == ["report.html", "report.json", "sheet.png"]
 
 
+def test_view_transform_is_checked_before_rendering(tmp_path):
+    result = run("compare", SAMPLES / "flat_vs_smooth.blend", "--view-transform", "Nope",
+                 "--output", tmp_path)
+    assert result.returncode == 2
+    assert "--view-transform: view transform 'Nope' is not one of" in result.stderr
+    assert "AgX" in result.stderr and "Filmic" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_blender_command_compares_the_open_file(tmp_path, registered):
     """``blender -b FILE -c shading_models compare ...``: the registered command runs the same
     entry on the file Blender has open."""

@@ -55,6 +55,42 @@ def test_compare_leaves_the_file_as_it_was(tmp_path):
     assert report["looks"]["Sphere"]["roughness"] == pytest.approx(0.2)
 
 
+def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tmp_path):
+    """compare(view_transform="AgX", linear_exr=True) on a Standard scene: the JSON and
+    the sheet say AgX, each cell's PNG is Blender's AgX display of its linear EXR (which
+    Blender reads back), the sheet shows that PNG, heat maps are on by default, and the
+    file's own settings are untouched."""
+    from addon.blender import colour as bcol
+    from addon.core import colour
+
+    scene = open_sample("flat_vs_smooth", (40, 30))
+    before = snapshot(scene), bcol.scene_view(scene)
+    report = bc.compare(scene, bc.pick_objects(scene, ["Smooth"]), ["lambert"],
+                        ["flat", "phong"], tmp_path, samples=1, view_transform="AgX",
+                        linear_exr=True, report=lambda m: None)
+    assert (snapshot(scene), bcol.scene_view(scene)) == before
+    assert before[1].view_transform == "Standard"
+    assert report["view"]["view_transform"] == "AgX" and "AgX" in report["view"]["label"]
+    assert report["heat_map_scale"] > 0
+    names = sorted(p.name for p in (tmp_path / "cells").iterdir())
+    assert names == ["lambert_flat.exr", "lambert_flat.png", "lambert_phong.exr",
+                     "lambert_phong.png", "reference.exr", "reference.png"]
+    sheet = cmp.read_png(tmp_path / "sheet.png")
+    agx = colour.ViewSettings("AgX")
+    for name in ("lambert_flat", "reference"):
+        linear = bcol.read_image(tmp_path / "cells" / f"{name}.exr")
+        shown = cmp.read_png(tmp_path / "cells" / f"{name}.png")
+        assert np.array_equal(shown, bcol.display({"x": linear}, scene, agx)["x"])
+        core = colour.to_display(linear, agx, bcol.config_path())
+        assert np.abs(core.astype(int) - shown.astype(int)).max() <= 1
+        assert set(np.unique(linear[..., 3])) <= {0.0, 1.0} or name == "reference"
+    head, pad = 52, 8  # the first cell's corner on the sheet (core.compare.compose_sheet)
+    cell = cmp.read_png(tmp_path / "cells" / "lambert_flat.png")
+    assert np.array_equal(sheet[head:head + 30, pad:pad + 40], cell)
+    html = (tmp_path / "report.html").read_text()
+    assert 'id="colour"' in html and "AgX" in html and "difference" in html
+
+
 def test_cells_composite_objects_by_depth():
     scene = open_sample("lookdev", (96, 72))
     data = bc.SceneData(scene, bc.pick_objects(scene))
@@ -165,7 +201,7 @@ def small_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     scene = open_sample("lookdev", (96, 72))
     bc.compare(scene, bc.pick_objects(scene), ["lambert", "blinn_phong", "cook_torrance"],
-               ["flat", "gouraud", "phong"], out, samples=2, heat_maps=True,
+               ["flat", "gouraud", "phong"], out, samples=2,
                file_label="lookdev.blend", report=lambda m: None)
     return out
 
