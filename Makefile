@@ -7,7 +7,7 @@ BLENDERS := 5.0 4.2
 .DEFAULT_GOAL := demo
 
 # A venv per Blender version, rebuilt when its pinned requirements change.
-.venv-bpy%/installed: requirements/bpy-%.txt
+.venv-bpy%/installed: requirements/bpy-%.txt requirements/colour.txt
 	$(PYTHON) -m venv .venv-bpy$*
 	.venv-bpy$*/bin/python -m pip install --quiet --disable-pip-version-check -r $<
 	touch $@
