@@ -114,9 +114,13 @@ def _float_image(rgb, alpha=None):
     rgb = np.asarray(rgb, np.float32)[..., :3]
     h, w = rgb.shape[:2]
     a = np.ones((h, w), np.float32) if alpha is None else np.asarray(alpha, np.float32)
-    image = bpy.data.images.new("sm_linear", w, h, alpha=True, float_buffer=True)
     rgba = np.concatenate([rgb, a[..., None]], -1)[::-1]  # Blender's row 0 is the bottom
-    image.pixels.foreach_set(np.ascontiguousarray(rgba).ravel())
+    image = bpy.data.images.new("sm_linear", w, h, alpha=True, float_buffer=True)
+    try:
+        image.pixels.foreach_set(np.ascontiguousarray(rgba).ravel())
+    except BaseException:
+        bpy.data.images.remove(image)
+        raise
     return image
 
 
@@ -152,15 +156,33 @@ def read_image(path) -> np.ndarray:
     return np.ascontiguousarray(pixels)
 
 
+#: Pixels per stacked Image in ``display`` (64 MB of float RGBA): a whole sheet at 320 x 240
+#: is one save; 1080p cells go a few at a time.
+ATLAS_PIXELS = 4 * 1024 * 1024
+
+
 def display(images: dict, scene, view: colour.ViewSettings | None = None) -> dict:
     """{key: (h, w, 3|4) linear} -> {key: (h, w, 3) uint8}: each image as Blender shows
-    it through ``view`` (default: the scene's own settings), undithered. All of them go
-    into one float Image, saved once as an 8-bit PNG by Blender and read back by Blender."""
-    if not images:
-        return {}
+    it through ``view`` (default: the scene's own settings), undithered. They are stacked
+    into float Images of up to ATLAS_PIXELS, each saved once as an 8-bit PNG by Blender
+    and read back by Blender."""
     view = scene_view(scene) if view is None else view
+    out, batch, pixels = {}, {}, 0
+    for key, image in images.items():
+        image = np.asarray(image, np.float32)
+        if batch and pixels + image.shape[0] * image.shape[1] > ATLAS_PIXELS:
+            out.update(_display_stacked(batch, scene, view))
+            batch, pixels = {}, 0
+        batch[key] = image
+        pixels += image.shape[0] * image.shape[1]
+    if batch:
+        out.update(_display_stacked(batch, scene, view))
+    return out
+
+
+def _display_stacked(images: dict, scene, view) -> dict:
     keys = list(images)
-    arrays = [np.asarray(images[k], np.float32)[..., :3] for k in keys]
+    arrays = [images[k][..., :3] for k in keys]
     width = max(a.shape[1] for a in arrays)
     rows = np.cumsum([0] + [a.shape[0] for a in arrays])
     atlas = np.zeros((int(rows[-1]), width, 3), np.float32)

@@ -21,11 +21,17 @@ from . import colour as colour_io
 from . import compare as bc
 
 
+def _shown_as(suffix, view) -> str:
+    """What a row's file holds: linear values (EXR) or the view it was shown through."""
+    return "linear" if suffix == ".exr" else view.label()
+
+
 def _software(scene, objects, models, frequencies, frames, path_for, suffix, params,
               camera_object, view_transform, report):
     rows = []
     registry = model_files.registry()
     view = colour_io.view_settings(scene, view_transform)
+    shown_as = _shown_as(suffix, view)
     for frame in frames:
         scene.frame_set(frame)
         data = bc.SceneData(scene, objects, camera_object)
@@ -40,7 +46,8 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
                 else:
                     cmp.write_png(path, colour_io.display({"x": image}, scene, view)["x"])
                 rows.append({"model": model_id, "frequency": frequency, "frame": frame,
-                             "path": str(path), "seconds": seconds, "bad": bad})
+                             "path": str(path), "seconds": seconds, "bad": bad,
+                             "view": shown_as})
                 report(f"{path}: {seconds * 1e3:.1f} ms")
     return rows
 
@@ -63,8 +70,10 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
             elif engine == "eevee":
                 saved.set(scene.eevee, "taa_render_samples", int(samples))
         bc.set_output_format(saved, scene, "OPEN_EXR" if suffix == ".exr" else "PNG")
+        view = colour_io.view_settings(scene, view_transform)
         if suffix == ".png" and view_transform:
-            colour_io.applied(saved, scene, colour_io.view_settings(scene, view_transform))
+            colour_io.applied(saved, scene, view)
+        shown_as = _shown_as(suffix, view)
         for frame in frames:
             scene.frame_set(frame)
             for model_id in models:
@@ -85,7 +94,7 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
                     bc.render_still(scene, path)
                     seconds = time.perf_counter() - start
                     rows.append({"model": model_id, "frequency": frequency, "frame": frame,
-                                 "path": str(path), "seconds": seconds})
+                                 "path": str(path), "seconds": seconds, "view": shown_as})
                     report(f"{path}: {seconds:.2f} s")
     finally:
         try:

@@ -454,6 +454,11 @@ def heat_scale_bar(width: int = 96, height: int = 7) -> np.ndarray:
     return np.repeat(heat_ramp(np.linspace(0.0, 1.0, width))[None], height, axis=0)
 
 
+#: The sheet's layout: the margin between tiles, and the header's height (title, view line,
+#: heat scale); the first cell's top-left corner is (SHEET_HEAD, SHEET_PAD).
+SHEET_PAD, SHEET_HEAD = 8, 52
+
+
 def compose_sheet(cells, reference, *, models, frequencies, title: str, reference_label,
                   polar=None, heat_maps=None, view=STANDARD, displayed=None,
                   heat_scale=None, config=None) -> np.ndarray:
@@ -474,7 +479,7 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
     view = ViewSettings(view_transform=view) if isinstance(view, str) else view
     shown = displayed_images(cells, reference, view, config, displayed)
     h, w = reference.shape[:2]
-    pad, label_h, head = 8, 24, 52
+    pad, label_h, head = SHEET_PAD, 24, SHEET_HEAD
     per_freq = 2 if heat_maps else 1
     columns = len(frequencies) * per_freq + 1
     polar_h = polar.shape[0] if polar is not None else 0

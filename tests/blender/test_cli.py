@@ -127,7 +127,7 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     png = run(*args, "--output", f"{pattern}.png")
     assert exr.returncode == 0 and png.returncode == 0, exr.stderr + png.stderr
     rows = json.loads(exr.stdout)["renders"]
-    assert len(rows) == 8
+    assert len(rows) == 8 and {r["view"] for r in rows} == {"linear"}
     names = files_in(tmp_path / "frames")
     assert len(names) == 16 and "blinn_phong_gouraud_02.exr" in names  # nothing else left
     rgb, alpha = cmp.exr_rgba(cmp.read_exr(tmp_path / "frames" / "blinn_phong_gouraud_01.exr"))
@@ -139,6 +139,17 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     raw = run(*args[:2], "--output", tmp_path / "raw.png", "--view-transform", "Raw",
               "--resolution", "80x60")
     assert raw.returncode == 0, raw.stderr
+    # Any view transform of this Blender: the PNG is the EXR's linear values through it.
+    from addon.core import colour
+
+    one = run(*args[:2], "--output", tmp_path / "one.exr", "--resolution", "80x60")
+    agx = run(*args[:2], "--output", tmp_path / "agx.png", "--view-transform", "AgX",
+              "--resolution", "80x60", "--json")
+    assert one.returncode == 0 and agx.returncode == 0, one.stderr + agx.stderr
+    assert json.loads(agx.stdout)["renders"][0]["view"] == "AgX, sRGB display"
+    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "one.exr"))
+    expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
+    assert np.abs(cmp.read_png(tmp_path / "agx.png").astype(int) - expected).max() <= 1
 
 
 def test_render_cycles_exr_linear_png_standard(tmp_path):

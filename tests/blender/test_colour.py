@@ -112,3 +112,19 @@ def test_exr_we_write_is_read_back_by_blender_bit_for_bit(tmp_path):
     assert np.array_equal(read_oiio(path)[..., :3], rgb)
     ours, ours_alpha = cmp.exr_rgba(cmp.read_exr(path))
     assert np.array_equal(ours, rgb) and np.array_equal(ours_alpha, alpha)
+
+
+def test_display_in_batches_equals_one_by_one(monkeypatch):
+    """Images of different sizes, stacked into one save or into several: the same pixels."""
+    rng = np.random.default_rng(3)
+    images = {k: (rng.random(shape) * 8).astype(np.float32)
+              for k, shape in enumerate([(5, 7, 3), (3, 11, 4), (6, 2, 3)])}
+    scene, view = bpy.context.scene, ViewSettings("AgX")
+    together = bcol.display(images, scene, view)
+    monkeypatch.setattr(bcol, "ATLAS_PIXELS", 40)
+    apart = bcol.display(images, scene, view)
+    for k, image in images.items():
+        alone = colour.to_display(image, view, bcol.config_path()).astype(int)
+        assert together[k].shape == image.shape[:2] + (3,)
+        assert np.array_equal(together[k], apart[k])
+        assert np.abs(together[k].astype(int) - alone).max() <= 1

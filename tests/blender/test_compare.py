@@ -84,7 +84,7 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
         core = colour.to_display(linear, agx, bcol.config_path())
         assert np.abs(core.astype(int) - shown.astype(int)).max() <= 1
         assert set(np.unique(linear[..., 3])) <= {0.0, 1.0} or name == "reference"
-    head, pad = 52, 8  # the first cell's corner on the sheet (core.compare.compose_sheet)
+    head, pad = cmp.SHEET_HEAD, cmp.SHEET_PAD  # the first cell's corner on the sheet
     cell = cmp.read_png(tmp_path / "cells" / "lambert_flat.png")
     assert np.array_equal(sheet[head:head + 30, pad:pad + 40], cell)
     html = (tmp_path / "report.html").read_text()

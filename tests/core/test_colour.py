@@ -99,7 +99,7 @@ def test_sheet_shows_the_images_it_is_given():
     tile = np.full((6, 8, 3), 77, np.uint8)
     sheet = cmp.compose_sheet(cells, ref, models=["lambert"], frequencies=["phong"], title="T",
                               reference_label="R", displayed={("lambert", "phong"): tile})
-    head, pad = 52, 8
+    head, pad = cmp.SHEET_HEAD, cmp.SHEET_PAD
     assert np.array_equal(sheet[head:head + 6, pad:pad + 8], tile)
     assert np.array_equal(sheet[head:head + 6, 2 * pad + 8:2 * pad + 16],
                           colour.to_display(ref))  # the reference, made here
