@@ -262,7 +262,8 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
             start = time.perf_counter()
             render_still(scene, path)
             seconds = time.perf_counter() - start
-            rgb, alpha = cmp.exr_rgba(cmp.read_exr(path))
+            rgba = colour_io.read_image(path)  # read by Blender
+            rgb, alpha = rgba[..., :3], rgba[..., 3]
     finally:
         for obj, index, material in reversed(slot_materials):
             if index is None:
@@ -272,8 +273,6 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
         for material in made:
             bpy.data.materials.remove(material)
         saved.restore()
-    if alpha is None:
-        alpha = np.ones(rgb.shape[:2], np.float32)
     return rgb.astype(np.float32), alpha, seconds
 
 

@@ -58,7 +58,11 @@ def renders(tmp_path_factory):
         finally:
             saved.restore()
         pngs.append(read_oiio(folder / f"view{k}.png")[..., :3].astype(int))
-    linear, _ = cmp.exr_rgba(cmp.read_exr(folder / "linear.exr"))
+    linear, alpha = cmp.exr_rgba(cmp.read_exr(folder / "linear.exr"))
+    # Blender's reader (what the reference is read with) and ours agree bit for bit.
+    by_blender = bcol.read_image(folder / "linear.exr")
+    assert np.array_equal(by_blender[..., :3], linear)
+    assert alpha is None or np.array_equal(by_blender[..., 3], alpha)
     return linear, pngs
 
 
