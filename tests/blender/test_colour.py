@@ -20,7 +20,8 @@ from .test_compare import open_sample  # noqa: E402
 OIIO = pytest.importorskip("OpenImageIO", reason="pip install -r requirements/colour.txt")
 
 VIEWS = [ViewSettings("Standard"), ViewSettings("AgX"), ViewSettings("Filmic"),
-         ViewSettings("AgX", look="AgX - Punchy", exposure=0.7, gamma=1.3)]
+         ViewSettings("AgX", look="AgX - Punchy", exposure=0.7, gamma=1.3),
+         ViewSettings("AgX", display_device="Display P3")]
 
 
 def read_oiio(path):

@@ -103,3 +103,24 @@ def test_sheet_shows_the_images_it_is_given():
     assert np.array_equal(sheet[head:head + 6, pad:pad + 8], tile)
     assert np.array_equal(sheet[head:head + 6, 2 * pad + 8:2 * pad + 16],
                           colour.to_display(ref))  # the reference, made here
+
+
+@needs_ocio
+def test_agx_without_blender_in_the_process():
+    """The core shows AgX with the OpenColorIO wheel and Blender's config file alone: bpy
+    cannot be imported in that process."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['bpy'] = None\n"
+            "import numpy as np\n"
+            "from addon.core import colour\n"
+            f"x = colour.to_display(np.full((1, 1, 3), 2.0, np.float32), "
+            f"colour.ViewSettings('AgX'), {str(CONFIG)!r})\n"
+            "print(int(x[0, 0, 0]))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=120, cwd=colour.__file__.rsplit("/addon/", 1)[0])
+    assert result.returncode == 0, result.stderr
+    expected = colour.to_display(np.full((1, 1, 3), 2.0, np.float32), ViewSettings("AgX"),
+                                 CONFIG)[0, 0, 0]
+    assert int(result.stdout) == expected != colour.to_display(np.full((1, 1, 3), 2.0))[0, 0, 0]
