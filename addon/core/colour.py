@@ -13,7 +13,9 @@ process space), then the display and view (a DisplayViewTransform with the looks
 when a look was applied), then gamma as an exponent 1/gamma on the display values; 8 bits
 by round-half-up and clamping, as Blender's ``unit_float_to_uchar_clamp``. Tested equal to
 what Blender writes (``tests/blender/test_colour.py``): 0 levels apart on bpy 5.0.1, at most
-1 level on 4.2.23 (whose OpenColorIO is 2.3; the bindings here are 2.4).
+1 level on 4.2.23 (whose OpenColorIO is 2.3; the bindings here are 2.4). Not rebuilt here:
+the RGB curves (``use_curve_mapping``) and Blender 5's white balance; Blender's own path
+(``addon/blender/colour.py``) has them, since Blender applies them itself.
 
 OpenColorIO's Python bindings (``PyOpenColorIO``) come from the PyPI wheel ``opencolorio``
 (requirements/colour.txt) or from Blender 5's own site-packages. Without them only what the
