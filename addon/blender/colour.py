@@ -130,9 +130,16 @@ def _save(image, path, scene, file_format, view=None):
         if view is not None:
             applied(saved, scene, view)
             saved.set(scene.render, "dither_intensity", 0.0)
-        set_output_format(saved, scene, file_format)
-        if file_format == "PNG":
-            saved.set(scene.render.image_settings, "compression", 0)  # read back at once
+        if file_format == "BMP":  # 8-bit RGB, uncompressed: a file read back at once
+            settings = scene.render.image_settings
+            if hasattr(settings, "media_type"):
+                saved.set(settings, "media_type", "IMAGE")
+            saved.set(settings, "file_format", "BMP")
+            saved.set(settings, "color_mode", "RGB")
+            if hasattr(settings, "color_management"):
+                saved.set(settings, "color_management", "FOLLOW_SCENE")
+        else:
+            set_output_format(saved, scene, file_format)
         with stdout_to_stderr():
             image.save_render(str(path), scene=scene)
     finally:
@@ -141,7 +148,7 @@ def _save(image, path, scene, file_format, view=None):
 
 def read_image(path) -> np.ndarray:
     """(h, w, 4) float32 of an image file, read by Blender, row 0 at the top: linear values
-    for a float file (EXR), the stored 8-bit values / 255 for a PNG."""
+    for a float file (EXR), the stored 8-bit values / 255 for a PNG or BMP."""
     image = bpy.data.images.load(str(path), check_existing=False)
     try:
         w, h = image.size
@@ -164,8 +171,8 @@ ATLAS_PIXELS = 4 * 1024 * 1024
 def display(images: dict, scene, view: colour.ViewSettings | None = None) -> dict:
     """{key: (h, w, 3|4) linear} -> {key: (h, w, 3) uint8}: each image as Blender shows
     it through ``view`` (default: the scene's own settings), undithered. They are stacked
-    into float Images of up to ATLAS_PIXELS, each saved once as an 8-bit PNG by Blender
-    and read back by Blender."""
+    into float Images of up to ATLAS_PIXELS, each saved once as an 8-bit image (BMP) by
+    Blender through the view and read back by Blender."""
     view = scene_view(scene) if view is None else view
     out, batch, pixels = {}, {}, 0
     for key, image in images.items():
@@ -191,8 +198,8 @@ def _display_stacked(images: dict, scene, view) -> dict:
     image = _float_image(atlas)
     try:
         with tempfile.TemporaryDirectory(prefix="sm_display_") as folder:
-            path = Path(folder) / "display.png"
-            _save(image, path, scene, "PNG", view)
+            path = Path(folder) / "display.bmp"  # 2.4x faster to save than a PNG
+            _save(image, path, scene, "BMP", view)
             shown = read_image(path)
     finally:
         bpy.data.images.remove(image)
