@@ -89,6 +89,15 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
     assert np.array_equal(sheet[head:head + 30, pad:pad + 40], cell)
     html = (tmp_path / "report.html").read_text()
     assert 'id="colour"' in html and "AgX" in html and "difference" in html
+    # The errors are linear: the same under Standard; only the pictures change.
+    standard = bc.compare(scene, bc.pick_objects(scene, ["Smooth"]), ["lambert"],
+                          ["flat", "phong"], tmp_path / "standard", samples=1,
+                          report=lambda m: None)
+    assert standard["view"]["view_transform"] == "Standard"
+    assert [(c["rmse"], c["max"]) for c in standard["cells"]] == \
+        [(c["rmse"], c["max"]) for c in report["cells"]]
+    other = cmp.read_png(tmp_path / "standard" / "sheet.png")
+    assert other.shape == sheet.shape and np.abs(other.astype(int) - sheet).max() > 30
 
 
 def test_cells_composite_objects_by_depth():
