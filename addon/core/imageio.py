@@ -2,7 +2,7 @@
 codecs, for when neither Blender nor OpenImageIO is there to do it.
 
     atomic_write / write_text / staged     every file goes to a temporary name and is renamed
-    png_bytes / write_png / read_png       8-bit RGB(A) PNG
+    png_bytes / write_png / read_png       8-bit RGB(A) PNG (read_png: OpenImageIO when there)
     write_exr / read_exr / exr_rgba        uncompressed scanline OpenEXR, 32-bit float, linear
 
 Inside Blender the add-on writes its images through Blender (``addon/blender/colour.py``:
@@ -99,9 +99,34 @@ def write_png(path, rgb) -> Path:
     return atomic_write(path, png_bytes(rgb))
 
 
+def openimageio():
+    """The OpenImageIO module (the PyPI wheel, requirements/colour.txt), or None."""
+    try:
+        import OpenImageIO
+    except ImportError:
+        return None
+    return OpenImageIO
+
+
 def read_png(path) -> np.ndarray:
+    """(h, w, c) uint8 of an 8-bit PNG, the stored values (alpha not premultiplied): read by
+    OpenImageIO when it is importable, else by decode_png here (about 100x slower on a
+    filtered 1300 x 1500 screenshot: 27 s)."""
+    oiio = openimageio()
+    if oiio is None:
+        return decode_png(path)
+    hints = oiio.ImageSpec()
+    hints.attribute("oiio:UnassociatedAlpha", 1)
+    buf = oiio.ImageBuf(str(path), 0, 0, hints)
+    if buf.has_error or buf.spec().format != oiio.UINT8 or buf.file_format_name != "png":
+        raise ValueError(f"{path} is not an 8-bit PNG file"
+                         + (f": {buf.geterror()}" if buf.has_error else ""))
+    return np.ascontiguousarray(buf.get_pixels(oiio.UINT8))
+
+
+def decode_png(path) -> np.ndarray:
     """(h, w, c) uint8 of a PNG written by write_png (8-bit, filter 0 rows only) or any
-    8-bit RGB/RGBA PNG with the standard filters; enough for tests."""
+    8-bit RGB/RGBA PNG with the standard filters, in numpy and zlib alone."""
     data = Path(path).read_bytes()
     if data[:8] != b"\x89PNG\r\n\x1a\n":
         raise ValueError(f"{path} is not a PNG file")

@@ -42,6 +42,35 @@ def test_png_round_trip_and_structure(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["a.png"]  # no temporary left
 
 
+def test_png_readers_agree_on_filtered_files(tmp_path):
+    """read_png (OpenImageIO) and decode_png (numpy + zlib) on PNGs whose rows use the
+    Sub, Up, Average and Paeth filters (written by OpenImageIO's libpng), RGB and RGBA."""
+    oiio = pytest.importorskip("OpenImageIO", reason="pip install -r requirements/colour.txt")
+    from addon.core import imageio
+
+    rng = np.random.default_rng(4)
+    y, x = np.mgrid[0:40, 0:50]
+    for channels in (3, 4):
+        ramp = np.stack([x * 5, y * 6, (x + y) * 2, 255 - x * 3][:channels], -1)
+        image = np.clip(ramp + rng.integers(0, 4, ramp.shape), 0, 255).astype(np.uint8)
+        path = tmp_path / f"f{channels}.png"
+        spec = oiio.ImageSpec(50, 40, channels, oiio.UINT8)
+        spec.attribute("oiio:UnassociatedAlpha", 1)
+        out = oiio.ImageOutput.create(str(path))
+        assert out.open(str(path), spec) and out.write_image(image) and out.close()
+        data = path.read_bytes()
+        idat, pos = b"", 8
+        while pos < len(data):
+            length = int.from_bytes(data[pos:pos + 4], "big")
+            if data[pos + 4:pos + 8] == b"IDAT":
+                idat += data[pos + 8:pos + 8 + length]
+            pos += 12 + length
+        filters = set(np.frombuffer(zlib.decompress(idat), np.uint8)[::1 + 50 * channels])
+        assert len(filters - {0}) >= 2, filters  # the filtered paths are exercised
+        assert np.array_equal(imageio.decode_png(path), image)
+        assert np.array_equal(cmp.read_png(path), image)
+
+
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     with pytest.raises(OSError):
         cmp.write_png(tmp_path / "missing" / "a.png", np.zeros((2, 2, 3), np.uint8))
