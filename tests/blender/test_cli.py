@@ -165,6 +165,18 @@ def test_render_cycles_exr_linear_png_standard(tmp_path):
         assert rgb.shape == (48, 64, 3) and rgb.max() > 0
         shown = cmp.read_png(tmp_path / f"c_{frequency}.png")[..., :3]
         assert np.abs(shown.astype(int) - cmp.to_display(rgb).astype(int)).max() <= 2
+    # --view-transform on a Blender engine: its PNG is the same render through AgX (up to
+    # Blender's dither of written renders, 2 levels) and the file keeps its own settings.
+    from addon.core import colour
+
+    agx = run(*args[:7], "phong", *args[8:], "--view-transform", "AgX", "--output",
+              tmp_path / "agx.png")
+    assert agx.returncode == 0, agx.stderr
+    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "c_phong.exr"))
+    expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
+    shown = cmp.read_png(tmp_path / "agx.png")[..., :3].astype(int)
+    assert np.abs(shown - expected).max() <= 2
+    assert np.abs(shown - cmp.read_png(tmp_path / "c_phong.png")[..., :3]).max() > 20
 
 
 def test_render_workbench(tmp_path):
