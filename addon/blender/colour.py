@@ -50,6 +50,15 @@ def scene_view(scene) -> colour.ViewSettings:
                                display_device=ds.display_device)
 
 
+def view_extras(scene) -> dict:
+    """The scene's colour settings beyond ViewSettings that Blender applies too (and the
+    core's OCIO chain does not): RGB curves, and white balance where Blender has it."""
+    vs = scene.view_settings
+    return {"curve_mapping": bool(vs.use_curve_mapping),
+            "white_balance": bool(vs.use_white_balance) if hasattr(vs, "use_white_balance")
+            else None}
+
+
 def _set_enum(saved, owner, name, value, what):
     try:
         saved.set(owner, name, value)

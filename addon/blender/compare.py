@@ -342,7 +342,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
         "reference": {"engine": "CYCLES", "samples": int(samples), "seconds": ref_seconds,
                       "denoising": False, "filter_width": 0.01,
                       "file": "linear 32-bit float OpenEXR", "pixels": int(ref_covered.sum())},
-        "view": {**view.as_dict(), "label": view.label(),
+        "view": {**view.as_dict(), **colour_io.view_extras(scene), "label": view.label(),
                  "source": f"Blender {bpy.app.version_string} colour management, "
                            "Image.save_render",
                  "config": str(colour_io.config_path())},

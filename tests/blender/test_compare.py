@@ -71,6 +71,7 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
     assert (snapshot(scene), bcol.scene_view(scene)) == before
     assert before[1].view_transform == "Standard"
     assert report["view"]["view_transform"] == "AgX" and "AgX" in report["view"]["label"]
+    assert report["view"]["curve_mapping"] is False  # what Blender also applies, said
     assert report["heat_map_scale"] > 0
     names = sorted(p.name for p in (tmp_path / "cells").iterdir())
     assert names == ["lambert_flat.exr", "lambert_flat.png", "lambert_phong.exr",
