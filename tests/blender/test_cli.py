@@ -92,6 +92,15 @@ def test_compare_with_options_and_json(tmp_path):
     assert files_in(out) == ["report.html", "report.json", "sheet.png"]
 
 
+def test_view_transform_is_checked_before_rendering(tmp_path):
+    result = run("compare", SAMPLES / "flat_vs_smooth.blend", "--view-transform", "Nope",
+                 "--output", tmp_path)
+    assert result.returncode == 2
+    assert "--view-transform: view transform 'Nope' is not one of" in result.stderr
+    assert "AgX" in result.stderr and "Filmic" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_blender_command_compares_the_open_file(tmp_path, registered):
     """``blender -b FILE -c shading_models compare ...``: the registered command runs the same
     entry on the file Blender has open."""
@@ -118,7 +127,7 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     png = run(*args, "--output", f"{pattern}.png")
     assert exr.returncode == 0 and png.returncode == 0, exr.stderr + png.stderr
     rows = json.loads(exr.stdout)["renders"]
-    assert len(rows) == 8
+    assert len(rows) == 8 and {r["view"] for r in rows} == {"linear"}
     names = files_in(tmp_path / "frames")
     assert len(names) == 16 and "blinn_phong_gouraud_02.exr" in names  # nothing else left
     rgb, alpha = cmp.exr_rgba(cmp.read_exr(tmp_path / "frames" / "blinn_phong_gouraud_01.exr"))
@@ -130,6 +139,17 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     raw = run(*args[:2], "--output", tmp_path / "raw.png", "--view-transform", "Raw",
               "--resolution", "80x60")
     assert raw.returncode == 0, raw.stderr
+    # Any view transform of this Blender: the PNG is the EXR's linear values through it.
+    from addon.core import colour
+
+    one = run(*args[:2], "--output", tmp_path / "one.exr", "--resolution", "80x60")
+    agx = run(*args[:2], "--output", tmp_path / "agx.png", "--view-transform", "AgX",
+              "--resolution", "80x60", "--json")
+    assert one.returncode == 0 and agx.returncode == 0, one.stderr + agx.stderr
+    assert json.loads(agx.stdout)["renders"][0]["view"] == "AgX, sRGB display"
+    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "one.exr"))
+    expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
+    assert np.abs(cmp.read_png(tmp_path / "agx.png").astype(int) - expected).max() <= 1
 
 
 def test_render_cycles_exr_linear_png_standard(tmp_path):
@@ -145,6 +165,18 @@ def test_render_cycles_exr_linear_png_standard(tmp_path):
         assert rgb.shape == (48, 64, 3) and rgb.max() > 0
         shown = cmp.read_png(tmp_path / f"c_{frequency}.png")[..., :3]
         assert np.abs(shown.astype(int) - cmp.to_display(rgb).astype(int)).max() <= 2
+    # --view-transform on a Blender engine: its PNG is the same render through AgX (up to
+    # Blender's dither of written renders, 2 levels) and the file keeps its own settings.
+    from addon.core import colour
+
+    agx = run(*args[:7], "phong", *args[8:], "--view-transform", "AgX", "--output",
+              tmp_path / "agx.png")
+    assert agx.returncode == 0, agx.stderr
+    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "c_phong.exr"))
+    expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
+    shown = cmp.read_png(tmp_path / "agx.png")[..., :3].astype(int)
+    assert np.abs(shown - expected).max() <= 2
+    assert np.abs(shown - cmp.read_png(tmp_path / "c_phong.png")[..., :3]).max() > 20
 
 
 def test_render_workbench(tmp_path):
