@@ -40,6 +40,13 @@ def _float_limits(spec) -> dict:
     return limits
 
 
+#: The bpy 4.2 *module* (the PyPI wheel, not Blender 4.2 itself) segfaults when the process
+#: exits once a PropertyGroup with an update callback was registered, also after unregister
+#: (docs/blender-notes.md). There the settings carry no callbacks: live mode then follows
+#: a parameter set from Python at the next depsgraph update instead of at once.
+UPDATE_CALLBACKS = bpy.app.version >= (4, 3) or bool(bpy.app.binary_path)
+
+
 def _changed(group, context):
     """Every setting's update: live mode re-shades what the change affects."""
     from . import live
@@ -47,10 +54,13 @@ def _changed(group, context):
     live.settings_changed(group, context)
 
 
+_UPDATE = {"update": _changed} if UPDATE_CALLBACKS else {}
+
+
 def _property(spec):
     """The bpy property for one model input."""
     name = spec.name.replace("_", " ").title()
-    common = {"name": name, "description": spec.description, "update": _changed}
+    common = {"name": name, "description": spec.description, **_UPDATE}
     if spec.type == "color":
         return bpy.props.FloatVectorProperty(subtype="COLOR", size=3, default=spec.default,
                                              **common, **_float_limits(spec))
@@ -72,9 +82,9 @@ def _settings_class(name: str, param_classes: dict, extra: dict):
     items = library.model_items()
     annotations = {
         "model": bpy.props.EnumProperty(name="Model", items=items, default=items[0][0],
-                                        description="The shading model", update=_changed),
+                                        description="The shading model", **_UPDATE),
         "frequency": bpy.props.EnumProperty(name="Frequency", items=FREQUENCIES,
-                                            default="gouraud", update=_changed,
+                                            default="gouraud", **_UPDATE,
                                             description="Where the model is evaluated"),
         **{params_attr(mid): bpy.props.PointerProperty(type=cls)
            for mid, cls in param_classes.items()},

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import addon
-from addon.blender import live, operators
+from addon.blender import live, operators, properties
 
 
 def select(*objects):
@@ -197,6 +197,8 @@ def test_live_mode_recomputes_exactly_the_affected_objects(scene):
     assert all(not r.done for r in live.flush())
 
 
+@pytest.mark.skipif(not properties.UPDATE_CALLBACKS,
+                    reason="the bpy 4.2 module crashes at exit with update callbacks: none there")
 def test_live_mode_follows_parameter_changes_made_from_python(scene):
     cube, sphere = scene.objects["Cube"], scene.objects["Sphere"]
     settings = scene.sm_settings
@@ -234,6 +236,21 @@ def test_live_mode_off_runs_nothing(scene):
     scene.objects["Light"].location.x += 1.0
     bpy.context.view_layer.update()
     assert live.flush() == []
+
+
+def test_a_process_that_registered_the_add_on_exits_cleanly(tmp_path):
+    """The bpy 4.2 module segfaults at exit once a PropertyGroup with update callbacks was
+    registered: a script that registers and unregisters the add-on must still exit 0.
+    (Exiting with the add-on still registered crashes the 4.2 module, as it did before.)"""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[2]
+    code = "import addon; addon.register(); addon.unregister()"
+    done = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, (done.returncode, done.stderr[-500:])
 
 
 def test_unregister_leaves_nothing_behind():
