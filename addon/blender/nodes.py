@@ -93,7 +93,9 @@ _SOCKET_TYPES = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
 _MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVIDE",
          "max": "MAXIMUM", "min": "MINIMUM", "abs": "ABSOLUTE", "pow": "POWER",
          "sqrt": "SQRT", "exp": "EXPONENT", "log": "LOGARITHM", "gt": "GREATER_THAN",
-         "lt": "LESS_THAN", "eq": "COMPARE", "neg": "MULTIPLY"}
+         "lt": "LESS_THAN", "eq": "COMPARE", "neg": "MULTIPLY", "floor": "FLOOR",
+         "fmod": "MODULO", "acos": "ARCCOSINE", "sin": "SINE", "cos": "COSINE",
+         "tan": "TANGENT"}
 _VECTOR_MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVIDE",
                 "max": "MAXIMUM", "min": "MINIMUM", "abs": "ABSOLUTE", "neg": "SCALE",
                 "dot": "DOT_PRODUCT", "cross": "CROSS_PRODUCT", "length": "LENGTH",

@@ -8,7 +8,8 @@ builds :class:`Expr` nodes.
 Every operation has the semantics of the Blender node it maps onto (see ``OPERATIONS``),
 so the numpy backend (``core.program``) and the shader-node backend cannot disagree:
 division by zero gives 0 (Math > Divide), the normalize of a zero vector is the zero
-vector (Vector Math > Normalize), ``sqrt`` and ``log`` of non-positive numbers give 0.
+vector (Vector Math > Normalize), ``sqrt`` and ``log`` of non-positive numbers give 0,
+``acos`` clamps its argument to [-1, 1] and ``fmod(a, 0)`` is 0 (Math > Modulo).
 
 Types: ``scalar`` (one float), ``vector`` (xyz) and ``color`` (linear RGB). Vectors and
 colors never mix; a scalar broadcasts over either.
@@ -81,7 +82,20 @@ OPERATIONS = {op.name: op for op in (
     Operation("normalize", 1, False, "Vector Math NORMALIZE (zero vector stays zero)"),
     Operation("reflect", 2, False, "Vector Math REFLECT (normal need not be unit)"),
     Operation("combine", 3, False, "Combine XYZ / Combine Color"),
+    # Scalar only. Exact semantics (a JavaScript or GLSL backend must match them):
+    Operation("floor", 1, False, "Math FLOOR: the largest integer <= x (C floorf)"),
+    Operation("fmod", 2, False, "Math MODULO: C fmodf(a, b), the remainder with the sign "
+                                "of a (truncated, not floored); fmod(a, 0) = 0"),
+    Operation("acos", 1, False, "Math ARCCOSINE: acos of x clamped to [-1, 1] "
+                                "(acos(x >= 1) = 0, acos(x <= -1) = pi), radians"),
+    Operation("sin", 1, False, "Math SINE: sin(x), x in radians"),
+    Operation("cos", 1, False, "Math COSINE: cos(x), x in radians"),
+    Operation("tan", 1, False, "Math TANGENT: tan(x), x in radians, unguarded (huge near pi/2)"),
 )}
+
+#: The operations that take and give one scalar each argument (no vector form).
+SCALAR_OPERATIONS = ("pow", "sqrt", "exp", "log", "gt", "lt", "eq",
+                     "floor", "fmod", "acos", "sin", "cos", "tan")
 
 
 class Expr:
@@ -192,7 +206,7 @@ def make(op: str, *args: Expr) -> Expr:
         type_ = _broadcast(op, *args)
     elif op in ("neg", "abs"):
         type_ = args[0].type
-    elif op in ("pow", "sqrt", "exp", "log", "gt", "lt", "eq"):
+    elif op in SCALAR_OPERATIONS:
         for a in args:
             _need(op, a, SCALAR)
         type_ = SCALAR
@@ -273,6 +287,12 @@ FUNCTIONS = {
     "exp": (1, lambda a: make("exp", a)),
     "log": (1, lambda a: make("log", a)),
     "pow": (2, lambda a, b: make("pow", a, b)),
+    "floor": (1, lambda a: make("floor", a)),
+    "fmod": (2, lambda a, b: make("fmod", a, b)),
+    "acos": (1, lambda a: make("acos", a)),
+    "sin": (1, lambda a: make("sin", a)),
+    "cos": (1, lambda a: make("cos", a)),
+    "tan": (1, lambda a: make("tan", a)),
     "clamp": (3, _clamp),
     "mix": (3, _mix),
     "smoothstep": (3, _smoothstep),

@@ -66,6 +66,14 @@ def _scalar_value(op: str, *a: float) -> float:
             return 1.0 if a[0] == a[1] else 0.0
         if op == "select":
             return a[1] if a[0] != 0 else a[2]
+        if op == "floor":
+            return float(math.floor(a[0])) if math.isfinite(a[0]) else a[0]
+        if op == "fmod":
+            return float(np.fmod(x(a[0]), a[1])) if a[1] != 0 else 0.0
+        if op == "acos":
+            return math.acos(min(max(a[0], -1.0), 1.0)) if a[0] == a[0] else a[0]
+        if op in ("sin", "cos", "tan"):
+            return float(getattr(np, op)(x(a[0])))
     raise KeyError(op)
 
 
@@ -227,7 +235,7 @@ class Lowering:
             width = max(len(a) for a in args)
             wide = [a * width if len(a) == 1 else a for a in args]
             return tuple(o(op, *(a[i] for a in wide)) for i in range(width))
-        if op in ("pow", "sqrt", "exp", "log", "gt", "lt", "eq"):
+        if op in ir.SCALAR_OPERATIONS:
             return (o(op, *(a[0] for a in args)),)
         if op == "dot":
             return (self._dot(*args),)
@@ -482,6 +490,18 @@ def _power(out, mask, a, b):
         np.copyto(out, _POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
 
 
+def _safe_fmod(out, mask, a, b):
+    np.equal(b, 0, out=mask)
+    np.fmod(a, b, out=out)
+    if mask.any():
+        np.copyto(out, 0, where=mask)
+
+
+def _safe_acos(out, mask, a):
+    np.clip(a, -1, 1, out=out)
+    np.arccos(out, out=out)
+
+
 def _select(out, mask, c, a, b):
     if out is a:  # keep a where c != 0, take b elsewhere
         np.equal(c, 0, out=mask)
@@ -495,7 +515,8 @@ def _select(out, mask, c, a, b):
 #: Operations that are one numpy ufunc, called as ufunc(*args, out=buffer).
 _UFUNCS = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "neg": np.negative,
            "max": np.maximum, "min": np.minimum, "abs": np.absolute, "gt": np.greater,
-           "lt": np.less, "eq": np.equal}
+           "lt": np.less, "eq": np.equal, "floor": np.floor, "sin": np.sin, "cos": np.cos,
+           "tan": np.tan}
 
 _RUN = {
     "add": lambda out, m, a, b: np.add(a, b, out=out),
@@ -514,4 +535,6 @@ _RUN = {
     "lt": lambda out, m, a, b: np.less(a, b, out=out),
     "eq": lambda out, m, a, b: np.equal(a, b, out=out),
     "select": _select,
+    "fmod": _safe_fmod,
+    "acos": _safe_acos,
 }

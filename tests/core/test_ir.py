@@ -131,6 +131,40 @@ class TestBlenderSemantics:
         assert run(parse("y = x ** 0.5")["y"], x=[-4.0]) == 0.0
         assert run(parse("y = x ** 3")["y"], x=[-2.0]) == -8.0
 
+    @pytest.mark.parametrize("text, x, expected", [
+        ("y = floor(x)", -1.5, -2.0),
+        ("y = floor(x)", 2.0, 2.0),
+        ("y = floor(x)", 2.999, 2.0),
+        ("y = fmod(x, 2)", 5.0, 1.0),
+        ("y = fmod(x, 2)", -5.0, -1.0),  # C fmod: the sign of the dividend, not floored
+        ("y = fmod(x, 2.5)", 6.0, 1.0),
+        ("y = fmod(x, 0)", 5.0, 0.0),  # Math > Modulo: x mod 0 = 0
+        ("y = acos(x)", 0.5, math.acos(0.5)),
+        ("y = acos(x)", 1.5, 0.0),  # clamped to [-1, 1], as Cycles' safe_acosf
+        ("y = acos(x)", -7.0, math.pi),
+        ("y = sin(x)", 0.5, math.sin(0.5)),
+        ("y = cos(x)", 0.5, math.cos(0.5)),
+        ("y = tan(x)", 0.5, math.tan(0.5)),
+    ])
+    def test_new_scalar_operations(self, text, x, expected):
+        """Run on arrays and folded as constants, the same answer (Blender's)."""
+        assert run(parse(text)["y"], x=[x]) == pytest.approx(expected, abs=1e-15)
+        folded = parse(text.replace("x", repr(float(x))).replace("y = ", "y = 0 + ", 1))["y"]
+        assert folded.is_const and folded.value == pytest.approx(expected, abs=1e-15)
+
+    def test_integer_bits_by_floor_and_fmod(self):
+        """Bit k of an integer h is fmod(floor(h / 2^k), 2): how a formula reads
+        Blender Internal's hardness bits."""
+        bits = parse("y = fmod(floor(x / 8), 2)")["y"]
+        for h in range(0, 512, 7):
+            assert run(bits, x=[float(h)]) == (h >> 3) & 1
+
+    def test_new_operations_take_scalars_only(self):
+        with pytest.raises(ir.FormulaError, match="takes scalar arguments"):
+            parse("y = floor(v)")
+        with pytest.raises(ir.FormulaError, match="takes scalar arguments"):
+            parse("y = fmod(x, c)")
+
     def test_reflect_normalizes_the_normal(self):
         y = run(parse("y = reflect(v, vec3(0, 0, 2))")["y"], v=[1, 0, -1])
         assert list(y) == [1, 0, 1]
