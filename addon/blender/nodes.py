@@ -14,9 +14,9 @@ expression the numpy pass evaluates (``core.shading``), node for node:
     outputs  ``Radiance`` (this light's contribution, a color) and ``Ambient`` (the model's
              ambient term: a material adds it once, not once per light).
 
-The falloff: the prelude reads ``attenuation_constant/linear/quadratic``; inside the group
-they are computed from the model's ``falloff`` choice and coefficients (``FALLOFF_TEXT``,
-the node form of ``lighting.falloff_coefficients``; a sun, ``light_w = 0``, never falls off).
+The falloff: the prelude computes the attenuation from the model's ``falloff`` choice and
+its coefficients (model inputs every model has, ``lighting.COMMON_INPUTS``); a sun,
+``light_w = 0``, never falls off. The numpy pass folds the same prelude text.
 
 Layout, for an artist who opens the group: every named term of the prelude and of the
 model's formula is a labelled frame (``nl = dot(N, L)``); frames flow left to right by
@@ -50,17 +50,8 @@ VERSION_PROP = "sm_version"
 KIND_PROP = "sm_kind"  # "model" for model groups, other values for the helper groups
 GROUP_PREFIX = "SM "
 
-#: The falloff choice -> the prelude's attenuation coefficients (as lighting.falloff_coefficients).
-FALLOFF_TEXT = '''
-is_sun = light_w == 0
-attenuation_constant = 1 if is_sun else (falloff_constant if falloff == "opengl" else (1 if falloff == "none" else 0))
-attenuation_linear = 0 if is_sun else (falloff_linear if falloff == "opengl" else (1 if falloff == "inverse" else 0))
-attenuation_quadratic = 0 if is_sun else (falloff_quadratic if falloff == "opengl" else (1 if falloff == "inverse_square" else 0))
-'''
-_ATTENUATION = ("attenuation_constant", "attenuation_linear", "attenuation_quadratic")
-
-#: The group's prelude inputs, in order, with their tooltips. (The attenuation coefficients
-#: are not inputs: the model's falloff choice gives them.)
+#: The group's prelude inputs, in order, with their tooltips. (The falloff is the model's
+#: own inputs: the prelude computes the attenuation from them.)
 PRELUDE_SOCKETS = {
     "P": "Surface position, world space: connect Geometry > Position",
     "normal": "Surface normal, world space: Geometry > Normal (smooth) or True Normal (flat)",
@@ -131,18 +122,10 @@ def _label(name: str, line: str, expr: ir.Expr) -> str:
 
 def plan(model: Model) -> GroupPlan:
     """The expressions and terms of ``model``'s group."""
-    enums = {n: list(s.choices) for n, s in model.inputs.items() if s.type == "enum"}
-    scope = {n: ir.inp(n, s.ir_type) for n, s in model.inputs.items()}
-    scope["light_w"] = ir.inp("light_w", ir.SCALAR)
-    falloff = ir.FormulaParser(scope, enums, source="nodes.FALLOFF_TEXT").parse(FALLOFF_TEXT)
-    mapping = {name: falloff[name] for name in _ATTENUATION}
-
     prelude = lighting.prelude()
     prelude_lines = lighting.PRELUDE_TEXT.splitlines()
     model_lines = _text_lines(model)
-    named = []  # (name, expr, label) before the substitution
-    for name, expr in falloff.names.items():
-        named.append((name, expr, _label(name, "", expr)))
+    named = []  # (name, expr, label)
     for name, expr in prelude.names.items():
         line = prelude_lines[prelude.lines[name] - 1] if prelude.lines.get(name) else ""
         named.append((name, expr, _label(name, line, expr)))
@@ -152,10 +135,8 @@ def plan(model: Model) -> GroupPlan:
         named.append((name, expr, _label(name, line, expr)))
     named.append(("ambient", model.ambient, "ambient"))
 
-    exprs = [model.radiance, model.ambient] + [e for _, e, _ in named]
-    rebuilt = ir.replace_inputs(exprs, mapping)
-    outputs = dict(zip(OUTPUTS, rebuilt[:2]))
-    terms = [(n, e, label) for (n, _, label), e in zip(named, rebuilt[2:])]
+    outputs = dict(zip(OUTPUTS, (model.radiance, model.ambient)))
+    terms = named
     inputs = {n: s.ir_type for n, s in model.inputs.items()}
     inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
     return GroupPlan(outputs, terms, inputs)
@@ -169,7 +150,7 @@ def model_version(model: Model) -> str:
             digest.update(handle.read())
     except OSError:
         digest.update(repr((model.id, model.inputs, model.radiance, model.ambient)).encode())
-    for part in (str(EMITTER_VERSION), lighting.PRELUDE_TEXT, FALLOFF_TEXT):
+    for part in (str(EMITTER_VERSION), lighting.PRELUDE_TEXT):
         digest.update(part.encode())
     return digest.hexdigest()[:16]
 

@@ -31,7 +31,15 @@ V = normalize(view_vector - view_w * P)
 to_light = light_vector - light_w * P
 r = length(to_light)
 L = to_light * (1 / r)
-attenuation = 1 / (attenuation_constant + attenuation_linear * r + attenuation_quadratic * r * r)
+is_sun = light_w == 0
+falloff_c = falloff_constant if falloff == "opengl" else (1 if falloff == "none" else 0)
+falloff_l = falloff_linear if falloff == "opengl" else (1 if falloff == "inverse" else 0)
+falloff_q = falloff_quadratic if falloff == "opengl" else (1 if falloff == "inverse_square" else 0)
+polynomial = 1 / (falloff_c + falloff_l * r + falloff_q * r * r)
+lamp_linear = falloff_distance / (falloff_distance + r)
+lamp_square = falloff_distance / (falloff_distance + r * r)
+distance_falloff = lamp_linear if falloff == "bi_inverse_linear" else (lamp_square if falloff == "bi_inverse_square" else polynomial)
+attenuation = 1 if is_sun else distance_falloff
 cone = smoothstep(0, 1, (dot(-L, spot_direction) - spot_cos_half_angle) * spot_smooth)
 lobe = max(dot(-L, spot_direction), 0)
 emission = cone if light_is_spot else (lobe if light_is_area else 1)
@@ -39,12 +47,11 @@ E = light_color * (attenuation * emission)
 '''
 
 #: The prelude's inputs: P and normal vary per point; the rest are per light or per view.
+#: (It also reads the falloff inputs every model has, COMMON_INPUTS.)
 PRELUDE_INPUTS = {
     "P": ir.VECTOR, "normal": ir.VECTOR,
     "view_vector": ir.VECTOR, "view_w": ir.SCALAR,
     "light_vector": ir.VECTOR, "light_w": ir.SCALAR, "light_color": ir.COLOR,
-    "attenuation_constant": ir.SCALAR, "attenuation_linear": ir.SCALAR,
-    "attenuation_quadratic": ir.SCALAR,
     "spot_direction": ir.VECTOR, "spot_cos_half_angle": ir.SCALAR, "spot_smooth": ir.SCALAR,
     "light_is_spot": ir.SCALAR, "light_is_area": ir.SCALAR,
 }
@@ -55,7 +62,14 @@ def builtin(name: str) -> ir.Expr:
     return names[name] if name in names else ir.inp(name, PRELUDE_INPUTS[name])
 
 
-FALLOFFS = ("inverse_square", "inverse", "none", "opengl")
+#: How light dims with the distance r (the prelude's ``attenuation``; a sun never does):
+#:   inverse_square     1 / r^2 (physical)          inverse   1 / r (Wylie et al. 1967)
+#:   none               1 (Blender Internal's Constant)
+#:   opengl             1 / (c + l r + q r^2), OpenGL 1.x's three coefficients
+#:   bi_inverse_linear  d0 / (d0 + r)    Blender Internal's Inverse Linear and Inverse Square
+#:   bi_inverse_square  d0 / (d0 + r^2)  (2.79 lamp_get_visibility), d0 = falloff_distance
+FALLOFFS = ("inverse_square", "inverse", "none", "opengl", "bi_inverse_linear",
+            "bi_inverse_square")
 
 #: An infinitely sharp cone edge (blend 0) as a finite slope, so no 0 * inf appears.
 SHARP_CONE_SLOPE = 1e30
@@ -67,7 +81,9 @@ def prelude() -> ir.Formula:
     global _prelude
     if _prelude is None:
         scope = {name: ir.inp(name, t) for name, t in PRELUDE_INPUTS.items()}
-        _prelude = ir.FormulaParser(scope, source="lighting.PRELUDE").parse(PRELUDE_TEXT)
+        scope.update({name: ir.inp(name, spec.ir_type) for name, spec in COMMON_INPUTS.items()})
+        enums = {"falloff": list(FALLOFFS)}
+        _prelude = ir.FormulaParser(scope, enums, source="lighting.PRELUDE").parse(PRELUDE_TEXT)
     return _prelude
 
 
@@ -75,8 +91,10 @@ def prelude() -> ir.Formula:
 COMMON_INPUTS = {
     "falloff": Input("falloff", "enum", "inverse_square", choices=FALLOFFS,
                      description="How light dims with distance r: inverse_square (1/r^2, "
-                                 "physical), inverse (1/r, Wylie 1967), none, or opengl "
-                                 "(1/(constant + linear r + quadratic r^2))"),
+                                 "physical), inverse (1/r, Wylie 1967), none (constant), "
+                                 "opengl (1/(constant + linear r + quadratic r^2)), or "
+                                 "Blender Internal's bi_inverse_linear (d0/(d0 + r)) and "
+                                 "bi_inverse_square (d0/(d0 + r^2))"),
     "falloff_constant": Input("falloff_constant", "float", 1.0, min=0.0, max=1e6,
                               soft_max=10.0,
                               description="opengl falloff: constant coefficient"),
@@ -84,14 +102,11 @@ COMMON_INPUTS = {
                             description="opengl falloff: linear coefficient (per metre)"),
     "falloff_quadratic": Input("falloff_quadratic", "float", 1.0, min=0.0, max=1e6, soft_max=10.0,
                                description="opengl falloff: quadratic coefficient (per m^2)"),
+    "falloff_distance": Input("falloff_distance", "float", 25.0, min=0.0, max=1e6,
+                              soft_max=100.0,
+                              description="Blender Internal falloffs: the lamp's Distance d0 "
+                                          "(metres), where the light is at half strength"),
 }
-
-
-def falloff_coefficients(falloff: str, constant=1.0, linear=0.0, quadratic=1.0):
-    """(constant, linear, quadratic) of 1 / (c + l r + q r^2) for a falloff choice."""
-    return {"inverse_square": (0.0, 0.0, 1.0), "inverse": (0.0, 1.0, 0.0),
-            "none": (1.0, 0.0, 0.0),
-            "opengl": (float(constant), float(linear), float(quadratic))}[falloff]
 
 
 @dataclass(frozen=True)
@@ -152,11 +167,11 @@ def view_bindings(view: View) -> dict:
     return {"view_vector": tuple(float(c) for c in view.position), "view_w": 1.0}
 
 
-def light_bindings(light: Light, falloff=(0.0, 0.0, 1.0)) -> dict:
-    """The prelude's per-light inputs. ``falloff``: (c, l, q), see falloff_coefficients."""
+def light_bindings(light: Light) -> dict:
+    """The prelude's per-light inputs (the falloff is the model's: its falloff inputs)."""
     axis = _unit(light.direction)
     if light.kind == "SUN":
-        vector, w, falloff = tuple(-c for c in axis), 0.0, (1.0, 0.0, 0.0)
+        vector, w = tuple(-c for c in axis), 0.0
     else:
         vector, w = tuple(float(c) for c in light.position), 1.0
     cos_half = math.cos(min(max(light.spot_size, 0.0), math.pi) / 2.0)
@@ -164,8 +179,6 @@ def light_bindings(light: Light, falloff=(0.0, 0.0, 1.0)) -> dict:
     return {
         "light_vector": vector, "light_w": w,
         "light_color": tuple(float(c) * light.intensity for c in light.color),
-        "attenuation_constant": falloff[0], "attenuation_linear": falloff[1],
-        "attenuation_quadratic": falloff[2],
         "spot_direction": axis, "spot_cos_half_angle": cos_half,
         "spot_smooth": 1.0 / blend_width if blend_width > 0 else SHARP_CONE_SLOPE,
         "light_is_spot": 1.0 if light.kind == "SPOT" else 0.0,

@@ -53,13 +53,10 @@ def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
 
 def radiance_expression(model: Model, resolved: dict, lights, view: View) -> ir.Expr:
     """The whole shading of one point as one color expression: ambient + sum over lights."""
-    falloff = lighting.falloff_coefficients(
-        resolved["falloff"], resolved["falloff_constant"], resolved["falloff_linear"],
-        resolved["falloff_quadratic"])
     shared = {**model.bindings(resolved), **lighting.view_bindings(view)}
     total = substitute(model.ambient, shared)
     for light in lights:
-        values = {**shared, **lighting.light_bindings(light, falloff)}
+        values = {**shared, **lighting.light_bindings(light)}
         total = ir.make("add", total, substitute(model.radiance, values))
     return total
 

@@ -56,6 +56,25 @@ class TestLambert:
         expected = 0.5 / PI / math.sqrt(2) * 8 / (1 + 0.5 * r + 0.25 * r * r)
         assert c[0] == pytest.approx(expected, rel=1e-12)
 
+    @pytest.mark.parametrize("falloff, distance, attenuation", [
+        # Blender 2.79 lamp_get_visibility: d0 / (d0 + r) and d0 / (d0 + r^2), r = 2 sqrt 2
+        ("bi_inverse_linear", 25.0, 25.0 / (25.0 + 2 * math.sqrt(2))),
+        ("bi_inverse_linear", 0.5, 0.5 / (0.5 + 2 * math.sqrt(2))),
+        ("bi_inverse_square", 25.0, 25.0 / (25.0 + 8.0)),
+        ("bi_inverse_square", 2.0, 2.0 / (2.0 + 8.0)),
+        ("none", 3.0, 1.0),  # Blender Internal's Constant
+    ])
+    def test_blender_internal_falloffs(self, falloff, distance, attenuation):
+        params = {**GREY, "falloff": falloff, "falloff_distance": distance}
+        (c,) = shade("lambert", params, [Light("POINT", POWER_8_SR, position=(2, 0, 2))])
+        assert c[0] == pytest.approx(0.5 / PI / math.sqrt(2) * 8 * attenuation, rel=1e-12)
+
+    def test_sun_ignores_blender_internal_falloff(self):
+        sun = Light("SUN", 3.0, direction=(0, 0, -1))
+        params = {**GREY, "falloff": "bi_inverse_square", "falloff_distance": 0.1}
+        (c,) = shade("lambert", params, [sun], positions=np.array([[10.0, 0.0, -40.0]]))
+        assert c[0] == pytest.approx(0.5 / PI * 3, rel=1e-12)
+
     def test_sun_has_no_falloff(self):
         # strength 3 W/m^2 straight down, whatever the distance
         sun = Light("SUN", 3.0, direction=(0, 0, -1))
