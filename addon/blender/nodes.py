@@ -235,11 +235,12 @@ def _configure_input(item, spec) -> None:
         description = (f"{description} [" +
                        ", ".join(f"{i} = {c}" for i, c in enumerate(spec.choices)) + "]")
     else:
-        item.default_value = float(spec.default)
+        number = int if spec.type == "int" else float  # an Integer socket takes ints only
+        item.default_value = number(spec.default)
         if math.isfinite(spec.min):
-            item.min_value = spec.min
+            item.min_value = number(spec.min)
         if math.isfinite(spec.max):
-            item.max_value = spec.max
+            item.max_value = number(spec.max)
         if spec.soft_max is not None:
             description += f" (slider range up to {spec.soft_max:g})"
     if spec.type == "color" and (math.isfinite(spec.max) or spec.soft_max is not None):
@@ -250,7 +251,7 @@ def _configure_input(item, spec) -> None:
 
 def _socket_type(spec) -> str:
     return {"color": "NodeSocketColor", "float": "NodeSocketFloat", "bool": "NodeSocketBool",
-            "enum": "NodeSocketInt"}[spec.type]
+            "enum": "NodeSocketInt", "int": "NodeSocketInt"}[spec.type]
 
 
 def build_group(group, model: Model) -> None:

@@ -56,6 +56,9 @@ def _property(spec):
                                              **common, **_float_limits(spec))
     if spec.type == "float":
         return bpy.props.FloatProperty(default=spec.default, **common, **_float_limits(spec))
+    if spec.type == "int":
+        return bpy.props.IntProperty(default=spec.default, **common,
+                                     **{k: int(v) for k, v in _float_limits(spec).items()})
     if spec.type == "bool":
         return bpy.props.BoolProperty(default=spec.default, **common)
     items = [(c, c.replace("_", " ").title(), spec.description) for c in spec.choices]

@@ -7,15 +7,17 @@ from dataclasses import dataclass
 
 from . import ir
 
-INPUT_TYPES = {"color": ir.COLOR, "float": ir.SCALAR, "bool": ir.SCALAR, "enum": ir.SCALAR}
+INPUT_TYPES = {"color": ir.COLOR, "float": ir.SCALAR, "int": ir.SCALAR, "bool": ir.SCALAR,
+               "enum": ir.SCALAR}
 
 
 @dataclass(frozen=True)
 class Input:
     """One declared parameter of a model.
 
-    type: 'color' (3 floats), 'float', 'bool' or 'enum' (one of ``choices``).
-    min/max bound floats and every channel of a color; ``soft_max`` is the UI's slider end.
+    type: 'color' (3 floats), 'float', 'int' (a whole number, e.g. Blender Internal's
+    hardness), 'bool' or 'enum' (one of ``choices``).
+    min/max bound numbers and every channel of a color; ``soft_max`` is the UI's slider end.
     """
 
     name: str
@@ -55,6 +57,11 @@ class Input:
             return channels
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"'{self.name}' must be a number; got {value!r}")
+        if self.type == "int":
+            if not (math.isfinite(value) and value == int(value)):
+                raise ValueError(f"'{self.name}' must be a whole number; got {value!r}")
+            self._check_range(float(value))
+            return int(value)
         self._check_range(float(value))
         return float(value)
 

@@ -212,6 +212,21 @@ class TestModelFiles:
             assert info.value.line == line, str(info.value)
         assert str(info.value).startswith("toon.toml")
 
+    def test_int_inputs_hold_whole_numbers(self):
+        text = MINIMAL.replace('[formula]', '[inputs.steps]\ntype = "int"\ndefault = 3\n'
+                                            'min = 1\nmax = 511\n\n[formula]')
+        model = parse_model(text, "toon.toml")
+        spec = model.inputs["steps"]
+        assert spec.default == 3 and spec.ir_type == ir.SCALAR
+        assert model.resolve({"steps": 50.0})["steps"] == 50  # an integral float is accepted
+        assert model.bindings(model.resolve({"steps": 7}))["steps"] == 7.0
+        with pytest.raises(ValueError, match="whole number"):
+            model.resolve({"steps": 2.5})
+        with pytest.raises(ValueError, match=r"within \[1.0, 511.0\]"):
+            model.resolve({"steps": 512})
+        with pytest.raises(ModelError, match="whole number"):
+            parse_model(text.replace("default = 3", "default = 3.5"), "toon.toml")
+
     def test_formula_text_is_never_executed(self, tmp_path):
         marker = tmp_path / "pwned"
         evil = MINIMAL.replace("radiance = base * band * E",
