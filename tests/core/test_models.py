@@ -267,8 +267,8 @@ def test_matches_reference_implementation(model_id, params, view):
 def test_bundled_models_load_without_errors():
     registry = bundled()
     assert registry.errors == []
-    assert list(registry.models) == ["blinn_phong", "cook_torrance", "hall", "lambert", "phong",
-                                     "whitted"]
+    assert list(registry.models) == ["blender_internal", "blinn_phong", "cook_torrance", "hall",
+                                     "lambert", "phong", "whitted"]
     for model in registry:
         assert model.year and model.summary and model.source
         for name, spec in model.inputs.items():
