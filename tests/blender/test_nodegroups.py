@@ -359,7 +359,9 @@ MODEL_PARAMS = {
 }
 FALLOFF_PARAMS = [{"falloff": "inverse"}, {"falloff": "none"},
                   {"falloff": "opengl", "falloff_constant": 0.5, "falloff_linear": 0.3,
-                   "falloff_quadratic": 0.2}]
+                   "falloff_quadratic": 0.2},
+                  {"falloff": "bi_inverse_linear", "falloff_distance": 2.0},
+                  {"falloff": "bi_inverse_square", "falloff_distance": 3.0}]
 
 _MEASURED: dict = {}
 
@@ -442,6 +444,123 @@ def test_lambert_equals_cycles_diffuse_bsdf(tmp_path):
     _MEASURED["lambert-vs-diffuse-bsdf"] = worst
     print("lambert vs diffuse bsdf: max relative difference", worst)
     assert worst <= 0.005
+
+
+# --------------------------------------------------------------------------------------
+# The IR's trigonometric and integer operations, and Blender Internal's shaders
+# --------------------------------------------------------------------------------------
+
+OPS_PROBE = '''
+id = "ops_probe"
+name = "Ops Probe"
+
+[inputs.scale]
+type = "float"
+default = 0.9
+
+[formula]
+per_light = """
+nl = dot(N, L)
+angle = acos(1.2 * nl)
+steps = floor(2.5 + 0.4 * nl) + floor(-0.5 + 0.4 * nl)
+remainder = fmod(4 + scale * nl, 2.5) + 0.5 * fmod(-4 - scale * nl, 2.5)
+waves = sin(3 * angle) * cos(2 * angle) + tan(0.45 * angle)
+radiance = E * (2 + 0.1 * steps + 0.2 * remainder + 0.1 * waves + 0.05 * angle)
+"""
+'''
+
+
+@pytest.mark.slow
+def test_new_operations_match_numpy_per_pixel(tmp_path):
+    """floor, fmod (C's, the sign of the dividend), acos (clamped: its argument runs past
+    +-1 here), sin, cos and tan: the Math node and the numpy pass agree at every pixel."""
+    from addon.core import parse_model
+
+    path = tmp_path / "ops_probe.toml"
+    path.write_text(OPS_PROBE)
+    model = parse_model(OPS_PROBE, path)
+    objects = build_scene()
+    rig("POINT")
+    lights = lights_of_scene()
+    assign(objects, constant_material(model, lights))
+    image = render(tmp_path / "ops.exr")
+    result = compare(model, image, lights)
+    _MEASURED["ir-operations"] = result
+    print("ir operations", result)
+    assert result["values_compared"] > 3000  # every covered pixel is lit (no n.l factor)
+    assert result["max_relative"] <= RELATIVE_TOLERANCE, result
+
+
+BI_DIFFUSE = ("lambert", "oren_nayar", "toon", "minnaert", "fresnel")
+BI_SPECULAR = ("cooktorr", "phong", "blinn", "toon", "wardiso")
+#: Non-default values, so each shader's parameters matter (Fresnel's factor above 1).
+BI_VARIANT = {"roughness": 1.0, "darkness": 1.4, "diffuse_toon_size": 0.9,
+              "diffuse_toon_smooth": 0.3, "diffuse_fresnel": 1.5,
+              "diffuse_fresnel_factor": 2.5, "specular_hardness": 40, "specular_ior": 2.5,
+              "specular_toon_size": 0.3, "specular_toon_smooth": 0.2, "specular_slope": 0.2,
+              "specular_intensity": 0.8, "world_ambient": (0.01, 0.02, 0.03)}
+
+
+def _row_of_spheres(count, spacing=2.4, resolution=(160, 40)):
+    """``count`` smooth unit spheres along x (the first is build_scene's), no plane."""
+    sphere = build_scene(plane=False)[0]
+    spheres = [sphere]
+    for i in range(1, count):
+        copy = sphere.copy()
+        copy.data = sphere.data.copy()
+        copy.location = (spacing * i, 0.0, 0.0)
+        bpy.context.scene.collection.objects.link(copy)
+        spheres.append(copy)
+    for i, obj in enumerate(spheres):
+        obj.location.x = spacing * (i - (count - 1) / 2)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    camera = scene.camera
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    camera.data.ortho_scale = spacing * count
+    return spheres
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("diffuse", BI_DIFFUSE)
+def test_blender_internal_pairs_match_numpy_per_pixel(tmp_path, diffuse):
+    """One render per diffuse shader: five spheres, one per specular shader, with 2.79's
+    defaults on one half of the pairs' parameters and BI_VARIANT's on the other (the
+    variant under a second, coloured point light). Each pixel against the numpy pass with
+    its sphere's parameters."""
+    model = bundled()["blender_internal"]
+    spheres = _row_of_spheres(len(BI_SPECULAR))
+    add_light("POINT", 900.0, location=(-3.0, -6.0, 4.0), color=(1.0, 0.95, 0.9))
+    add_light("POINT", 500.0, location=(4.0, -5.0, -2.0), color=(0.6, 0.8, 1.0))
+    lights = lights_of_scene()
+    params = []
+    for i, (obj, specular) in enumerate(zip(spheres, BI_SPECULAR)):
+        p = {"diffuse_shader": diffuse, "specular_shader": specular,
+             **(BI_VARIANT if i % 2 else {})}
+        params.append(p)
+        assign([obj], constant_material(model, lights, p, name=f"bi_{specular}"))
+    image = render(tmp_path / f"bi-{diffuse}.exr")
+    view = sm_scene.view_from_camera(bpy.context.scene.camera)
+    centres = np.array([obj.location.x for obj in spheres])
+    owner = np.argmin(np.abs(image["P"][:, :1] - centres[None, :]), axis=1)
+    for i, specular in enumerate(BI_SPECULAR):
+        mine = owner == i
+        reference = shade_points(model, image["P"][mine], image["N"][mine], lights, view,
+                                 params[i]).colors
+        rendered = image["rgb"][mine]
+        above = reference > FLOOR
+        relative = np.abs(rendered - reference)[above] / reference[above]
+        below = np.abs(rendered - reference)[~above]
+        result = {"max_relative": float(relative.max(initial=0.0)),
+                  "max_absolute_below_floor": float(below.max(initial=0.0)),
+                  "values_compared": int(above.sum()),
+                  "peak": float(reference.max(initial=0.0))}
+        _MEASURED[f"bi-{diffuse}-{specular}"] = result
+        print("blender internal", diffuse, specular, result)
+        assert result["values_compared"] > 300, result
+        assert result["max_relative"] <= RELATIVE_TOLERANCE, (specular, result)
+        assert result["max_absolute_below_floor"] <= FLOOR * RELATIVE_TOLERANCE * 10, result
 
 
 # --------------------------------------------------------------------------------------
