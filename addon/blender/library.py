@@ -48,7 +48,14 @@ def reject(model, exc: Exception) -> None:
         model.path, f"Blender cannot register its settings: {message[-1] if message else exc}"))
 
 
+#: The model new scenes start with (the first item of every model menu, so it is also the
+#: default of the preferences' dynamic menu); the others follow in the registry's order.
+DEFAULT_MODEL = "blinn_phong"
+
+
 def model_items():
-    """EnumProperty items (id, name, one-line tooltip), in the registry's order."""
+    """EnumProperty items (id, name, one-line tooltip): DEFAULT_MODEL, then the registry's
+    order."""
+    ordered = sorted(registry(), key=lambda m: m.id != DEFAULT_MODEL)
     return [(m.id, m.name, f"{m.name} ({m.year}): {m.summary}" if m.year else m.summary)
-            for m in registry()]
+            for m in ordered]

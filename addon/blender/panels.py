@@ -10,7 +10,6 @@ from .properties import effective, params_attr
 
 LIGHT_ICONS = {"POINT": "LIGHT_POINT", "SUN": "LIGHT_SUN", "SPOT": "LIGHT_SPOT",
                "AREA": "LIGHT_AREA"}
-FALLOFF_COEFFICIENTS = ("falloff_constant", "falloff_linear", "falloff_quadratic")
 
 
 def draw_shading(layout, context):
@@ -39,10 +38,11 @@ def draw_shading(layout, context):
         box = layout.box()
         box.label(text=f"{model.name} ({model.year})" if model.year else model.name)
         params = getattr(settings, params_attr(model.id))
+        choices = {n: getattr(params, n) for n, s in model.inputs.items() if s.type == "enum"}
+        used = model.used_inputs(choices)  # as 2.79's panel: only what the choices read
         for name in model.inputs:
-            if name in FALLOFF_COEFFICIENTS and params.falloff != "opengl":
-                continue
-            box.prop(params, name)
+            if name in used:
+                box.prop(params, name)
 
     lights = [o for o in scene.objects if o.type == "LIGHT"]
     box = layout.box()

@@ -226,6 +226,10 @@ def make(op: str, *args: Expr) -> Expr:
         type_ = VECTOR
     else:  # pragma: no cover - OPERATIONS and this table are kept in step
         raise KeyError(op)
+    if op == "select" and args[0].is_const:  # a known choice: only its branch remains
+        chosen = args[1] if args[0].value != 0 else args[2]
+        if chosen.type == type_:
+            return chosen
     node = Expr(op, type_, args)
     if all(a.is_const for a in args):
         return _fold(node)

@@ -75,6 +75,7 @@ class Model:
     #: ior, filter; the node backend wires them into Cycles' BSDFs, the numpy pass ignores them.
     traced: dict = field(default_factory=dict)
     traced_terms: ir.Formula | None = None  # the named terms those expressions use
+    _used: dict = field(default_factory=dict, repr=False, compare=False)
 
     def resolve(self, params: dict | None = None) -> dict:
         """Defaults filled in and every value validated. Unknown names raise ValueError."""
@@ -85,6 +86,24 @@ class Model:
                              f" (parameters: {', '.join(self.inputs)})")
         return {name: spec.validate(params.get(name, spec.default))
                 for name, spec in self.inputs.items()}
+
+    def used_inputs(self, choices: dict) -> frozenset:
+        """The inputs the shading reads when the choice (enum) inputs have the values in
+        ``choices`` (name -> choice; missing ones take their defaults): the formula is folded
+        with those choices and what it still reads is what a panel shows, so a parameter of
+        a shader that is not chosen (or a falloff coefficient of another falloff) is hidden
+        with no list to keep in step. The choice inputs themselves are always used."""
+        enums = {n: s for n, s in self.inputs.items() if s.type == "enum"}
+        key = tuple(choices.get(n, s.default) for n, s in enums.items())
+        used = self._used.get(key)
+        if used is None:
+            constants = {n: ir.const(s.binding(s.validate(v)))
+                         for (n, s), v in zip(enums.items(), key)}
+            roots = [self.radiance, self.ambient, *self.traced.values()]
+            read = ir.inputs_of(ir.replace_inputs(roots, constants))
+            used = self._used[key] = frozenset(
+                n for n in self.inputs if n in read or n in enums)
+        return used
 
     def bindings(self, resolved: dict) -> dict:
         """IR input name -> constant, for the numpy backend."""

@@ -71,7 +71,8 @@ def test_every_model_draws_in_every_state(scene_objects, state):
         settings.model = model.id
         log = draw(selected, active)
         drawn = {entry[2] for entry in log if entry[0] == "prop"}
-        shown = set(model.inputs) - {"falloff_constant", "falloff_linear", "falloff_quadratic"}
+        shown = model.used_inputs({})  # the default choices
+        assert "falloff_constant" not in shown and "falloff" in shown
         assert shown <= drawn, f"{model.id}: missing {shown - drawn}"
         ops = {entry[1] for entry in log if entry[0] == "operator"}
         assert ops == {"object.sm_apply_model", "object.sm_revert", "object.sm_bake",
@@ -84,6 +85,23 @@ def test_opengl_falloff_shows_its_coefficients(scene_objects):
     settings.params_blinn_phong.falloff = "opengl"
     drawn = {e[2] for e in draw([cube], cube) if e[0] == "prop"}
     assert {"falloff_constant", "falloff_linear", "falloff_quadratic"} <= drawn
+
+
+def test_blender_internal_shows_only_the_chosen_shaders_parameters(scene_objects):
+    """As 2.79's panel: Toon/Toon shows the toon sizes, not the hardness or roughness."""
+    cube, _, _ = scene_objects
+    settings = bpy.context.scene.sm_settings
+    settings.model = "blender_internal"
+    params = settings.params_blender_internal
+    drawn = {e[2] for e in draw([cube], cube) if e[0] == "prop"}
+    assert "specular_hardness" in drawn and "diffuse_toon_size" not in drawn
+    params.diffuse_shader, params.specular_shader = "toon", "toon"
+    drawn = {e[2] for e in draw([cube], cube) if e[0] == "prop"}
+    assert {"diffuse_toon_size", "diffuse_toon_smooth", "specular_toon_size",
+            "specular_toon_smooth"} <= drawn
+    assert not {"specular_hardness", "roughness", "darkness", "specular_slope"} & drawn
+    params.specular_hardness = 300
+    assert params.specular_hardness == 300  # an IntProperty
 
 
 def test_lights_are_listed_with_their_power(scene_objects):

@@ -232,3 +232,36 @@ def test_zero_specular_intensity_computes_no_specular():
     plain = compile_program(bundled()["lambert"], bundled()["lambert"].resolve(), LIGHTS[:1],
                             VIEW)
     assert len(lambert.steps) == len(plain.steps) < len(full.steps)
+
+
+@pytest.mark.parametrize("choices, shown, hidden", [
+    ({}, {"specular_hardness", "diffuse_color", "specular_color"},
+     {"roughness", "darkness", "diffuse_toon_size", "specular_ior", "specular_slope",
+      "diffuse_fresnel", "falloff_constant", "falloff_distance"}),
+    ({"diffuse_shader": "toon", "specular_shader": "toon"},
+     {"diffuse_toon_size", "diffuse_toon_smooth", "specular_toon_size", "specular_toon_smooth"},
+     {"specular_hardness", "roughness", "specular_ior"}),
+    ({"diffuse_shader": "oren_nayar", "specular_shader": "wardiso"},
+     {"roughness", "specular_slope"}, {"specular_hardness", "darkness"}),
+    ({"diffuse_shader": "minnaert", "specular_shader": "blinn"},
+     {"darkness", "specular_hardness", "specular_ior"}, {"roughness", "specular_slope"}),
+    ({"diffuse_shader": "fresnel", "specular_shader": "phong"},
+     {"diffuse_fresnel", "diffuse_fresnel_factor", "specular_hardness"},
+     {"diffuse_toon_size", "specular_ior"}),
+    ({"falloff": "opengl"}, {"falloff_constant", "falloff_linear", "falloff_quadratic"},
+     {"falloff_distance"}),
+    ({"falloff": "bi_inverse_square"}, {"falloff_distance"}, {"falloff_linear"}),
+])
+def test_used_inputs_follow_the_chosen_shaders(choices, shown, hidden):
+    """What the panel shows: the inputs the formula still reads with these choices."""
+    used = bundled()["blender_internal"].used_inputs(choices)
+    assert shown <= used and not (hidden & used)
+    assert {"diffuse_shader", "specular_shader", "falloff", "ambient"} <= used
+
+
+def test_every_input_of_every_model_is_used_by_some_choice():
+    for model in bundled():
+        enums = [n for n, s in model.inputs.items() if s.type == "enum"]
+        combos = itertools.product(*(model.inputs[n].choices for n in enums))
+        used = set().union(*(model.used_inputs(dict(zip(enums, c))) for c in combos))
+        assert used == set(model.inputs), (model.id, set(model.inputs) - used)

@@ -80,6 +80,15 @@ class TestFolding:
         f = parse("y = 4 * pi / 2 + 1")
         assert f["y"].is_const and f["y"].value == pytest.approx(2 * math.pi + 1)
 
+    def test_a_constant_choice_keeps_only_its_branch(self):
+        f = parse("""
+            a = v * 2 if 1 else v * 3
+            b = x if 0 > 1 else dot(v, v)
+            k = x if 1 else c
+        """)
+        assert f["a"] is parse("a = v * 2")["a"] and f["b"].op == "dot"
+        assert f["k"].op == "select"  # the scalar branch of a color select keeps its type
+
     def test_shared_subexpressions_are_one_node(self):
         f = parse("""
             a = dot(v, v) + x
