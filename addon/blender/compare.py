@@ -4,9 +4,10 @@ against error over tessellation levels. The pure parts are in ``core.compare``.
 
 The look of an object is its first material's Principled BSDF (Base Color, Roughness, IOR;
 defaults 0.8 grey, 0.5, 1.45 when it has none). Every model's parameters are derived from
-it the way ``materials.params_from_material`` does (Base Color -> ``diffuse``; Roughness r
--> Beckmann ``roughness`` m = r^2, or ``shininess`` 2/r^4 - 2 for Blinn-Phong and a quarter
-of that for Phong, Walter et al. 2007), and the reference is a fresh Principled BSDF with
+it by ``core.looks.params_from_look``, the mapping Apply uses too (Base Color -> ``diffuse``;
+Roughness r -> Beckmann ``roughness`` m = r^2, or ``shininess`` 2/r^4 - 2 for Blinn-Phong
+and a quarter of that for Phong, Walter et al. 2007; Blender Internal's 2.79 inputs), and
+the reference is a fresh Principled BSDF with
 the same Base Color, Roughness and IOR (Metallic 0), path traced by Cycles under the
 scene's real lights. ``params`` given by the user change the cells only.
 """
@@ -26,10 +27,13 @@ import numpy as np
 from ..core import models as model_files
 from ..core import compare as cmp
 from ..core import interrupts
+from ..core import looks
+from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
 from ..core.raster import FREQUENCIES, render
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
+from .materials import principled_look
 from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
@@ -39,12 +43,10 @@ from .camera import camera_from_object, meshes_from_scene
 REFERENCE_SAMPLES = 128
 
 #: A look when an object has no Principled BSDF.
-DEFAULT_LOOK = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "ior": 1.45}
+DEFAULT_LOOK = looks.DEFAULT_LOOK
 
 #: Pixels whose Cycles alpha is above this count as covered.
 COVERED_ALPHA = 0.5
-
-MAX_SHININESS = 1000.0
 
 
 def progress(message: str) -> None:
@@ -122,29 +124,7 @@ def look_of(obj) -> dict:
     bsdf = _principled(material)
     if bsdf is None:
         return {**DEFAULT_LOOK, "material": material.name if material else None}
-    return {"base_color": tuple(float(c) for c in bsdf.inputs["Base Color"].default_value)[:3],
-            "roughness": float(bsdf.inputs["Roughness"].default_value),
-            "ior": float(bsdf.inputs["IOR"].default_value), "material": material.name}
-
-
-def params_from_look(model, look: dict) -> dict:
-    """A model's parameters from a look (the mapping of materials.params_from_material)."""
-    found = {}
-    if "diffuse" in model.inputs:
-        found["diffuse"] = tuple(min(max(c, 0.0), 1.0) for c in look["base_color"])
-    alpha = max(look["roughness"] ** 2, 1e-3)
-    if "shininess" in model.inputs:
-        shininess = 2.0 / (alpha * alpha) - 2.0
-        if model.id == "phong":
-            shininess /= 4.0
-        found["shininess"] = min(max(shininess, 0.0), MAX_SHININESS)
-    if "roughness" in model.inputs:
-        spec = model.inputs["roughness"]
-        found["roughness"] = min(max(alpha, spec.min), spec.max)
-    if "ior" in model.inputs:
-        spec = model.inputs["ior"]
-        found["ior"] = min(max(look["ior"], spec.min), spec.max)
-    return found
+    return {**principled_look(bsdf), "material": material.name}
 
 
 def cell_params(model, look: dict, extra: dict | None) -> dict:

@@ -18,10 +18,12 @@ Applying on top of a generated material starts again from *its* original, so app
 twice, or another model, then reverting, still gives the originals back. Generated materials
 that nothing uses any more are removed; so are light rigs no material uses.
 
-Starting parameters come from the slot's own material: a Principled BSDF's Base Color is
-``diffuse``, its Roughness r becomes ``shininess`` (Blinn-Phong exponent 2/r^4 - 2, the
-Beckmann-matched exponent of Walter et al. 2007; a quarter of that for Phong's mirror lobe)
-or ``roughness`` (Beckmann m = r^2), and its IOR is ``ior``. Explicit ``params`` win.
+Starting parameters come from the slot's own material, through ``core.looks`` (the one
+mapping, shared with the comparison sheet): a Principled BSDF's Base Color is ``diffuse``,
+its Roughness r becomes ``shininess`` (Blinn-Phong exponent 2/r^4 - 2, the Beckmann-matched
+exponent of Walter et al. 2007; a quarter of that for Phong's mirror lobe) or ``roughness``
+(Beckmann m = r^2), and its IOR is ``ior``; Blender Internal gets its 2.79 inputs (Base
+Color, Specular IOR Level, Specular Tint, hardness from Roughness). Explicit ``params`` win.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import math
 
 import bpy
 
-from ..core import ir, models as model_files
+from ..core import ir, looks, models as model_files
 from ..core.models import Model
 from . import nodes, scene as scene_io
 
@@ -51,7 +53,6 @@ TRACED_KIND = "traced"
 INTENSITY_PER_UNIT = {"POINT": 1 / (4 * math.pi), "SPOT": 1 / (4 * math.pi),
                       "AREA": 1 / math.pi, "SUN": 1.0}
 SHARP_CONE_SLOPE = 1e30  # lighting.SHARP_CONE_SLOPE
-MAX_SHININESS = 1000.0
 
 
 def _use_nodes(material):
@@ -303,33 +304,35 @@ def _principled(material):
     return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
 
 
+def principled_look(bsdf) -> dict:
+    """A Principled BSDF node's look (core.looks): its Base Color, Roughness, IOR,
+    Specular IOR Level and Specular Tint (the last two when the node has them)."""
+    look = {"base_color": tuple(float(c) for c in bsdf.inputs["Base Color"].default_value)[:3],
+            "roughness": float(bsdf.inputs["Roughness"].default_value),
+            "ior": float(bsdf.inputs["IOR"].default_value), "specular": None,
+            "specular_tint": None}
+    if "Specular IOR Level" in bsdf.inputs:
+        look["specular"] = float(bsdf.inputs["Specular IOR Level"].default_value)
+    tint = bsdf.inputs.get("Specular Tint")
+    if tint is not None and tint.type == "RGBA":
+        look["specular_tint"] = tuple(float(c) for c in tint.default_value)[:3]
+    return look
+
+
 def params_from_material(model: Model, material) -> dict:
-    """Parameters of ``model`` taken from ``material`` (see module doc)."""
-    found = {}
+    """Parameters of ``model`` taken from ``material`` (see module doc): its Principled
+    BSDF's look, or for a material without one its viewport color and roughness, through
+    the one mapping ``core.looks.params_from_look``."""
     bsdf = _principled(material)
     if bsdf is not None:
-        color = tuple(bsdf.inputs["Base Color"].default_value)[:3]
-        roughness = float(bsdf.inputs["Roughness"].default_value)
-        ior = float(bsdf.inputs["IOR"].default_value)
+        look = principled_look(bsdf)
     elif material is not None:
-        color, roughness, ior = tuple(material.diffuse_color)[:3], float(material.roughness), None
+        look = {"base_color": tuple(material.diffuse_color)[:3],
+                "roughness": float(material.roughness), "ior": None, "specular": None,
+                "specular_tint": None}
     else:
-        return found
-    if "diffuse" in model.inputs:
-        found["diffuse"] = tuple(min(max(c, 0.0), 1.0) for c in color)
-    if "shininess" in model.inputs:
-        alpha = max(roughness * roughness, 1e-3)
-        shininess = 2.0 / (alpha * alpha) - 2.0
-        if model.id == "phong":
-            shininess /= 4.0  # the mirror lobe is about four times as wide as the half-vector one
-        found["shininess"] = min(max(shininess, 0.0), MAX_SHININESS)
-    if "roughness" in model.inputs:
-        spec = model.inputs["roughness"]
-        found["roughness"] = min(max(roughness * roughness, spec.min), spec.max)
-    if "ior" in model.inputs and ior is not None:
-        spec = model.inputs["ior"]
-        found["ior"] = min(max(ior, spec.min), spec.max)
-    return found
+        return {}
+    return looks.params_from_look(model, look)
 
 
 # --------------------------------------------------------------------------------------

@@ -148,6 +148,24 @@ def test_starting_parameters_come_from_the_principled_bsdf():
     assert tuple(tree.nodes["diffuse"].outputs[0].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
 
 
+def test_blender_internal_starts_from_the_principled_bsdf():
+    """Base Color, Specular IOR Level and Tint, and Roughness to hardness (core.looks)."""
+    cube = bpy.data.objects["Cube"]
+    bsdf = cube.material_slots[0].material.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (0.2, 0.4, 0.6, 1.0)
+    bsdf.inputs["Roughness"].default_value = 0.35
+    bsdf.inputs["Specular IOR Level"].default_value = 0.3
+    materials.apply([cube], "blender_internal")
+    tree = cube.material_slots[0].material.node_tree
+    value = {n.name: n.outputs[0].default_value for n in tree.nodes
+             if n.bl_idname in ("ShaderNodeValue", "ShaderNodeRGB")}
+    assert tuple(value["diffuse_color"])[:3] == pytest.approx((0.2, 0.4, 0.6))
+    assert value["diffuse_intensity"] == 1.0
+    assert value["specular_intensity"] == pytest.approx(0.3)
+    assert value["specular_hardness"] == 131  # 2 / 0.35^4 - 2, rounded
+    assert value["diffuse_shader"] == 0 and value["specular_shader"] == 0  # Lambert, CookTorr
+
+
 def test_bad_input_changes_nothing():
     cube = bpy.data.objects["Cube"]
     before = cube.material_slots[0].material
