@@ -172,6 +172,51 @@ def cook_torrance_roughness():
     return scene
 
 
+#: Blender Internal's shader pairs artists used most: (diffuse, specular, Principled color,
+#: roughness, extra 2.79 settings). Lambert/CookTorr is 2.79's default material.
+BI_PAIRS = (
+    ("lambert", "cooktorr", (0.8, 0.8, 0.8), 0.5, {}),
+    ("toon", "toon", (0.9, 0.35, 0.2), 0.3, {"diffuse_toon_size": 0.9,
+                                              "diffuse_toon_smooth": 0.05,
+                                              "specular_toon_size": 0.25,
+                                              "specular_toon_smooth": 0.05}),
+    ("oren_nayar", "wardiso", (0.3, 0.6, 0.35), 0.45, {"roughness": 1.0}),
+    ("minnaert", "blinn", (0.25, 0.35, 0.8), 0.35, {"darkness": 1.4, "specular_ior": 3.0}),
+    ("fresnel", "phong", (0.85, 0.75, 0.3), 0.3, {"diffuse_fresnel": 1.2,
+                                                  "diffuse_fresnel_factor": 2.0}),
+)
+
+
+BI_NAMES = {"lambert": "Lambert", "oren_nayar": "Oren-Nayar", "toon": "Toon",
+            "minnaert": "Minnaert", "fresnel": "Fresnel", "cooktorr": "CookTorr",
+            "phong": "Phong", "blinn": "Blinn", "wardiso": "WardIso"}
+
+
+def blender_internal_row():
+    """One sphere per Blender Internal shader pair, each with Own Settings (model
+    blender_internal, its pair and 2.79 settings) over a Principled material of the same
+    color, so the comparison sheet's reference has a look too."""
+    scene = reset()
+    for i, (diffuse, specular, color, roughness, extra) in enumerate(BI_PAIRS):
+        name = f"{BI_NAMES[diffuse]} + {BI_NAMES[specular]}"
+        obj = mesh_object(scene, name, sphere(48, 24, 0.5), (1.2 * (i - 2), 0, 0),
+                          mat=material(name, color, roughness))
+        settings = obj.sm_settings
+        settings.override = True
+        settings.model = "blender_internal"
+        params = settings.params_blender_internal
+        params.diffuse_shader, params.specular_shader = diffuse, specular
+        params.diffuse_color = color
+        params.diffuse_intensity = 1.0
+        for key, value in extra.items():
+            setattr(params, key, value)
+    light(scene, "Key", "POINT", 500.0, (-1.5, -3, 2.5))
+    light(scene, "Fill", "SUN", 0.6, (0, 0, 10), rotation=(math.radians(60), 0, math.radians(-40)),
+          color=(0.8, 0.9, 1.0))
+    camera(scene, (0, -9, 1.2), (0, 0, 0), lens=50)
+    return scene
+
+
 def stress():
     """Geometry that breaks naive code: n-gons, concave and zero-area faces, a loose vertex,
     huge and tiny objects, a negatively scaled one."""
@@ -207,6 +252,7 @@ SAMPLES = {
     "flat_vs_smooth": flat_vs_smooth,
     "cook_torrance_roughness": cook_torrance_roughness,
     "stress": stress,
+    "blender_internal_row": blender_internal_row,
 }
 
 

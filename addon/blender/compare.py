@@ -7,9 +7,10 @@ defaults 0.8 grey, 0.5, 1.45 when it has none). Every model's parameters are der
 it by ``core.looks.params_from_look``, the mapping Apply uses too (Base Color -> ``diffuse``;
 Roughness r -> Beckmann ``roughness`` m = r^2, or ``shininess`` 2/r^4 - 2 for Blinn-Phong
 and a quarter of that for Phong, Walter et al. 2007; Blender Internal's 2.79 inputs), and
-the reference is a fresh Principled BSDF with
-the same Base Color, Roughness and IOR (Metallic 0), path traced by Cycles under the
-scene's real lights. ``params`` given by the user change the cells only.
+the reference is a fresh Principled BSDF with the same Base Color, Roughness and IOR
+(Metallic 0), path traced by Cycles under the scene's real lights. An object with Own
+Settings keeps the parameters it set for a model in that model's cells (a row of spheres,
+one Blender Internal shader pair each). ``params`` given by the user change the cells only.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
 from .materials import principled_look
+from .properties import own_params
 from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
@@ -119,18 +121,22 @@ def _first_material(obj):
 
 
 def look_of(obj) -> dict:
-    """{'base_color', 'roughness', 'ior', 'material'}: see the module docstring."""
+    """{'base_color', 'roughness', 'ior', 'specular', 'specular_tint', 'material', 'own'}:
+    see the module docstring; 'own' holds the parameters the object's Own Settings set,
+    per model (properties.own_params)."""
     material = _first_material(obj)
     bsdf = _principled(material)
+    own = {"own": own_params(obj)}  # an object's Own Settings win over its material's look
     if bsdf is None:
-        return {**DEFAULT_LOOK, "material": material.name if material else None}
-    return {**principled_look(bsdf), "material": material.name}
+        return {**DEFAULT_LOOK, "material": material.name if material else None, **own}
+    return {**principled_look(bsdf), "material": material.name, **own}
 
 
 def cell_params(model, look: dict, extra: dict | None) -> dict:
     """The look's parameters for ``model`` with the user's ``extra`` ones that the model
     has on top, validated (ValueError on a bad value)."""
     params = params_from_look(model, look)
+    params.update(look.get("own", {}).get(model.id, {}))
     params.update({k: v for k, v in (extra or {}).items() if k in model.inputs})
     model.resolve(params)
     return params

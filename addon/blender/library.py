@@ -9,6 +9,8 @@ reason (``rejected``), so registration never fails because of a user's file.
 
 from __future__ import annotations
 
+import zlib
+
 import bpy
 
 from .. import ADDON_PACKAGE
@@ -52,10 +54,22 @@ def reject(model, exc: Exception) -> None:
 #: default of the preferences' dynamic menu); the others follow in the registry's order.
 DEFAULT_MODEL = "blinn_phong"
 
+#: A .blend file stores a model menu's choice as the item's number. The first six bundled
+#: models keep the numbers they had when items were numbered by position (files saved
+#: then still open with their choice); every other model gets a number from its id, so
+#: adding a model file (blender_internal sorts before blinn_phong) never changes what a
+#: saved scene chose.
+LEGACY_NUMBERS = {"blinn_phong": 0, "cook_torrance": 1, "hall": 2, "lambert": 3, "phong": 4,
+                  "whitted": 5}
+
+
+def item_number(model_id: str) -> int:
+    return LEGACY_NUMBERS.get(model_id, 1024 + zlib.crc32(model_id.encode()) % (1 << 30))
+
 
 def model_items():
-    """EnumProperty items (id, name, one-line tooltip): DEFAULT_MODEL, then the registry's
-    order."""
+    """EnumProperty items (id, name, one-line tooltip, number): DEFAULT_MODEL, then the
+    registry's order; numbers from item_number."""
     ordered = sorted(registry(), key=lambda m: m.id != DEFAULT_MODEL)
-    return [(m.id, m.name, f"{m.name} ({m.year}): {m.summary}" if m.year else m.summary)
-            for m in ordered]
+    return [(m.id, m.name, f"{m.name} ({m.year}): {m.summary}" if m.year else m.summary,
+             item_number(m.id)) for m in ordered]

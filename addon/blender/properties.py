@@ -96,6 +96,27 @@ def params_of(settings, model) -> dict:
     return values
 
 
+def own_params(obj) -> dict:
+    """{model id: {name: value}} of the parameters an object with Own Settings has set
+    (changed from their defaults) for each model; {} without Own Settings, or when the
+    add-on's properties are not registered (the bpy module CLI registers them for
+    ``compare``)."""
+    settings = getattr(obj, "sm_settings", None)
+    if settings is None or not settings.override:
+        return {}
+    found = {}
+    for model in library.registry():
+        group = getattr(settings, params_attr(model.id), None)
+        if group is None:
+            continue
+        values = {name: (tuple(getattr(group, name)) if spec.type == "color"
+                         else getattr(group, name))
+                  for name, spec in model.inputs.items() if group.is_property_set(name)}
+        if values:
+            found[model.id] = values
+    return found
+
+
 def effective(obj, scene):
     """The settings that apply to ``obj``: its own when it overrides, else the scene's."""
     own = getattr(obj, "sm_settings", None) if obj is not None else None

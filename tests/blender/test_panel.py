@@ -119,3 +119,12 @@ def test_own_settings_toggle_is_drawn_for_a_mesh(scene_objects):
     cube, _, light = scene_objects
     assert ("prop", "SM_PG_object_settings", "override") in draw([cube], cube)
     assert ("prop", "SM_PG_object_settings", "override") not in draw([light], light)
+
+
+def test_model_menu_numbers_survive_a_new_model_file():
+    """Saved scenes store the menu item's number: the first models keep their old
+    positions' numbers, a new model gets one from its id, all distinct."""
+    numbers = {item[0]: item[3] for item in library.model_items()}
+    assert numbers["blinn_phong"] == 0 and numbers["cook_torrance"] == 1
+    assert numbers["whitted"] == 5 and numbers["blender_internal"] >= 1024
+    assert len(set(numbers.values())) == len(numbers)

@@ -13,6 +13,8 @@ EXPECTED = {
     "cook_torrance_roughness": {"Roughness 0.05", "Roughness 0.1", "Roughness 0.2",
                                 "Roughness 0.4", "Roughness 0.8", "Key", "Camera"},
     "stress": {"Awkward", "Huge", "Tiny", "Mirrored", "Key", "Sun", "Camera"},
+    "blender_internal_row": {"Lambert + CookTorr", "Toon + Toon", "Oren-Nayar + WardIso",
+                             "Minnaert + Blinn", "Fresnel + Phong", "Key", "Fill", "Camera"},
 }
 
 
@@ -37,6 +39,18 @@ def test_roughness_row_keeps_its_per_object_settings(registered):
             assert settings.override and settings.model == "cook_torrance"
             assert settings.params_cook_torrance.roughness == pytest.approx(
                 float(obj.name.split()[1]), rel=1e-6)
+
+
+def test_blender_internal_row_keeps_each_spheres_shader_pair(registered):
+    open_sample("blender_internal_row")
+    for obj in bpy.context.scene.objects:
+        if " + " in obj.name:
+            settings = obj.sm_settings
+            assert settings.override and settings.model == "blender_internal"
+            params = settings.params_blender_internal
+            pair = {"Oren-Nayar": "oren_nayar", "CookTorr": "cooktorr", "WardIso": "wardiso"}
+            diffuse, specular = (pair.get(n, n.lower()) for n in obj.name.split(" + "))
+            assert (params.diffuse_shader, params.specular_shader) == (diffuse, specular)
 
 
 def test_stress_scene_has_the_awkward_cases():
