@@ -53,6 +53,8 @@ def reject(model, exc: Exception) -> None:
 #: The model new scenes start with (the first item of every model menu, so it is also the
 #: default of the preferences' dynamic menu); the others follow in the registry's order.
 DEFAULT_MODEL = "blinn_phong"
+#: The A/B toggle's second model in new scenes (when it is there; else the second item).
+DEFAULT_MODEL_B = "cook_torrance"
 
 #: A .blend file stores a model menu's choice as the item's number. The first six bundled
 #: models keep the numbers they had when items were numbered by position (files saved

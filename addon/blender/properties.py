@@ -123,6 +123,11 @@ def effective(obj, scene):
     return own if own is not None and own.override else scene.sm_settings
 
 
+def _second_model(items) -> str:
+    ids = [item[0] for item in items]
+    return library.DEFAULT_MODEL_B if library.DEFAULT_MODEL_B in ids else ids[min(1, len(ids) - 1)]
+
+
 def register():
     library.reload()
     param_classes = {}
@@ -151,7 +156,7 @@ def register():
         "model_a": bpy.props.EnumProperty(name="A", items=items, default=items[0][0],
                                           description="First model of the A/B toggle"),
         "model_b": bpy.props.EnumProperty(name="B", items=items,
-                                          default=items[min(1, len(items) - 1)][0],
+                                          default=_second_model(items),
                                           description="Second model of the A/B toggle"),
     })
     for cls in (object_cls, scene_cls):
