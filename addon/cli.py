@@ -118,10 +118,11 @@ def _models(args) -> int:
                    for m in registry}
         print(json.dumps(listing, indent=2, default=list))
         return 0
+    width = max((len(n) for m in registry for n in m.inputs), default=0) + 2
     for m in registry:
         print(f"{m.id} ({m.name}, {m.year}): {m.summary}")
         for name, spec in m.inputs.items():
-            print(f"    {name:<22}{spec.type:<7}default {spec.default!r}")
+            print(f"    {name:<{width}}{spec.type:<7}default {spec.default!r}")
     return 0
 
 
