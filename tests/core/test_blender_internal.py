@@ -265,3 +265,40 @@ def test_every_input_of_every_model_is_used_by_some_choice():
         combos = itertools.product(*(model.inputs[n].choices for n in enums))
         used = set().union(*(model.used_inputs(dict(zip(enums, c))) for c in combos))
         assert used == set(model.inputs), (model.id, set(model.inputs) - used)
+
+
+def test_any_input_gives_finite_nonnegative_colors():
+    """Nasty points, normals, lights and views (test_stability's strategies), every shader
+    pair, hardness, the clamps' edges and the falloffs: finite, non-negative colors, bad
+    points black."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from tests.core import test_stability as ts
+
+    model = bundled()["blender_internal"]
+    choices = st.fixed_dictionaries({
+        "diffuse_shader": st.sampled_from(DIFFUSE), "specular_shader": st.sampled_from(SPECULAR),
+        "specular_hardness": st.integers(1, 511), "diffuse_toon_smooth": st.sampled_from([0.0, 0.1]),
+        "specular_slope": st.sampled_from([0.0, 0.4]), "darkness": st.sampled_from([0.0, 1.0, 2.0]),
+        "diffuse_fresnel": st.sampled_from([0.0, 5.0]), "roughness": st.sampled_from([0.0, 3.14]),
+        "falloff": st.sampled_from(["inverse_square", "bi_inverse_linear", "bi_inverse_square"]),
+        "falloff_distance": st.sampled_from([0.0, 25.0])})
+
+    @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+              derandomize=True)
+    @given(params=choices, data=st.data(), lights=ts.lights, view=ts.views)
+    def check(params, data, lights, view):
+        positions = data.draw(ts.points())
+        normals = data.draw(hnp_like(positions, ts))
+        result = shade_points(model, positions, normals, lights, view, params)
+        ts.assert_sane(result, positions, normals)
+
+    check()
+
+
+def hnp_like(positions, ts):
+    """Normals for ``positions``: as many nasty (n, 3) float32 rows."""
+    from hypothesis.extra import numpy as hnp
+
+    return hnp.arrays(np.float32, positions.shape, elements=ts.nasty_float)
