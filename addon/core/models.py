@@ -172,7 +172,7 @@ def _parse_input(path, text: str, name: str, table: dict) -> Input:
     if "default" not in table:
         raise fail("has no default")
     try:
-        ranged = type_ in ("float", "color")
+        ranged = type_ in ("float", "int", "color")
         if ranged and not ("min" in table and "max" in table):
             raise ValueError("needs a finite min and max (the values the model accepts)")
         if not ranged and {"min", "max", "soft_max"} & set(table):
