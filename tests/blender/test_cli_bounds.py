@@ -49,7 +49,10 @@ def test_a_huge_render_is_refused_with_its_estimate_before_it_allocates(capfd, t
 def test_max_memory_lowers_the_budget_and_compare_creates_nothing(capfd, tmp_path):
     line = one_line(capfd, 2, "compare", SMALL, "--max-memory", "0.01", "--resolution",
                     "64x48", "--output", tmp_path / "sheet")
-    assert "comparison of 18 cells needs about" in line and "budget of 0.0 GB" in line
+    from addon.core import bundled
+
+    cells = 3 * len(list(bundled()))  # every bundled model at its three frequencies
+    assert f"comparison of {cells} cells needs about" in line and "budget of 0.0 GB" in line
     assert not (tmp_path / "sheet").exists()
 
 
