@@ -522,32 +522,17 @@ def _row_of_spheres(count, spacing=2.4, resolution=(160, 40)):
     return spheres
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("diffuse", BI_DIFFUSE)
-def test_blender_internal_pairs_match_numpy_per_pixel(tmp_path, diffuse):
-    """One render per diffuse shader: five spheres, one per specular shader, with 2.79's
-    defaults on one half of the pairs' parameters and BI_VARIANT's on the other (the
-    variant under a second, coloured point light). Each pixel against the numpy pass with
-    its sphere's parameters."""
+def _compare_row(image, spheres, lights, params, label):
+    """Per sphere of a _row_of_spheres render: the numpy pass with that sphere's
+    parameters at its pixels; each result checked and kept in _MEASURED[label-i]."""
     model = bundled()["blender_internal"]
-    spheres = _row_of_spheres(len(BI_SPECULAR))
-    add_light("POINT", 900.0, location=(-3.0, -6.0, 4.0), color=(1.0, 0.95, 0.9))
-    add_light("POINT", 500.0, location=(4.0, -5.0, -2.0), color=(0.6, 0.8, 1.0))
-    lights = lights_of_scene()
-    params = []
-    for i, (obj, specular) in enumerate(zip(spheres, BI_SPECULAR)):
-        p = {"diffuse_shader": diffuse, "specular_shader": specular,
-             **(BI_VARIANT if i % 2 else {})}
-        params.append(p)
-        assign([obj], constant_material(model, lights, p, name=f"bi_{specular}"))
-    image = render(tmp_path / f"bi-{diffuse}.exr")
     view = sm_scene.view_from_camera(bpy.context.scene.camera)
     centres = np.array([obj.location.x for obj in spheres])
     owner = np.argmin(np.abs(image["P"][:, :1] - centres[None, :]), axis=1)
-    for i, specular in enumerate(BI_SPECULAR):
+    for i, p in enumerate(params):
         mine = owner == i
         reference = shade_points(model, image["P"][mine], image["N"][mine], lights, view,
-                                 params[i]).colors
+                                 p).colors
         rendered = image["rgb"][mine]
         above = reference > FLOOR
         relative = np.abs(rendered - reference)[above] / reference[above]
@@ -556,11 +541,48 @@ def test_blender_internal_pairs_match_numpy_per_pixel(tmp_path, diffuse):
                   "max_absolute_below_floor": float(below.max(initial=0.0)),
                   "values_compared": int(above.sum()),
                   "peak": float(reference.max(initial=0.0))}
-        _MEASURED[f"bi-{diffuse}-{specular}"] = result
-        print("blender internal", diffuse, specular, result)
+        _MEASURED[f"{label}-{i}"] = result
+        print("blender internal", label, i, result)
         assert result["values_compared"] > 300, result
-        assert result["max_relative"] <= RELATIVE_TOLERANCE, (specular, result)
+        assert result["max_relative"] <= RELATIVE_TOLERANCE, (label, i, result)
         assert result["max_absolute_below_floor"] <= FLOOR * RELATIVE_TOLERANCE * 10, result
+
+
+def _row_materials(spheres, lights, params):
+    model = bundled()["blender_internal"]
+    for i, (obj, p) in enumerate(zip(spheres, params)):
+        assign([obj], constant_material(model, lights, p, name=f"bi_{i}"))
+
+
+@pytest.mark.slow
+def test_blender_internal_hardness_around_the_cut_offs_per_pixel(tmp_path):
+    """spec()'s bits and 0.001 cut-offs in the Math nodes: Phong and CookTorr at hardness
+    on both sides of 32, 128 and 256, and 511."""
+    spheres = _row_of_spheres(5)
+    add_light("POINT", 900.0, location=(-1.0, -6.0, 3.0))
+    lights = lights_of_scene()
+    params = [{"specular_shader": "phong" if i % 2 else "cooktorr", "specular_hardness": h,
+               "diffuse_intensity": 0.2, "specular_intensity": 1.0}
+              for i, h in enumerate((31, 33, 129, 257, 511))]
+    _row_materials(spheres, lights, params)
+    _compare_row(render(tmp_path / "bi-hardness.exr"), spheres, lights, params, "bi-hardness")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("diffuse", BI_DIFFUSE)
+def test_blender_internal_pairs_match_numpy_per_pixel(tmp_path, diffuse):
+    """One render per diffuse shader: five spheres, one per specular shader, 2.79's
+    defaults on every other sphere and BI_VARIANT on the rest, under two coloured point
+    lights. Each pixel against the numpy pass with its sphere's parameters."""
+    spheres = _row_of_spheres(len(BI_SPECULAR))
+    add_light("POINT", 900.0, location=(-3.0, -6.0, 4.0), color=(1.0, 0.95, 0.9))
+    add_light("POINT", 500.0, location=(4.0, -5.0, -2.0), color=(0.6, 0.8, 1.0))
+    lights = lights_of_scene()
+    params = [{"diffuse_shader": diffuse, "specular_shader": specular,
+               **(BI_VARIANT if i % 2 else {})} for i, specular in enumerate(BI_SPECULAR)]
+    _row_materials(spheres, lights, params)
+    image = render(tmp_path / f"bi-{diffuse}.exr")
+    _compare_row(image, spheres, lights, params, f"bi-{diffuse}")
 
 
 # --------------------------------------------------------------------------------------
@@ -582,6 +604,10 @@ def test_groups_have_the_model_inputs_with_their_defaults_and_ranges():
                 assert item.default_value == spec.choices.index(spec.default)
                 assert (item.min_value, item.max_value) == (0, len(spec.choices) - 1)
                 assert all(c in item.description for c in spec.choices)
+            elif spec.type == "int":
+                assert item.socket_type == "NodeSocketInt"
+                assert item.default_value == spec.default
+                assert (item.min_value, item.max_value) == (spec.min, spec.max)
             elif spec.type == "bool":
                 assert item.socket_type == "NodeSocketBool"
                 assert item.default_value == spec.default
