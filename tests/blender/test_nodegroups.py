@@ -457,6 +457,8 @@ name = "Ops Probe"
 [inputs.scale]
 type = "float"
 default = 0.9
+min = 0.0
+max = 1.0
 
 [formula]
 per_light = """
