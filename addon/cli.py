@@ -402,6 +402,7 @@ def _compare(args) -> int:
     _check_view_transform(args, scene)
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
     from .blender import compare as bc
+
     start = time.perf_counter()
     report = bc.compare(scene, objects, models, frequencies, out, samples=args.samples,
                         params=params, heat_maps=args.heatmaps, incidence=args.incidence,

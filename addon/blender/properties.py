@@ -98,20 +98,48 @@ def params_of(settings, model) -> dict:
 
 def own_params(obj) -> dict:
     """{model id: {name: value}} of the parameters an object with Own Settings has set
-    (changed from their defaults) for each model; {} without Own Settings, or when the
-    add-on's properties are not registered (the bpy module CLI registers them for
-    ``compare``)."""
+    (changed from their defaults) for each model; {} without Own Settings. Read through
+    the registered properties, or, where the add-on's properties are not registered (the
+    bpy module CLI: registering a property with an update callback makes the 4.2 module
+    crash at exit), from the ID properties the file stores, which hold exactly the values
+    that were set (a choice as its index)."""
     settings = getattr(obj, "sm_settings", None)
-    if settings is None or not settings.override:
+    if settings is not None:
+        if not settings.override:
+            return {}
+        return _set_values(lambda model: getattr(settings, params_attr(model.id), None),
+                           lambda group, name: group.is_property_set(name),
+                           lambda group, name, spec: getattr(group, name))
+    raw = obj.get("sm_settings") if hasattr(obj, "get") else None
+    if raw is None or not hasattr(raw, "get") or not raw.get("override"):
         return {}
+
+    def stored(group, name, spec):
+        value = group[name]
+        if spec.type == "enum":
+            return spec.choices[int(value)] if 0 <= int(value) < len(spec.choices) else None
+        if spec.type == "color":
+            return tuple(float(c) for c in value)
+        return value
+
+    return _set_values(lambda model: raw.get(params_attr(model.id)),
+                       lambda group, name: name in group, stored)
+
+
+def _set_values(group_of, is_set, value_of) -> dict:
     found = {}
     for model in library.registry():
-        group = getattr(settings, params_attr(model.id), None)
+        group = group_of(model)
         if group is None:
             continue
-        values = {name: (tuple(getattr(group, name)) if spec.type == "color"
-                         else getattr(group, name))
-                  for name, spec in model.inputs.items() if group.is_property_set(name)}
+        values = {}
+        for name, spec in model.inputs.items():
+            if not is_set(group, name):
+                continue
+            try:
+                values[name] = spec.validate(value_of(group, name, spec))
+            except (TypeError, ValueError):
+                continue  # a value this version of the model does not take: its default
         if values:
             found[model.id] = values
     return found

@@ -251,3 +251,22 @@ def test_report_screenshot_in_chromium(small_report, tmp_path):
     colors = {tuple(c) for c in pixels[::7, ::7].reshape(-1, 3)}
     assert len(colors) > 200
     assert (pixels.astype(int).max(axis=-1) - pixels.astype(int).min(axis=-1) > 60).mean() > 0.01
+
+
+@pytest.mark.parametrize("with_addon", [False, True], ids=["file-only", "registered"])
+def test_own_settings_reach_the_cells(request, with_addon):
+    """The sheet keeps each object's Own Settings for its model: read through the
+    registered properties, or from the file's ID properties when the add-on is not
+    registered (the bpy CLI)."""
+    if with_addon:
+        request.getfixturevalue("registered")
+    samples = Path(__file__).resolve().parents[2] / "sample_blends"
+    bpy.ops.wm.open_mainfile(filepath=str(samples / "blender_internal_row.blend"))
+    look = bc.look_of(bpy.data.objects["Toon + Toon"])
+    own = look["own"]["blender_internal"]
+    assert (own["diffuse_shader"], own["specular_shader"]) == ("toon", "toon")
+    assert own["specular_toon_size"] == pytest.approx(0.25)
+    params = bc.cell_params(bundled()["blender_internal"], look, {"specular_intensity": 0.3})
+    assert params["diffuse_toon_smooth"] == pytest.approx(0.05)
+    assert params["specular_intensity"] == 0.3  # the user's --param still wins
+    assert bc.look_of(bpy.data.objects["Key"])["own"] == {}
