@@ -4,11 +4,13 @@ against error over tessellation levels. The pure parts are in ``core.compare``.
 
 The look of an object is its first material's Principled BSDF (Base Color, Roughness, IOR;
 defaults 0.8 grey, 0.5, 1.45 when it has none). Every model's parameters are derived from
-it the way ``materials.params_from_material`` does (Base Color -> ``diffuse``; Roughness r
--> Beckmann ``roughness`` m = r^2, or ``shininess`` 2/r^4 - 2 for Blinn-Phong and a quarter
-of that for Phong, Walter et al. 2007), and the reference is a fresh Principled BSDF with
-the same Base Color, Roughness and IOR (Metallic 0), path traced by Cycles under the
-scene's real lights. ``params`` given by the user change the cells only.
+it by ``core.looks.params_from_look``, the mapping Apply uses too (Base Color -> ``diffuse``;
+Roughness r -> Beckmann ``roughness`` m = r^2, or ``shininess`` 2/r^4 - 2 for Blinn-Phong
+and a quarter of that for Phong, Walter et al. 2007; Blender Internal's 2.79 inputs), and
+the reference is a fresh Principled BSDF with the same Base Color, Roughness and IOR
+(Metallic 0), path traced by Cycles under the scene's real lights. An object with Own
+Settings keeps the parameters it set for a model in that model's cells (a row of spheres,
+one Blender Internal shader pair each). ``params`` given by the user change the cells only.
 """
 
 from __future__ import annotations
@@ -26,10 +28,14 @@ import numpy as np
 from ..core import models as model_files
 from ..core import compare as cmp
 from ..core import interrupts
+from ..core import looks
+from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
 from ..core.raster import FREQUENCIES, render
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
+from .materials import principled_look
+from .properties import own_params
 from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
@@ -39,12 +45,10 @@ from .camera import camera_from_object, meshes_from_scene
 REFERENCE_SAMPLES = 128
 
 #: A look when an object has no Principled BSDF.
-DEFAULT_LOOK = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "ior": 1.45}
+DEFAULT_LOOK = looks.DEFAULT_LOOK
 
 #: Pixels whose Cycles alpha is above this count as covered.
 COVERED_ALPHA = 0.5
-
-MAX_SHININESS = 1000.0
 
 
 def progress(message: str) -> None:
@@ -117,40 +121,22 @@ def _first_material(obj):
 
 
 def look_of(obj) -> dict:
-    """{'base_color', 'roughness', 'ior', 'material'}: see the module docstring."""
+    """{'base_color', 'roughness', 'ior', 'specular', 'specular_tint', 'material', 'own'}:
+    see the module docstring; 'own' holds the parameters the object's Own Settings set,
+    per model (properties.own_params)."""
     material = _first_material(obj)
     bsdf = _principled(material)
+    own = {"own": own_params(obj)}  # an object's Own Settings win over its material's look
     if bsdf is None:
-        return {**DEFAULT_LOOK, "material": material.name if material else None}
-    return {"base_color": tuple(float(c) for c in bsdf.inputs["Base Color"].default_value)[:3],
-            "roughness": float(bsdf.inputs["Roughness"].default_value),
-            "ior": float(bsdf.inputs["IOR"].default_value), "material": material.name}
-
-
-def params_from_look(model, look: dict) -> dict:
-    """A model's parameters from a look (the mapping of materials.params_from_material)."""
-    found = {}
-    if "diffuse" in model.inputs:
-        found["diffuse"] = tuple(min(max(c, 0.0), 1.0) for c in look["base_color"])
-    alpha = max(look["roughness"] ** 2, 1e-3)
-    if "shininess" in model.inputs:
-        shininess = 2.0 / (alpha * alpha) - 2.0
-        if model.id == "phong":
-            shininess /= 4.0
-        found["shininess"] = min(max(shininess, 0.0), MAX_SHININESS)
-    if "roughness" in model.inputs:
-        spec = model.inputs["roughness"]
-        found["roughness"] = min(max(alpha, spec.min), spec.max)
-    if "ior" in model.inputs:
-        spec = model.inputs["ior"]
-        found["ior"] = min(max(look["ior"], spec.min), spec.max)
-    return found
+        return {**DEFAULT_LOOK, "material": material.name if material else None, **own}
+    return {**principled_look(bsdf), "material": material.name, **own}
 
 
 def cell_params(model, look: dict, extra: dict | None) -> dict:
     """The look's parameters for ``model`` with the user's ``extra`` ones that the model
     has on top, validated (ValueError on a bad value)."""
     params = params_from_look(model, look)
+    params.update(look.get("own", {}).get(model.id, {}))
     params.update({k: v for k, v in (extra or {}).items() if k in model.inputs})
     model.resolve(params)
     return params

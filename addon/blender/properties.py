@@ -66,6 +66,9 @@ def _property(spec):
                                              **common, **_float_limits(spec))
     if spec.type == "float":
         return bpy.props.FloatProperty(default=spec.default, **common, **_float_limits(spec))
+    if spec.type == "int":
+        return bpy.props.IntProperty(default=spec.default, **common,
+                                     **{k: int(v) for k, v in _float_limits(spec).items()})
     if spec.type == "bool":
         return bpy.props.BoolProperty(default=spec.default, **common)
     items = [(c, c.replace("_", " ").title(), spec.description) for c in spec.choices]
@@ -103,10 +106,64 @@ def params_of(settings, model) -> dict:
     return values
 
 
+def own_params(obj) -> dict:
+    """{model id: {name: value}} of the parameters an object with Own Settings has set
+    (changed from their defaults) for each model; {} without Own Settings. Read through
+    the registered properties, or, where the add-on's properties are not registered (the
+    bpy module CLI: registering a property with an update callback makes the 4.2 module
+    crash at exit), from the ID properties the file stores, which hold exactly the values
+    that were set (a choice as its index)."""
+    settings = getattr(obj, "sm_settings", None)
+    if settings is not None:
+        if not settings.override:
+            return {}
+        return _set_values(lambda model: getattr(settings, params_attr(model.id), None),
+                           lambda group, name: group.is_property_set(name),
+                           lambda group, name, spec: getattr(group, name))
+    raw = obj.get("sm_settings") if hasattr(obj, "get") else None
+    if raw is None or not hasattr(raw, "get") or not raw.get("override"):
+        return {}
+
+    def stored(group, name, spec):
+        value = group[name]
+        if spec.type == "enum":
+            return spec.choices[int(value)] if 0 <= int(value) < len(spec.choices) else None
+        if spec.type == "color":
+            return tuple(float(c) for c in value)
+        return value
+
+    return _set_values(lambda model: raw.get(params_attr(model.id)),
+                       lambda group, name: name in group, stored)
+
+
+def _set_values(group_of, is_set, value_of) -> dict:
+    found = {}
+    for model in library.registry():
+        group = group_of(model)
+        if group is None:
+            continue
+        values = {}
+        for name, spec in model.inputs.items():
+            if not is_set(group, name):
+                continue
+            try:
+                values[name] = spec.validate(value_of(group, name, spec))
+            except (TypeError, ValueError):
+                continue  # a value this version of the model does not take: its default
+        if values:
+            found[model.id] = values
+    return found
+
+
 def effective(obj, scene):
     """The settings that apply to ``obj``: its own when it overrides, else the scene's."""
     own = getattr(obj, "sm_settings", None) if obj is not None else None
     return own if own is not None and own.override else scene.sm_settings
+
+
+def _second_model(items) -> str:
+    ids = [item[0] for item in items]
+    return library.DEFAULT_MODEL_B if library.DEFAULT_MODEL_B in ids else ids[min(1, len(ids) - 1)]
 
 
 def register():
@@ -137,7 +194,7 @@ def register():
         "model_a": bpy.props.EnumProperty(name="A", items=items, default=items[0][0],
                                           description="First model of the A/B toggle"),
         "model_b": bpy.props.EnumProperty(name="B", items=items,
-                                          default=items[min(1, len(items) - 1)][0],
+                                          default=_second_model(items),
                                           description="Second model of the A/B toggle"),
     })
     for cls in (object_cls, scene_cls):

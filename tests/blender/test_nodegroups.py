@@ -359,7 +359,9 @@ MODEL_PARAMS = {
 }
 FALLOFF_PARAMS = [{"falloff": "inverse"}, {"falloff": "none"},
                   {"falloff": "opengl", "falloff_constant": 0.5, "falloff_linear": 0.3,
-                   "falloff_quadratic": 0.2}]
+                   "falloff_quadratic": 0.2},
+                  {"falloff": "bi_inverse_linear", "falloff_distance": 2.0},
+                  {"falloff": "bi_inverse_square", "falloff_distance": 3.0}]
 
 _MEASURED: dict = {}
 
@@ -445,6 +447,147 @@ def test_lambert_equals_cycles_diffuse_bsdf(tmp_path):
 
 
 # --------------------------------------------------------------------------------------
+# The IR's trigonometric and integer operations, and Blender Internal's shaders
+# --------------------------------------------------------------------------------------
+
+OPS_PROBE = '''
+id = "ops_probe"
+name = "Ops Probe"
+
+[inputs.scale]
+type = "float"
+default = 0.9
+min = 0.0
+max = 1.0
+
+[formula]
+per_light = """
+nl = dot(N, L)
+angle = acos(1.2 * nl)
+steps = floor(2.5 + 0.4 * nl) + floor(-0.5 + 0.4 * nl)
+remainder = fmod(4 + scale * nl, 2.5) + 0.5 * fmod(-4 - scale * nl, 2.5)
+waves = sin(3 * angle) * cos(2 * angle) + tan(0.45 * angle)
+radiance = E * (2 + 0.1 * steps + 0.2 * remainder + 0.1 * waves + 0.05 * angle)
+"""
+'''
+
+
+@pytest.mark.slow
+def test_new_operations_match_numpy_per_pixel(tmp_path):
+    """floor, fmod (C's, the sign of the dividend), acos (clamped: its argument runs past
+    +-1 here), sin, cos and tan: the Math node and the numpy pass agree at every pixel."""
+    from addon.core import parse_model
+
+    path = tmp_path / "ops_probe.toml"
+    path.write_text(OPS_PROBE)
+    model = parse_model(OPS_PROBE, path)
+    objects = build_scene()
+    rig("POINT")
+    lights = lights_of_scene()
+    assign(objects, constant_material(model, lights))
+    image = render(tmp_path / "ops.exr")
+    result = compare(model, image, lights)
+    _MEASURED["ir-operations"] = result
+    print("ir operations", result)
+    assert result["values_compared"] > 3000  # every covered pixel is lit (no n.l factor)
+    assert result["max_relative"] <= RELATIVE_TOLERANCE, result
+
+
+BI_DIFFUSE = ("lambert", "oren_nayar", "toon", "minnaert", "fresnel")
+BI_SPECULAR = ("cooktorr", "phong", "blinn", "toon", "wardiso")
+#: Non-default values, so each shader's parameters matter (Fresnel's factor above 1).
+BI_VARIANT = {"roughness": 1.0, "darkness": 1.4, "diffuse_toon_size": 0.9,
+              "diffuse_toon_smooth": 0.3, "diffuse_fresnel": 1.5,
+              "diffuse_fresnel_factor": 2.5, "specular_hardness": 40, "specular_ior": 2.5,
+              "specular_toon_size": 0.3, "specular_toon_smooth": 0.2, "specular_slope": 0.2,
+              "specular_intensity": 0.8, "world_ambient": (0.01, 0.02, 0.03)}
+
+
+def _row_of_spheres(count, spacing=2.4, resolution=(160, 40)):
+    """``count`` smooth unit spheres along x (the first is build_scene's), no plane."""
+    sphere = build_scene(plane=False)[0]
+    spheres = [sphere]
+    for i in range(1, count):
+        copy = sphere.copy()
+        copy.data = sphere.data.copy()
+        copy.location = (spacing * i, 0.0, 0.0)
+        bpy.context.scene.collection.objects.link(copy)
+        spheres.append(copy)
+    for i, obj in enumerate(spheres):
+        obj.location.x = spacing * (i - (count - 1) / 2)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    camera = scene.camera
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    camera.data.ortho_scale = spacing * count
+    return spheres
+
+
+def _compare_row(image, spheres, lights, params, label):
+    """Per sphere of a _row_of_spheres render: the numpy pass with that sphere's
+    parameters at its pixels; each result checked and kept in _MEASURED[label-i]."""
+    model = bundled()["blender_internal"]
+    view = sm_scene.view_from_camera(bpy.context.scene.camera)
+    centres = np.array([obj.location.x for obj in spheres])
+    owner = np.argmin(np.abs(image["P"][:, :1] - centres[None, :]), axis=1)
+    for i, p in enumerate(params):
+        mine = owner == i
+        reference = shade_points(model, image["P"][mine], image["N"][mine], lights, view,
+                                 p).colors
+        rendered = image["rgb"][mine]
+        above = reference > FLOOR
+        relative = np.abs(rendered - reference)[above] / reference[above]
+        below = np.abs(rendered - reference)[~above]
+        result = {"max_relative": float(relative.max(initial=0.0)),
+                  "max_absolute_below_floor": float(below.max(initial=0.0)),
+                  "values_compared": int(above.sum()),
+                  "peak": float(reference.max(initial=0.0))}
+        _MEASURED[f"{label}-{i}"] = result
+        print("blender internal", label, i, result)
+        assert result["values_compared"] > 300, result
+        assert result["max_relative"] <= RELATIVE_TOLERANCE, (label, i, result)
+        assert result["max_absolute_below_floor"] <= FLOOR * RELATIVE_TOLERANCE * 10, result
+
+
+def _row_materials(spheres, lights, params):
+    model = bundled()["blender_internal"]
+    for i, (obj, p) in enumerate(zip(spheres, params)):
+        assign([obj], constant_material(model, lights, p, name=f"bi_{i}"))
+
+
+@pytest.mark.slow
+def test_blender_internal_hardness_around_the_cut_offs_per_pixel(tmp_path):
+    """spec()'s bits and 0.001 cut-offs in the Math nodes: Phong and CookTorr at hardness
+    on both sides of 32, 128 and 256, and 511."""
+    spheres = _row_of_spheres(5)
+    add_light("POINT", 900.0, location=(-1.0, -6.0, 3.0))
+    lights = lights_of_scene()
+    params = [{"specular_shader": "phong" if i % 2 else "cooktorr", "specular_hardness": h,
+               "diffuse_intensity": 0.2, "specular_intensity": 1.0}
+              for i, h in enumerate((31, 33, 129, 257, 511))]
+    _row_materials(spheres, lights, params)
+    _compare_row(render(tmp_path / "bi-hardness.exr"), spheres, lights, params, "bi-hardness")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("diffuse", BI_DIFFUSE)
+def test_blender_internal_pairs_match_numpy_per_pixel(tmp_path, diffuse):
+    """One render per diffuse shader: five spheres, one per specular shader, 2.79's
+    defaults on every other sphere and BI_VARIANT on the rest, under two coloured point
+    lights. Each pixel against the numpy pass with its sphere's parameters."""
+    spheres = _row_of_spheres(len(BI_SPECULAR))
+    add_light("POINT", 900.0, location=(-3.0, -6.0, 4.0), color=(1.0, 0.95, 0.9))
+    add_light("POINT", 500.0, location=(4.0, -5.0, -2.0), color=(0.6, 0.8, 1.0))
+    lights = lights_of_scene()
+    params = [{"diffuse_shader": diffuse, "specular_shader": specular,
+               **(BI_VARIANT if i % 2 else {})} for i, specular in enumerate(BI_SPECULAR)]
+    _row_materials(spheres, lights, params)
+    image = render(tmp_path / f"bi-{diffuse}.exr")
+    _compare_row(image, spheres, lights, params, f"bi-{diffuse}")
+
+
+# --------------------------------------------------------------------------------------
 # Structure, identity and versions
 # --------------------------------------------------------------------------------------
 
@@ -463,6 +606,10 @@ def test_groups_have_the_model_inputs_with_their_defaults_and_ranges():
                 assert item.default_value == spec.choices.index(spec.default)
                 assert (item.min_value, item.max_value) == (0, len(spec.choices) - 1)
                 assert all(c in item.description for c in spec.choices)
+            elif spec.type == "int":
+                assert item.socket_type == "NodeSocketInt"
+                assert item.default_value == spec.default
+                assert (item.min_value, item.max_value) == (spec.min, spec.max)
             elif spec.type == "bool":
                 assert item.socket_type == "NodeSocketBool"
                 assert item.default_value == spec.default

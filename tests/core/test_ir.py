@@ -80,6 +80,15 @@ class TestFolding:
         f = parse("y = 4 * pi / 2 + 1")
         assert f["y"].is_const and f["y"].value == pytest.approx(2 * math.pi + 1)
 
+    def test_a_constant_choice_keeps_only_its_branch(self):
+        f = parse("""
+            a = v * 2 if 1 else v * 3
+            b = x if 0 > 1 else dot(v, v)
+            k = x if 1 else c
+        """)
+        assert f["a"] is parse("a = v * 2")["a"] and f["b"].op == "dot"
+        assert f["k"].op == "select"  # the scalar branch of a color select keeps its type
+
     def test_shared_subexpressions_are_one_node(self):
         f = parse("""
             a = dot(v, v) + x
@@ -131,6 +140,40 @@ class TestBlenderSemantics:
         assert run(parse("y = x ** 0.5")["y"], x=[-4.0]) == 0.0
         assert run(parse("y = x ** 3")["y"], x=[-2.0]) == -8.0
 
+    @pytest.mark.parametrize("text, x, expected", [
+        ("y = floor(x)", -1.5, -2.0),
+        ("y = floor(x)", 2.0, 2.0),
+        ("y = floor(x)", 2.999, 2.0),
+        ("y = fmod(x, 2)", 5.0, 1.0),
+        ("y = fmod(x, 2)", -5.0, -1.0),  # C fmod: the sign of the dividend, not floored
+        ("y = fmod(x, 2.5)", 6.0, 1.0),
+        ("y = fmod(x, 0)", 5.0, 0.0),  # Math > Modulo: x mod 0 = 0
+        ("y = acos(x)", 0.5, math.acos(0.5)),
+        ("y = acos(x)", 1.5, 0.0),  # clamped to [-1, 1], as Cycles' safe_acosf
+        ("y = acos(x)", -7.0, math.pi),
+        ("y = sin(x)", 0.5, math.sin(0.5)),
+        ("y = cos(x)", 0.5, math.cos(0.5)),
+        ("y = tan(x)", 0.5, math.tan(0.5)),
+    ])
+    def test_new_scalar_operations(self, text, x, expected):
+        """Run on arrays and folded as constants, the same answer (Blender's)."""
+        assert run(parse(text)["y"], x=[x]) == pytest.approx(expected, abs=1e-15)
+        folded = parse(text.replace("x", repr(float(x))).replace("y = ", "y = 0 + ", 1))["y"]
+        assert folded.is_const and folded.value == pytest.approx(expected, abs=1e-15)
+
+    def test_integer_bits_by_floor_and_fmod(self):
+        """Bit k of an integer h is fmod(floor(h / 2^k), 2): how a formula reads
+        Blender Internal's hardness bits."""
+        bits = parse("y = fmod(floor(x / 8), 2)")["y"]
+        for h in range(0, 512, 7):
+            assert run(bits, x=[float(h)]) == (h >> 3) & 1
+
+    def test_new_operations_take_scalars_only(self):
+        with pytest.raises(ir.FormulaError, match="takes scalar arguments"):
+            parse("y = floor(v)")
+        with pytest.raises(ir.FormulaError, match="takes scalar arguments"):
+            parse("y = fmod(x, c)")
+
     def test_reflect_normalizes_the_normal(self):
         y = run(parse("y = reflect(v, vec3(0, 0, 2))")["y"], v=[1, 0, -1])
         assert list(y) == [1, 0, 1]
@@ -177,6 +220,21 @@ class TestModelFiles:
         if line is not None:
             assert info.value.line == line, str(info.value)
         assert str(info.value).startswith("toon.toml")
+
+    def test_int_inputs_hold_whole_numbers(self):
+        text = MINIMAL.replace('[formula]', '[inputs.steps]\ntype = "int"\ndefault = 3\n'
+                                            'min = 1\nmax = 511\n\n[formula]')
+        model = parse_model(text, "toon.toml")
+        spec = model.inputs["steps"]
+        assert spec.default == 3 and spec.ir_type == ir.SCALAR
+        assert model.resolve({"steps": 50.0})["steps"] == 50  # an integral float is accepted
+        assert model.bindings(model.resolve({"steps": 7}))["steps"] == 7.0
+        with pytest.raises(ValueError, match="whole number"):
+            model.resolve({"steps": 2.5})
+        with pytest.raises(ValueError, match=r"within \[1.0, 511.0\]"):
+            model.resolve({"steps": 512})
+        with pytest.raises(ModelError, match="whole number"):
+            parse_model(text.replace("default = 3", "default = 3.5"), "toon.toml")
 
     def test_formula_text_is_never_executed(self, tmp_path):
         marker = tmp_path / "pwned"
