@@ -73,6 +73,7 @@ class ObjectReport:
     timings: dict = field(default_factory=dict)  # step -> seconds
     operations: int = 0  # array operations per point left after folding
     bad: int = 0  # points made black (non-finite or zero normal)
+    batch: int = 0  # objects shaded together in the same core call (this one included)
     lights_used: list = field(default_factory=list)
     lights_skipped: list = field(default_factory=list)  # (light, reason)
     notes: list = field(default_factory=list)
@@ -169,39 +170,57 @@ def clear_cache():
 # Geometry in world space
 # --------------------------------------------------------------------------------------
 
+_IDENTITY3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
 class _Transform:
-    """matrix_world as numpy: points with the matrix, normals with its inverse transpose."""
+    """matrix_world for the pass: points with the matrix, normals with its inverse
+    transpose. The 3x3 work is done by ``mathutils`` (about 1 us an object; numpy's
+    ``linalg`` took 30-150 us for the same), the per-point work by numpy."""
 
     def __init__(self, matrix):
-        m = np.array(matrix, dtype=np.float64)
-        self.identity = bool(np.array_equal(m, np.eye(4)))
-        self.linear = m[:3, :3]
-        self.translation = m[:3, 3]
-        det = float(np.linalg.det(self.linear))
+        linear = matrix.to_3x3()
+        det = linear.determinant()
         if not math.isfinite(det) or abs(det) < 1e-30:
             raise Skip("its transform has zero scale on some axis (nothing to shade)")
         self.negative = det < 0
+        #: True when only the translation differs from the identity: normals pass as they are
+        self.pure_translation = tuple(map(tuple, linear)) == _IDENTITY3
+        translation = matrix.to_translation()
+        self.identity = self.pure_translation and not any(translation)
         # A rotation (or the identity) keeps Blender's unit normals unit, so the model's
         # normalize(N) can be skipped (Blender's face, vertex and corner normals are unit).
-        self.keeps_unit_normals = bool(np.allclose(self.linear.T @ self.linear, np.eye(3),
-                                                   rtol=0, atol=1e-6))
+        gram = linear.transposed() @ linear
+        self.keeps_unit_normals = all(abs(gram[i][j] - (i == j)) <= 1e-6
+                                      for i in range(3) for j in range(3))
         # n_world = inverse(linear)^T n  ->  rows: n_world = n @ inverse(linear)
-        self.normal_matrix = np.linalg.inv(self.linear).astype(np.float32)
-        self.point_matrix = self.linear.T.astype(np.float32)
-        self.offset = self.translation.astype(np.float32)
+        self.normal_matrix = np.array(linear.inverted(), np.float32)
+        self.point_matrix = np.array(linear.transposed(), np.float32)
+        self.offset = np.array(translation, np.float32)
 
-    def points(self, p: np.ndarray) -> np.ndarray:
+    def points(self, p: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """(n, 3) world positions; into ``out`` when given, else ``p`` itself if nothing
+        moves."""
         if self.identity:
-            return p
-        out = p @ self.point_matrix
-        out += self.offset
+            if out is None:
+                return p
+            np.copyto(out, p)
+        elif self.pure_translation:
+            out = np.add(p, self.offset, out=out)
+        else:
+            out = np.matmul(p, self.point_matrix, out=out)
+            out += self.offset
         return out
 
-    def normals(self, n: np.ndarray) -> np.ndarray:
-        """Not renormalized: every model normalizes its normal first."""
-        if self.identity:
-            return n
-        return n @ self.normal_matrix
+    def normals(self, n: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Not renormalized: every model normalizes its normal first (or the normals are
+        unit and stay so, see ``keeps_unit_normals``)."""
+        if self.pure_translation:
+            if out is None:
+                return n
+            np.copyto(out, n)
+            return out
+        return np.matmul(n, self.normal_matrix, out=out)
 
 
 def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
@@ -275,42 +294,59 @@ def _inside_cone(positions: np.ndarray, light: Light) -> np.ndarray:
     return inside
 
 
-def _shade_points(model, positions, normals, lights, view, params, resolved, report,
+def _shade_points(model, positions, normals, lights, view, params, resolved, offsets,
                   unit_normals=False):
-    """(n, 4) RGBA from shade_points, dropping each spot light for the points outside its
-    cone."""
-    n = len(positions)
+    """Shade a batch of objects' points: the one place the pass calls the core.
+
+    positions, normals: (n, 3) float32 world space, the objects one after the other;
+    offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1]. Each spot light
+    is dropped for the points outside its cone. Returns (rgba (n, 4) float32, bad (k,) int:
+    points made black per object, operations per point, notes: per object a list of
+    (light, reason) for the spots it was dropped at).
+    """
+    n, k = len(positions), len(offsets) - 1
     options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals}
     rgba = _rgba_buffer(n)
+    bad = np.zeros(k, np.int64)
+    notes = [[] for _ in range(k)]
+
+    def per_object(rows):
+        """(k,) how many of these (sorted) rows fall in each object."""
+        return np.bincount(np.searchsorted(offsets, rows, side="right") - 1, minlength=k)
+
+    def run(subset, rows=None):
+        if rows is None:
+            result = shading.shade_points(model, positions, normals, subset, view, params,
+                                          out=rgba, **options)
+            bad_rows = result.bad_rows
+        else:
+            result = shading.shade_points(model, positions[rows], normals[rows], subset,
+                                          view, params, **options)
+            rgba[rows, :3] = result.colors
+            bad_rows = rows[result.bad_rows]
+        if len(bad_rows):
+            bad[:] += per_object(bad_rows)
+        return result.operations
+
     spots = [i for i, light in enumerate(lights) if light.kind == "SPOT"]
     if not spots or len(spots) > 16 or not _radiance_vanishes_without_light(model, resolved):
-        result = shading.shade_points(model, positions, normals, lights, view, params, out=rgba,
-                                      **options)
-        return rgba, result.bad, result.operations
+        return rgba, bad, run(lights), notes
     code = np.zeros(n, np.uint32)
     for bit, index in enumerate(spots):
         inside = _inside_cone(positions, lights[index])
-        outside = n - int(np.count_nonzero(inside))
-        if outside:
-            report.lights_skipped.append(
-                (lights[index].name, f"outside its cone at {outside} of {n} points"))
+        outside = per_object(np.flatnonzero(~inside))
+        for j in np.flatnonzero(outside):
+            notes[j].append((lights[index].name, f"outside its cone at {outside[j]} of "
+                                                 f"{offsets[j + 1] - offsets[j]} points"))
         code |= inside.astype(np.uint32) << np.uint32(bit)
     values = np.unique(code)
-    bad = operations = 0
+    operations = 0
     for value in values:
         subset = [light for i, light in enumerate(lights)
                   if i not in spots or value >> spots.index(i) & 1]
-        if len(values) == 1:
-            result = shading.shade_points(model, positions, normals, subset, view, params,
-                                          out=rgba, **options)
-            return rgba, result.bad, result.operations
-        rows = np.flatnonzero(code == value)
-        result = shading.shade_points(model, positions[rows], normals[rows], subset, view,
-                                      params, **options)
-        rgba[rows, :3] = result.colors
-        bad += result.bad
-        operations = max(operations, result.operations)
-    return rgba, bad, operations
+        rows = None if len(values) == 1 else np.flatnonzero(code == value)
+        operations = max(operations, run(subset, rows))
+    return rgba, bad, operations, notes
 
 
 # --------------------------------------------------------------------------------------
@@ -406,12 +442,26 @@ def _validate(obj):
         raise Skip("is in Edit Mode: leave Edit Mode so its mesh can be written")
 
 
-def _shade_object(obj, context, model, frequency, params, resolved, lights, light_notes,
-                  view, depsgraph) -> ObjectReport:
+@dataclass
+class _Job:
+    """One object read and ready to shade (object space); its points join a batch."""
+
+    obj: object
+    report: ObjectReport
+    transform: _Transform
+    data: dict
+    count: int  # points to shade
+    seconds: float  # spent on it so far
+    key: tuple = ()
+    signature: tuple = ()
+    colors: np.ndarray | None = None  # (count, 4) RGBA, a view of the batch's buffer
+
+
+def _prepare(obj, model, frequency, depsgraph) -> _Job:
+    """Validate what needs the mesh, evaluate it and read it (object space)."""
     started = time.perf_counter()
-    name = ATTRIBUTES[frequency]
     report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
-                          attribute=name)
+                          attribute=ATTRIBUTES[frequency])
     transform = _Transform(obj.matrix_world)
     evaluated_object = obj.evaluated_get(depsgraph)
     t = time.perf_counter()
@@ -433,39 +483,86 @@ def _shade_object(obj, context, model, frequency, params, resolved, lights, ligh
         report.notes.append(data["note"])
     if len(obj.data.polygons) == 0:
         raise Skip("its mesh has no faces (nothing to shade)")
-
-    t = time.perf_counter()
-    positions = data["positions"]
     if frequency == "flat":
-        points = transform.points(_centroids(positions, data["corner_verts"],
-                                             data["face_offsets"]))
-        normals = transform.normals(data["face_normals"])
+        count = len(data["face_offsets"]) - 1
     elif data["domain"] == "POINT":
-        points = transform.points(positions)
-        normals = transform.normals(data["vertex_normals"])
+        count = len(data["positions"])
     else:
-        points = transform.points(positions)[data["corner_verts"]]
-        normals = transform.normals(data["corner_normals"])
-    report.timings["transform"] = time.perf_counter() - t
+        count = len(data["corner_verts"])
+    return _Job(obj, report, transform, data, count, time.perf_counter() - started)
 
-    t = time.perf_counter()
-    colors, report.bad, report.operations = _shade_points(
-        model, points, normals, lights, view, params, resolved, report,
-        unit_normals=transform.keeps_unit_normals)
-    report.timings["shade"] = time.perf_counter() - t
-    report.points = len(points)
-    report.lights_used = [light.name for light in lights]
-    report.lights_skipped = list(light_notes) + report.lights_skipped
 
+def _world(job, frequency, points=None, normals=None):
+    """The job's world-space points and normals, (count, 3) float32 each: into the given
+    rows of a batch, or (one object alone) without a copy where nothing moves."""
+    data, transform = job.data, job.transform
+    if frequency == "flat":
+        local = _centroids(data["positions"], data["corner_verts"], data["face_offsets"])
+        return transform.points(local, points), transform.normals(data["face_normals"], normals)
+    if data["domain"] == "POINT":
+        return (transform.points(data["positions"], points),
+                transform.normals(data["vertex_normals"], normals))
+    world = transform.points(data["positions"])
+    return (np.take(world, data["corner_verts"], axis=0, out=points),
+            transform.normals(data["corner_normals"], normals))
+
+
+def _batch(jobs, frequency):
+    """(points, normals, offsets) of the jobs one after the other: (n, 3) float32 world
+    space each, offsets (k + 1,) int64."""
+    offsets = np.zeros(len(jobs) + 1, np.int64)
+    np.cumsum([job.count for job in jobs], out=offsets[1:])
+    if len(jobs) == 1:
+        return (*_world(jobs[0], frequency), offsets)
+    points = np.empty((int(offsets[-1]), 3), np.float32)
+    normals = np.empty_like(points)
+    for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
+        _world(job, frequency, points[start:stop], normals[start:stop])
+    return points, normals, offsets
+
+
+def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view):
+    """Shade the prepared objects in as few core calls as possible: one batch per kind of
+    normals (unit or not), since every object of a pass shares the model, parameters,
+    lights and view. Fills each job's colors and report; the shade and transform times of
+    a batch are shared out by points."""
+    groups: dict[bool, list] = {}
+    for job in jobs:
+        groups.setdefault(job.transform.keeps_unit_normals, []).append(job)
+    for unit_normals, group in groups.items():
+        t = time.perf_counter()
+        points, normals, offsets = _batch(group, frequency)
+        transformed = time.perf_counter() - t
+        t = time.perf_counter()
+        rgba, bad, operations, notes = _shade_points(
+            model, points, normals, lights, view, params, resolved, offsets,
+            unit_normals=unit_normals)
+        shaded = time.perf_counter() - t
+        total = max(int(offsets[-1]), 1)
+        for j, job in enumerate(group):
+            share = job.count / total
+            report = job.report
+            report.timings["transform"] = transformed * share
+            report.timings["shade"] = shaded * share
+            job.seconds += (transformed + shaded) * share
+            report.points, report.bad, report.operations = job.count, int(bad[j]), operations
+            report.lights_used = [light.name for light in lights]
+            report.lights_skipped = list(light_notes) + notes[j]
+            report.batch = len(group)
+            job.colors = rgba[offsets[j]:offsets[j + 1]]
+
+
+def _write(job, frequency):
     t = time.perf_counter()
+    data, report = job.data, job.report
+    colors = job.colors
     if frequency == "flat":
         colors = _corner_colors(colors, data["face_offsets"])
-    mesh_io.write_color_attribute(obj.data, name, data["domain"], colors)
+    mesh_io.write_color_attribute(job.obj.data, report.attribute, data["domain"], colors)
     report.timings["write"] = time.perf_counter() - t
     report.domain = data["domain"]
     report.count = len(colors)
-    report.seconds = time.perf_counter() - started
-    return report
+    report.seconds = job.seconds + report.timings["write"]
 
 
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
@@ -520,10 +617,11 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     if camera_note:
         report.warnings.append(camera_note)
 
-    # -- per object -------------------------------------------------------------------
+    # -- per object: validate, skip the unchanged, read the rest ------------------------
     resolved_key = tuple(resolved.items())  # values are floats, bools, strings, 3-tuples
     lights_key = (tuple(lights), tuple(light_notes))
-    written = []  # (cache key, object) of the objects whose colors were written
+    epoch = handlers.epoch()
+    jobs = []
     seen = set()
     for obj in objects:
         if isinstance(obj, scene_io.Unusable):
@@ -533,32 +631,27 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         checked = time.perf_counter()
         try:
             _validate(obj)
-            if obj.as_pointer() in seen:
+            pointer = obj.as_pointer()
+            if pointer in seen:
                 continue
-            seen.add(obj.as_pointer())
-            key = (obj.as_pointer(), frequency)
-            attribute = obj.data.attributes.get(ATTRIBUTES[frequency])
+            seen.add(pointer)
+            key = (pointer, frequency)
+            mesh = obj.data
             # the formula's Exprs themselves (interned, kept alive here), not id(model),
             # which a reloaded model could reuse
             signature = (model.id, model.radiance, model.ambient, frequency, resolved_key,
-                         lights_key, view, obj.matrix_world.copy(), obj.data.as_pointer())
-            versions = (handlers.geometry_version(obj), handlers.geometry_version(obj.data))
-            entry = _cache.get(key)
-            if (use_cache and entry is not None and entry.signature == signature
-                    and entry.versions == versions and entry.epoch == handlers.epoch()
-                    and attribute is not None and attribute.data_type == "FLOAT_COLOR"
-                    and attribute.domain == entry.report.domain):
-                report.objects.append(dataclasses.replace(
-                    entry.report, status="cached", timings={},
-                    reason=(f"unchanged since the last pass: not recomputed, saving about "
-                            f"{entry.report.seconds * 1e3:.2f} ms"),
-                    seconds=time.perf_counter() - checked, notes=list(entry.report.notes)))
+                         lights_key, view, obj.matrix_world.copy(), mesh.as_pointer())
+            entry = _cache.get(key) if use_cache else None
+            if (entry is not None and entry.epoch == epoch and entry.signature == signature
+                    and entry.versions == (handlers.geometry_version(obj),
+                                           handlers.geometry_version(mesh))
+                    and _attribute_intact(mesh, entry.report)):
+                report.objects.append(_cached_report(entry.report, checked))
                 continue
-            entry_report = _shade_object(obj, bpy.context, model, frequency, params,
-                                         resolved, lights, light_notes, view, depsgraph)
-            report.objects.append(entry_report)
-            _cache[key] = _Entry(signature, None, handlers.epoch(), entry_report)
-            written.append((key, obj))
+            job = _prepare(obj, model, frequency, depsgraph)
+            job.key, job.signature = key, signature
+            jobs.append(job)
+            report.objects.append(job.report)
         except Skip as exc:
             report.objects.append(ObjectReport(name, "skipped", reason=str(exc)))
         except Exception as exc:  # a failure on one object must not stop the others
@@ -566,14 +659,52 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
                                                reason=f"failed: {type(exc).__name__}: {exc}"))
             _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
 
+    # -- shade them together, write each ------------------------------------------------
+    try:
+        _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view)
+    except Exception as exc:  # the batch failed: none of its objects is written
+        for job in jobs:
+            _fail(job, exc)
+        jobs = []
+    written = []
+    for job in jobs:
+        try:
+            _write(job, frequency)
+            _cache[job.key] = _Entry(job.signature, None, epoch, job.report)
+            written.append(job)
+        except Exception as exc:
+            _fail(job, exc)
+
     # -- our own writes are geometry updates: evaluate them now, without counting them --
     if written:
         t = time.perf_counter()
         with handlers.ignoring():
             view_layer.update()
         report.timings["sync"] = time.perf_counter() - t
-    for key, obj in written:
-        _cache[key].versions = (handlers.geometry_version(obj),
-                                handlers.geometry_version(obj.data))
+    for job in written:
+        _cache[job.key].versions = (handlers.geometry_version(job.obj),
+                                    handlers.geometry_version(job.obj.data))
     report.seconds = time.perf_counter() - started
     return report
+
+
+def _attribute_intact(mesh, report) -> bool:
+    """The pass's attribute is still there, with the type and domain it wrote."""
+    attribute = mesh.attributes.get(report.attribute)
+    return (attribute is not None and attribute.data_type == "FLOAT_COLOR"
+            and attribute.domain == report.domain)
+
+
+def _cached_report(done: ObjectReport, checked: float) -> ObjectReport:
+    """The report of an object found unchanged: its last pass's, marked cached."""
+    return dataclasses.replace(
+        done, status="cached", timings={},
+        reason=(f"unchanged since the last pass: not recomputed, saving about "
+                f"{done.seconds * 1e3:.2f} ms"),
+        seconds=time.perf_counter() - checked, notes=list(done.notes))
+
+
+def _fail(job, exc):
+    report = job.report
+    report.status, report.reason = "skipped", f"failed: {type(exc).__name__}: {exc}"
+    _cache.pop(job.key, None)

@@ -34,6 +34,7 @@ class ShadeResult:
     """colors: (n, 3) linear radiance. bad: how many points were made black (see module doc).
     lights_used / lights_skipped: names of lights that took part or could not contribute.
     operations: array operations per point in the compiled program (what folding left).
+    bad_rows: (bad,) int64, the rows that were made black, in order.
     """
 
     colors: np.ndarray
@@ -41,6 +42,7 @@ class ShadeResult:
     lights_used: list = field(default_factory=list)
     lights_skipped: list = field(default_factory=list)
     operations: int = 0
+    bad_rows: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
 
 
 def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
@@ -145,7 +147,7 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
             raise ValueError(f"out must be ({len(positions)}, >= 3) {np.dtype(dtype)}; got "
                              f"{out.shape} {out.dtype}")
         colors = out[:, :3]
-    bad = [0]
+    bad_rows = []
 
     def store(start, stop, values):
         """Per chunk, in cache: clamp at 0, store, and make bad points black."""
@@ -166,12 +168,13 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
             good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
                     & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
             chunk_colors[~good] = 0
-            bad[0] += int(len(good) - np.count_nonzero(good))
+            bad_rows.append(np.flatnonzero(~good) + start)
 
     program.run({"P": positions, "normal": normals}, len(positions), dtype, chunk,
                 on_chunk=store)
-    return ShadeResult(colors, bad[0], [light.name for light in used], skipped,
-                       len(program.steps))
+    bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
+    return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
+                       len(program.steps), bad)
 
 
 def shade_gouraud(model: Model, positions, vertex_normals, lights=(), view: View = View(),
