@@ -198,29 +198,37 @@ class _Transform:
         self.point_matrix = np.array(linear.transposed(), np.float32)
         self.offset = np.array(translation, np.float32)
 
-    def points(self, p: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """(n, 3) world positions; into ``out`` when given, else ``p`` itself if nothing
-        moves."""
-        if self.identity:
-            if out is None:
+    def points(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """World positions of (n, 3) ``p``: into (3, n) ``rows`` when given, else as (n, 3)
+        (``p`` itself if nothing moves)."""
+        if rows is None:
+            if self.identity:
                 return p
-            np.copyto(out, p)
-        elif self.pure_translation:
-            out = np.add(p, self.offset, out=out)
-        else:
-            out = np.matmul(p, self.point_matrix, out=out)
+            if self.pure_translation:
+                return p + self.offset
+            out = p @ self.point_matrix
             out += self.offset
-        return out
-
-    def normals(self, n: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Not renormalized: every model normalizes its normal first (or the normals are
-        unit and stay so, see ``keeps_unit_normals``)."""
-        if self.pure_translation:
-            if out is None:
-                return n
-            np.copyto(out, n)
             return out
-        return np.matmul(n, self.normal_matrix, out=out)
+        if self.pure_translation:
+            np.copyto(rows, p.T)
+        else:
+            np.matmul(self.point_matrix.T, p.T, out=rows)
+        if not self.identity:
+            rows += self.offset[:, None]
+        return rows
+
+    def normals(self, n: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """World normals of (n, 3) ``n``, as ``points`` (rows or not). Not renormalized:
+        every model normalizes its normal first (or the normals are unit and stay so, see
+        ``keeps_unit_normals``)."""
+        if self.pure_translation:
+            if rows is None:
+                return n
+            np.copyto(rows, n.T)
+            return rows
+        if rows is None:
+            return n @ self.normal_matrix
+        return np.matmul(self.normal_matrix.T, n.T, out=rows)
 
 
 def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
@@ -295,58 +303,61 @@ def _inside_cone(positions: np.ndarray, light: Light) -> np.ndarray:
 
 
 def _shade_points(model, positions, normals, lights, view, params, resolved, offsets,
-                  unit_normals=False):
+                  unit_normals=False, rows=False):
     """Shade a batch of objects' points: the one place the pass calls the core.
 
-    positions, normals: (n, 3) float32 world space, the objects one after the other;
-    offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1]. Each spot light
+    positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
+    one after the other; offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1]. Each spot light
     is dropped for the points outside its cone. Returns (rgba (n, 4) float32, bad (k,) int:
-    points made black per object, operations per point, notes: per object a list of
-    (light, reason) for the spots it was dropped at).
+    points made black per object, notes: per object a list of
+    (light, reason) for the spots it was dropped at, operations (k,) int: per point of
+    the largest program that shaded some of the object's points).
     """
-    n, k = len(positions), len(offsets) - 1
-    options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals}
+    n, k = int(offsets[-1]), len(offsets) - 1
+    options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals, "rows": rows}
     rgba = _rgba_buffer(n)
     bad = np.zeros(k, np.int64)
+    operations = np.zeros(k, np.int64)
     notes = [[] for _ in range(k)]
 
     def per_object(rows):
         """(k,) how many of these (sorted) rows fall in each object."""
         return np.bincount(np.searchsorted(offsets, rows, side="right") - 1, minlength=k)
 
-    def run(subset, rows=None):
+    def run(subset, rows=None):  # rows: the point indices to shade with ``subset``
         if rows is None:
             result = shading.shade_points(model, positions, normals, subset, view, params,
                                           out=rgba, **options)
             bad_rows = result.bad_rows
         else:
-            result = shading.shade_points(model, positions[rows], normals[rows], subset,
-                                          view, params, **options)
+            taken = (positions[:, rows], normals[:, rows]) if options["rows"] \
+                else (positions[rows], normals[rows])
+            result = shading.shade_points(model, *taken, subset, view, params, **options)
             rgba[rows, :3] = result.colors
             bad_rows = rows[result.bad_rows]
         if len(bad_rows):
             bad[:] += per_object(bad_rows)
-        return result.operations
+        used = slice(None) if rows is None else per_object(rows) > 0
+        operations[used] = np.maximum(operations[used], result.operations)
 
     spots = [i for i, light in enumerate(lights) if light.kind == "SPOT"]
     if not spots or len(spots) > 16 or not _radiance_vanishes_without_light(model, resolved):
-        return rgba, bad, run(lights), notes
+        run(lights)
+        return rgba, bad, notes, operations
     code = np.zeros(n, np.uint32)
     for bit, index in enumerate(spots):
-        inside = _inside_cone(positions, lights[index])
+        inside = _inside_cone(positions.T if rows else positions, lights[index])
         outside = per_object(np.flatnonzero(~inside))
         for j in np.flatnonzero(outside):
             notes[j].append((lights[index].name, f"outside its cone at {outside[j]} of "
                                                  f"{offsets[j + 1] - offsets[j]} points"))
         code |= inside.astype(np.uint32) << np.uint32(bit)
     values = np.unique(code)
-    operations = 0
     for value in values:
         subset = [light for i, light in enumerate(lights)
                   if i not in spots or value >> spots.index(i) & 1]
-        rows = None if len(values) == 1 else np.flatnonzero(code == value)
-        operations = max(operations, run(subset, rows))
-    return rgba, bad, operations, notes
+        run(subset, None if len(values) == 1 else np.flatnonzero(code == value))
+    return rgba, bad, notes, operations
 
 
 # --------------------------------------------------------------------------------------
@@ -493,8 +504,8 @@ def _prepare(obj, model, frequency, depsgraph) -> _Job:
 
 
 def _world(job, frequency, points=None, normals=None):
-    """The job's world-space points and normals, (count, 3) float32 each: into the given
-    rows of a batch, or (one object alone) without a copy where nothing moves."""
+    """The job's world-space points and normals: into (3, count) float32 rows of a batch,
+    or, given no rows, (count, 3) arrays (no copy where nothing moves)."""
     data, transform = job.data, job.transform
     if frequency == "flat":
         local = _centroids(data["positions"], data["corner_verts"], data["face_offsets"])
@@ -502,23 +513,26 @@ def _world(job, frequency, points=None, normals=None):
     if data["domain"] == "POINT":
         return (transform.points(data["positions"], points),
                 transform.normals(data["vertex_normals"], normals))
-    world = transform.points(data["positions"])
-    return (np.take(world, data["corner_verts"], axis=0, out=points),
-            transform.normals(data["corner_normals"], normals))
+    world = transform.points(data["positions"])[data["corner_verts"]]
+    if points is not None:
+        np.copyto(points, world.T)
+        world = points
+    return world, transform.normals(data["corner_normals"], normals)
 
 
 def _batch(jobs, frequency):
-    """(points, normals, offsets) of the jobs one after the other: (n, 3) float32 world
-    space each, offsets (k + 1,) int64."""
+    """(points, normals, offsets, rows) of the jobs one after the other: world space, as
+    (3, n) float32 component rows (rows True), or for one object its own (n, 3) arrays;
+    offsets (k + 1,) int64."""
     offsets = np.zeros(len(jobs) + 1, np.int64)
     np.cumsum([job.count for job in jobs], out=offsets[1:])
     if len(jobs) == 1:
-        return (*_world(jobs[0], frequency), offsets)
-    points = np.empty((int(offsets[-1]), 3), np.float32)
+        return (*_world(jobs[0], frequency), offsets, False)
+    points = np.empty((3, int(offsets[-1])), np.float32)
     normals = np.empty_like(points)
     for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
-        _world(job, frequency, points[start:stop], normals[start:stop])
-    return points, normals, offsets
+        _world(job, frequency, points[:, start:stop], normals[:, start:stop])
+    return points, normals, offsets, True
 
 
 def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view):
@@ -531,12 +545,12 @@ def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, v
         groups.setdefault(job.transform.keeps_unit_normals, []).append(job)
     for unit_normals, group in groups.items():
         t = time.perf_counter()
-        points, normals, offsets = _batch(group, frequency)
+        points, normals, offsets, rows = _batch(group, frequency)
         transformed = time.perf_counter() - t
         t = time.perf_counter()
-        rgba, bad, operations, notes = _shade_points(
+        rgba, bad, notes, operations = _shade_points(
             model, points, normals, lights, view, params, resolved, offsets,
-            unit_normals=unit_normals)
+            unit_normals=unit_normals, rows=rows)
         shaded = time.perf_counter() - t
         total = max(int(offsets[-1]), 1)
         for j, job in enumerate(group):
@@ -545,7 +559,8 @@ def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, v
             report.timings["transform"] = transformed * share
             report.timings["shade"] = shaded * share
             job.seconds += (transformed + shaded) * share
-            report.points, report.bad, report.operations = job.count, int(bad[j]), operations
+            report.points, report.bad = job.count, int(bad[j])
+            report.operations = int(operations[j])
             report.lights_used = [light.name for light in lights]
             report.lights_skipped = list(light_notes) + notes[j]
             report.batch = len(group)

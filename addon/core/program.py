@@ -13,6 +13,7 @@ reused buffer (``out=``), so temporaries stay in cache instead of streaming thro
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -344,8 +345,9 @@ class Program:
 
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,
-            on_chunk=None) -> np.ndarray:
-        """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``.
+            on_chunk=None, rows: bool = False) -> np.ndarray:
+        """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``,
+        or with ``rows`` (k, count): one contiguous row per component.
 
         Returns (count, len(outputs)) of ``dtype``, or fills ``out`` (count, m): its m
         columns take the first m outputs. With ``on_chunk(start, stop, values)`` the caller
@@ -355,30 +357,29 @@ class Program:
 
         Each chunk's inputs are first copied into contiguous per-component rows (one
         strided copy, then every use is a contiguous read), and the chunk's operations are
-        bound to their buffers once, so a chunk costs one ufunc call per step.
+        bound to their buffers once per program, chunk size and dtype (kept across calls,
+        see ``_workspace``), so a chunk costs one ufunc call per step. Not re-entrant: the
+        buffers are shared by every call of the same program.
         """
         dtype = np.dtype(dtype)
-        if out is None:
+        if out is None and on_chunk is None:
             out = np.empty((count, len(self.outputs)), dtype)
-        columns = min(out.shape[1], len(self.outputs)) if out.ndim == 2 else 0
+        columns = min(out.shape[1], len(self.outputs)) if out is not None else 0
         if count == 0:
             return out
         chunk = max(1, min(int(chunk), count))
-        buffers = np.empty((self.buffers, chunk), dtype)
-        staging = {name: np.empty((np.shape(inputs[name])[1], chunk), dtype)
-                   for name in self.varying}
-        masks = np.empty(chunk, bool)
-        plans = {}
+        widths = tuple(np.shape(inputs[name])[0 if rows else 1] for name in self.varying)
+        space = _workspace(self, chunk, dtype, widths)
+        staging = space.staging
         with np.errstate(all="ignore"):
             for start in range(0, count, chunk):
                 stop = min(start + chunk, count)
                 n = stop - start
-                plan = plans.get(n)
-                if plan is None:
-                    plan = plans[n] = self._bind(n, buffers, staging, masks, dtype)
-                steps, values = plan
-                for name, rows in staging.items():
-                    np.copyto(rows[:, :n], inputs[name][start:stop].T, casting="unsafe")
+                steps, values = space.plan(self, n)
+                for name, staged in staging.items():
+                    source = inputs[name]
+                    np.copyto(staged[:, :n], source[:, start:stop] if rows
+                              else source[start:stop].T, casting="unsafe")
                 for function, args, keywords in steps:
                     function(*args, **keywords)
                 if on_chunk is not None:
@@ -409,6 +410,49 @@ class Program:
             else:
                 steps.append((_RUN[op], (views[target], mask, *values), {}))
         return steps, [get(s) for s in self.outputs]
+
+
+class _Workspace:
+    """A program's buffers for one chunk size and dtype, and its bound plans by chunk
+    length (the full chunk and a few last, shorter ones)."""
+
+    PLANS = 4
+
+    def __init__(self, program: Program, chunk: int, dtype, widths):
+        self.dtype = dtype
+        self.buffers = np.empty((program.buffers, chunk), dtype)
+        self.staging = {name: np.empty((width, chunk), dtype)
+                        for name, width in zip(program.varying, widths)}
+        self.masks = np.empty(chunk, bool)
+        self.plans: "OrderedDict[int, tuple]" = OrderedDict()
+
+    def plan(self, program: Program, n: int):
+        plan = self.plans.get(n)
+        if plan is None:
+            plan = self.plans[n] = program._bind(n, self.buffers, self.staging, self.masks,
+                                                 self.dtype)
+            if len(self.plans) > self.PLANS:
+                self.plans.popitem(last=False)
+        return plan
+
+
+#: The most recently used workspaces: (id(program), chunk, dtype, widths) -> (program,
+#: workspace). A few, since each holds its program's buffers (buffers x chunk floats).
+_workspaces: "OrderedDict[tuple, tuple]" = OrderedDict()
+_WORKSPACES = 8
+
+
+def _workspace(program: Program, chunk: int, dtype, widths) -> _Workspace:
+    key = (id(program), chunk, dtype, widths)
+    cached = _workspaces.get(key)
+    if cached is not None and cached[0] is program:  # the key's id is this program's
+        _workspaces.move_to_end(key)
+        return cached[1]
+    space = _Workspace(program, chunk, dtype, widths)
+    _workspaces[key] = (program, space)
+    if len(_workspaces) > _WORKSPACES:
+        _workspaces.popitem(last=False)
+    return space
 
 
 def _never_negative(value, depth: int = 0) -> bool:

@@ -105,10 +105,11 @@ def _cached_program(model, resolved, lights, view, *, with_normal_length,
     return program
 
 
-def _as_points(name: str, array, dtype) -> np.ndarray:
+def _as_points(name: str, array, dtype, rows: bool = False) -> np.ndarray:
+    """(n, 3) points of ``dtype``, or with ``rows`` (3, n): one contiguous row per component."""
     array = np.ascontiguousarray(array, dtype=dtype)
-    if array.ndim != 2 or array.shape[1] != 3:
-        raise ValueError(f"{name} must be (n, 3); got {array.shape}")
+    if array.ndim != 2 or array.shape[1 - rows] != 3:
+        raise ValueError(f"{name} must be {'(3, n)' if rows else '(n, 3)'}; got {array.shape}")
     return array
 
 
@@ -121,8 +122,12 @@ def _all_finite(array) -> bool:
 def shade_points(model: Model, positions, normals, lights=(), view: View = View(),
                  params: dict | None = None, *, dtype=np.float32,
                  chunk: int = DEFAULT_CHUNK, out: np.ndarray | None = None,
-                 unit_normals: bool = False) -> ShadeResult:
+                 unit_normals: bool = False, rows: bool = False) -> ShadeResult:
     """Shade n points with their normals: (n, 3), (n, 3) -> colors (n, 3) of ``dtype``.
+
+    rows: positions and normals are given as (3, n) instead, one contiguous row per
+    component (how the Blender pass assembles a batch of objects: it costs no more than
+    the (n, 3) copy it replaces, and the program reads contiguous rows).
 
     unit_normals: the normals are unit length already (Blender's, untransformed or rotated),
     so the formulas' normalize(N) is skipped. A zero normal is still black and counted.
@@ -130,21 +135,22 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
     out: optionally an (n, k >= 3) array of ``dtype`` to write the colors into (columns 0-2;
     e.g. an RGBA buffer for Blender); ``colors`` is then a view of it.
     """
-    positions = _as_points("positions", positions, dtype)
-    normals = _as_points("normals", normals, dtype)
-    if len(positions) != len(normals):
-        raise ValueError(f"{len(positions)} positions but {len(normals)} normals")
+    positions = _as_points("positions", positions, dtype, rows)
+    normals = _as_points("normals", normals, dtype, rows)
+    count = positions.shape[1] if rows else len(positions)
+    if normals.shape != positions.shape:
+        raise ValueError(f"{count} positions but {normals.shape[rows]} normals")
     resolved = model.resolve(params)
     used = [light for light in lights if light.contributes]
     skipped = [light.name for light in lights if not light.contributes]
     program = _cached_program(model, resolved, tuple(used), view, with_normal_length=True,
                               unit_normals=unit_normals)
     if out is None:
-        colors = np.empty((len(positions), 3), dtype)
+        colors = np.empty((count, 3), dtype)
     else:
-        if out.ndim != 2 or out.shape[0] != len(positions) or out.shape[1] < 3 \
+        if out.ndim != 2 or out.shape[0] != count or out.shape[1] < 3 \
                 or out.dtype != np.dtype(dtype):
-            raise ValueError(f"out must be ({len(positions)}, >= 3) {np.dtype(dtype)}; got "
+            raise ValueError(f"out must be ({count}, >= 3) {np.dtype(dtype)}; got "
                              f"{out.shape} {out.dtype}")
         colors = out[:, :3]
     bad_rows = []
@@ -162,16 +168,16 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
             chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
         length2 = values[3]
         zero = isinstance(length2, np.ndarray) and not np.all(length2)
-        if (zero or not finite or not _all_finite(positions[start:stop])
-                or not _all_finite(normals[start:stop])):
-            p, n = positions[start:stop], normals[start:stop]
+        p, n = ((positions[:, start:stop].T, normals[:, start:stop].T) if rows
+                else (positions[start:stop], normals[start:stop]))
+        if zero or not finite or not _all_finite(p) or not _all_finite(n):
             good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
                     & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
             chunk_colors[~good] = 0
             bad_rows.append(np.flatnonzero(~good) + start)
 
-    program.run({"P": positions, "normal": normals}, len(positions), dtype, chunk,
-                on_chunk=store)
+    program.run({"P": positions, "normal": normals}, count, dtype, chunk,
+                on_chunk=store, rows=rows)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
                        len(program.steps), bad)

@@ -1,0 +1,104 @@
+"""Many objects in one pass: shaded as one batch per kind of normals, the result must be
+the same as shading each object alone, with the same per-object report, and the cache must
+skip exactly the unchanged ones."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from addon.blender import software_pass
+
+
+def _light(kind, location, rotation=(0.0, 0.0, 0.0), **settings):
+    data = bpy.data.lights.new(f"batch_{kind.lower()}_{len(bpy.data.lights)}", kind)
+    data.energy = 800.0
+    for key, value in settings.items():
+        setattr(data, key, value)
+    obj = bpy.data.objects.new(data.name, data)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.location, obj.rotation_euler = location, rotation
+    return obj
+
+
+@pytest.fixture
+def scene():
+    """Objects of different sizes, smooth, flat (split normals) and sharp-edged; moved,
+    rotated (unit normals kept), scaled and mirrored (normals renormalized), one with a
+    vertex at NaN (black, counted); a point light and a spot whose cone covers some."""
+    for obj in [o for o in bpy.data.objects if o.type in ("MESH", "LIGHT")]:
+        bpy.data.objects.remove(obj)
+    _light("POINT", (4.0, 1.0, 6.0))
+    _light("SPOT", (0.0, 0.0, 6.0), spot_size=math.radians(40.0), spot_blend=0.3)
+    objects = []
+    makers = [lambda: bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12),
+              lambda: bpy.ops.mesh.primitive_monkey_add(),
+              lambda: bpy.ops.mesh.primitive_cube_add(),
+              lambda: bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3)]
+    transforms = [((0, 0, 0), (0, 0, 0), (1, 1, 1)), ((3, 0, 0), (0.3, 0.2, 1.1), (1, 1, 1)),
+                  ((-3, 1, 0), (0, 0, 0.4), (1.5, 0.5, 2.0)), ((0, 3, 1), (1, 0, 0), (-1, 1, 1)),
+                  ((1, -3, 0), (0, 0, 0), (1, 1, 1)), ((-2, -2, 2), (0.5, 0.5, 0.5), (2, 2, 2))]
+    for i, (location, rotation, scale) in enumerate(transforms):
+        makers[i % len(makers)]()
+        obj = bpy.context.object
+        if i % 3 != 2:
+            bpy.ops.object.shade_smooth()
+        obj.location, obj.rotation_euler, obj.scale = location, rotation, scale
+        objects.append(obj)
+    cube = objects[2].data  # a vertex at NaN: its points are black and counted
+    cube.vertices[0].co = (math.nan, 0.0, 0.0)
+    cube.update()
+    return objects
+
+
+def _colors(obj, name):
+    attribute = obj.data.attributes[name]
+    out = np.empty(len(attribute.data) * 4, np.float32)
+    attribute.data.foreach_get("color", out)
+    return out
+
+
+@pytest.mark.parametrize("frequency", ["gouraud", "flat"])
+@pytest.mark.parametrize("model", ["lambert", "blinn_phong"])
+def test_batch_equals_each_object_alone_bit_for_bit(scene, model, frequency):
+    alone = {}
+    for obj in scene:
+        entry = software_pass.shade([obj], model, frequency, use_cache=False)[obj.name]
+        assert entry.status == "done" and entry.batch == 1
+        alone[obj.name] = (_colors(obj, software_pass.ATTRIBUTES[frequency]), entry)
+    together = software_pass.shade(scene, model, frequency, use_cache=False)
+    assert [o.name for o in together.objects] == [o.name for o in scene]  # input order
+    # unit normals kept (moved, rotated, mirrored: 4 objects) or not (scaled: 2): 2 batches
+    assert {o.batch for o in together.objects} == {2, 4}
+    for obj in scene:
+        colors, entry = alone[obj.name]
+        batched = together[obj.name]
+        assert np.array_equal(_colors(obj, software_pass.ATTRIBUTES[frequency]), colors), \
+            obj.name
+        assert (batched.status, batched.domain, batched.count, batched.points, batched.bad,
+                batched.operations, batched.lights_skipped) == \
+            (entry.status, entry.domain, entry.count, entry.points, entry.bad,
+             entry.operations, entry.lights_skipped)
+    assert together[scene[2].name].bad > 0  # the NaN vertex
+    assert any("outside its cone" in why for o in together.objects
+               for _, why in o.lights_skipped)
+
+
+def test_cache_skips_exactly_the_unchanged_objects_of_a_batch(scene):
+    first = software_pass.shade(scene, "lambert", "gouraud")
+    assert [o.status for o in first.objects] == ["done"] * len(scene)
+    before = {obj.name: _colors(obj, "sm_gouraud") for obj in scene}
+    scene[1].location.x += 0.25  # a transform
+    scene[4].data.vertices[0].co.z += 0.5  # a mesh edit
+    scene[4].data.update()
+    again = software_pass.shade(scene, "lambert", "gouraud")
+    changed = {scene[1].name, scene[4].name}
+    assert {o.name for o in again.objects if o.status == "done"} == changed
+    assert {o.name for o in again.objects if o.status == "cached"} == \
+        {o.name for o in scene} - changed
+    for obj in scene:
+        same = np.array_equal(_colors(obj, "sm_gouraud"), before[obj.name])
+        assert same == (obj.name not in changed), obj.name
+    assert [o.status for o in software_pass.shade(scene, "lambert", "gouraud").objects] == \
+        ["cached"] * len(scene)
