@@ -98,6 +98,20 @@ def _is(value, number: float) -> bool:
     return isinstance(value, float) and value == number
 
 
+#: Algebraic rewrites on top of folding, each exact up to float32 rounding:
+#:   gather       constants of a product gathered in front: c (d x) y -> (c d) (x y)
+#:   reciprocals  1/p 1/q -> 1/(p q), (z 1/p) 1/q -> z 1/(p q): one division
+#:   clamp        max(x s, 0) -> max(x, 0) s for s >= 0 (the factor meets the others)
+#:   dot          (s x) . y -> s (x . y): the 1/|v| of a normalize leaves the components
+#: Each helps most formulas, but a rewrite can cost sharing elsewhere (a node used twice,
+#: once rewritten), so ``compile_shortest`` lowers with a few sets and keeps the shortest.
+REWRITES = frozenset({"gather", "reciprocals", "clamp", "dot"})
+
+#: The rewrite sets ``compile_shortest`` tries, best first (ties keep the earlier).
+REWRITE_SETS = (REWRITES, frozenset({"gather", "reciprocals", "dot"}), frozenset({"dot"}),
+                frozenset())
+
+
 class Lowering:
     """Lower typed expressions to scalar components, folding and sharing as it goes.
 
@@ -107,9 +121,11 @@ class Lowering:
     """
 
     def __init__(self, bindings: dict | None = None, varying: dict[str, int] | None = None,
-                 unit: tuple = ()):
+                 unit: tuple = (), rewrites=REWRITES):
         """unit: names of varying vectors known to be unit length already (Blender's
-        normals): normalizing them is the identity, so it costs nothing."""
+        normals): normalizing them is the identity, so it costs nothing.
+        rewrites: which of the algebraic rewrites of ``REWRITES`` to apply."""
+        self.rewrites = frozenset(rewrites)
         self.bindings = bindings or {}
         self.varying = varying or {}
         self._memo: dict[int, tuple] = {}
@@ -163,6 +179,7 @@ class Lowering:
                 return self.op("neg", b)
             if _is(b, -1.0):
                 return self.op("neg", a)
+            return self._product(a, b)
         elif op == "div":
             if _is(a, 0.0) or _is(b, 0.0):
                 return 0.0
@@ -170,12 +187,23 @@ class Lowering:
                 return a
             if isinstance(b, float):
                 return self.op("mul", a, 1.0 / b)
+            if _op_of(a) == "div":  # (x / y) / b = x / (y b): one division
+                return self.op("div", a.args[0], self.op("mul", a.args[1], b))
         elif op == "neg":
             if isinstance(a, Node) and a.op == "neg":
                 return a.args[0]
         elif op in ("max", "min"):
             if a is b:
                 return a
+            if op == "max" and _is(b, 0.0) and "clamp" in self.rewrites and _op_of(a) in ("mul", "div"):
+                # max(x s, 0) = max(x, 0) s and max(x / s, 0) = max(x, 0) / s for s >= 0:
+                # the scalar factor is applied after the clamp, where it meets the term's
+                # other factors
+                x, s = a.args
+                if a.op == "mul" and not _never_negative(s) and _never_negative(x):
+                    x, s = s, x
+                if _never_negative(s):
+                    return self.op(a.op, self.op("max", x, 0.0), s)
         elif op == "select":
             if isinstance(a, float):
                 return args[1] if a != 0 else args[2]
@@ -183,6 +211,33 @@ class Lowering:
                 return args[1]
         elif op == "pow":
             return self._power(a, b)
+        return None
+
+    def _product(self, a, b):
+        """a * b with the constants gathered in front and reciprocals merged: so the scalar
+        factors of a term (a coefficient, 1/r, 1/r^2, a light's intensity) combine into as
+        few operations as possible before they meet the color channels. Constants come
+        first (c * x, never x * c); a reciprocal stays a factor 1/q (never distributed into
+        per-component divisions)."""
+        swapped = isinstance(b, float)
+        if swapped:
+            a, b = b, a
+        if isinstance(a, float):
+            if _op_of(b) == "mul" and isinstance(b.args[0], float):  # c (d x) = (c d) x
+                return self.op("mul", a * b.args[0], b.args[1])
+            return self.op("mul", a, b) if swapped else None
+        for x, y in (((a, b), (b, a)) if "gather" in self.rewrites else ()):
+            if _op_of(x) == "mul" and isinstance(x.args[0], float):  # (c x) y = c (x y)
+                return self.op("mul", x.args[0], self.op("mul", x.args[1], y))
+        if "reciprocals" not in self.rewrites:
+            return None
+        if _is_reciprocal(a) and _is_reciprocal(b):  # 1/p 1/q = 1/(p q): one division
+            return self.op("div", 1.0, self.op("mul", a.args[1], b.args[1]))
+        for x, y in ((a, b), (b, a)):
+            if _is_reciprocal(y) and _op_of(x) == "mul":  # (z 1/p) 1/q = z 1/(p q)
+                for z, p in (x.args, x.args[::-1]):
+                    if _is_reciprocal(p):
+                        return self.op("mul", z, self.op("mul", p, y))
         return None
 
     def _power(self, base, exponent):
@@ -261,9 +316,18 @@ class Lowering:
         raise KeyError(f"no value bound for input '{name}'")
 
     def _dot(self, a, b):
+        """a . b; a scalar factor common to all of a vector's components (the 1/|v| of a
+        normalize, the 1/r of a light direction) is taken out: (s x) . y = s (x . y), so
+        dot(N, normalize(v)) costs the dot and one multiply, not three more."""
         o = self.op
-        return o("add", o("add", o("mul", a[0], b[0]), o("mul", a[1], b[1])),
-                 o("mul", a[2], b[2]))
+        scale = 1.0
+        for side in ((0, 1) if "dot" in self.rewrites else ()):
+            factor, rest = _common_factor((a, b)[side])
+            if factor is not None:
+                scale = o("mul", scale, factor)
+                a, b = (rest, b) if side == 0 else (a, rest)
+        return o("mul", scale, o("add", o("add", o("mul", a[0], b[0]), o("mul", a[1], b[1])),
+                                 o("mul", a[2], b[2])))
 
     def _normalize(self, v):
         """normalize(v); normalizing a result of normalize returns it unchanged."""
@@ -274,6 +338,51 @@ class Lowering:
             unit = tuple(self.op("mul", c, inverse_length) for c in v)
             self._normalized[key] = self._normalized[_components_key(unit)] = unit
         return unit
+
+
+def _op_of(value) -> str | None:
+    return value.op if isinstance(value, Node) else None
+
+
+def _is_reciprocal(value) -> bool:
+    return _op_of(value) == "div" and _is(value.args[0], 1.0)
+
+
+def _common_factor(v):
+    """(s, (x0, x1, x2)) when every component of v is s * x_i (or exactly 0) for one
+    non-constant s; else (None, v)."""
+    candidates = None
+    for c in v:
+        if _is(c, 0.0):
+            continue
+        if _op_of(c) != "mul":
+            return None, v
+        factors = {id(f): f for f in c.args if isinstance(f, Node)}
+        candidates = factors if candidates is None else \
+            {k: f for k, f in candidates.items() if k in factors}
+        if not candidates:
+            return None, v
+    if not candidates:
+        return None, v
+    s = next(iter(candidates.values()))
+    rest = []
+    for c in v:
+        if _is(c, 0.0):
+            rest.append(0.0)
+        else:
+            rest.append(c.args[1] if c.args[0] is s else c.args[0])
+    return s, tuple(rest)
+
+
+def compile_shortest(lower, rewrite_sets=REWRITE_SETS) -> "Program":
+    """The shortest Program among ``lower(rewrites)`` for each rewrite set (``lower`` returns
+    the output components lowered with a fresh Lowering of those rewrites)."""
+    best = None
+    for rewrites in rewrite_sets:
+        program = Program.compile(lower(rewrites))
+        if best is None or len(program.steps) < len(best.steps):
+            best = program
+    return best
 
 
 def _components_key(v) -> tuple:
@@ -465,7 +574,7 @@ def _never_negative(value, depth: int = 0) -> bool:
     op, args = value.op, value.args
     if op == "mul" and args[0] is args[1]:
         return True
-    if op in ("add", "mul"):
+    if op in ("add", "mul", "div"):
         return all(_never_negative(a, depth + 1) for a in args)
     if op in ("sqrt", "abs"):
         return True

@@ -23,7 +23,7 @@ from . import geometry, ir, lighting
 from .lighting import Light, View
 from .models import Model
 from .numerics import DEFAULT_CHUNK
-from .program import Lowering, Program
+from .program import Lowering, Program, compile_shortest
 
 VARYING = {"P": 3, "normal": 3}
 _PROGRAM_CACHE_SIZE = 64
@@ -93,12 +93,18 @@ def _cached_program(model, resolved, lights, view, *, with_normal_length,
     if cached is not None and cached[0] is model:  # not a reloaded model of the same id
         _programs.move_to_end(key)
         return cached[1]
-    lowering = Lowering(varying=VARYING, unit=("normal",) if unit_normals else ())
-    components = list(lowering.lower(radiance_expression(model, resolved, lights, view)))
-    if with_normal_length:
-        normal = ir.inp("normal", ir.VECTOR)
-        components += lowering.lower(ir.make("dot", normal, normal))
-    program = Program.compile(components)
+    expression = radiance_expression(model, resolved, lights, view)
+
+    def lower(rewrites):
+        lowering = Lowering(varying=VARYING, unit=("normal",) if unit_normals else (),
+                            rewrites=rewrites)
+        components = list(lowering.lower(expression))
+        if with_normal_length:
+            normal = ir.inp("normal", ir.VECTOR)
+            components += lowering.lower(ir.make("dot", normal, normal))
+        return components
+
+    program = compile_shortest(lower)
     _programs[key] = (model, program)
     if len(_programs) > _PROGRAM_CACHE_SIZE:
         _programs.popitem(last=False)

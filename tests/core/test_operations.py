@@ -1,0 +1,80 @@
+"""Array operations per point of every bundled model's compiled program, pinned: a change
+to the lowering that costs (or saves) operations shows here. And the rewrites that make
+the programs short change no value beyond float32 rounding."""
+
+import numpy as np
+import pytest
+
+from addon.core import Light, View, bundled, shading
+from addon.core.program import REWRITE_SETS, Lowering, Program
+
+POSITIONS = [(4.0, 1.0, 6.0), (-4.0, 3.0, 2.0), (1.0, -5.0, 3.0), (0.0, 4.0, -4.0)]
+POINTS = [Light("POINT", 1000.0, position=p, name=f"point{i}") for i, p in enumerate(POSITIONS)]
+SUN = Light("SUN", 3.0, direction=(0.2, 0.3, -1.0), name="sun")
+PERSPECTIVE = View(position=(7.0, -7.0, 5.0))
+ORTHOGRAPHIC = View(direction=(0.0, 0.0, -1.0), orthographic=True)
+
+SCENES = {  # name -> (lights, view, unit normals)
+    "1 point": (POINTS[:1], PERSPECTIVE, False),
+    "1 point, unit normals": (POINTS[:1], PERSPECTIVE, True),
+    "4 points, unit normals": (POINTS, PERSPECTIVE, True),
+    "sun, orthographic, unit normals": ([SUN], ORTHOGRAPHIC, True),
+}
+
+#: model -> operations per point in each scene of SCENES, in order (default parameters;
+#: with the squared normal length the pass reads to find zero normals: 2 mul + 2 add + 1
+#: mul). Before the rewrites of program.REWRITES: lambert 33 / 28 / 100 / 13, blinn_phong
+#: 74 / 69 / 225 / 28.
+OPERATIONS = {
+    "lambert": (26, 24, 84, 12),
+    "phong": (76, 70, 233, 31),
+    "blinn_phong": (72, 68, 221, 28),
+    "cook_torrance": (130, 125, 431, 55),
+    "whitted": (73, 69, 225, 29),
+    "hall": (150, 145, 529, 24),
+}
+
+
+def _program(model, lights, view, unit):
+    return shading._cached_program(model, model.resolve(None), tuple(lights), view,
+                                   with_normal_length=True, unit_normals=unit)
+
+
+def test_every_bundled_model_is_pinned():
+    assert sorted(OPERATIONS) == sorted(m.id for m in bundled())
+
+
+@pytest.mark.parametrize("model_id", sorted(OPERATIONS))
+def test_operations_per_model(model_id):
+    model = bundled()[model_id]
+    counts = tuple(len(_program(model, *scene).steps) for scene in SCENES.values())
+    assert counts == OPERATIONS[model_id], dict(zip(SCENES, counts))
+
+
+def test_sun_and_orthographic_view_fold_the_light_and_view_vectors_to_constants():
+    program = _program(bundled()["lambert"], *SCENES["sun, orthographic, unit normals"])
+    ops = [step[0] for step in program.steps]
+    assert "sqrt" not in ops and "div" not in ops and "sub" not in ops  # no r, no 1/r
+    assert all(arg[1] != "P" for step in program.steps for arg in step[1]
+               if isinstance(arg, tuple))  # P is never read
+
+
+def _run(components, positions, normals):
+    program = Program.compile(components)
+    return program.run({"P": positions, "normal": normals}, len(positions), np.float32)
+
+
+@pytest.mark.parametrize("model_id", sorted(OPERATIONS))
+def test_rewrites_change_values_only_by_float32_rounding(model_id):
+    model = bundled()[model_id]
+    rng = np.random.default_rng(14)
+    positions = rng.uniform(-2, 2, (4096, 3)).astype(np.float32)
+    normals = rng.normal(size=(4096, 3)).astype(np.float32)
+    params = model.resolve({})
+    expression = shading.radiance_expression(model, params, POINTS, PERSPECTIVE)
+    results = [_run(list(Lowering(varying=shading.VARYING, rewrites=rewrites).lower(expression)),
+                    positions, normals) for rewrites in REWRITE_SETS]
+    plain = results[-1].astype(np.float64)  # REWRITE_SETS ends with no rewrites
+    scale = np.abs(plain).max()
+    for rewritten in results[:-1]:
+        np.testing.assert_allclose(rewritten, plain, rtol=2e-5, atol=2e-6 * scale)
