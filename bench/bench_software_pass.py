@@ -2,6 +2,22 @@
 
     .venv-bpy5.0/bin/python bench/bench_software_pass.py [--sizes 10000 100000 1000000]
         [--repeat 5] [--bake-max 1000000] [--json out.json]
+        [--scenes 1x1000000 100x10000 2000x500] [--only-scenes]
+
+Scenes of many objects (--scenes COUNTxVERTICES, each object its own smooth UV sphere,
+moved and rotated; Lambert with 1 point light, Blinn-Phong with 4), all measured
+interleaved, minimum of --repeat rounds, side by side in one run:
+  floor      the floor that writes the attribute for the same objects after the same
+             depsgraph update: view_layer.update(), then per object read positions and
+             vertex normals and write sm_gouraud (fresh RGBA buffer), then the
+             view_layer.update() that flushes the writes, as the pass does
+  b2b        the back-to-back recompute floor: the same reads and write into buffers and
+             an attribute that already exist, no depsgraph update
+  pass       shade() with the cache off; pass / floor and pass / b2b
+  cached     shade() of the unchanged objects; pass / cached
+and the operations per point of every bundled model (1 and 4 point lights, unit normals).
+
+Single meshes (--sizes):
 
 For each mesh size (a smooth UV sphere), side by side in one run:
   floor      reading positions and normals and writing the colors, nothing computed
@@ -291,6 +307,124 @@ def table(rows):
     return "\n".join(lines)
 
 
+def scene_objects(count, vertices, rng):
+    """``count`` objects, each with its own copy of one smooth UV sphere mesh, on a grid,
+    rotated at random (rotations keep Blender's unit normals unit, as in most scenes)."""
+    first = sphere(vertices)
+    objects = [first]
+    side = int(math.ceil(count ** (1 / 3)))
+    for i in range(1, count):
+        obj = bpy.data.objects.new(f"sphere{i}", first.data.copy())
+        bpy.context.scene.collection.objects.link(obj)
+        objects.append(obj)
+    for i, obj in enumerate(objects):
+        obj.location = (3.0 * (i % side), 3.0 * (i // side % side), 3.0 * (i // side ** 2))
+        obj.rotation_euler = tuple(rng.uniform(0, 2 * math.pi, 3))
+    bpy.context.view_layer.update()
+    return objects
+
+
+def floor_scene(objects):
+    """The floor that writes the attribute for the same objects after the same depsgraph
+    update (see the module docstring)."""
+    view_layer = bpy.context.view_layer
+    view_layer.update()
+    for obj in objects:
+        mesh = obj.data
+        mesh_io.read_positions(mesh)
+        mesh_io.read_vertex_normals(mesh)
+        colors = np.empty((len(mesh.vertices), 4), np.float32)
+        colors[:, 3] = 1
+        mesh_io.write_color_attribute(mesh, "sm_gouraud", "POINT", colors)
+    view_layer.update()
+
+
+def run_scene(count, vertices, args):
+    row = {"objects": count, "target_vertices": vertices}
+    for model, lights in (("lambert", 1), ("blinn_phong", 4)):
+        reset(lights)
+        objects = scene_objects(count, vertices, np.random.default_rng(14))
+        row["vertices"] = len(objects[0].data.vertices)
+        software_pass.shade(objects, model, "gouraud", use_cache=False)  # compile, warm up
+        buffers = [(np.empty(len(o.data.vertices) * 3, np.float32),
+                    np.empty(len(o.data.vertices) * 3, np.float32),
+                    np.ones(len(o.data.vertices) * 4, np.float32),
+                    o.data.attributes["sm_gouraud"]) for o in objects]
+
+        def back_to_back():
+            for obj, buffer in zip(objects, buffers):
+                floor_reused(obj.data, buffer)
+
+        reports = []
+        cases = {
+            "floor": lambda: floor_scene(objects),
+            "b2b": back_to_back,
+            "pass": lambda: reports.append(software_pass.shade(objects, model, "gouraud",
+                                                               use_cache=False)),
+            "cached": lambda: software_pass.shade(objects, model, "gouraud"),
+        }
+        times = {name: [] for name in cases}
+        for _ in range(args.repeat):  # interleaved: the machine's load hits every case
+            for name, function in cases.items():
+                if name == "cached":
+                    software_pass.shade(objects, model, "gouraud")  # fills the cache
+                t = time.perf_counter()
+                function()
+                times[name].append(time.perf_counter() - t)
+        best_of = {name: min(values) for name, values in times.items()}
+        report = reports[-1]
+        steps = dict(report.timings)
+        for entry in report.objects:
+            for key, value in entry.timings.items():
+                steps[key] = steps.get(key, 0.0) + value
+        row[model] = {**best_of, "over_floor": best_of["pass"] / best_of["floor"],
+                      "over_b2b": best_of["pass"] / best_of["b2b"],
+                      "cache_speedup": best_of["pass"] / best_of["cached"],
+                      "operations": report.objects[0].operations,
+                      "steps_ms": {k: round(v * 1e3, 3) for k, v in steps.items()}}
+    return row
+
+
+def scenes_table(rows):
+    lines = [" | ".join(f"{h:>11}" for h in (
+        "scene", "model", "floor ms", "b2b ms", "pass ms", "x floor", "x b2b", "cached ms",
+        "x faster", "ops/point"))]
+    for r in rows:
+        for model, label in (("lambert", "Lambert 1"), ("blinn_phong", "B-Phong 4")):
+            m = r[model]
+            lines.append(" | ".join(f"{c:>11}" for c in (
+                f"{r['objects']}x{r['vertices']}", label, f"{m['floor'] * 1e3:.2f}",
+                f"{m['b2b'] * 1e3:.2f}", f"{m['pass'] * 1e3:.2f}", f"{m['over_floor']:.2f}",
+                f"{m['over_b2b']:.2f}", f"{m['cached'] * 1e3:.3f}",
+                f"{m['cache_speedup']:.0f}", m["operations"])))
+    lines.append("(minimum of the rounds; x floor = pass / floor that writes the attribute "
+                 "after the same depsgraph update; x b2b = pass / back-to-back recompute "
+                 "floor; x faster = full pass / re-shade of the unchanged objects)")
+    for r in rows:
+        for model in ("lambert", "blinn_phong"):
+            lines.append(f"  {r['objects']}x{r['vertices']} {model} steps, ms summed over "
+                         f"objects: {r[model]['steps_ms']}")
+    return "\n".join(lines)
+
+
+def operations_table():
+    """Operations per point of every bundled model's program (unit normals, the pass's
+    zero-normal check included)."""
+    from addon.core import Light, View, bundled, shading
+
+    lights = [Light("POINT", 1000.0, position=p, name=f"l{i}")
+              for i, p in enumerate(LIGHT_POSITIONS)]
+    view = View(position=(7.0, -7.0, 5.0))
+    counts = {}
+    for model in bundled():
+        counts[model.id] = [len(shading._cached_program(
+            model, model.resolve(None), tuple(lights[:n]), view, with_normal_length=True,
+            unit_normals=True).steps) for n in (1, 4)]
+    lines = ["operations per point (unit normals): model, 1 light, 4 lights"]
+    lines += [f"  {name:14s} {one:5d} {four:5d}" for name, (one, four) in counts.items()]
+    return counts, "\n".join(lines)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
@@ -298,14 +432,24 @@ def main(argv=None):
     parser.add_argument("--bake-max", type=int, default=1_000_000,
                         help="bake only meshes up to this many vertices")
     parser.add_argument("--json", help="also write the JSON here")
+    parser.add_argument("--scenes", nargs="+", default=["1x1000000", "100x10000", "2000x500"],
+                        help="COUNTxVERTICES scenes of many objects")
+    parser.add_argument("--only-scenes", action="store_true",
+                        help="only the scenes of many objects and the operation counts")
     args = parser.parse_args(argv)
-    rows = [run_size(n, args) for n in args.sizes]
+    scenes = [run_scene(*map(int, text.split("x")), args) for text in args.scenes]
+    operations, operations_text = operations_table()
+    rows = [] if args.only_scenes else [run_size(n, args) for n in args.sizes]
     result = {"blender": bpy.app.version_string, "numpy": np.__version__,
               "python": platform.python_version(), "machine": platform.machine(),
               "processor": platform.processor(), "date": time.strftime("%Y-%m-%d %H:%M UTC",
                                                                        time.gmtime()),
-              "rows": rows}
-    print(table(rows))
+              "scenes": scenes, "operations": operations, "rows": rows}
+    print(f"bpy {bpy.app.version_string}, numpy {np.__version__}")
+    print(scenes_table(scenes))
+    print(operations_text)
+    if rows:
+        print(table(rows))
     print(json.dumps(result, indent=1))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1))

@@ -209,10 +209,9 @@ class _Transform:
             out = p @ self.point_matrix
             out += self.offset
             return out
-        if self.pure_translation:
-            np.copyto(rows, p.T)
-        else:
-            np.matmul(self.point_matrix.T, p.T, out=rows)
+        # (n, 3) @ (3, 3) is a BLAS call; (3, 3) @ (3, n) into rows is numpy's slow
+        # generic loop (10x slower): multiply first, then transpose into the rows
+        np.copyto(rows, (p if self.pure_translation else p @ self.point_matrix).T)
         if not self.identity:
             rows += self.offset[:, None]
         return rows
@@ -228,7 +227,8 @@ class _Transform:
             return rows
         if rows is None:
             return n @ self.normal_matrix
-        return np.matmul(self.normal_matrix.T, n.T, out=rows)
+        np.copyto(rows, (n @ self.normal_matrix).T)
+        return rows
 
 
 def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
