@@ -29,6 +29,11 @@ def geometry_version(id_data) -> int:
     return _geometry_versions.get(id_data.as_pointer(), 0)
 
 
+def geometry_version_of(pointer: int) -> int:
+    """geometry_version by the ID's ``as_pointer()`` (for a caller that has it already)."""
+    return _geometry_versions.get(pointer, 0)
+
+
 def epoch() -> int:
     return _state["epoch"]
 

@@ -153,10 +153,28 @@ class Skip(Exception):
 
 @dataclass
 class _Entry:
-    signature: tuple
+    """What an object's last pass depended on: the pass's shared inputs (``scene``: model,
+    frequency, parameters, lights, view), the object's transform and mesh, the geometry
+    versions, the handlers' epoch; and its report."""
+
+    scene: tuple
+    matrix: object  # mathutils.Matrix, a copy
+    mesh: int
     versions: tuple
     epoch: int
     report: ObjectReport
+    cached: ObjectReport | None = None  # the report of a cache hit, made once
+
+
+_last_scene_key = [()]
+
+
+def _scene_key(key: tuple) -> tuple:
+    """``key``, or the equal key of the previous pass: so each object compares its entry's
+    key by identity (one comparison of lights and parameters per pass, not per object)."""
+    if key != _last_scene_key[0]:
+        _last_scene_key[0] = key
+    return _last_scene_key[0]
 
 
 _cache: dict[tuple, _Entry] = {}
@@ -464,7 +482,7 @@ class _Job:
     count: int  # points to shade
     seconds: float  # spent on it so far
     key: tuple = ()
-    signature: tuple = ()
+    matrix: object = None
     colors: np.ndarray | None = None  # (count, 4) RGBA, a view of the batch's buffer
 
 
@@ -633,8 +651,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         report.warnings.append(camera_note)
 
     # -- per object: validate, skip the unchanged, read the rest ------------------------
-    resolved_key = tuple(resolved.items())  # values are floats, bools, strings, 3-tuples
-    lights_key = (tuple(lights), tuple(light_notes))
+    # the formula's Exprs themselves (interned, kept alive here), not id(model), which a
+    # reloaded model could reuse; parameter values are floats, bools, strings, 3-tuples
+    scene_key = _scene_key((model.id, model.radiance, model.ambient, frequency,
+                            tuple(resolved.items()), tuple(lights), tuple(light_notes), view))
     epoch = handlers.epoch()
     jobs = []
     seen = set()
@@ -642,35 +662,30 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         if isinstance(obj, scene_io.Unusable):
             report.objects.append(ObjectReport(obj.label, "skipped", reason=obj.reason))
             continue
-        name = obj.name
         checked = time.perf_counter()
         try:
-            _validate(obj)
+            if not isinstance(obj, bpy.types.Object):
+                _validate(obj)  # says what it is instead
             pointer = obj.as_pointer()
             if pointer in seen:
                 continue
             seen.add(pointer)
             key = (pointer, frequency)
-            mesh = obj.data
-            # the formula's Exprs themselves (interned, kept alive here), not id(model),
-            # which a reloaded model could reuse
-            signature = (model.id, model.radiance, model.ambient, frequency, resolved_key,
-                         lights_key, view, obj.matrix_world.copy(), mesh.as_pointer())
             entry = _cache.get(key) if use_cache else None
-            if (entry is not None and entry.epoch == epoch and entry.signature == signature
-                    and entry.versions == (handlers.geometry_version(obj),
-                                           handlers.geometry_version(mesh))
-                    and _attribute_intact(mesh, entry.report)):
-                report.objects.append(_cached_report(entry.report, checked))
+            if entry is not None and _unchanged(entry, obj, pointer, scene_key, epoch):
+                report.objects.append(_cached_report(entry, checked))
                 continue
+            _validate(obj)
+            matrix = obj.matrix_world
             job = _prepare(obj, model, frequency, depsgraph)
-            job.key, job.signature = key, signature
+            job.key, job.matrix = key, matrix.copy()
             jobs.append(job)
             report.objects.append(job.report)
         except Skip as exc:
-            report.objects.append(ObjectReport(name, "skipped", reason=str(exc)))
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
+                                               reason=str(exc)))
         except Exception as exc:  # a failure on one object must not stop the others
-            report.objects.append(ObjectReport(name, "skipped",
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
                                                reason=f"failed: {type(exc).__name__}: {exc}"))
             _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
 
@@ -685,7 +700,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     for job in jobs:
         try:
             _write(job, frequency)
-            _cache[job.key] = _Entry(job.signature, None, epoch, job.report)
+            _cache[job.key] = _Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
+                                     epoch, job.report)
             written.append(job)
         except Exception as exc:
             _fail(job, exc)
@@ -703,6 +719,20 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     return report
 
 
+def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:
+    """True when nothing the entry's result depends on has changed (see the module doc).
+    An object that was valid then and is unchanged is still valid: its mesh is the same
+    local datablock, and any edit (in Edit Mode too) bumps its geometry version."""
+    if entry.epoch != epoch or not (entry.scene is scene_key or entry.scene == scene_key):
+        return False
+    mesh = obj.data
+    if mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world:
+        return False
+    return (entry.versions == (handlers.geometry_version_of(pointer),
+                               handlers.geometry_version_of(entry.mesh))
+            and _attribute_intact(mesh, entry.report))
+
+
 def _attribute_intact(mesh, report) -> bool:
     """The pass's attribute is still there, with the type and domain it wrote."""
     attribute = mesh.attributes.get(report.attribute)
@@ -710,13 +740,21 @@ def _attribute_intact(mesh, report) -> bool:
             and attribute.domain == report.domain)
 
 
-def _cached_report(done: ObjectReport, checked: float) -> ObjectReport:
-    """The report of an object found unchanged: its last pass's, marked cached."""
-    return dataclasses.replace(
-        done, status="cached", timings={},
-        reason=(f"unchanged since the last pass: not recomputed, saving about "
-                f"{done.seconds * 1e3:.2f} ms"),
-        seconds=time.perf_counter() - checked, notes=list(done.notes))
+def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
+    """The report of an object found unchanged: its last pass's, marked cached (a copy of
+    a template made once per entry: dataclasses.replace took half of the check's time)."""
+    if entry.cached is None:
+        done = entry.report
+        entry.cached = dataclasses.replace(
+            done, status="cached", timings={},
+            reason=(f"unchanged since the last pass: not recomputed, saving about "
+                    f"{done.seconds * 1e3:.2f} ms"))
+    report = object.__new__(ObjectReport)
+    report.__dict__.update(entry.cached.__dict__)
+    report.notes, report.lights_used = list(report.notes), list(report.lights_used)
+    report.lights_skipped, report.timings = list(report.lights_skipped), {}
+    report.seconds = time.perf_counter() - checked
+    return report
 
 
 def _fail(job, exc):
