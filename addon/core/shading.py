@@ -172,11 +172,12 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
         chunk_colors = colors[start:stop]
         for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
             chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
-        length2 = values[3]
+        length2 = values[3]  # n.n: finite and non-zero for every good normal
         zero = isinstance(length2, np.ndarray) and not np.all(length2)
         p, n = ((positions[:, start:stop].T, normals[:, start:stop].T) if rows
                 else (positions[start:stop], normals[start:stop]))
-        if zero or not finite or not _all_finite(p) or not _all_finite(n):
+        if (zero or not finite or not _all_finite(p)
+                or not _all_finite(length2 if isinstance(length2, np.ndarray) else n)):
             good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
                     & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
             chunk_colors[~good] = 0
