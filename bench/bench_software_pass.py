@@ -2,7 +2,7 @@
 
     .venv-bpy5.0/bin/python bench/bench_software_pass.py [--sizes 10000 100000 1000000]
         [--repeat 5] [--bake-max 1000000] [--json out.json]
-        [--scenes 1x1000000 100x10000 2000x500] [--only-scenes]
+        [--scenes 1x1000000 100x10000 2000x500 1x10000] [--only-scenes]
 
 Scenes of many objects (--scenes COUNTxVERTICES, each object its own smooth UV sphere,
 moved and rotated; Lambert with 1 point light, Blinn-Phong with 4), all measured
@@ -432,7 +432,8 @@ def main(argv=None):
     parser.add_argument("--bake-max", type=int, default=1_000_000,
                         help="bake only meshes up to this many vertices")
     parser.add_argument("--json", help="also write the JSON here")
-    parser.add_argument("--scenes", nargs="+", default=["1x1000000", "100x10000", "2000x500"],
+    parser.add_argument("--scenes", nargs="+",
+                        default=["1x1000000", "100x10000", "2000x500", "1x10000"],
                         help="COUNTxVERTICES scenes of many objects")
     parser.add_argument("--only-scenes", action="store_true",
                         help="only the scenes of many objects and the operation counts")

@@ -216,37 +216,40 @@ class _Transform:
         self.point_matrix = np.array(linear.transposed(), np.float32)
         self.offset = np.array(translation, np.float32)
 
-    def points(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
-        """World positions of (n, 3) ``p``: into (3, n) ``rows`` when given, else as (n, 3)
-        (``p`` itself if nothing moves)."""
-        if rows is None:
-            if self.identity:
-                return p
-            if self.pure_translation:
-                return p + self.offset
-            out = p @ self.point_matrix
-            out += self.offset
-            return out
-        # (n, 3) @ (3, 3) is a BLAS call; (3, 3) @ (3, n) into rows is numpy's slow
-        # generic loop (10x slower): multiply first, then transpose into the rows
-        np.copyto(rows, (p if self.pure_translation else p @ self.point_matrix).T)
-        if not self.identity:
-            rows += self.offset[:, None]
-        return rows
+    def points(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """World positions of (n, 3) ``p`` into (3, n) ``rows``."""
+        return _affine_rows(p, None if self.pure_translation else self.point_matrix,
+                            None if self.identity else self.offset, rows)
 
-    def normals(self, n: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
-        """World normals of (n, 3) ``n``, as ``points`` (rows or not). Not renormalized:
-        every model normalizes its normal first (or the normals are unit and stay so, see
+    def normals(self, n: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """World normals of (n, 3) ``n`` into (3, n) ``rows``. Not renormalized: every
+        model normalizes its normal first (or the normals are unit and stay so, see
         ``keeps_unit_normals``)."""
-        if self.pure_translation:
-            if rows is None:
-                return n
-            np.copyto(rows, n.T)
-            return rows
-        if rows is None:
-            return n @ self.normal_matrix
-        np.copyto(rows, (n @ self.normal_matrix).T)
-        return rows
+        return _affine_rows(n, None if self.pure_translation else self.normal_matrix, None,
+                            rows)
+
+
+#: Rows per block of the world-space transform. One BLAS product of 1M rows was 2-3x
+#: slower than blocks of 16k (its threads, and the (n, 3) result leaving the cache).
+TRANSFORM_CHUNK = 16384
+
+
+def _affine_rows(p, matrix, offset, rows):
+    """rows = (p @ matrix + offset)^T: (n, 3) float32 in, (3, n) float32 rows out;
+    ``matrix`` (3, 3) or ``offset`` (3,) may be None. Block by block: a BLAS product into a
+    small buffer, then one transposing copy (or add) into the rows while it is in cache."""
+    n = len(p)
+    block = np.empty((min(n, TRANSFORM_CHUNK), 3), np.float32) if matrix is not None else None
+    for start in range(0, n, TRANSFORM_CHUNK):
+        stop = min(start + TRANSFORM_CHUNK, n)
+        source = p[start:stop]
+        if matrix is not None:
+            source = np.matmul(source, matrix, out=block[:stop - start])
+        if offset is None:
+            np.copyto(rows[:, start:stop], source.T)
+        else:
+            np.add(source.T, offset[:, None], out=rows[:, start:stop])
+    return rows
 
 
 def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
@@ -521,35 +524,31 @@ def _prepare(obj, model, frequency, depsgraph) -> _Job:
     return _Job(obj, report, transform, data, count, time.perf_counter() - started)
 
 
-def _world(job, frequency, points=None, normals=None):
-    """The job's world-space points and normals: into (3, count) float32 rows of a batch,
-    or, given no rows, (count, 3) arrays (no copy where nothing moves)."""
-    data, transform = job.data, job.transform
+def _local(job, frequency):
+    """The job's points and normals in object space, (count, 3) float32 each."""
+    data = job.data
     if frequency == "flat":
-        local = _centroids(data["positions"], data["corner_verts"], data["face_offsets"])
-        return transform.points(local, points), transform.normals(data["face_normals"], normals)
+        return (_centroids(data["positions"], data["corner_verts"], data["face_offsets"]),
+                data["face_normals"])
     if data["domain"] == "POINT":
-        return (transform.points(data["positions"], points),
-                transform.normals(data["vertex_normals"], normals))
-    world = transform.points(data["positions"])[data["corner_verts"]]
-    if points is not None:
-        np.copyto(points, world.T)
-        world = points
-    return world, transform.normals(data["corner_normals"], normals)
+        return data["positions"], data["vertex_normals"]
+    return data["positions"][data["corner_verts"]], data["corner_normals"]
 
 
 def _batch(jobs, frequency):
-    """(points, normals, offsets, rows) of the jobs one after the other: world space, as
-    (3, n) float32 component rows (rows True), or for one object its own (n, 3) arrays;
-    offsets (k + 1,) int64."""
+    """(points, normals, offsets, rows) of the jobs one after the other in world space:
+    (3, n) float32 component rows (rows True), or for one object that does not move its
+    own (n, 3) arrays, uncopied; offsets (k + 1,) int64."""
     offsets = np.zeros(len(jobs) + 1, np.int64)
     np.cumsum([job.count for job in jobs], out=offsets[1:])
-    if len(jobs) == 1:
-        return (*_world(jobs[0], frequency), offsets, False)
+    if len(jobs) == 1 and jobs[0].transform.identity:
+        return (*_local(jobs[0], frequency), offsets, False)
     points = np.empty((3, int(offsets[-1])), np.float32)
     normals = np.empty_like(points)
     for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
-        _world(job, frequency, points[:, start:stop], normals[:, start:stop])
+        local_points, local_normals = _local(job, frequency)
+        job.transform.points(local_points, points[:, start:stop])
+        job.transform.normals(local_normals, normals[:, start:stop])
     return points, normals, offsets, True
 
 
