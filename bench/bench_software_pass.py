@@ -371,6 +371,9 @@ def run_scene(count, vertices, args):
                 t = time.perf_counter()
                 function()
                 times[name].append(time.perf_counter() - t)
+                # the back-to-back floor's writes are pending depsgraph updates: evaluate
+                # them here, untimed, or the next case would pay for them
+                bpy.context.view_layer.update()
         best_of = {name: min(values) for name, values in times.items()}
         report = reports[-1]
         steps = dict(report.timings)
