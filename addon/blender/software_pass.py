@@ -720,12 +720,13 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
 
 def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:
     """True when nothing the entry's result depends on has changed (see the module doc).
-    An object that was valid then and is unchanged is still valid: its mesh is the same
-    local datablock, and any edit (in Edit Mode too) bumps its geometry version."""
+    An object that was valid then and is unchanged is still valid (its mesh is the same
+    local datablock), unless its mesh is in Edit Mode now: the miss then validates it."""
     if entry.epoch != epoch or not (entry.scene is scene_key or entry.scene == scene_key):
         return False
     mesh = obj.data
-    if mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world:
+    if (mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world
+            or mesh.is_editmode):
         return False
     return (entry.versions == (handlers.geometry_version_of(pointer),
                                handlers.geometry_version_of(entry.mesh))

@@ -103,13 +103,19 @@ def _is(value, number: float) -> bool:
 #:   reciprocals  1/p 1/q -> 1/(p q), (z 1/p) 1/q -> z 1/(p q): one division
 #:   clamp        max(x s, 0) -> max(x, 0) s for s >= 0 (the factor meets the others)
 #:   dot          (s x) . y -> s (x . y): the 1/|v| of a normalize leaves the components
-#: Each helps most formulas, but a rewrite can cost sharing elsewhere (a node used twice,
-#: once rewritten), so ``compile_shortest`` lowers with a few sets and keeps the shortest.
+#: gather, reciprocals and clamp reorder products only (relative error stays ~1e-7). dot
+#: reorders a sum: where it cancels (n.l near 0, at the terminator) the rounding differs
+#: from the node backend's, which sums the same terms in the formula's order: up to 2.3e-4
+#: relative at such pixels (the rewritten value being the closer to float64), beyond the
+#: 1e-4 the node tests allow. So dot is available but not used by default (see
+#: docs/software-pass.md, "The lowering").
 REWRITES = frozenset({"gather", "reciprocals", "clamp", "dot"})
 
-#: The rewrite sets ``compile_shortest`` tries, best first (ties keep the earlier).
-REWRITE_SETS = (REWRITES, frozenset({"gather", "reciprocals", "dot"}), frozenset({"dot"}),
-                frozenset())
+#: The rewrite sets ``compile_shortest`` tries, best first (ties keep the earlier). Each
+#: helps most formulas, but a rewrite can cost sharing elsewhere (a node used twice, once
+#: rewritten), so the shortest program wins.
+REWRITE_SETS = (frozenset({"gather", "reciprocals", "clamp"}),
+                frozenset({"gather", "reciprocals"}), frozenset({"gather"}), frozenset())
 
 
 class Lowering:
@@ -121,11 +127,12 @@ class Lowering:
     """
 
     def __init__(self, bindings: dict | None = None, varying: dict[str, int] | None = None,
-                 unit: tuple = (), rewrites=REWRITES):
+                 unit: tuple = (), rewrites=None):
         """unit: names of varying vectors known to be unit length already (Blender's
         normals): normalizing them is the identity, so it costs nothing.
-        rewrites: which of the algebraic rewrites of ``REWRITES`` to apply."""
-        self.rewrites = frozenset(rewrites)
+        rewrites: which of the algebraic rewrites of ``REWRITES`` to apply (default: the
+        first of ``REWRITE_SETS``)."""
+        self.rewrites = REWRITE_SETS[0] if rewrites is None else frozenset(rewrites)
         self.bindings = bindings or {}
         self.varying = varying or {}
         self._memo: dict[int, tuple] = {}

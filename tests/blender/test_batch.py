@@ -102,3 +102,15 @@ def test_cache_skips_exactly_the_unchanged_objects_of_a_batch(scene):
         assert same == (obj.name not in changed), obj.name
     assert [o.status for o in software_pass.shade(scene, "lambert", "gouraud").objects] == \
         ["cached"] * len(scene)
+
+
+def test_a_cached_object_in_edit_mode_is_skipped_saying_why(scene):
+    obj = scene[0]
+    assert software_pass.shade([obj], "lambert", "gouraud")[obj.name].status == "done"
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    try:
+        entry = software_pass.shade([obj], "lambert", "gouraud")[obj.name]
+        assert entry.status == "skipped" and "Edit Mode" in entry.reason
+    finally:
+        bpy.ops.object.mode_set(mode="OBJECT")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from addon.core import Light, View, bundled, shading
-from addon.core.program import REWRITE_SETS, Lowering, Program
+from addon.core.program import REWRITE_SETS, REWRITES, Lowering, Program
 
 POSITIONS = [(4.0, 1.0, 6.0), (-4.0, 3.0, 2.0), (1.0, -5.0, 3.0), (0.0, 4.0, -4.0)]
 POINTS = [Light("POINT", 1000.0, position=p, name=f"point{i}") for i, p in enumerate(POSITIONS)]
@@ -23,14 +23,15 @@ SCENES = {  # name -> (lights, view, unit normals)
 
 #: model -> operations per point in each scene of SCENES, in order (default parameters;
 #: with the squared normal length the pass reads to find zero normals: 2 mul + 2 add + 1
-#: mul). Before the rewrites of program.REWRITES: lambert 33 / 28 / 100 / 13, blinn_phong
-#: 74 / 69 / 225 / 28.
+#: mul). Before the rewrites of program.REWRITE_SETS: lambert 33 / 28 / 100 / 13. With
+#: the "dot" rewrite too (not used by default): lambert 26 / 24 / 84 / 12, blinn_phong
+#: 72 / 68 / 221 / 28.
 OPERATIONS = {
-    "lambert": (26, 24, 84, 12),
-    "phong": (76, 70, 233, 31),
-    "blinn_phong": (72, 68, 221, 28),
+    "lambert": (32, 27, 96, 12),
+    "phong": (76, 71, 233, 31),
+    "blinn_phong": (74, 69, 225, 28),
     "cook_torrance": (130, 125, 431, 55),
-    "whitted": (73, 69, 225, 29),
+    "whitted": (75, 70, 229, 29),
     "hall": (150, 145, 529, 24),
 }
 
@@ -66,6 +67,9 @@ def _run(components, positions, normals):
 
 @pytest.mark.parametrize("model_id", sorted(OPERATIONS))
 def test_rewrites_change_values_only_by_float32_rounding(model_id):
+    """Every rewrite, "dot" (not used by default) included, against none: within float32
+    rounding of the terms (an absolute floor relative to the largest value, for the sums
+    that cancel)."""
     model = bundled()[model_id]
     rng = np.random.default_rng(14)
     positions = rng.uniform(-2, 2, (4096, 3)).astype(np.float32)
@@ -73,7 +77,7 @@ def test_rewrites_change_values_only_by_float32_rounding(model_id):
     params = model.resolve({})
     expression = shading.radiance_expression(model, params, POINTS, PERSPECTIVE)
     results = [_run(list(Lowering(varying=shading.VARYING, rewrites=rewrites).lower(expression)),
-                    positions, normals) for rewrites in REWRITE_SETS]
+                    positions, normals) for rewrites in (REWRITES, *REWRITE_SETS)]
     plain = results[-1].astype(np.float64)  # REWRITE_SETS ends with no rewrites
     scale = np.abs(plain).max()
     for rewritten in results[:-1]:
