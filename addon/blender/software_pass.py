@@ -73,6 +73,7 @@ class ObjectReport:
     timings: dict = field(default_factory=dict)  # step -> seconds
     operations: int = 0  # array operations per point left after folding
     bad: int = 0  # points made black (non-finite or zero normal)
+    batch: int = 0  # objects shaded together in the same core call (this one included)
     lights_used: list = field(default_factory=list)
     lights_skipped: list = field(default_factory=list)  # (light, reason)
     notes: list = field(default_factory=list)
@@ -152,10 +153,28 @@ class Skip(Exception):
 
 @dataclass
 class _Entry:
-    signature: tuple
+    """What an object's last pass depended on: the pass's shared inputs (``scene``: model,
+    frequency, parameters, lights, view), the object's transform and mesh, the geometry
+    versions, the handlers' epoch; and its report."""
+
+    scene: tuple
+    matrix: object  # mathutils.Matrix, a copy
+    mesh: int
     versions: tuple
     epoch: int
     report: ObjectReport
+    cached: ObjectReport | None = None  # the report of a cache hit, made once
+
+
+_last_scene_key = [()]
+
+
+def _scene_key(key: tuple) -> tuple:
+    """``key``, or the equal key of the previous pass: so each object compares its entry's
+    key by identity (one comparison of lights and parameters per pass, not per object)."""
+    if key != _last_scene_key[0]:
+        _last_scene_key[0] = key
+    return _last_scene_key[0]
 
 
 _cache: dict[tuple, _Entry] = {}
@@ -169,39 +188,68 @@ def clear_cache():
 # Geometry in world space
 # --------------------------------------------------------------------------------------
 
+_IDENTITY3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
 class _Transform:
-    """matrix_world as numpy: points with the matrix, normals with its inverse transpose."""
+    """matrix_world for the pass: points with the matrix, normals with its inverse
+    transpose. The 3x3 work is done by ``mathutils`` (about 1 us an object; numpy's
+    ``linalg`` took 30-150 us for the same), the per-point work by numpy."""
 
     def __init__(self, matrix):
-        m = np.array(matrix, dtype=np.float64)
-        self.identity = bool(np.array_equal(m, np.eye(4)))
-        self.linear = m[:3, :3]
-        self.translation = m[:3, 3]
-        det = float(np.linalg.det(self.linear))
+        linear = matrix.to_3x3()
+        det = linear.determinant()
         if not math.isfinite(det) or abs(det) < 1e-30:
             raise Skip("its transform has zero scale on some axis (nothing to shade)")
         self.negative = det < 0
+        #: True when only the translation differs from the identity: normals pass as they are
+        self.pure_translation = tuple(map(tuple, linear)) == _IDENTITY3
+        translation = matrix.to_translation()
+        self.identity = self.pure_translation and not any(translation)
         # A rotation (or the identity) keeps Blender's unit normals unit, so the model's
         # normalize(N) can be skipped (Blender's face, vertex and corner normals are unit).
-        self.keeps_unit_normals = bool(np.allclose(self.linear.T @ self.linear, np.eye(3),
-                                                   rtol=0, atol=1e-6))
+        gram = linear.transposed() @ linear
+        self.keeps_unit_normals = all(abs(gram[i][j] - (i == j)) <= 1e-6
+                                      for i in range(3) for j in range(3))
         # n_world = inverse(linear)^T n  ->  rows: n_world = n @ inverse(linear)
-        self.normal_matrix = np.linalg.inv(self.linear).astype(np.float32)
-        self.point_matrix = self.linear.T.astype(np.float32)
-        self.offset = self.translation.astype(np.float32)
+        self.normal_matrix = np.array(linear.inverted(), np.float32)
+        self.point_matrix = np.array(linear.transposed(), np.float32)
+        self.offset = np.array(translation, np.float32)
 
-    def points(self, p: np.ndarray) -> np.ndarray:
-        if self.identity:
-            return p
-        out = p @ self.point_matrix
-        out += self.offset
-        return out
+    def points(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """World positions of (n, 3) ``p`` into (3, n) ``rows``."""
+        return _affine_rows(p, None if self.pure_translation else self.point_matrix,
+                            None if self.identity else self.offset, rows)
 
-    def normals(self, n: np.ndarray) -> np.ndarray:
-        """Not renormalized: every model normalizes its normal first."""
-        if self.identity:
-            return n
-        return n @ self.normal_matrix
+    def normals(self, n: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """World normals of (n, 3) ``n`` into (3, n) ``rows``. Not renormalized: every
+        model normalizes its normal first (or the normals are unit and stay so, see
+        ``keeps_unit_normals``)."""
+        return _affine_rows(n, None if self.pure_translation else self.normal_matrix, None,
+                            rows)
+
+
+#: Rows per block of the world-space transform. One BLAS product of 1M rows was 2-3x
+#: slower than blocks of 16k (its threads, and the (n, 3) result leaving the cache).
+TRANSFORM_CHUNK = 16384
+
+
+def _affine_rows(p, matrix, offset, rows):
+    """rows = (p @ matrix + offset)^T: (n, 3) float32 in, (3, n) float32 rows out;
+    ``matrix`` (3, 3) or ``offset`` (3,) may be None. Block by block: a BLAS product into a
+    small buffer, then one transposing copy (or add) into the rows while it is in cache."""
+    n = len(p)
+    block = np.empty((min(n, TRANSFORM_CHUNK), 3), np.float32) if matrix is not None else None
+    for start in range(0, n, TRANSFORM_CHUNK):
+        stop = min(start + TRANSFORM_CHUNK, n)
+        source = p[start:stop]
+        if matrix is not None:
+            source = np.matmul(source, matrix, out=block[:stop - start])
+        if offset is None:
+            np.copyto(rows[:, start:stop], source.T)
+        else:
+            np.add(source.T, offset[:, None], out=rows[:, start:stop])
+    return rows
 
 
 def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
@@ -275,42 +323,62 @@ def _inside_cone(positions: np.ndarray, light: Light) -> np.ndarray:
     return inside
 
 
-def _shade_points(model, positions, normals, lights, view, params, resolved, report,
-                  unit_normals=False):
-    """(n, 4) RGBA from shade_points, dropping each spot light for the points outside its
-    cone."""
-    n = len(positions)
-    options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals}
+def _shade_points(model, positions, normals, lights, view, params, resolved, offsets,
+                  unit_normals=False, rows=False):
+    """Shade a batch of objects' points: the one place the pass calls the core.
+
+    positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
+    one after the other; offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1]. Each spot light
+    is dropped for the points outside its cone. Returns (rgba (n, 4) float32, bad (k,) int:
+    points made black per object, notes: per object a list of
+    (light, reason) for the spots it was dropped at, operations (k,) int: per point of
+    the largest program that shaded some of the object's points).
+    """
+    n, k = int(offsets[-1]), len(offsets) - 1
+    options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals, "rows": rows}
     rgba = _rgba_buffer(n)
+    bad = np.zeros(k, np.int64)
+    operations = np.zeros(k, np.int64)
+    notes = [[] for _ in range(k)]
+
+    def per_object(rows):
+        """(k,) how many of these (sorted) rows fall in each object."""
+        return np.bincount(np.searchsorted(offsets, rows, side="right") - 1, minlength=k)
+
+    def run(subset, rows=None):  # rows: the point indices to shade with ``subset``
+        if rows is None:
+            result = shading.shade_points(model, positions, normals, subset, view, params,
+                                          out=rgba, **options)
+            bad_rows = result.bad_rows
+        else:
+            taken = (positions[:, rows], normals[:, rows]) if options["rows"] \
+                else (positions[rows], normals[rows])
+            result = shading.shade_points(model, *taken, subset, view, params, **options)
+            rgba[rows, :3] = result.colors
+            bad_rows = rows[result.bad_rows]
+        if len(bad_rows):
+            bad[:] += per_object(bad_rows)
+        used = slice(None) if rows is None else per_object(rows) > 0
+        operations[used] = np.maximum(operations[used], result.operations)
+
     spots = [i for i, light in enumerate(lights) if light.kind == "SPOT"]
     if not spots or len(spots) > 16 or not _radiance_vanishes_without_light(model, resolved):
-        result = shading.shade_points(model, positions, normals, lights, view, params, out=rgba,
-                                      **options)
-        return rgba, result.bad, result.operations
+        run(lights)
+        return rgba, bad, notes, operations
     code = np.zeros(n, np.uint32)
     for bit, index in enumerate(spots):
-        inside = _inside_cone(positions, lights[index])
-        outside = n - int(np.count_nonzero(inside))
-        if outside:
-            report.lights_skipped.append(
-                (lights[index].name, f"outside its cone at {outside} of {n} points"))
+        inside = _inside_cone(positions.T if rows else positions, lights[index])
+        outside = per_object(np.flatnonzero(~inside))
+        for j in np.flatnonzero(outside):
+            notes[j].append((lights[index].name, f"outside its cone at {outside[j]} of "
+                                                 f"{offsets[j + 1] - offsets[j]} points"))
         code |= inside.astype(np.uint32) << np.uint32(bit)
     values = np.unique(code)
-    bad = operations = 0
     for value in values:
         subset = [light for i, light in enumerate(lights)
                   if i not in spots or value >> spots.index(i) & 1]
-        if len(values) == 1:
-            result = shading.shade_points(model, positions, normals, subset, view, params,
-                                          out=rgba, **options)
-            return rgba, result.bad, result.operations
-        rows = np.flatnonzero(code == value)
-        result = shading.shade_points(model, positions[rows], normals[rows], subset, view,
-                                      params, **options)
-        rgba[rows, :3] = result.colors
-        bad += result.bad
-        operations = max(operations, result.operations)
-    return rgba, bad, operations
+        run(subset, None if len(values) == 1 else np.flatnonzero(code == value))
+    return rgba, bad, notes, operations
 
 
 # --------------------------------------------------------------------------------------
@@ -406,12 +474,26 @@ def _validate(obj):
         raise Skip("is in Edit Mode: leave Edit Mode so its mesh can be written")
 
 
-def _shade_object(obj, context, model, frequency, params, resolved, lights, light_notes,
-                  view, depsgraph) -> ObjectReport:
+@dataclass
+class _Job:
+    """One object read and ready to shade (object space); its points join a batch."""
+
+    obj: object
+    report: ObjectReport
+    transform: _Transform
+    data: dict
+    count: int  # points to shade
+    seconds: float  # spent on it so far
+    key: tuple = ()
+    matrix: object = None
+    colors: np.ndarray | None = None  # (count, 4) RGBA, a view of the batch's buffer
+
+
+def _prepare(obj, model, frequency, depsgraph) -> _Job:
+    """Validate what needs the mesh, evaluate it and read it (object space)."""
     started = time.perf_counter()
-    name = ATTRIBUTES[frequency]
     report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
-                          attribute=name)
+                          attribute=ATTRIBUTES[frequency])
     transform = _Transform(obj.matrix_world)
     evaluated_object = obj.evaluated_get(depsgraph)
     t = time.perf_counter()
@@ -433,39 +515,86 @@ def _shade_object(obj, context, model, frequency, params, resolved, lights, ligh
         report.notes.append(data["note"])
     if len(obj.data.polygons) == 0:
         raise Skip("its mesh has no faces (nothing to shade)")
-
-    t = time.perf_counter()
-    positions = data["positions"]
     if frequency == "flat":
-        points = transform.points(_centroids(positions, data["corner_verts"],
-                                             data["face_offsets"]))
-        normals = transform.normals(data["face_normals"])
+        count = len(data["face_offsets"]) - 1
     elif data["domain"] == "POINT":
-        points = transform.points(positions)
-        normals = transform.normals(data["vertex_normals"])
+        count = len(data["positions"])
     else:
-        points = transform.points(positions)[data["corner_verts"]]
-        normals = transform.normals(data["corner_normals"])
-    report.timings["transform"] = time.perf_counter() - t
+        count = len(data["corner_verts"])
+    return _Job(obj, report, transform, data, count, time.perf_counter() - started)
 
-    t = time.perf_counter()
-    colors, report.bad, report.operations = _shade_points(
-        model, points, normals, lights, view, params, resolved, report,
-        unit_normals=transform.keeps_unit_normals)
-    report.timings["shade"] = time.perf_counter() - t
-    report.points = len(points)
-    report.lights_used = [light.name for light in lights]
-    report.lights_skipped = list(light_notes) + report.lights_skipped
 
+def _local(job, frequency):
+    """The job's points and normals in object space, (count, 3) float32 each."""
+    data = job.data
+    if frequency == "flat":
+        return (_centroids(data["positions"], data["corner_verts"], data["face_offsets"]),
+                data["face_normals"])
+    if data["domain"] == "POINT":
+        return data["positions"], data["vertex_normals"]
+    return data["positions"][data["corner_verts"]], data["corner_normals"]
+
+
+def _batch(jobs, frequency):
+    """(points, normals, offsets, rows) of the jobs one after the other in world space:
+    (3, n) float32 component rows (rows True), or for one object that does not move its
+    own (n, 3) arrays, uncopied; offsets (k + 1,) int64."""
+    offsets = np.zeros(len(jobs) + 1, np.int64)
+    np.cumsum([job.count for job in jobs], out=offsets[1:])
+    if len(jobs) == 1 and jobs[0].transform.identity:
+        return (*_local(jobs[0], frequency), offsets, False)
+    points = np.empty((3, int(offsets[-1])), np.float32)
+    normals = np.empty_like(points)
+    for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
+        local_points, local_normals = _local(job, frequency)
+        job.transform.points(local_points, points[:, start:stop])
+        job.transform.normals(local_normals, normals[:, start:stop])
+    return points, normals, offsets, True
+
+
+def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view):
+    """Shade the prepared objects in as few core calls as possible: one batch per kind of
+    normals (unit or not), since every object of a pass shares the model, parameters,
+    lights and view. Fills each job's colors and report; the shade and transform times of
+    a batch are shared out by points."""
+    groups: dict[bool, list] = {}
+    for job in jobs:
+        groups.setdefault(job.transform.keeps_unit_normals, []).append(job)
+    for unit_normals, group in groups.items():
+        t = time.perf_counter()
+        points, normals, offsets, rows = _batch(group, frequency)
+        transformed = time.perf_counter() - t
+        t = time.perf_counter()
+        rgba, bad, notes, operations = _shade_points(
+            model, points, normals, lights, view, params, resolved, offsets,
+            unit_normals=unit_normals, rows=rows)
+        shaded = time.perf_counter() - t
+        total = max(int(offsets[-1]), 1)
+        for j, job in enumerate(group):
+            share = job.count / total
+            report = job.report
+            report.timings["transform"] = transformed * share
+            report.timings["shade"] = shaded * share
+            job.seconds += (transformed + shaded) * share
+            report.points, report.bad = job.count, int(bad[j])
+            report.operations = int(operations[j])
+            report.lights_used = [light.name for light in lights]
+            report.lights_skipped = list(light_notes) + notes[j]
+            report.batch = len(group)
+            job.colors = rgba[offsets[j]:offsets[j + 1]]
+
+
+def _write(job, frequency):
     t = time.perf_counter()
+    data, report = job.data, job.report
+    colors = job.colors
     if frequency == "flat":
         colors = _corner_colors(colors, data["face_offsets"])
-    mesh_io.write_color_attribute(obj.data, name, data["domain"], colors)
+    mesh_io.write_color_attribute(job.obj.data, report.attribute, data["domain"], colors)
     report.timings["write"] = time.perf_counter() - t
     report.domain = data["domain"]
     report.count = len(colors)
-    report.seconds = time.perf_counter() - started
-    return report
+    report.seconds = job.seconds + report.timings["write"]
 
 
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
@@ -520,51 +649,61 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     if camera_note:
         report.warnings.append(camera_note)
 
-    # -- per object -------------------------------------------------------------------
-    resolved_key = tuple(resolved.items())  # values are floats, bools, strings, 3-tuples
-    lights_key = (tuple(lights), tuple(light_notes))
-    written = []  # (cache key, object) of the objects whose colors were written
+    # -- per object: validate, skip the unchanged, read the rest ------------------------
+    # the formula's Exprs themselves (interned, kept alive here), not id(model), which a
+    # reloaded model could reuse; parameter values are floats, bools, strings, 3-tuples
+    scene_key = _scene_key((model.id, model.radiance, model.ambient, frequency,
+                            tuple(resolved.items()), tuple(lights), tuple(light_notes), view))
+    epoch = handlers.epoch()
+    jobs = []
     seen = set()
     for obj in objects:
         if isinstance(obj, scene_io.Unusable):
             report.objects.append(ObjectReport(obj.label, "skipped", reason=obj.reason))
             continue
-        name = obj.name
         checked = time.perf_counter()
         try:
+            if not isinstance(obj, bpy.types.Object):
+                _validate(obj)  # says what it is instead
+            pointer = obj.as_pointer()
+            if pointer in seen:
+                continue
+            seen.add(pointer)
+            key = (pointer, frequency)
+            entry = _cache.get(key) if use_cache else None
+            if entry is not None and _unchanged(entry, obj, pointer, scene_key, epoch):
+                report.objects.append(_cached_report(entry, checked))
+                continue
             _validate(obj)
-            if obj.as_pointer() in seen:
-                continue
-            seen.add(obj.as_pointer())
-            key = (obj.as_pointer(), frequency)
-            attribute = obj.data.attributes.get(ATTRIBUTES[frequency])
-            # the formula's Exprs themselves (interned, kept alive here), not id(model),
-            # which a reloaded model could reuse
-            signature = (model.id, model.radiance, model.ambient, frequency, resolved_key,
-                         lights_key, view, obj.matrix_world.copy(), obj.data.as_pointer())
-            versions = (handlers.geometry_version(obj), handlers.geometry_version(obj.data))
-            entry = _cache.get(key)
-            if (use_cache and entry is not None and entry.signature == signature
-                    and entry.versions == versions and entry.epoch == handlers.epoch()
-                    and attribute is not None and attribute.data_type == "FLOAT_COLOR"
-                    and attribute.domain == entry.report.domain):
-                report.objects.append(dataclasses.replace(
-                    entry.report, status="cached", timings={},
-                    reason=(f"unchanged since the last pass: not recomputed, saving about "
-                            f"{entry.report.seconds * 1e3:.2f} ms"),
-                    seconds=time.perf_counter() - checked, notes=list(entry.report.notes)))
-                continue
-            entry_report = _shade_object(obj, bpy.context, model, frequency, params,
-                                         resolved, lights, light_notes, view, depsgraph)
-            report.objects.append(entry_report)
-            _cache[key] = _Entry(signature, None, handlers.epoch(), entry_report)
-            written.append((key, obj))
+            matrix = obj.matrix_world
+            job = _prepare(obj, model, frequency, depsgraph)
+            job.key, job.matrix = key, matrix.copy()
+            jobs.append(job)
+            report.objects.append(job.report)
         except Skip as exc:
-            report.objects.append(ObjectReport(name, "skipped", reason=str(exc)))
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
+                                               reason=str(exc)))
         except Exception as exc:  # a failure on one object must not stop the others
-            report.objects.append(ObjectReport(name, "skipped",
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
                                                reason=f"failed: {type(exc).__name__}: {exc}"))
             _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
+
+    # -- shade them together, write each ------------------------------------------------
+    try:
+        _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view)
+    except Exception as exc:  # the batch failed: none of its objects is written
+        for job in jobs:
+            _fail(job, exc)
+        jobs = []
+    written = []
+    for job in jobs:
+        try:
+            _write(job, frequency)
+            _cache[job.key] = _Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
+                                     epoch, job.report)
+            written.append(job)
+        except Exception as exc:
+            _fail(job, exc)
 
     # -- our own writes are geometry updates: evaluate them now, without counting them --
     if written:
@@ -572,8 +711,53 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         with handlers.ignoring():
             view_layer.update()
         report.timings["sync"] = time.perf_counter() - t
-    for key, obj in written:
-        _cache[key].versions = (handlers.geometry_version(obj),
-                                handlers.geometry_version(obj.data))
+    for job in written:
+        _cache[job.key].versions = (handlers.geometry_version(job.obj),
+                                    handlers.geometry_version(job.obj.data))
     report.seconds = time.perf_counter() - started
     return report
+
+
+def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:
+    """True when nothing the entry's result depends on has changed (see the module doc).
+    An object that was valid then and is unchanged is still valid (its mesh is the same
+    local datablock), unless its mesh is in Edit Mode now: the miss then validates it."""
+    if entry.epoch != epoch or not (entry.scene is scene_key or entry.scene == scene_key):
+        return False
+    mesh = obj.data
+    if (mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world
+            or mesh.is_editmode):
+        return False
+    return (entry.versions == (handlers.geometry_version_of(pointer),
+                               handlers.geometry_version_of(entry.mesh))
+            and _attribute_intact(mesh, entry.report))
+
+
+def _attribute_intact(mesh, report) -> bool:
+    """The pass's attribute is still there, with the type and domain it wrote."""
+    attribute = mesh.attributes.get(report.attribute)
+    return (attribute is not None and attribute.data_type == "FLOAT_COLOR"
+            and attribute.domain == report.domain)
+
+
+def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
+    """The report of an object found unchanged: its last pass's, marked cached (a copy of
+    a template made once per entry: dataclasses.replace took half of the check's time)."""
+    if entry.cached is None:
+        done = entry.report
+        entry.cached = dataclasses.replace(
+            done, status="cached", timings={},
+            reason=(f"unchanged since the last pass: not recomputed, saving about "
+                    f"{done.seconds * 1e3:.2f} ms"))
+    report = object.__new__(ObjectReport)
+    report.__dict__.update(entry.cached.__dict__)
+    report.notes, report.lights_used = list(report.notes), list(report.lights_used)
+    report.lights_skipped, report.timings = list(report.lights_skipped), {}
+    report.seconds = time.perf_counter() - checked
+    return report
+
+
+def _fail(job, exc):
+    report = job.report
+    report.status, report.reason = "skipped", f"failed: {type(exc).__name__}: {exc}"
+    _cache.pop(job.key, None)
