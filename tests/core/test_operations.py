@@ -33,6 +33,7 @@ OPERATIONS = {
     "cook_torrance": (130, 125, 431, 55),
     "whitted": (75, 70, 229, 29),
     "hall": (150, 145, 529, 24),
+    "blender_internal": (90, 85, 268, 39),  # Lambert diffuse, CookTorr specular (2.79's default)
 }
 
 
