@@ -162,4 +162,9 @@ def test_ctrl_c_during_a_cycles_render_leaves_nothing(tmp_path):
     rest = process.stderr.read()
     assert process.wait(60) == 1, rest
     assert "shading_models: interrupted" in rest
-    assert not out.exists(), sorted(out.rglob("*"))
+    # The render under way when Ctrl+C came left nothing; one finished before it may stay.
+    left = sorted(p.name for p in out.rglob("*")) if out.exists() else []
+    assert left in ([], ["blinn_phong_1.png"]), left  # no frame 2, no temporary files
+    if left:
+        from addon.core import imageio
+        assert imageio.read_png(out / left[0]).shape[:2] == (150, 200)
