@@ -404,24 +404,36 @@ def _compare(args) -> int:
     from .blender import compare as bc
 
     start = time.perf_counter()
-    report = bc.compare(scene, objects, models, frequencies, out, samples=args.samples,
-                        params=params, heat_maps=args.heatmaps, incidence=args.incidence,
-                        camera_object=camera, file_label=label,
-                        view_transform=args.view_transform, linear_exr=args.linear_exr,
-                        report=progress if not args.quiet else (lambda m: None))
+    say = progress if not args.quiet else (lambda m: None)
+    if on_farm(args):
+        from . import farm
+
+        report = farm.compare(args, scene, objects, camera, models, frequencies, params, out,
+                              label, say)
+    else:
+        report = bc.compare(scene, objects, models, frequencies, out, samples=args.samples,
+                            params=params, heat_maps=args.heatmaps, incidence=args.incidence,
+                            camera_object=camera, file_label=label,
+                            view_transform=args.view_transform, linear_exr=args.linear_exr,
+                            report=say)
     report["seconds"] = time.perf_counter() - start
     if args.json:
         _print_json(report)
     else:
         files = report["files"]
         for cell in report["cells"]:
+            if cell.get("error"):
+                print(f"warning: {cell['model']} {cell['frequency']}: failed: "
+                      f"{cell['error']}", file=sys.stderr)
             if cell.get("bad"):
                 print(f"warning: {cell['model']} {cell['frequency']}: {cell['bad']} pixels "
                       "black (non-finite values or a zero normal)", file=sys.stderr)
         print(f"Comparison sheet of {label}: {files['sheet']}")
         print(f"Report: {files['html']} and {files['json']} "
               f"({len(report['cells'])} cells, {report['seconds']:.1f} s)")
-    return 0
+    failed = [c for c in report["cells"] if c.get("error")] + \
+        ([report["reference"]] if report["reference"].get("error") else [])
+    return 1 if failed else 0
 
 
 def _main_command() -> int:
@@ -476,7 +488,10 @@ def _check_pattern(pattern, models, frequencies, frames, engine):
     return suffix
 
 
-def _render(args) -> int:
+def render_job(args) -> dict:
+    """Validate a render job and open its scene (nothing is rendered): what render_jobs
+    needs, as keyword arguments, with 'scene', 'objects', 'models', 'frequencies', 'frames'
+    and 'label'. A farm worker calls this for its one cell, the client for the whole job."""
     need_bpy(args.command)
     models = parse_models(args.models, default=["blinn_phong"])
     valid = RENDER_FREQUENCIES + (("flat_normal",) if args.engine != "software" else ())
@@ -501,31 +516,80 @@ def _render(args) -> int:
                                 frame=t).parent for m in models for f in frequencies
                    for t in frames}:
         writable_folder(folder if str(folder) else ".")
-    from .blender import render as br
+    return {"scene": scene, "objects": objects, "models": models, "frequencies": frequencies,
+            "frames": frames, "engine": args.engine,
+            "path_for": lambda **t: _output_path(args.output, **t), "suffix": suffix,
+            "samples": args.samples, "params": params, "camera_object": camera,
+            "view_transform": args.view_transform, "report": say, "label": label}
 
-    rows = br.render_jobs(scene, objects, models, frequencies, frames, args.engine,
-                          lambda **t: _output_path(args.output, **t), suffix=suffix,
-                          samples=args.samples, params=params, camera_object=camera,
-                          view_transform=args.view_transform, report=say)
+
+def _render(args) -> int:
+    job = render_job(args)
+    label = job.pop("label")
+    if on_farm(args):
+        from . import farm
+
+        rows = farm.render(args, job)
+    else:
+        from .blender import render as br
+
+        rows = br.render_jobs(**job)
     report = {"file": label, "engine": args.engine, "renders": rows}
     if args.json:
         _print_json(report)
     else:
         for row in rows:
+            if row.get("error"):
+                print(f"{row['path']}  ({row['model']}, {row['frequency']}, frame "
+                      f"{row['frame']}) FAILED: {row['error']}")
+                continue
             bad = f", {row['bad']} black pixels" if row.get("bad") else ""
             print(f"{row['path']}  ({row['model']}, {row['frequency']}, frame {row['frame']}, "
                   f"{row['seconds']:.2f} s{bad})")
-    return 0
+    return 1 if any(row.get("error") for row in rows) else 0
 
 
 # --------------------------------------------------------------------------- shade
 
 def _shade(args) -> int:
     need_bpy(args.command)
+    files = list(args.file or [None])
+    if len(files) > 1 and args.output:
+        raise CliError("--output names one .blend: give one file with it (several files "
+                       "are each saved over themselves)")
+    twice = sorted({f for f in files if files.count(f) > 1})
+    if twice:
+        raise CliError(f"{', '.join(map(repr, twice))} given more than once")
+    for name in files:  # every file checked before any is shaded
+        if name is not None and not Path(name).exists():
+            raise CliError(f"no such file: {name}")
+    if on_farm(args):
+        from . import farm
+
+        reports = farm.shade(args, files, progress if not args.quiet else (lambda m: None))
+    else:
+        reports = [shade_file(args, name) for name in files]
+    if args.json:
+        _print_json(reports[0] if len(reports) == 1 else {"files": reports})
+    else:
+        for entry in reports:
+            if entry.get("error"):
+                print(f"{entry['file']}: FAILED: {entry['error']}")
+            else:
+                print(entry.pop("summary", ""))
+                print(f"Saved {entry['saved']}")
+    ok = [e for e in reports if not e.get("error")
+          and any(o["status"] in ("done", "cached") for o in e["objects"])]
+    return 0 if len(ok) == len(reports) else 1
+
+
+def shade_file(args, path) -> dict:
+    """The software pass on one file's meshes, then the file saved (over itself or to
+    --output): the report of that file (as --json prints it, with 'summary' text)."""
     models = parse_models([args.model])
     frequency = parse_frequencies([args.frequency], ("flat", "gouraud"))[0]
     params = parse_params(args.param, models)
-    scene, label = open_file(args.file)
+    scene, label = open_file(path)
     bpy = need_bpy("shade")
     target = Path(args.output) if args.output else Path(bpy.data.filepath)
     if target.suffix != ".blend":
@@ -550,14 +614,12 @@ def _shade(args) -> int:
         raise CliError(f"cannot save {target}: {exc}", 1) from None
     entries = [{"object": o.name, "status": o.status, "reason": getattr(o, "reason", ""),
                 "seconds": o.seconds, "bad": o.bad} for o in getattr(result, "objects", [])]
-    if args.json:
-        _print_json({"file": label, "saved": str(target), "model": models[0],
-                     "frequency": frequency, "objects": entries,
-                     "warnings": list(getattr(result, "warnings", []))})
-    else:
-        print(result)
-        print(f"Saved {target}")
-    return 0 if any(e["status"] in ("done", "cached") for e in entries) else 1
+    report = {"file": label, "saved": str(target), "model": models[0],
+              "frequency": frequency, "objects": entries,
+              "warnings": list(getattr(result, "warnings", []))}
+    if not args.json:
+        report["summary"] = str(result)
+    return report
 
 
 # --------------------------------------------------------------------------- bench
@@ -639,8 +701,23 @@ def pick_line(pick) -> str:
 
 # --------------------------------------------------------------------------- the parser
 
-def _common(sub, file_help="the .blend file"):
-    sub.add_argument("file", nargs="?", help=file_help)
+def on_farm(args) -> bool:
+    """--scheduler or --workers: the job's cells run as tasks on Dask (addon.farm)."""
+    return bool(getattr(args, "scheduler", None) or getattr(args, "workers", None))
+
+
+def _farm_options(sub, cell):
+    farm = sub.add_mutually_exclusive_group()
+    farm.add_argument("--scheduler", metavar="ADDRESS",
+                      help=f"run each {cell} as a task on a running Dask scheduler, e.g. "
+                           "tcp://farm:8786 (workers need the files at the same paths: "
+                           "docs/farm.md)")
+    farm.add_argument("--workers", type=within(1, 256, int), metavar="N",
+                      help=f"run each {cell} as a task on N local worker processes")
+
+
+def _common(sub, file_help="the .blend file", nargs="?"):
+    sub.add_argument("file", nargs=nargs, help=file_help)
     sub.add_argument("--objects", action="append", metavar="NAMES",
                      help="mesh objects, comma-separated (default: every renderable mesh)")
     sub.add_argument("--param", action="append", metavar="NAME=VALUE",
@@ -681,6 +758,7 @@ def parser() -> argparse.ArgumentParser:
     compare.add_argument("--incidence", type=within(0.0, 90.0), default=45.0,
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
+    _farm_options(compare, "cell and the reference")
     compare.set_defaults(run=_compare)
 
     render = sub.add_parser("render", help="render models x frequencies x frames")
@@ -701,13 +779,15 @@ def parser() -> argparse.ArgumentParser:
     render.add_argument("--output", default="out/{model}_{frequency}_####.png",
                         help="file pattern with {model} {frequency} {engine} {frame} or #### "
                              "(.png or .exr; default out/{model}_{frequency}_####.png)")
+    _farm_options(render, "file (model x frequency x frame)")
     render.set_defaults(run=_render)
 
     shade = sub.add_parser("shade", help="the software pass on a file's meshes; save the file")
-    _common(shade)
+    _common(shade, "the .blend file(s): each is shaded and saved over itself", nargs="*")
     shade.add_argument("--model", default="blinn_phong")
     shade.add_argument("--frequency", default="gouraud", help="flat or gouraud")
     shade.add_argument("--output", help="save to this .blend instead of over the file")
+    _farm_options(shade, "file")
     shade.set_defaults(run=_shade)
 
     bench = sub.add_parser("bench", help="benchmarks: --time-vs-error")

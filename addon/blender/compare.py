@@ -274,11 +274,11 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     reference are shown through the scene's colour management (``view_transform``
     overrides its view transform); errors are linear. ``linear_exr`` also writes each
     cell and the reference into ``out_dir/cells`` as a linear float EXR (alpha: coverage)
-    next to its display PNG."""
-    registry = model_files.registry()
-    models = [registry[m] if isinstance(m, str) else m for m in models]
-    out_dir = Path(out_dir)
-    view = colour_io.view_settings(scene, view_transform)  # a bad name fails before renders
+    next to its display PNG. The cells and the reference are rendered here, in this
+    process; ``addon.farm`` renders them on Dask workers instead; both hand them to
+    ``assemble``."""
+    models = resolve_models(models)
+    colour_io.view_settings(scene, view_transform)  # a bad name fails before renders
     data = SceneData(scene, objects, camera_object)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
@@ -291,20 +291,67 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     cells, total = {}, len(models) * len(frequencies)
     for model in models:
         for frequency in frequencies:
-            image, covered, _, seconds, bad = software_render(data, model, frequency, params)
-            metrics = cmp.error_metrics(image, reference, covered & ref_covered)
-            cells[(model.id, frequency)] = {"model": model.id, "frequency": frequency,
-                                            "seconds": seconds, "bad": bad, **metrics,
-                                            "image": image, "mask": covered & ref_covered,
-                                            "covered": covered}
-            report(f"[{len(cells)}/{total}] {model.id} {frequency}: {seconds * 1e3:.1f} ms, "
-                   f"RMSE {metrics['rmse']:.4f}, max {metrics['max']:.3f}")
+            entry = cell_entry(model.id, frequency, software_render(data, model, frequency, params),
+                               reference, ref_covered)
+            cells[(model.id, frequency)] = entry
+            report(f"[{len(cells)}/{total}] {model.id} {frequency}: "
+                   f"{entry['seconds'] * 1e3:.1f} ms, RMSE {entry['rmse']:.4f}, "
+                   f"max {entry['max']:.3f}")
+    return assemble(data, models, frequencies, cells, reference, alpha, ref_seconds, out_dir,
+                    samples=samples, params=params, heat_maps=heat_maps, incidence=incidence,
+                    file_label=file_label, view_transform=view_transform,
+                    linear_exr=linear_exr, report=report)
+
+
+def resolve_models(models) -> list:
+    """Model ids or models -> models (the registry's)."""
+    registry = model_files.registry()
+    return [registry[m] if isinstance(m, str) else m for m in models]
+
+
+def cell_entry(model_id: str, frequency: str, cell: Cell, reference, ref_covered) -> dict:
+    """A cell of the report: its Cell's time, black pixels and errors against the reference
+    over the pixels covered in both; 'image', 'mask' and 'covered' are kept for the sheet
+    and the EXR files."""
+    mask = cell.covered & ref_covered
+    metrics = cmp.error_metrics(cell.image, reference, mask)
+    return {"model": model_id, "frequency": frequency, "seconds": cell.seconds,
+            "bad": cell.bad, **metrics, "image": cell.image, "mask": mask,
+            "covered": cell.covered}
+
+
+def failed_entry(model_id: str, frequency: str, error: str) -> dict:
+    """A cell that could not be rendered: shown as FAILED in the sheet, with ``error`` in
+    the report (no time, no errors)."""
+    return {"model": model_id, "frequency": frequency, "seconds": None, "bad": 0,
+            "rmse": None, "max": None, "pixels": 0, "error": error}
+
+
+def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha,
+             ref_seconds, out_dir, *, samples=REFERENCE_SAMPLES, params=None, heat_maps=True,
+             incidence=45.0, file_label="", view_transform=None, linear_exr=False,
+             reference_error=None, extra=None, report=progress) -> dict:
+    """The sheet, the HTML and the JSON (and with ``linear_exr`` the cells' files) from
+    rendered parts, the same for a run in this process and a job on a farm: writes them
+    into ``out_dir`` and returns the report.
+
+    cells     : {(model id, frequency): cell_entry(...) or failed_entry(...)}
+    reference : (h, w, 3) float32 linear, alpha (h, w); ref_seconds (None if it failed,
+                then ``reference_error`` says why and the reference is black)
+    extra     : more top-level keys for the report (a farm job's tasks and failures)
+    """
+    models = resolve_models(models)
+    out_dir = Path(out_dir)
+    scene, cam = data.scene, data.camera
+    view = colour_io.view_settings(scene, view_transform)
+    ref_covered = alpha > COVERED_ALPHA
+    rendered = {k: c for k, c in cells.items() if "image" in c}
     heat = None
-    finite = [c["rmse"] for c in cells.values() if math.isfinite(c["rmse"])]
+    finite = [c["rmse"] for c in rendered.values() if math.isfinite(c["rmse"])]
     heat_scale = 4.0 * max(finite) if finite and max(finite) > 0 else 1.0
     if heat_maps:
         heat = {k: cmp.heat_map(c["image"], reference, c["mask"], heat_scale)
-                for k, c in cells.items()}
+                for k, c in rendered.items()}
     first_look = data.looks[0]
     lobe_models = {m.id: (m, cell_params(m, first_look, params)) for m in models}
     curves = cmp.lobe_curves(lobe_models, incidence)
@@ -312,13 +359,14 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     title = f"SHADING MODELS: {file_label or 'scene'}"
     report(f"display: {view.label()} (Blender's colour management)")
     shown = colour_io.display({"reference": reference,
-                               **{k: c["image"] for k, c in cells.items()}}, scene, view)
+                               **{k: c["image"] for k, c in rendered.items()}}, scene, view)
+    reference_label = (f"REFERENCE: CYCLES {samples} SPP",
+                       f"{ref_seconds:.2f} S, PRINCIPLED BSDF" if reference_error is None
+                       else f"FAILED: {reference_error}")
     sheet = cmp.compose_sheet(cells, reference, models=[m.id for m in models],
                               frequencies=list(frequencies), title=title,
-                              reference_label=(f"REFERENCE: CYCLES {samples} SPP",
-                                               f"{ref_seconds:.2f} S, PRINCIPLED BSDF"),
-                              polar=polar, heat_maps=heat, view=view, displayed=shown,
-                              heat_scale=heat_scale)
+                              reference_label=reference_label, polar=polar, heat_maps=heat,
+                              view=view, displayed=shown, heat_scale=heat_scale)
     result = {
         "scene": {"file": file_label, "objects": data.names,
                   "lights": [l.name for l in data.lights],
@@ -329,7 +377,8 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
         "looks": {n: {k: v for k, v in look.items()} for n, look in zip(data.names, data.looks)},
         "reference": {"engine": "CYCLES", "samples": int(samples), "seconds": ref_seconds,
                       "denoising": False, "filter_width": 0.01,
-                      "file": "linear 32-bit float OpenEXR", "pixels": int(ref_covered.sum())},
+                      "file": "linear 32-bit float OpenEXR", "pixels": int(ref_covered.sum()),
+                      **({"error": reference_error} if reference_error is not None else {})},
         "view": {**view.as_dict(), **colour_io.view_extras(scene), "label": view.label(),
                  "source": f"Blender {bpy.app.version_string} colour management, "
                            "Image.save_render",
@@ -351,6 +400,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
             f"Difference heat maps: largest channel of |cell - reference| / {heat_scale:.4g}."
             if heat_maps else "Difference heat maps: off (--no-heatmaps).",
         ],
+        **(extra or {}),
     }
     images = {"sheet": sheet, **shown}
     if heat:
@@ -360,7 +410,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
              "json": str(out_dir / "report.json")}
     result["files"] = files
     if linear_exr:
-        files["cells"] = write_cells(out_dir / "cells", scene, cells, reference, alpha, shown)
+        files["cells"] = write_cells(out_dir / "cells", scene, rendered, reference, alpha, shown)
     cmp.write_png(files["sheet"], sheet)
     cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
     cmp.write_text(files["json"], cmp.report_json(result))

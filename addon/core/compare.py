@@ -424,10 +424,12 @@ def _blank(h, w, color=(24, 26, 30)) -> np.ndarray:
 
 
 def cell_label(cell: dict) -> tuple:
-    """The two label lines of a cell: model and frequency with time; RMSE and maximum."""
-    ms = cell["seconds"] * 1e3
-    first = f"{cell['model']} / {FREQUENCY_LABELS.get(cell['frequency'], cell['frequency'])}" \
-            f"  {ms:.1f} MS"
+    """The two label lines of a cell: model and frequency with time; RMSE and maximum (or,
+    for a cell that failed, FAILED and why)."""
+    name = f"{cell['model']} / {FREQUENCY_LABELS.get(cell['frequency'], cell['frequency'])}"
+    if cell.get("error"):
+        return name, f"FAILED: {cell['error']}"
+    first = f"{name}  {cell['seconds'] * 1e3:.1f} MS"
     rmse, peak = cell.get("rmse"), cell.get("max")
     if rmse is None or not math.isfinite(rmse):
         second = "NO PIXELS IN COMMON"
@@ -444,7 +446,7 @@ def displayed_images(cells, reference, view=STANDARD, config=None, displayed=Non
     if "reference" not in out:
         out["reference"] = to_display(reference, view, config)
     for key, cell in cells.items():
-        if key not in out:
+        if key not in out and "image" in cell:  # a failed cell has none
             out[key] = to_display(cell["image"], view, config)
     return out
 
@@ -458,13 +460,17 @@ def heat_scale_bar(width: int = 96, height: int = 7) -> np.ndarray:
 #: heat scale); the first cell's top-left corner is (SHEET_HEAD, SHEET_PAD).
 SHEET_PAD, SHEET_HEAD = 8, 52
 
+#: A cell that failed on every try (a farm job): a dark red square saying FAILED.
+FAILED_CELL, FAILED_TEXT = (70, 18, 22), (255, 120, 110)
+
 
 def compose_sheet(cells, reference, *, models, frequencies, title: str, reference_label,
                   polar=None, heat_maps=None, view=STANDARD, displayed=None,
                   heat_scale=None, config=None) -> np.ndarray:
     """The comparison sheet, (H, W, 3) uint8.
 
-    cells     : {(model, frequency): {'image': (h, w, 3) linear, 'seconds', 'rmse', 'max'}}
+    cells     : {(model, frequency): {'image': (h, w, 3) linear, 'seconds', 'rmse', 'max'}};
+                a cell without 'image' failed and shows FAILED with its 'error'.
     reference : (h, w, 3) linear (Cycles), shown at the top of the last column with
                 ``reference_label`` (a line or a tuple of lines); ``polar`` (uint8 image)
                 goes under it.
@@ -505,9 +511,18 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
             cell = cells.get((model, frequency))
             if cell is None:
                 continue
-            sheet[y:y + h, x:x + w] = shown[(model, frequency)]
+            failed = "image" not in cell
+            if failed:
+                sheet[y:y + h, x:x + w] = FAILED_CELL
+                draw_text(sheet, x + max(2, (w - text_width("FAILED", 2)) // 2), y + h // 2 - 7,
+                          "FAILED", FAILED_TEXT, 2)
+            else:
+                sheet[y:y + h, x:x + w] = shown[(model, frequency)]
             for k, line in enumerate(cell_label(cell)):
-                draw_text(sheet, x + 2, y + h + 4 + 10 * k, line, (225, 225, 225))
+                if failed:  # the reason can be long: cut at the cell's width
+                    line = line[:max(1, (w + 1) // ADVANCE)]
+                draw_text(sheet, x + 2, y + h + 4 + 10 * k, line,
+                          FAILED_TEXT if failed and k else (225, 225, 225))
             if heat_maps and (model, frequency) in heat_maps:
                 sheet[y:y + h, x + w + pad:x + 2 * w + pad] = heat_maps[(model, frequency)]
                 draw_text(sheet, x + w + pad + 2, y + h + 4, "DIFFERENCE", (160, 160, 160))
@@ -611,6 +626,7 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
         key = (cell["model"], cell["frequency"])
         thumb = f'<img alt="{esc(cell["model"])} {esc(cell["frequency"])}" ' \
                 f'src="{data_uri_png(images[key])}">' if key in images else ""
+        failed = esc(f"FAILED: {cell['error']}") if cell.get("error") else ""
         heat = images.get(("heat", *key))
         heat_td = (f'<td><img alt="difference" src="{data_uri_png(heat)}"></td>'
                    if heat is not None else "")
@@ -623,10 +639,11 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
         rows.append(f'<tr><td class="name" data-value="{esc(cell["model"])}">{esc(cell["model"])}'
                     f'</td><td class="name" data-value="{esc(cell["frequency"])}">'
                     f'{esc(FREQUENCY_LABELS.get(cell["frequency"], cell["frequency"]))}</td>'
-                    + num(cell["seconds"] * 1e3, ".2f") + num(cell.get("rmse"), ".5f")
+                    + num(None if cell.get("seconds") is None else cell["seconds"] * 1e3,
+                          ".2f") + num(cell.get("rmse"), ".5f")
                     + num(cell.get("max"), ".4f")
                     + f'<td data-value="{cell.get("pixels", 0)}">{cell.get("pixels", 0)}</td>'
-                    + f'<td data-value="">{thumb}</td>{heat_td}</tr>')
+                    + f'<td data-value="">{failed or thumb}</td>{heat_td}</tr>')
     has_heat = any(isinstance(k, tuple) and k and k[0] == "heat" for k in images)
     ref = report.get("reference", {})
     scene = report.get("scene", {})
