@@ -42,7 +42,6 @@ import time
 import uuid
 from pathlib import Path
 
-import dask
 import distributed
 import numpy as np
 
@@ -77,6 +76,7 @@ def run_task(task: dict) -> dict:
     with _BLENDER, cmp.stdout_to_stderr():  # stdout is the client's (--json) on --workers
         start = time.perf_counter()
         try:
+            _wheel_first()
             bpy = cli.need_bpy(f"a {task['kind']} task")
             _use_models_dirs(task["args"].models_dir)
             result = _RUNNERS[task["kind"]](task)
@@ -89,6 +89,17 @@ def run_task(task: dict) -> dict:
                       blender=bpy.app.version_string if "bpy" in locals() else None,
                       worker=f"{socket.gethostname()}:{os.getpid()}")
         return result
+
+
+def _wheel_first() -> None:
+    """Before this process imports bpy: a worker spawned by a client that had imported it
+    inherits its sys.path, where Blender's scripts/modules (inside the wheel's folder) hold
+    a ``bpy`` package, the Python half, that would shadow the wheel (No module named
+    '_bpy'). Those entries go; Blender puts them back when it starts."""
+    import sys
+
+    if "bpy" not in sys.modules:
+        sys.path[:] = [p for p in sys.path if "bpy" not in Path(p or ".").parts]
 
 
 def _inject_fault(name: str) -> None:
@@ -154,11 +165,7 @@ def connect(args, say):
     cluster = None
     if args.workers:
         say(f"farm: starting {args.workers} local worker process(es)")
-        with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}), \
-                _without_blender_paths():
-            cluster = distributed.LocalCluster(
-                n_workers=args.workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.CRITICAL)
+        cluster = local_cluster(args.workers)
         client = distributed.Client(cluster)
     else:
         try:
@@ -174,23 +181,12 @@ def connect(args, say):
             cluster.close()
 
 
-@contextlib.contextmanager
-def _without_blender_paths():
-    """Worker processes are spawned with this process's sys.path; once bpy is imported
-    that has Blender's scripts/modules first, whose ``bpy`` package (the Python half)
-    would shadow the wheel's in a fresh process (No module named '_bpy'). Leave those
-    entries out while the workers start."""
-    import sys
-
-    import bpy
-
-    inside = str(Path(bpy.utils.resource_path("LOCAL")).resolve())
-    saved = list(sys.path)
-    sys.path[:] = [p for p in saved if not str(Path(p or ".").resolve()).startswith(inside)]
-    try:
-        yield
-    finally:
-        sys.path[:] = saved
+def local_cluster(workers: int):
+    """A LocalCluster of ``workers`` processes (one thread each, restarted by their nanny
+    when they die), whose scheduler gives a task to another worker ALLOWED_FAILURES times."""
+    return distributed.LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+        silence_logs=logging.CRITICAL, scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES})
 
 
 def task_args(args, **changes) -> argparse.Namespace:
