@@ -3,14 +3,18 @@
 #   make test   the whole suite, on Blender 5.0 and on Blender 4.2 LTS
 PYTHON ?= python3.11
 BLENDERS := 5.0 4.2
-.PHONY: demo test $(addprefix test-,$(BLENDERS)) bench clean
+.PHONY: demo test $(addprefix test-,$(BLENDERS)) farm bench clean
 .DEFAULT_GOAL := demo
 
-# A venv per Blender version, rebuilt when its pinned requirements change.
-.venv-bpy%/installed: requirements/bpy-%.txt requirements/colour.txt
+# A venv per Blender version, rebuilt when its pinned requirements change (each also has
+# the command line's farm, requirements/farm.txt: Dask; the extension never imports it).
+.venv-bpy%/installed: requirements/bpy-%.txt requirements/colour.txt requirements/farm.txt
 	$(PYTHON) -m venv .venv-bpy$*
 	.venv-bpy$*/bin/python -m pip install --quiet --disable-pip-version-check -r $<
 	touch $@
+
+# render / compare / shade --workers N or --scheduler ADDRESS (docs/farm.md).
+farm: $(addsuffix /installed,$(addprefix .venv-bpy,$(BLENDERS)))
 
 demo: .venv-bpy5.0/installed
 	.venv-bpy5.0/bin/python -m addon

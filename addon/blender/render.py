@@ -60,6 +60,10 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
         raise RuntimeError(f"node-group materials are not available: {exc}") from None
     saved = bc.Saved()
     rows = []
+    # The looks before any cell: once a cell's materials are applied, the slots hold the
+    # generated materials, whose look is not the user's (a later flat or gouraud cell would
+    # shade with the default grey, and differ from the same cell rendered on its own).
+    looks = {obj.name: bc.look_of(obj) for obj in objects}
     try:
         saved.set(scene.render, "engine", bc.engine_id(engine))
         if camera_object is not None:
@@ -83,7 +87,7 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
 
                         model = model_files.registry()[model_id]
                         for obj in objects:  # each with its own look, as the software engine
-                            own = bc.cell_params(model, bc.look_of(obj), params)
+                            own = bc.cell_params(model, looks[obj.name], params)
                             shaded = shade([obj], model_id, frequency, params=own, scene=scene)
                             if getattr(shaded, "errors", None):
                                 raise ValueError(shaded.errors[0])

@@ -26,6 +26,9 @@ SAMPLE = REPO / "sample_blends" / "lookdev.blend"
 #: 2 models x 3 frequencies x 3 frames: 18 small files, long enough to kill a worker in.
 RENDER = ["render", SAMPLE, "--models", "lambert,blinn_phong", "--frequencies",
           "flat,gouraud,phong", "--frames", "1-3", "--resolution", "120x90"]
+#: Cycles with node-group materials (phong) and the software pass's attributes (gouraud).
+CYCLES = ["render", SAMPLE, "--engine", "cycles", "--samples", "2", "--models",
+          "lambert,blinn_phong", "--frequencies", "phong,gouraud", "--resolution", "48x36"]
 COMPARE = ["compare", SAMPLE, "--models", "lambert,blinn_phong", "--frequencies", "flat,phong",
            "--samples", "4", "--resolution", "64x48"]
 
@@ -65,6 +68,8 @@ def local(tmp_path_factory):
     assert rendered.returncode == 0, rendered.stderr
     compared = run(*COMPARE, "--output", out / "compare")
     assert compared.returncode == 0, compared.stderr
+    cycles = run(*CYCLES, "--output", out / "cycles" / "{model}_{frequency}_####.exr")
+    assert cycles.returncode == 0, cycles.stderr
     return out
 
 
@@ -103,6 +108,16 @@ def test_jobs_on_the_cluster_equal_the_local_run(cluster, local, tmp_path):
         [(m, f, t) for t in (1, 2, 3) for m in ("lambert", "blinn_phong")
          for f in ("flat", "gouraud", "phong")]  # the local run's order
     assert "[18/18]" in rendered.stderr
+
+    # Blender's engines: the same pixels (the files' metadata holds the date they were made)
+    cycles = run(*CYCLES, "--output", tmp_path / "cycles" / "{model}_{frequency}_####.exr",
+                 "--scheduler", address)
+    assert cycles.returncode == 0, cycles.stderr
+    assert listing(tmp_path / "cycles") == listing(local / "cycles")
+    for name in listing(local / "cycles"):
+        ours, theirs = (cmp.read_exr(p / "cycles" / name) for p in (tmp_path, local))
+        assert ours.keys() == theirs.keys()
+        assert all((ours[c] == theirs[c]).all() for c in ours), name
 
     compared = run(*COMPARE, "--output", tmp_path / "compare", "--scheduler", address)
     assert compared.returncode == 0, compared.stderr

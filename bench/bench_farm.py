@@ -1,0 +1,98 @@
+"""Jobs on Dask (addon.farm) against the run in one process, side by side in one run.
+
+    .venv-bpy5.0/bin/python bench/bench_farm.py [--resolution 320x240] [--samples 16]
+
+Prints, for the render job of the issue (6 models x 3 frequencies x 4 frames of
+sample_blends/lookdev.blend, software engine) and for the comparison sheet of the same file
+(18 cells and a Cycles reference): the wall time of the command in one process, with
+--workers 1 and with --workers 2; the fixed cost of a farm job (a 1-file job: cluster start,
+Blender started in the workers); the overhead per task (the 72-file job less the 1-file job,
+farm against one process, per file); and, from the farm's own progress lines, the time of
+the reference task, of the cell tasks and of assembling the sheet, the HTML and the JSON.
+Every number is a wall-clock time on this machine with whatever else it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SAMPLE = REPO / "sample_blends" / "lookdev.blend"
+MODELS = "all"
+FREQUENCIES = "flat,gouraud,phong"
+
+
+def timed(args) -> tuple:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    start = time.perf_counter()
+    result = subprocess.run([sys.executable, "-m", "addon", *map(str, args)], cwd=REPO,
+                            env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    if result.returncode != 0:
+        raise SystemExit(f"{' '.join(map(str, args))} failed:\n{result.stderr}")
+    return seconds, result.stderr
+
+
+def task_times(stderr: str) -> dict:
+    """{'task name': seconds} from the farm's '[k/n] NAME: S s on HOST:PID' lines."""
+    return {m[1]: float(m[2]) for m in re.finditer(r"^\[\d+/\d+\] (.+?): ([\d.]+) s on ",
+                                                    stderr, re.M)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--resolution", default="320x240")
+    parser.add_argument("--samples", type=int, default=16, help="the reference's samples")
+    options = parser.parse_args()
+    out = Path(tempfile.mkdtemp(prefix="bench_farm_"))
+    render = ["render", SAMPLE, "--models", MODELS, "--frequencies", FREQUENCIES,
+              "--resolution", options.resolution, "--quiet"]
+    one = ["render", SAMPLE, "--models", "lambert", "--frequencies", "flat",
+           "--resolution", options.resolution, "--quiet"]
+    rows = {}
+    for label, farm in (("one process", []), ("--workers 1", ["--workers", "1"]),
+                        ("--workers 2", ["--workers", "2"])):
+        tag = label.replace(" ", "").replace("-", "")
+        full, _ = timed([*render, "--frames", "1-4", "--output",
+                         out / tag / "{model}_{frequency}_####.png", *farm])
+        single, _ = timed([*one, "--output", out / tag / "one.png", *farm])
+        rows[label] = (full, single)
+        print(f"render 72 files, {label:<12}: {full:6.2f} s   (1 file: {single:5.2f} s)",
+              flush=True)
+    base_full, base_one = rows["one process"]
+    print("\n| render job (72 files) | wall (s) | vs one process | 1-file job (s) | "
+          "overhead per task (ms) |")
+    print("|---|---|---|---|---|")
+    for label, (full, single) in rows.items():
+        per_task = ((full - single) - (base_full - base_one)) / 71 * 1e3
+        print(f"| {label} | {full:.2f} | {base_full / full:.2f}x | {single:.2f} | "
+              f"{'' if label == 'one process' else f'{per_task:.0f}'} |")
+
+    compare = ["compare", SAMPLE, "--samples", options.samples, "--resolution",
+               options.resolution]
+    local, _ = timed([*compare, "--output", out / "compare_local", "--quiet"])
+    farm2, stderr = timed([*compare, "--output", out / "compare_farm", "--workers", "2"])
+    times = task_times(stderr)
+    cells = [s for name, s in times.items() if name != "reference"]
+    assembled = re.search(r"assembled in ([\d.]+) s", stderr)
+    print(f"\n| compare (18 cells + reference, {options.samples} spp) | seconds |")
+    print("|---|---|")
+    print(f"| one process, wall | {local:.2f} |")
+    print(f"| --workers 2, wall | {farm2:.2f} |")
+    print(f"| reference task | {times.get('reference', float('nan')):.2f} |")
+    print(f"| cell tasks: sum / mean / max | {sum(cells):.2f} / "
+          f"{sum(cells) / max(1, len(cells)):.3f} / {max(cells, default=0):.2f} |")
+    print(f"| assembling sheet + HTML + JSON (client) | "
+          f"{float(assembled[1]) if assembled else float('nan'):.2f} |")
+    print(f"\nfiles in {out}")
+
+
+if __name__ == "__main__":
+    main()
