@@ -6,6 +6,7 @@ the client leave complete, correct files only. The CLI runs as a user runs it (a
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 bpy = pytest.importorskip("bpy")
@@ -209,3 +211,38 @@ def test_ctrl_c_on_the_client_leaves_only_complete_files(local, tmp_path):
         assert cmp.read_png(out / name).shape == (90, 120, 3)
         if (local / "render" / name).exists():
             assert (out / name).read_bytes() == (local / "render" / name).read_bytes(), name
+
+
+def gouraud_colors(path):
+    bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    out = {}
+    for obj in bpy.data.objects:
+        attribute = obj.data.attributes.get("sm_gouraud") if obj.type == "MESH" else None
+        if attribute is not None:
+            values = np.empty(len(attribute.data) * 4, np.float32)
+            attribute.data.foreach_get("color", values)
+            out[obj.name] = values
+    return out
+
+
+def test_shade_several_files_on_the_cluster(cluster, tmp_path):
+    address, _ = cluster
+    sample = REPO / "sample_blends" / "flat_vs_smooth.blend"
+    files = [tmp_path / f"{name}.blend" for name in ("local", "a", "b")]
+    for path in files:
+        shutil.copyfile(sample, path)
+    local = run("shade", files[0], "--model", "lambert")
+    assert local.returncode == 0, local.stderr
+    result = run("shade", files[1], files[2], "--model", "lambert", "--scheduler", address,
+                 "--json")
+    assert result.returncode == 0, result.stderr
+    reports = json.loads(result.stdout)["files"]
+    assert [r["file"] for r in reports] == ["a.blend", "b.blend"]
+    assert all(o["status"] == "done" for r in reports for o in r["objects"])
+    assert listing(tmp_path) == ["a.blend", "b.blend", "local.blend"]
+    expected = gouraud_colors(files[0])
+    assert set(expected) == {"Flat", "Smooth"}
+    for path in files[1:]:
+        colors = gouraud_colors(path)
+        assert colors.keys() == expected.keys()
+        assert all(np.array_equal(colors[k], expected[k]) for k in expected)
