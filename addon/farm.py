@@ -289,7 +289,8 @@ def render(args, job) -> list:
     for (frame, model, frequency), path, result in zip(cells, paths, results):
         row = result.get("row") or {"model": model, "frequency": frequency, "frame": frame,
                                     "error": result.get("error", "no result")}
-        rows.append({**row, "path": str(path)})
+        rows.append({**row, "path": str(path), "task_seconds": result.get("task_seconds"),
+                     "worker": result.get("worker")})
     return rows
 
 

@@ -15,8 +15,10 @@ Every number is a wall-clock time on this machine with whatever else it runs.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -30,6 +32,7 @@ FREQUENCIES = "flat,gouraud,phong"
 
 
 def timed(args) -> tuple:
+    """(wall seconds, the CompletedProcess) of ``python -m addon ARGS``."""
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     start = time.perf_counter()
     result = subprocess.run([sys.executable, "-m", "addon", *map(str, args)], cwd=REPO,
@@ -37,7 +40,7 @@ def timed(args) -> tuple:
     seconds = time.perf_counter() - start
     if result.returncode != 0:
         raise SystemExit(f"{' '.join(map(str, args))} failed:\n{result.stderr}")
-    return seconds, result.stderr
+    return seconds, result
 
 
 def task_times(stderr: str) -> dict:
@@ -50,35 +53,45 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--resolution", default="320x240")
     parser.add_argument("--samples", type=int, default=16, help="the reference's samples")
+    parser.add_argument("--repeats", type=int, default=2,
+                        help="render runs per configuration, interleaved; the best is shown")
     options = parser.parse_args()
     out = Path(tempfile.mkdtemp(prefix="bench_farm_"))
     render = ["render", SAMPLE, "--models", MODELS, "--frequencies", FREQUENCIES,
-              "--resolution", options.resolution, "--quiet"]
+              "--resolution", options.resolution, "--quiet", "--json"]
     one = ["render", SAMPLE, "--models", "lambert", "--frequencies", "flat",
            "--resolution", options.resolution, "--quiet"]
-    rows = {}
-    for label, farm in (("one process", []), ("--workers 1", ["--workers", "1"]),
-                        ("--workers 2", ["--workers", "2"])):
-        tag = label.replace(" ", "").replace("-", "")
-        full, _ = timed([*render, "--frames", "1-4", "--output",
-                         out / tag / "{model}_{frequency}_####.png", *farm])
-        single, _ = timed([*one, "--output", out / tag / "one.png", *farm])
-        rows[label] = (full, single)
-        print(f"render 72 files, {label:<12}: {full:6.2f} s   (1 file: {single:5.2f} s)",
-              flush=True)
-    base_full, base_one = rows["one process"]
-    print("\n| render job (72 files) | wall (s) | vs one process | 1-file job (s) | "
-          "overhead per task (ms) |")
-    print("|---|---|---|---|---|")
-    for label, (full, single) in rows.items():
+    configs = {"one process": [], "--workers 1": ["--workers", "1"],
+               "--workers 2": ["--workers", "2"]}
+    best = {label: [float("inf"), float("inf"), []] for label in configs}
+    for repeat in range(options.repeats):
+        for label, farm in configs.items():
+            tag = f"{label.replace(' ', '').replace('-', '')}_{repeat}"
+            full, result = timed([*render, "--frames", "1-4", "--output",
+                                  out / tag / "{model}_{frequency}_####.png", *farm])
+            single, _ = timed([*one, "--output", out / tag / "one.png", *farm])
+            rows = json.loads(result.stdout)["renders"]
+            inside = [r["task_seconds"] - r["seconds"] for r in rows if r.get("task_seconds")]
+            entry = best[label]
+            entry[0], entry[1] = min(entry[0], full), min(entry[1], single)
+            entry[2] = entry[2] or inside
+            print(f"render 72 files, {label:<12}: {full:6.2f} s   (1 file: {single:5.2f} s)",
+                  flush=True)
+    base_full, base_one, _ = best["one process"]
+    print(f"\n| render job (72 files), best of {options.repeats} | wall (s) | vs one process | "
+          "1-file job (s) | overhead per task (ms) | of it in the worker, median (ms) |")
+    print("|---|---|---|---|---|---|")
+    for label, (full, single, inside) in best.items():
         per_task = ((full - single) - (base_full - base_one)) / 71 * 1e3
         print(f"| {label} | {full:.2f} | {base_full / full:.2f}x | {single:.2f} | "
-              f"{'' if label == 'one process' else f'{per_task:.0f}'} |")
+              f"{'' if label == 'one process' else f'{per_task:.0f}'} | "
+              f"{f'{statistics.median(inside) * 1e3:.0f}' if inside else ''} |")
 
     compare = ["compare", SAMPLE, "--samples", options.samples, "--resolution",
                options.resolution]
     local, _ = timed([*compare, "--output", out / "compare_local", "--quiet"])
-    farm2, stderr = timed([*compare, "--output", out / "compare_farm", "--workers", "2"])
+    farm2, result = timed([*compare, "--output", out / "compare_farm", "--workers", "2"])
+    stderr = result.stderr
     times = task_times(stderr)
     cells = [s for name, s in times.items() if name != "reference"]
     assembled = re.search(r"assembled in ([\d.]+) s", stderr)

@@ -92,7 +92,8 @@ def images_of(report_html):
 def test_extension_never_imports_dask():
     script = ("import sys, addon; addon.register(); import addon.cli, addon.api; "
               "addon.unregister(); "
-              "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')))")
+              "print(sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')),"
+              " flush=True); import os; os._exit(0)")  # bpy 4.2 may crash in interpreter exit
     result = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True,
                             text=True, env={**os.environ, "PYTHONPATH": str(REPO)}, timeout=120)
     assert result.returncode == 0, result.stderr
