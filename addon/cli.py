@@ -406,10 +406,8 @@ def _compare(args) -> int:
     start = time.perf_counter()
     say = progress if not args.quiet else (lambda m: None)
     if on_farm(args):
-        from . import farm
-
-        report = farm.compare(args, scene, objects, camera, models, frequencies, params, out,
-                              label, say)
+        report = farm_module().compare(args, scene, objects, camera, models, frequencies,
+                                       params, out, label, say)
     else:
         report = bc.compare(scene, objects, models, frequencies, out, samples=args.samples,
                             params=params, heat_maps=args.heatmaps, incidence=args.incidence,
@@ -527,9 +525,7 @@ def _render(args) -> int:
     job = render_job(args)
     label = job.pop("label")
     if on_farm(args):
-        from . import farm
-
-        rows = farm.render(args, job)
+        rows = farm_module().render(args, job)
     else:
         from .blender import render as br
 
@@ -563,10 +559,9 @@ def _shade(args) -> int:
     for name in files:  # every file checked before any is shaded
         if name is not None and not Path(name).exists():
             raise CliError(f"no such file: {name}")
+    say = progress if not args.quiet else (lambda m: None)
     if on_farm(args):
-        from . import farm
-
-        reports = farm.shade(args, files, progress if not args.quiet else (lambda m: None))
+        reports = farm_module().shade(args, files, say)
     else:
         reports = [shade_file(args, name) for name in files]
     if args.json:
@@ -704,6 +699,16 @@ def pick_line(pick) -> str:
 def on_farm(args) -> bool:
     """--scheduler or --workers: the job's cells run as tasks on Dask (addon.farm)."""
     return bool(getattr(args, "scheduler", None) or getattr(args, "workers", None))
+
+
+def farm_module():
+    """addon.farm, which needs Dask (requirements/farm.txt)."""
+    try:
+        from . import farm
+    except ImportError as exc:
+        raise CliError(f"--scheduler and --workers need Dask ({exc}): "
+                       "pip install -r requirements/farm.txt (or make farm)") from None
+    return farm
 
 
 def _farm_options(sub, cell):

@@ -308,7 +308,8 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
     for model in models:
         for frequency in frequencies:
             tasks.append({"kind": "cell", "name": f"{model} {frequency}",
-                          "key": (model, frequency), "part": str(parts / f"{model}_{frequency}.exr"),
+                          "key": (model, frequency),
+                          "part": str(parts / f"{model}_{frequency}.exr"),
                           "args": task_args(args, models=[model], frequencies=[frequency])})
     outputs = [t["part"] for t in tasks] + [out / n for n in ("sheet.png", "report.html",
                                                                 "report.json")]
@@ -350,6 +351,9 @@ def shade(args, files, say) -> list:
     """``shade`` on the farm: a task per file; the reports in the order of ``files``."""
     import bpy
 
+    models = cli.parse_models([args.model])  # bad usage is refused before any task
+    cli.parse_frequencies([args.frequency], ("flat", "gouraud"))
+    cli.parse_params(args.param, models)
     if files == [None]:
         if not bpy.data.filepath:
             raise cli.CliError(f"give a .blend file (or run as blender -b FILE -c "
