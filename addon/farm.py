@@ -167,6 +167,7 @@ def connect(args, say):
         say(f"farm: starting {args.workers} local worker process(es)")
         cluster = local_cluster(args.workers)
         client = distributed.Client(cluster)
+        client.register_plugin(LeaveInterruptsToTheClient())
     else:
         try:
             client = distributed.Client(args.scheduler, timeout="10s")
@@ -179,6 +180,17 @@ def connect(args, say):
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+class LeaveInterruptsToTheClient(distributed.WorkerPlugin):
+    """Ctrl+C in a terminal reaches every process of its group: the local workers leave it
+    to the client, which cancels the tasks and stops them (instead of each printing a
+    traceback). Registered for --workers only: a farm's workers keep their own Ctrl+C."""
+
+    def setup(self, worker):
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def local_cluster(workers: int):
@@ -241,7 +253,7 @@ def run_tasks(args, tasks, say, outputs) -> list:
                     say(f"[{done}/{len(tasks)}] {tasks[k]['name']}: {what}"
                         + (f" ({failed} failed)" if failed else ""))
             except KeyboardInterrupt:
-                say(f"farm: interrupted: cancelling {len(tasks) - done} task(s)")
+                say(f"farm: interrupted ({done} of {len(tasks)} task(s) done): cancelling the rest")
                 client.cancel(futures, force=True)
                 raise
     finally:

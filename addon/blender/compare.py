@@ -410,7 +410,8 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
              "json": str(out_dir / "report.json")}
     result["files"] = files
     if linear_exr:
-        files["cells"] = write_cells(out_dir / "cells", scene, rendered, reference, alpha, shown)
+        files["cells"] = write_cells(out_dir / "cells", scene, rendered,
+                                     None if reference_error else reference, alpha, shown)
     cmp.write_png(files["sheet"], sheet)
     cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
     cmp.write_text(files["json"], cmp.report_json(result))
@@ -420,10 +421,11 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
 def write_cells(folder, scene, cells, reference, alpha, shown) -> dict:
     """``reference.exr`` and ``{model}_{frequency}.exr`` (linear 32-bit float RGBA, written
     by Blender; alpha: Cycles' alpha, the cell's coverage) and the same names in .png (the
-    display values, as on the sheet) in ``folder``. Returns {name: [exr, png]}."""
+    display values, as on the sheet) in ``folder`` (the reference's only when it is not
+    None: a reference that failed has no file). Returns {name: [exr, png]}."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    linear = {"reference": (reference, alpha)}
+    linear = {"reference": (reference, alpha)} if reference is not None else {}
     linear.update({f"{m}_{f}": (c["image"], c["covered"]) for (m, f), c in cells.items()})
     keys = {"reference": "reference", **{f"{m}_{f}": (m, f) for m, f in cells}}
     written = {}

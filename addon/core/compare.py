@@ -652,9 +652,11 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
             '<th data-key="max">max error</th><th data-key="pixels">pixels</th>'
             '<th data-key="image">image</th>'
             + ('<th data-key="difference">difference</th>' if has_heat else "") + "</tr>")
+    took = (f'FAILED: {esc(str(ref["error"]))}' if ref.get("error")
+            else f'{ref.get("seconds") or 0:.2f} s')
     ref_img = (f'<figure><img alt="reference" style="width:320px" '
                f'src="{data_uri_png(images["reference"])}"><figcaption>Reference: Cycles, '
-               f'{ref.get("samples", "?")} samples, {ref.get("seconds", 0):.2f} s</figcaption>'
+               f'{ref.get("samples", "?")} samples, {took}</figcaption>'
                f'</figure>' if "reference" in images else "")
     sheet_img = (f'<img alt="comparison sheet" style="max-width:100%" '
                  f'src="{data_uri_png(images["sheet"])}">' if "sheet" in images else "")

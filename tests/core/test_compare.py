@@ -172,3 +172,29 @@ def test_sheet_and_report(tmp_path):
     assert "<svg" in text and "addEventListener('click'" in text
     assert "http://" not in text.replace("http://www.w3.org/2000/svg", "")  # self-contained
     assert 'data-value="0.01"' in text or 'data-value="0.0100000' in text
+
+
+def test_a_failed_cell_and_a_failed_reference_are_shown_as_failed():
+    h, w = 24, 64
+    ref = np.zeros((h, w, 3), np.float32)
+    good = {"model": "lambert", "frequency": "flat", "image": ref + 0.1, "seconds": 0.01,
+            **cmp.error_metrics(ref + 0.1, ref)}
+    failed = {"model": "lambert", "frequency": "phong", "seconds": None, "bad": 0,
+              "rmse": None, "max": None, "pixels": 0, "error": "its worker died 3 times"}
+    cells = {("lambert", "flat"): good, ("lambert", "phong"): failed}
+    sheet = cmp.compose_sheet(cells, ref, models=["lambert"], frequencies=["flat", "phong"],
+                              title="T", reference_label=("CYCLES", "FAILED: X"))
+    x, y = cmp.SHEET_PAD + w + cmp.SHEET_PAD, cmp.SHEET_HEAD
+    tile = sheet[y:y + h, x:x + w]
+    assert (tile == cmp.FAILED_CELL).all(-1).mean() > 0.5  # the red square...
+    assert (tile == cmp.FAILED_TEXT).all(-1).any()  # ...saying FAILED
+    assert cmp.cell_label(failed) == ("lambert / per pixel", "FAILED: its worker died 3 times")
+    report = {"scene": {"file": "x.blend", "objects": ["A"], "lights": ["L"],
+                        "resolution": [w, h]},
+              "reference": {"samples": 4, "seconds": None, "error": "no Cycles"},
+              "cells": [{k: v for k, v in c.items() if k != "image"} for c in cells.values()]}
+    images = {"sheet": sheet, "reference": cmp.to_display(ref),
+              ("lambert", "flat"): cmp.to_display(good["image"])}
+    text = cmp.report_html(report, images)
+    assert "FAILED: its worker died 3 times" in text and "FAILED: no Cycles" in text
+    assert text.count("data:image/png;base64,") == 3
