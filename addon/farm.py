@@ -268,8 +268,13 @@ def _outcome(future) -> dict:
         return {"error": f"its worker died {ALLOWED_FAILURES + 1} times (killed, out of "
                          "memory or Blender crashed)"}
     except Exception as exc:  # what the task raised on its last try, as Dask gives it back
-        lines = str(exc).strip().splitlines()
-        return {"error": f"{type(exc).__name__}: {lines[-1] if lines else ''}"}
+        return {"error": _first_line(exc) + (f" ({_first_line(exc.__cause__)})"
+                                             if exc.__cause__ is not None else "")}
+
+
+def _first_line(exc) -> str:
+    lines = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {lines[0] if lines else ''}"
 
 
 def remove_temporaries(paths) -> None:
