@@ -197,8 +197,10 @@ def local_cluster(workers: int):
     """A LocalCluster of ``workers`` processes (one thread each, restarted by their nanny
     when they die), whose scheduler gives a task to another worker ALLOWED_FAILURES times."""
     return distributed.LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-        silence_logs=logging.CRITICAL, scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES})
+        n_workers=workers, threads_per_worker=1, processes=True,
+        dashboard_address="127.0.0.1:0",  # a free port: several jobs may run at once
+        silence_logs=logging.CRITICAL,
+        scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES, "dashboard": False})
 
 
 def task_args(args, **changes) -> argparse.Namespace:

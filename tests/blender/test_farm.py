@@ -197,7 +197,9 @@ def test_ctrl_c_on_the_client_leaves_only_complete_files(local, tmp_path):
     longer = [*RENDER[:-3], "1-12", *RENDER[-2:]]  # 72 files: still running when stopped
     client = subprocess.Popen(command(*longer, "--output", pattern(out), "--workers", "2"),
                               cwd=REPO, env=env, stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True)
+                              stderr=subprocess.PIPE, text=True,  # Ctrl+C as in a terminal,
+                              # also when the suite runs as a background job (SIGINT ignored)
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (out.is_dir() and any(out.glob("*.png"))):
         time.sleep(0.02)
