@@ -74,7 +74,7 @@ def run_task(task: dict) -> dict:
     returned as {'error': message}."""
     _inject_fault(task["name"])
     with _BLENDER, cmp.stdout_to_stderr():  # stdout is the client's (--json) on --workers
-        start = time.perf_counter()
+        start, bpy = time.perf_counter(), None
         try:
             _wheel_first()
             bpy = cli.need_bpy(f"a {task['kind']} task")
@@ -86,7 +86,7 @@ def run_task(task: dict) -> dict:
             lines = str(exc).strip().splitlines()
             result = {"error": f"{type(exc).__name__}: {lines[-1] if lines else ''}"}
         result.update(task_seconds=time.perf_counter() - start,
-                      blender=bpy.app.version_string if "bpy" in locals() else None,
+                      blender=bpy.app.version_string if bpy is not None else None,
                       worker=f"{socket.gethostname()}:{os.getpid()}")
         return result
 
