@@ -27,7 +27,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SAMPLE = REPO / "sample_blends" / "lookdev.blend"
-MODELS = "all"
+#: The six classic models (the job of issue 16: 6 models x 3 frequencies x 4 frames).
+MODELS = "lambert,phong,blinn_phong,whitted,cook_torrance,hall"
 FREQUENCIES = "flat,gouraud,phong"
 
 
@@ -87,8 +88,8 @@ def main() -> None:
               f"{'' if label == 'one process' else f'{per_task:.0f}'} | "
               f"{f'{statistics.median(inside) * 1e3:.0f}' if inside else ''} |")
 
-    compare = ["compare", SAMPLE, "--samples", options.samples, "--resolution",
-               options.resolution]
+    compare = ["compare", SAMPLE, "--models", MODELS, "--samples", options.samples,
+               "--resolution", options.resolution]
     local, _ = timed([*compare, "--output", out / "compare_local", "--quiet"])
     farm2, result = timed([*compare, "--output", out / "compare_farm", "--workers", "2"])
     stderr = result.stderr
