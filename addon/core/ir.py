@@ -160,10 +160,18 @@ def replace_inputs(exprs, mapping: dict) -> list:
     """``exprs`` with the input nodes named in ``mapping`` replaced by the Exprs it gives,
     rebuilt through ``make`` (so what becomes constant is folded) with one memo, so shared
     subexpressions stay shared."""
+    return replace_nodes(exprs, {n: mapping[n.value] for n in walk(exprs)
+                                 if n.op == "input" and n.value in mapping})
+
+
+def replace_nodes(exprs, mapping: dict) -> list:
+    """``exprs`` with each node that is a key of ``mapping`` (any node, e.g. the prelude's
+    ``L``) replaced by its value, rebuilt as ``replace_inputs`` does."""
+    by_id = {id(node): new for node, new in mapping.items()}
     rebuilt: dict[int, Expr] = {}
     for node in walk(exprs):
-        if node.op == "input" and node.value in mapping:
-            rebuilt[id(node)] = mapping[node.value]
+        if id(node) in by_id:
+            rebuilt[id(node)] = by_id[id(node)]
         elif node.args:
             args = tuple(rebuilt[id(a)] for a in node.args)
             same = all(new is old for new, old in zip(args, node.args))
