@@ -7,6 +7,7 @@
     shade            the software pass on a file's meshes, then save the file
     bench            --time-vs-error: time and error over frequencies and tessellation
     models           the models and their parameters
+    explore          the model explorer: one self-contained HTML page (no Blender needed)
     demo             the software pass on a built-in scene (no Blender needed)
 
 Exit codes: 0 done, 1 failed (a render or a write went wrong), 2 bad usage (an unknown
@@ -381,6 +382,21 @@ def _print_json(report) -> None:
     print(report_json(report))
 
 
+# --------------------------------------------------------------------------- explore
+
+def _explore(args) -> int:
+    from .core.explorer import write_explorer
+
+    registry = model_files.registry()  # with the user's models of --models-dir
+    models = [registry[m] for m in parse_models(args.models)]
+    path = write_explorer(writable_folder(args.out), models)
+    if args.json:
+        print(json.dumps({"explorer": str(path), "models": [m.id for m in models]}))
+    else:
+        print(f"Model explorer of {', '.join(m.id for m in models)}: {path}")
+    return 0
+
+
 # --------------------------------------------------------------------------- compare
 
 def _resolution_of(scene) -> tuple:
@@ -731,6 +747,13 @@ def parser() -> argparse.ArgumentParser:
     models = sub.add_parser("models", help="list the models and their parameters")
     models.add_argument("--json", action="store_true")
     models.set_defaults(run=_models)
+
+    explore = sub.add_parser("explore", help="the model explorer: sliders, lobes, a lit "
+                                             "sphere and albedo in one HTML page")
+    explore.add_argument("--models", action="append", help="model ids (default: all)")
+    explore.add_argument("--out", default=str(MAIN_OUTPUT), help="output folder (default out/)")
+    explore.add_argument("--json", action="store_true", help="print a machine-readable report")
+    explore.set_defaults(run=_explore)
 
     demo = sub.add_parser("demo", help="the software pass on the built-in scene (no Blender)")
     demo.add_argument("--json", action="store_true", help="print a machine-readable report")

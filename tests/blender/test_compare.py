@@ -5,8 +5,6 @@ the panel's operator, the --max-error pick, and the HTML report in a real browse
 import json
 import math
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +16,9 @@ from addon.blender import compare as bc  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
 from addon.core import compare as cmp  # noqa: E402
 from addon.core.raster import render  # noqa: E402
+from tests import browser  # noqa: E402
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_blends"
-CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists()
-                                        else None)
 
 
 def open_sample(name, resolution=(80, 60)):
@@ -216,16 +213,13 @@ def small_report(tmp_path_factory):
     return out
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install -y "
-                                             "chromium); the HTML report is not checked in a "
-                                             "browser")
+@browser.needs_chromium
 def test_report_sorts_by_error_in_chromium(small_report):
     html = small_report / "report.html"
     report = json.loads((small_report / "report.json").read_text())
     for key, field in (("rmse", "rmse"), ("time", "seconds")):
-        dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                              "--dump-dom", f"file://{html}#sort={key}"],
-                             capture_output=True, text=True, timeout=120).stdout
+        dom, console = browser.dump_dom(f"file://{html}#sort={key}")
+        assert console == []
         body = dom[dom.index('<table class="sortable"'):]
         body = body[:body.index("</table>")]
         shown = [(m, f) for m, f in re.findall(
@@ -237,14 +231,10 @@ def test_report_sorts_by_error_in_chromium(small_report):
         assert 'data-order="up"' in body
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install -y "
-                                             "chromium); the HTML report is not checked in a "
-                                             "browser")
+@browser.needs_chromium
 def test_report_screenshot_in_chromium(small_report, tmp_path):
     shot = tmp_path / "report.png"
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                    "--window-size=1200,1400", f"--screenshot={shot}",
-                    f"file://{small_report / 'report.html'}"], capture_output=True, timeout=120)
+    assert browser.screenshot(f"file://{small_report / 'report.html'}", shot, (1200, 1400)) == []
     pixels = cmp.read_png(shot)[..., :3]
     assert pixels.shape[:2] == (1400, 1200)
     # The page is drawn: the dark background, light text, and the coloured cell images.

@@ -1,0 +1,296 @@
+"""The model explorer: the JavaScript backend emitted from the IR, and the page in a real
+headless Chromium (no console errors; evaluate equals the numpy backend in float64; the
+controls change the plots they should and only those; a user's model gets its sliders)."""
+
+import json
+import math
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from addon.core import brdf, bundled, js_backend, program
+from addon.core import compare as cmp
+from addon.core.explorer import PAGE_ALBEDO_NODES, explorer_html
+from tests import browser
+
+REPO = Path(__file__).resolve().parents[2]
+SAMPLES_PER_MODEL = 1000
+PARAMETER_SETS = 50  # x 20 directions each: one numpy program per parameter set
+RELATIVE = 1e-9
+
+
+# ------------------------------------------------------------------ the backend, no browser
+
+def test_every_numpy_operation_has_javascript():
+    """The table covers exactly the scalar operations the numpy backend runs: an operation
+    added to program.py without its JavaScript fails here, not as a NaN in the page."""
+    assert set(js_backend.JS_OPERATIONS) == set(program._RUN)
+
+
+def test_an_operation_without_javascript_raises_when_emitted(monkeypatch):
+    monkeypatch.delitem(js_backend.JS_OPERATIONS, "exp")
+    model = bundled()["cook_torrance"]  # its Beckmann D has an exp
+    parameters = {n: model.inputs[n].ir_type for n in brdf.parameter_inputs(model)}
+    with pytest.raises(js_backend.JsBackendError, match="no operation 'exp'"):
+        js_backend.emit(list(brdf.directional(model)), parameters, brdf.DIRECTION_INPUTS)
+
+
+def test_literals_parse_back_to_the_same_double():
+    assert js_backend.literal(0.1) == "0.1"
+    assert js_backend.literal(-2.5) == "(-2.5)"  # so that '-{0}' never makes '--2.5'
+    assert js_backend.literal(math.inf) == "Infinity"
+    assert js_backend.literal(-math.inf) == "(-Infinity)"
+    assert js_backend.literal(math.nan) == "NaN"
+    assert float(js_backend.literal(1 / 3)) == 1 / 3
+
+
+def test_parameter_only_work_is_hoisted_out_of_the_per_direction_code():
+    model = bundled()["cook_torrance"]
+    parameters = {n: model.inputs[n].ir_type for n in brdf.parameter_inputs(model)}
+    code = js_backend.emit(list(brdf.directional(model)), parameters, brdf.DIRECTION_INPUTS)
+    # F0 = ((ior - 1) / (ior + 1))^2 and roughness^2 depend on parameters only.
+    assert "q[" not in code["shade"] and "d[" not in code["prepare"]
+    assert code["prepare"].count("const") > 5
+
+
+# ------------------------------------------------------------------ in Chromium
+
+def random_params(model, rng):
+    """A valid parameter set anywhere in the sliders' ranges."""
+    params = {}
+    for name in brdf.parameter_inputs(model):
+        spec = model.inputs[name]
+        lo = spec.min if math.isfinite(spec.min) else -2.0
+        hi = spec.soft_max if spec.soft_max is not None else (
+            spec.max if math.isfinite(spec.max) else lo + 10.0)
+        if spec.type == "enum":
+            params[name] = spec.choices[rng.integers(len(spec.choices))]
+        elif spec.type == "bool":
+            params[name] = bool(rng.integers(2))
+        elif spec.type == "color":
+            params[name] = tuple(float(v) for v in rng.uniform(lo, hi, 3))
+        else:
+            params[name] = float(rng.uniform(lo, hi))
+    return params
+
+
+def unit(rng, n):
+    v = rng.normal(size=(n, 3))
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def vectors(model, seed):
+    """SAMPLES_PER_MODEL cases: random parameters, directions over the whole sphere (so
+    gates and negative cosines are crossed), a few degenerate ones (V = -L: a zero half
+    vector, normalize(0) = 0; L = V; L = N), and the numpy float64 radiance of each."""
+    rng = np.random.default_rng(seed)
+    per_set = SAMPLES_PER_MODEL // PARAMETER_SETS
+    cases, expected = [], []
+    for k in range(PARAMETER_SETS):
+        params = random_params(model, rng)
+        N, L, V = unit(rng, per_set), unit(rng, per_set), unit(rng, per_set)
+        if k == 0:
+            V[0], V[1], L[2] = -L[0], L[1], N[2]
+        E = rng.uniform(0.0, 5.0, (per_set, 3))
+        expected.append(brdf.evaluate(model, params, N, L, V, E))
+        cases += [{"params": params, "N": n.tolist(), "L": l.tolist(), "V": v.tolist(),
+                   "E": e.tolist()} for n, l, v, e in zip(N, L, V, E)]
+    return cases, np.concatenate(expected)
+
+
+RUNNER = """
+<script>
+(function () {
+  function out(x) { return isFinite(x) ? x : String(x); }
+  var results = {};
+  Object.keys(SM_TESTS.cases).forEach(function (id) {
+    results[id] = SM_TESTS.cases[id].map(function (c) {
+      return window.shadingModels.evaluate(id, c.params, c.N, c.L, c.V, c.E).map(out);
+    });
+  });
+  var albedo = {};
+  Object.keys(SM_TESTS.albedo).forEach(function (id) {
+    albedo[id] = window.shadingModels.albedo(id, SM_TESTS.albedo[id].params, SM_TESTS.albedo[id].thetas);
+  });
+  var pre = document.createElement("pre");
+  pre.id = "sm-results";
+  pre.textContent = JSON.stringify({evaluate: results, albedo: albedo,
+    models: window.shadingModels.models, hash: location.hash});
+  document.body.appendChild(pre);
+})();
+</script>
+"""
+
+
+def results_of(dom: str) -> dict:
+    start = dom.index('<pre id="sm-results">') + len('<pre id="sm-results">')
+    text = dom[start:dom.index("</pre>", start)]
+    return json.loads(text.replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">"))
+
+
+def make_page(tmp_path, models, cases=None, albedo=None, extra="") -> Path:
+    """explorer.html for ``models`` plus a script that runs ``cases`` and writes the
+    results into the DOM (dump_dom reads them back)."""
+    page = explorer_html(models)
+    data = json.dumps({"cases": cases or {}, "albedo": albedo or {}}).replace("</", "<\\/")
+    page = page.replace("</body>", f"<script>var SM_TESTS = {data};</script>{RUNNER}{extra}"
+                                   "</body>")
+    path = tmp_path / "test.html"
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+@browser.needs_chromium
+def test_page_loads_without_console_errors_and_lists_the_models(tmp_path):
+    path = make_page(tmp_path, bundled())
+    dom, console = browser.dump_dom(path.as_uri())
+    assert console == []
+    listed = {m["id"]: [i["name"] for i in m["inputs"]] for m in results_of(dom)["models"]}
+    assert listed == {m.id: brdf.parameter_inputs(m) for m in bundled()}
+    assert "cook_torrance" in listed and "fresnel" in listed["cook_torrance"]
+    # The page needs nothing from the network: no external script, style or image.
+    text = path.read_text()
+    assert "http://" not in text.replace("http://www.w3.org", "") and "https://" not in text
+    assert "<script src" not in text and "<link" not in text
+
+
+@browser.needs_chromium
+def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
+    registry = bundled()
+    cases, expected = {}, {}
+    for seed, model in enumerate(registry):
+        cases[model.id], expected[model.id] = vectors(model, seed)
+    thetas = [0.0, 30.0, 60.0, 85.0]
+    albedo = {m.id: {"params": random_params(m, np.random.default_rng(99)), "thetas": thetas}
+              for m in registry}
+    dom, console = browser.dump_dom(make_page(tmp_path, registry, cases, albedo).as_uri())
+    assert console == []
+    results = results_of(dom)
+    for model in registry:
+        got = np.array([[float(x) for x in row] for row in results["evaluate"][model.id]])
+        want = expected[model.id]
+        assert got.shape == (SAMPLES_PER_MODEL, 3)
+        both = np.isfinite(got) & np.isfinite(want)
+        assert np.array_equal(np.isnan(got), np.isnan(want)), model.id
+        assert both.mean() > 0.99, model.id
+        scale = np.maximum(np.abs(got), np.abs(want))[both]
+        error = np.abs(got - want)[both]
+        assert np.all(error <= RELATIVE * scale), (model.id, float((error / np.maximum(scale, 1e-300)).max()))
+        assert np.count_nonzero(want) > SAMPLES_PER_MODEL, model.id  # not all zero
+        # The page's albedo (its coarser nodes) is numpy's at the same nodes.
+        spec = albedo[model.id]
+        numpy_rho = brdf.directional_albedo(model, spec["params"], thetas, PAGE_ALBEDO_NODES)
+        np.testing.assert_allclose(results["albedo"][model.id], numpy_rho, rtol=RELATIVE,
+                                   atol=1e-15)
+
+
+RECTS = """
+<script>
+(function () {
+  var rects = {};
+  ["lobe", "albedo"].concat(window.shadingModels.state.models.map(function (id) { return "sphere-" + id; }))
+    .forEach(function (id) { var r = document.getElementById(id).getBoundingClientRect();
+      rects[id] = [Math.round(r.left), Math.round(r.top), Math.round(r.width), Math.round(r.height)]; });
+  var pre = document.createElement("pre"); pre.id = "sm-rects"; pre.textContent = JSON.stringify(rects);
+  document.body.appendChild(pre);
+})();
+</script>
+"""
+
+WINDOW = (1300, 1500)
+
+
+def regions(page_path, hash_):
+    dom, console = browser.dump_dom(f"{page_path.as_uri()}#{hash_}",
+                                    f"--window-size={WINDOW[0]},{WINDOW[1]}")
+    assert console == []
+    start = dom.index('<pre id="sm-rects">') + len('<pre id="sm-rects">')
+    return json.loads(dom[start:dom.index("</pre>", start)])
+
+
+def shot(page_path, hash_, tmp_path, name):
+    path = tmp_path / f"{name}.png"
+    assert browser.screenshot(f"{page_path.as_uri()}#{hash_}", path, WINDOW) == []
+    return cmp.read_png(path)[..., :3].astype(int)
+
+
+def changed(a, b, rect) -> float:
+    x, y, w, h = rect
+    return float(np.mean(np.any(a[y:y + h, x:x + w] != b[y:y + h, x:x + w], axis=-1)))
+
+
+@browser.needs_chromium
+def test_controls_change_the_plots_they_should_and_only_those(tmp_path):
+    path = make_page(tmp_path, bundled(), extra=RECTS)
+    base = "models=phong&theta=45&freq=phong"
+    rects = regions(path, base)
+    before = shot(path, base, tmp_path, "before")
+    sharper = shot(path, base + "&phong.shininess=200", tmp_path, "sharper")
+    ambient = shot(path, base + "&phong.ambient=0.2,0.1,0.0", tmp_path, "ambient")
+    gouraud = shot(path, "models=phong&theta=45&freq=gouraud&res=8", tmp_path, "gouraud")
+    # The exponent changes the lobe, the albedo curve and the sphere's highlight.
+    for key in ("lobe", "albedo", "sphere-phong"):
+        assert changed(before, sharper, rects[key]) > 0.005, key
+    # Ambient light is not one light's reflection: only the sphere changes.
+    assert changed(before, ambient, rects["sphere-phong"]) > 0.3
+    assert changed(before, ambient, rects["lobe"]) == 0
+    assert changed(before, ambient, rects["albedo"]) == 0
+    # A coarse Gouraud sphere is not the per-pixel one; the plots stay as they were.
+    assert changed(before, gouraud, rects["sphere-phong"]) > 0.05
+    assert changed(before, gouraud, rects["lobe"]) == 0
+
+
+USER_MODEL = textwrap.dedent('''
+    id = "wrapped"
+    name = "Wrapped Diffuse"
+    summary = "Diffuse light wrapped past the terminator."
+
+    [inputs.diffuse]
+    type = "color"
+    default = [0.7, 0.5, 0.3]
+    min = 0.0
+    max = 1.0
+    description = "Albedo"
+
+    [inputs.wrap]
+    type = "float"
+    default = 0.5
+    min = 0.0
+    max = 1.0
+    description = "How far the light wraps around the terminator"
+
+    [inputs.style]
+    type = "enum"
+    default = "soft"
+    choices = ["soft", "hard"]
+    description = "Soft or hard wrap"
+
+    [formula]
+    per_light = \'\'\'
+    w = wrap * 0.5 if style == "soft" else wrap
+    radiance = diffuse / pi * max((dot(N, L) + w) / (1 + w), 0) * E
+    \'\'\'
+''')
+
+
+@browser.needs_chromium
+def test_a_user_model_from_a_models_folder_gets_its_own_sliders(tmp_path):
+    folder = tmp_path / "my_models"
+    folder.mkdir()
+    (folder / "wrapped.toml").write_text(USER_MODEL)
+    out = tmp_path / "out"
+    result = subprocess.run([sys.executable, "-m", "addon", "--models-dir",
+                             str(folder), "explore", "--out", str(out)], cwd=REPO, capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    dom, console = browser.dump_dom((out / "explorer.html").as_uri() + "#models=wrapped,lambert")
+    assert console == []
+    assert 'id="model-wrapped"' in dom and 'id="sphere-wrapped"' in dom
+    for control in ('id="p-wrapped-wrap"', 'id="p-wrapped-diffuse-0"', 'id="p-wrapped-style"',
+                    'title="How far the light wraps around the terminator"',
+                    '<option value="hard">hard</option>'):
+        assert control in dom, control
