@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 import textwrap
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -188,6 +189,53 @@ def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
                                    atol=1e-15)
 
 
+EDGES = [0.0, -0.0, 1.0, -1.0, 2.0, -2.5, 0.5, math.inf, -math.inf, math.nan, 1e-300, 1e300]
+
+
+@browser.needs_chromium
+def test_every_operation_has_the_numpy_edge_semantics_in_chromium(tmp_path):
+    """Each scalar operation on every pair of edge values (0, -0, +-1, inf, NaN, tiny,
+    huge, ...), emitted as JavaScript and run by numpy: the same number, or both NaN (the
+    sign of a zero is not compared). exp, log and pow are libm calls in both, each within
+    an ulp or so of the true value but not always the same one: a few ulps apart."""
+    from addon.core import ir
+
+    x, y, z = (ir.inp(n, ir.SCALAR) for n in "xyz")
+    exprs = {op: ir.Expr(op, ir.SCALAR, (x, y, z)[:ir.OPERATIONS[op].arity])
+             for op in ("add", "sub", "mul", "div", "neg", "max", "min", "abs", "sqrt", "exp",
+                        "log", "pow", "gt", "lt", "eq", "select")}
+    assert set(exprs) == set(js_backend.JS_OPERATIONS)
+    pairs = np.array([(a, b, c) for a in EDGES for b in EDGES for c in (2.0, math.nan)])
+    code = {op: js_backend.emit([e], {}, {"x": ir.SCALAR, "y": ir.SCALAR, "z": ir.SCALAR})
+            for op, e in exprs.items()}
+    functions = ",".join(f"{json.dumps(op)}: {c['shade']}" for op, c in code.items())
+    values = json.dumps([[js_backend.literal(v) for v in row] for row in pairs.tolist()])
+    page = tmp_path / "ops.html"
+    page.write_text(f"""<!DOCTYPE html><html><body><script>{js_backend.JS_RUNTIME}
+var F = {{{functions}}}, rows = {values.replace('"', '')}, results = {{}};
+Object.keys(F).forEach(function (op) {{
+  results[op] = rows.map(function (r) {{ var out = [0]; F[op]([], r, out);
+    return isFinite(out[0]) ? out[0] : String(out[0]); }});
+}});
+var pre = document.createElement("pre"); pre.id = "sm-results";
+pre.textContent = JSON.stringify({{evaluate: results}}); document.body.appendChild(pre);
+</script></body></html>""")
+    dom, console = browser.dump_dom(page.as_uri())
+    assert console == []
+    got = results_of(dom)["evaluate"]
+    inputs = {n: np.ascontiguousarray(pairs[:, k:k + 1]) for k, n in enumerate("xyz")}
+    for op, expr in exprs.items():
+        lowering = program.Lowering(varying={"x": 1, "y": 1, "z": 1})
+        want = program.Program.compile(list(lowering.lower(expr))).run(
+            inputs, len(pairs), np.float64)[:, 0]
+        js = np.array([float(v) for v in got[op]])
+        ulps = 4 * np.finfo(np.float64).eps if op in ("exp", "log", "pow") else 0.0
+        with np.errstate(invalid="ignore"):
+            same = ((js == want) | (np.isnan(js) & np.isnan(want))
+                    | (np.abs(js - want) <= ulps * np.abs(want)))
+        assert same.all(), (op, pairs[~same][:4].tolist(), js[~same][:4], want[~same][:4])
+
+
 RECTS = """
 <script>
 (function () {
@@ -227,11 +275,14 @@ def changed(a, b, rect) -> float:
 def test_controls_change_the_plots_they_should_and_only_those(tmp_path):
     path = make_page(tmp_path, bundled(), extra=RECTS)
     base = "models=phong&theta=45&freq=phong"
-    rects = regions(path, base)
-    before = shot(path, base, tmp_path, "before")
-    sharper = shot(path, base + "&phong.shininess=200", tmp_path, "sharper")
-    ambient = shot(path, base + "&phong.ambient=0.2,0.1,0.0", tmp_path, "ambient")
-    gouraud = shot(path, "models=phong&theta=45&freq=gouraud&res=8", tmp_path, "gouraud")
+    hashes = {"before": base, "sharper": base + "&phong.shininess=200",
+              "ambient": base + "&phong.ambient=0.2,0.1,0.0",
+              "gouraud": "models=phong&theta=45&freq=gouraud&res=8"}
+    with ThreadPoolExecutor(3) as pool:  # one Chromium each, side by side
+        rects = pool.submit(regions, path, base)
+        shots = {k: pool.submit(shot, path, h, tmp_path, k) for k, h in hashes.items()}
+        rects = rects.result()
+        before, sharper, ambient, gouraud = (shots[k].result() for k in hashes)
     # The exponent changes the lobe, the albedo curve and the sphere's highlight.
     for key in ("lobe", "albedo", "sphere-phong"):
         assert changed(before, sharper, rects[key]) > 0.005, key
