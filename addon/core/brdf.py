@@ -180,3 +180,54 @@ def reciprocity(model: Model, params=None, directions=None) -> dict:
 
     return {"absolute": float(difference.max()), "relative": float(relative.max()),
             "worst_pair": (*angles(l[worst]), *angles(v[worst]))}
+
+
+# --------------------------------------------------------------------------- the table
+
+def variants(model: Model) -> dict[str, dict]:
+    """The settings the albedo and reciprocity table shows for ``model``, {label: params}:
+    its defaults; its reflection lobe alone (``diffuse`` 0, every other color the light's
+    formula reads 1, ambient aside); and that lobe with each switch (bool) the formula
+    reads flipped, or each other choice (enum) taken."""
+    read = [n for n in parameter_inputs(model) if n != "ambient"]
+    out = {"defaults": {}}
+    colors = [n for n in read if model.inputs[n].type == "color" and n != "diffuse"]
+    if not colors:
+        return out
+    lobe = {n: (1.0, 1.0, 1.0) for n in colors}
+    if "diffuse" in read:
+        lobe["diffuse"] = (0.0, 0.0, 0.0)
+    out["lobe"] = lobe
+    for name in read:
+        spec = model.inputs[name]
+        if spec.type == "bool":
+            out[f"lobe, {name} = {str(not spec.default).lower()}"] = {**lobe,
+                                                                      name: not spec.default}
+        elif spec.type == "enum":
+            for choice in spec.choices:
+                if choice != spec.default:
+                    out[f"lobe, {name} = {choice}"] = {**lobe, name: choice}
+    return out
+
+
+def study(model: Model, thetas=ALBEDO_ANGLES, nodes=ALBEDO_NODES) -> list[dict]:
+    """One row per variant: the albedo curve (max over channels, per angle), its maximum
+    and where, the estimated quadrature error, and reciprocity. A variant whose numbers
+    equal an earlier row's (a switch that changes nothing above the surface) is left out."""
+    rows, seen = [], []
+    for label, params in variants(model).items():
+        rho = directional_albedo(model, params, thetas, nodes).max(axis=1)
+        recip = reciprocity(model, params)
+        key = (tuple(np.round(rho, 12)), round(recip["absolute"], 12))
+        if key in seen:
+            continue
+        seen.append(key)
+        peak = int(np.argmax(rho))
+        rows.append({"model": model.id, "variant": label, "params": params,
+                     "thetas": [float(t) for t in thetas], "albedo": rho.tolist(),
+                     "max_albedo": float(rho[peak]), "at_theta": float(thetas[peak]),
+                     "normal_albedo": float(rho[0]),
+                     "quadrature_error": albedo_error(model, params, thetas, nodes),
+                     "reciprocity_absolute": recip["absolute"],
+                     "reciprocity_relative": recip["relative"]})
+    return rows

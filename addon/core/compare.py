@@ -8,6 +8,7 @@
     polar_plot_image / polar_svg               that plot as pixels or as inline SVG
     error_time_plot(series)                    error against time, one curve per frequency,
                                                the Pareto front marked
+    curve_plot(series)                         linear curves, e.g. albedo against incidence
     compose_sheet(...)                         the sheet: cells, labels, reference, polar plot
     report_html / write_text                   the self-contained HTML report, atomic writes
 
@@ -412,6 +413,49 @@ def error_time_plot(series: dict, title: str = "", width: int = 560, height: int
     x = left + 8 + 130 * len(series)
     draw_marker(canvas, x + 6, bottom + 42, (0, 0, 0), 5, ring=True)
     draw_text(canvas, x + 16, bottom + 38, "PARETO FRONT", (20, 20, 20))
+    return canvas
+
+
+def curve_plot(series: dict, title: str = "", x_label: str = "", x_range=(0.0, 90.0),
+               width: int = 420, height: int = 260, guide: float | None = 1.0) -> np.ndarray:
+    """(h, w, 3) uint8: linear curves {label: (xs, ys)} on white, y from 0 to a little above
+    the largest value (and ``guide``, drawn dashed: 1 for an albedo), a legend below."""
+    legend_h = 12 * len(series) + 4
+    canvas = np.full((height + legend_h, width, 3), 255, np.uint8)
+    left, right, top, bottom = 44, width - 10, 22, height - 30
+    draw_text(canvas, left, 8, title, (20, 20, 20))
+    peaks = [float(np.nanmax(ys)) for _, ys in series.values() if len(ys)]
+    y_hi = max([p for p in peaks if math.isfinite(p)] + [guide or 0.0, 1e-12]) * 1.1
+    x_lo, x_hi = x_range
+
+    def px(x):
+        return left + (np.asarray(x, float) - x_lo) / (x_hi - x_lo) * (right - left)
+
+    def py(y):
+        return bottom - np.asarray(y, float) / y_hi * (bottom - top)
+
+    axis, light = (60, 60, 60), (225, 225, 225)
+    step = 10 ** math.floor(math.log10(y_hi / 2))
+    step *= 5 if y_hi / step > 10 else (2 if y_hi / step > 5 else 1)
+    for k in range(int(y_hi / step) + 1):
+        y = float(py(k * step))
+        draw_polyline(canvas, [left, right], [y, y], light, 1)
+        label = f"{k * step:g}"
+        draw_text(canvas, left - 4 - text_width(label), int(y - 3), label, axis)
+    for x in np.arange(x_lo, x_hi + 1e-9, 15.0):
+        draw_polyline(canvas, [px(x)] * 2, [top, bottom], light, 1)
+        draw_text(canvas, int(px(x)) - 6, bottom + 6, f"{x:g}", axis)
+    draw_polyline(canvas, [left, right, right, left, left], [top, top, bottom, bottom, top], axis, 1)
+    draw_text(canvas, (left + right) // 2 - text_width(x_label) // 2, bottom + 18, x_label, axis)
+    if guide is not None:
+        for x0 in np.arange(left, right, 8.0):
+            draw_polyline(canvas, [x0, min(x0 + 4, right)], [float(py(guide))] * 2, (120, 120, 120), 1)
+    for k, (label, (xs, ys)) in enumerate(series.items()):
+        color = PALETTE[k % len(PALETTE)]
+        draw_polyline(canvas, px(xs), py(np.minimum(ys, y_hi)), color, 2)
+        y = height + 12 * k
+        canvas[y + 2:y + 5, left:left + 14] = color
+        draw_text(canvas, left + 20, y, label, (20, 20, 20))
     return canvas
 
 

@@ -1,0 +1,115 @@
+"""Remake the numbers of docs/explorer.md: every bundled model's directional albedo and
+reciprocity (core.brdf, float64), the albedo curves as a PNG and the lobes at 45 degrees.
+
+    .venv-bpy5.0/bin/python docs/tools/explorer_numbers.py
+
+Writes docs/explorer.json (the numbers tests/core/test_brdf.py pins), docs/images/
+explorer_albedo.png, docs/images/explorer_lobes.png, and the tables of docs/explorer.md
+between its <!-- numbers --> and <!-- /numbers --> markers. About 10 s.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from addon.core import brdf, bundled  # noqa: E402
+from addon.core import compare as cmp  # noqa: E402
+
+DOCS = ROOT / "docs"
+NUMBERS = DOCS / "explorer.json"
+PAGE = DOCS / "explorer.md"
+
+#: The normalized Blinn-Phong lobe's (p + 8) / (8 pi) over a range of exponents.
+BLINN_SHININESS = (1.0, 4.0, 16.0, 32.0, 64.0, 256.0, 1000.0)
+
+
+def blinn_sweep() -> list[dict]:
+    model = bundled()["blinn_phong"]
+    rows = []
+    for p in BLINN_SHININESS:
+        params = {**brdf.variants(model)["lobe"], "normalize_specular": True, "shininess": p}
+        rho = brdf.directional_albedo(model, params).max(axis=1)
+        rows.append({"shininess": p, "normal_albedo": float(rho[0]),
+                     "max_albedo": float(rho.max()),
+                     "at_theta": float(brdf.ALBEDO_ANGLES[int(np.argmax(rho))]),
+                     "quadrature_error": brdf.albedo_error(model, params)})
+    return rows
+
+
+def table(rows) -> str:
+    lines = ["| model | settings | rho at 0 deg | max rho (at) | quadrature error | "
+             "max abs f(l,v) - f(v,l) (1/sr) | relative |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| `{r['model']}` | {r['variant']} | {r['normal_albedo']:.5f} | "
+                     f"{r['max_albedo']:.5f} ({r['at_theta']:.0f} deg) | "
+                     f"{r['quadrature_error']:.1e} | {r['reciprocity_absolute']:.3g} | "
+                     f"{r['reciprocity_relative']:.2g} |")
+    return "\n".join(lines)
+
+
+def sweep_table(rows) -> str:
+    lines = ["| shininess p | rho at 0 deg | max rho (at) | quadrature error |",
+             "|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['shininess']:g} | {r['normal_albedo']:.5f} | "
+                     f"{r['max_albedo']:.5f} ({r['at_theta']:.0f} deg) | "
+                     f"{r['quadrature_error']:.1e} |")
+    return "\n".join(lines)
+
+
+def albedo_sheet(rows) -> np.ndarray:
+    """One panel per model (its settings as curves), two panels a row."""
+    panels = []
+    for model in dict.fromkeys(r["model"] for r in rows):
+        series = {r["variant"].upper(): (r["thetas"], r["albedo"]) for r in rows
+                  if r["model"] == model}
+        panels.append(cmp.curve_plot(series, f"{model.upper()}: ALBEDO AGAINST INCIDENCE",
+                                     "ANGLE OF INCIDENCE (DEG)", (0.0, 90.0)))
+    height = max(p.shape[0] for p in panels)
+    panels = [np.pad(p, ((0, height - p.shape[0]), (0, 0), (0, 0)), constant_values=255)
+              for p in panels]
+    if len(panels) % 2:
+        panels.append(np.full_like(panels[0], 255))
+    return np.concatenate([np.concatenate(panels[k:k + 2], axis=1)
+                           for k in range(0, len(panels), 2)], axis=0)
+
+
+def main() -> int:
+    registry = bundled()
+    rows = [row for model in registry for row in brdf.study(model)]
+    sweep = blinn_sweep()
+    numbers = {"nodes": list(brdf.ALBEDO_NODES), "thetas": [float(t) for t in brdf.ALBEDO_ANGLES],
+               "rows": rows, "blinn_phong_normalized": sweep}
+    cmp.write_text(NUMBERS, cmp.report_json(numbers) + "\n")
+    cmp.write_png(DOCS / "images" / "explorer_albedo.png", albedo_sheet(rows))
+    curves = cmp.lobe_curves({m.id.upper(): (m, {}) for m in registry}, 45.0)
+    cmp.write_png(DOCS / "images" / "explorer_lobes.png", cmp.polar_plot_image(curves, 45.0, 420))
+    text = PAGE.read_text()
+    block = (f"<!-- numbers -->\n{table(rows)}\n\nThe normalized Blinn-Phong lobe alone "
+             f"(`normalize_specular = true`, `specular` 1, `diffuse` 0) over its exponent:\n\n"
+             f"{sweep_table(sweep)}\n<!-- /numbers -->")
+    text, count = re.subn(r"<!-- numbers -->.*?<!-- /numbers -->", lambda m: block, text,
+                          flags=re.S)
+    if count != 1:
+        print(f"{PAGE}: no <!-- numbers --> ... <!-- /numbers --> block", file=sys.stderr)
+        return 1
+    cmp.write_text(PAGE, text)
+    print(table(rows))
+    print()
+    print(sweep_table(sweep))
+    print(f"Wrote {NUMBERS}, docs/images/explorer_albedo.png, docs/images/explorer_lobes.png "
+          f"and the tables of {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
