@@ -1,0 +1,95 @@
+"""Benchmark: frames per second of the model explorer's lit sphere (256 x 256) in headless
+Chromium, per model and shading frequency, and the time of a whole redraw (lobes, albedo
+curve and spheres) after a slider moves.
+
+The page is the real explorer.html with a script appended that renders each sphere
+repeatedly for ``--seconds`` and writes the rates into the DOM (read back with
+--dump-dom). Headless Chromium here has no GPU: the canvas is drawn by the CPU, and the
+JavaScript (the emitted model code and the page's rasterizer) is what is measured.
+
+    .venv-bpy5.0/bin/python bench/bench_explorer.py [--seconds 1.5] [--models blinn_phong,cook_torrance]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from addon.core import bundled  # noqa: E402
+from addon.core.explorer import explorer_html  # noqa: E402
+from tests import browser  # noqa: E402
+
+MEASURE = """
+<script>
+(function () {
+  var sm = window.shadingModels, budget = %(seconds)s * 1000, results = [];
+  function rate(fn) {
+    fn();  // warm up: the first call compiles
+    var frames = 0, start = performance.now(), now = start;
+    while (now - start < budget) { fn(); frames++; now = performance.now(); }
+    return frames / ((now - start) / 1000);
+  }
+  var canvas = document.createElement("canvas");
+  canvas.width = canvas.height = 256;
+  %(models)s.forEach(function (id) {
+    [["phong", 16], ["gouraud", 16], ["gouraud", 64], ["flat", 16], ["flat", 64]].forEach(function (s) {
+      sm.state.freq = s[0]; sm.state.res = s[1];
+      var k = 0;
+      var fps = rate(function () {
+        k++; sm.state.light = [Math.sin(k / 50) * 0.6, 0.5, Math.sqrt(1 - 0.25 - 0.36 * Math.pow(Math.sin(k / 50), 2))];
+        sm.renderSphere(id, canvas);
+      });
+      results.push({model: id, frequency: s[0], segments: s[0] === "phong" ? null : s[1], fps: fps});
+    });
+  });
+  sm.state.freq = "phong"; sm.state.models = %(models)s;
+  var redraw = rate(function () { sm.draw(); });
+  var pre = document.createElement("pre"); pre.id = "sm-bench";
+  pre.textContent = JSON.stringify({spheres: results, redraw_per_second: redraw, agent: navigator.userAgent});
+  document.body.appendChild(pre);
+})();
+</script>
+"""
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=1.5, help="per measurement")
+    parser.add_argument("--models", default="blinn_phong,cook_torrance")
+    args = parser.parse_args(argv)
+    if browser.CHROMIUM is None:
+        print("Chromium is not installed (apt-get install -y chromium)", file=sys.stderr)
+        return 1
+    registry = bundled()
+    ids = [m.strip() for m in args.models.split(",") if m.strip()]
+    for model_id in ids:
+        registry[model_id]  # an unknown id raises with the list of models
+    page = explorer_html(registry).replace(
+        "</body>", MEASURE % {"seconds": args.seconds, "models": json.dumps(ids)} + "</body>")
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "bench.html"
+        path.write_text(page, encoding="utf-8")
+        dom, console = browser.dump_dom(path.as_uri(), timeout=600)
+    if console:
+        print("\n".join(console), file=sys.stderr)
+        return 1
+    start = dom.index('<pre id="sm-bench">') + len('<pre id="sm-bench">')
+    result = json.loads(dom[start:dom.index("</pre>", start)])
+    print(f"Explorer lit sphere, 256 x 256, {result['agent'].split(' ')[-2]}, headless, no GPU")
+    print(f"{'model':<16}{'frequency':<12}{'segments':>9}{'fps':>9}")
+    for row in result["spheres"]:
+        print(f"{row['model']:<16}{row['frequency']:<12}{row['segments'] or '-':>9}"
+              f"{row['fps']:>9.1f}")
+    print(f"whole redraw (lobes, albedo, {len(ids)} per-pixel spheres): "
+          f"{result['redraw_per_second']:.1f} per second")
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
