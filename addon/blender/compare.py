@@ -30,6 +30,7 @@ from ..core import compare as cmp
 from ..core import interrupts
 from ..core import looks
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
+from ..core.explorer import write_explorer
 from ..core.raster import FREQUENCIES, render
 from . import colour as colour_io
 from . import scene as scene_io
@@ -269,7 +270,8 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
 def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_SAMPLES,
             params=None, heat_maps=True, incidence=45.0, camera_object=None,
             file_label="", view_transform=None, linear_exr=False, report=progress) -> dict:
-    """The comparison sheet: writes sheet.png, report.html and report.json into
+    """The comparison sheet: writes sheet.png, report.html, report.json and the model
+    explorer of the compared models (explorer.html, linked from the report) into
     ``out_dir`` and returns the report (also holding the paths). The cells and the
     reference are shown through the scene's colour management (``view_transform``
     overrides its view transform); errors are linear. ``linear_exr`` also writes each
@@ -357,11 +359,12 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
         images.update({("heat", *k): v for k, v in heat.items()})
     out_dir.mkdir(parents=True, exist_ok=True)
     files = {"sheet": str(out_dir / "sheet.png"), "html": str(out_dir / "report.html"),
-             "json": str(out_dir / "report.json")}
+             "json": str(out_dir / "report.json"), "explorer": str(out_dir / "explorer.html")}
     result["files"] = files
     if linear_exr:
         files["cells"] = write_cells(out_dir / "cells", scene, cells, reference, alpha, shown)
     cmp.write_png(files["sheet"], sheet)
+    write_explorer(out_dir, models)
     cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
     cmp.write_text(files["json"], cmp.report_json(result))
     return result

@@ -687,6 +687,11 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
                  f'src="{data_uri_png(images["sheet"])}">' if "sheet" in images else "")
     notes = "".join(f"<li>{esc(str(n))}</li>" for n in report.get("notes", []))
     colour = _colour_note(report)
+    explorer = report.get("files", {}).get("explorer")
+    shown = ",".join(dict.fromkeys(c["model"] for c in report["cells"]))
+    explorer_link = (f'<p><a href="{esc(Path(explorer).name)}#models={esc(shown)}">Open the model '
+                     f'explorer</a>: these models\' parameters, lobes, lit spheres and albedo, '
+                     f'live.</p>' if explorer else "")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Shading Models: comparison of {esc(str(scene.get('file', '')))}</title>
 <style>{_CSS}</style></head><body>
@@ -695,6 +700,7 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
 {scene.get('resolution', ['?', '?'])[0]} x {scene.get('resolution', ['?', '?'])[1]} px. Errors are in linear radiance over the pixels covered
 both in the cell and in the reference; time is the software render of the cell. Click a column heading to sort.</p>
 {colour}
+{explorer_link}
 <div class="grid">{ref_img}<figure>{polar}<figcaption>Each model's lobe (reflected radiance per unit irradiance) over the plane of incidence</figcaption></figure></div>
 <h2>Cells</h2>
 <table class="sortable" id="cells"><thead>{head}</thead><tbody>

@@ -190,8 +190,8 @@ def test_compare_looks_operator_opens_the_sheet_as_an_image(tmp_path):
         assert bpy.ops.object.sm_compare.poll()
         result = bpy.ops.object.sm_compare(samples=1, output=str(tmp_path))
         assert result == {"FINISHED"}
-        assert sorted(p.name for p in tmp_path.iterdir()) == ["report.html", "report.json",
-                                                             "sheet.png"]
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["explorer.html", "report.html",
+                                                             "report.json", "sheet.png"]
         image = next(i for i in bpy.data.images if i.filepath == str(tmp_path / "sheet.png"))
         assert image.size[0] > 40 * 4
         for obj in scene.objects:
@@ -229,6 +229,9 @@ def test_report_sorts_by_error_in_chromium(small_report):
                     for c in sorted(report["cells"], key=lambda c: c[field])]
         assert shown == expected, key
         assert 'data-order="up"' in body
+    # The report links the explorer of the same models, written beside it.
+    assert '<a href="explorer.html#models=lambert,blinn_phong,cook_torrance">' in dom
+    assert (small_report / "explorer.html").is_file()
 
 
 @browser.needs_chromium
