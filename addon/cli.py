@@ -751,7 +751,8 @@ def parser() -> argparse.ArgumentParser:
     explore = sub.add_parser("explore", help="the model explorer: sliders, lobes, a lit "
                                              "sphere and albedo in one HTML page")
     explore.add_argument("--models", action="append", help="model ids (default: all)")
-    explore.add_argument("--out", default=str(MAIN_OUTPUT), help="output folder (default out/)")
+    explore.add_argument("--out", "--output", dest="out", default=str(MAIN_OUTPUT),
+                         help="output folder (default out/)")
     explore.add_argument("--json", action="store_true", help="print a machine-readable report")
     explore.set_defaults(run=_explore)
 

@@ -37,7 +37,7 @@ DEFAULT_SEGMENTS = 16
 
 #: The page's live albedo quadrature: coarser than the docs' (brdf.ALBEDO_NODES), so a
 #: slider stays interactive; the tests compare it with numpy at these same nodes.
-PAGE_ALBEDO_NODES = (32, 64)
+PAGE_ALBEDO_NODES = (48, 96)
 
 #: Models shown when the page opens (the first two of these that are loaded).
 DEFAULT_MODELS = ("blinn_phong", "cook_torrance")
@@ -140,7 +140,8 @@ h1 { font-size: 18px; margin: 0 0 8px 0; } h2 { font-size: 14px; margin: 4px 0; 
 .muted { color: #888; } canvas { display: block; background: #181a1e; }
 label { display: block; margin: 3px 0; } .param input[type=range] { width: 150px; }
 .param span.value { display: inline-block; width: 56px; text-align: right; color: #aaa; }
-.param .name { display: inline-block; width: 140px; }
+.param { margin-top: 5px; } .param .name { display: inline-block; width: 140px; }
+.param .channel .name { width: 24px; padding-left: 12px; color: #999; }
 .swatch { display: inline-block; width: 12px; height: 12px; margin-right: 4px; vertical-align: middle; }
 #models label { display: inline-block; margin-right: 12px; }
 """
@@ -391,6 +392,10 @@ _UI_JS = r"""
     line(ctx, [px(state.theta), px(state.theta)], [top, bottom], "#fadc5a", 1, [3, 3]);
     curves.forEach(function (c, k) {
       line(ctx, SM_DATA.albedo_angles.map(px), c.map(py), color(state.models[k]), 2);
+      var peak = Math.max.apply(null, c), at = SM_DATA.albedo_angles[c.indexOf(peak)];
+      ctx.fillStyle = color(state.models[k]);
+      ctx.fillText(model(state.models[k]).name + ": max " + peak.toFixed(3) + " at " + at + "\u00b0",
+                   left + 8, top + 14 + 14 * k);
     });
     ctx.fillText("angle of incidence \u03b8i", (left + right) / 2 - 50, bottom + 30);
   }
@@ -486,7 +491,14 @@ _UI_JS = r"""
       box.addEventListener("input", function () { state.params[id][i.name] = box.checked; onChange(); });
       row.appendChild(box);
     } else {
-      var range = sliderRange(i), channels = i.type === "color" ? 3 : 1;
+      var range = sliderRange(i), channels = i.type === "color" ? 3 : 1, swatch = null;
+      if (channels === 3) {
+        swatch = document.createElement("span"); swatch.className = "swatch"; row.appendChild(swatch);
+      }
+      var paint = function () {
+        if (swatch) { var v = state.params[id][i.name]; swatch.style.background = "rgb(" + v.map(srgb).join(",") + ")"; }
+      };
+      paint();
       for (var c = 0; c < channels; c++) {
         (function (c) {
           var slider = control("input"), shown = document.createElement("span");
@@ -499,11 +511,16 @@ _UI_JS = r"""
           slider.addEventListener("input", function () {
             if (channels === 3) { state.params[id][i.name] = state.params[id][i.name].slice(); state.params[id][i.name][c] = Number(slider.value); }
             else { state.params[id][i.name] = Number(slider.value); }
-            show(); onChange();
+            show(); paint(); onChange();
           });
           show();
-          if (channels === 3) { row.appendChild(document.createElement("br")); var ch = document.createElement("span"); ch.className = "name"; ch.textContent = "  " + "RGB"[c]; row.appendChild(ch); }
-          row.appendChild(slider); row.appendChild(shown);
+          var line = row;
+          if (channels === 3) {
+            line = document.createElement("div"); line.className = "channel";
+            var ch = document.createElement("span"); ch.className = "name"; ch.textContent = "RGB"[c];
+            line.appendChild(ch); row.appendChild(line);
+          }
+          line.appendChild(slider); line.appendChild(shown);
         })(c);
       }
     }

@@ -128,3 +128,15 @@ def test_the_table_says_what_the_issue_expects(pinned):
     assert rows[("cook_torrance", "defaults")]["max_albedo"] > 2.0
     sweep = pinned["blinn_phong_normalized"]
     assert max(r["max_albedo"] for r in sweep) == pytest.approx(1.0669, abs=1e-4)
+
+
+def test_the_pages_coarser_albedo_is_within_a_hundredth_of_the_table():
+    """The explorer's live curve uses fewer nodes (so a slider stays interactive): for every
+    bundled model and setting it is within 0.01 of the table's quadrature."""
+    from addon.core.explorer import PAGE_ALBEDO_NODES
+
+    for model in bundled():
+        for params in brdf.variants(model).values():
+            page = brdf.directional_albedo(model, params, nodes=PAGE_ALBEDO_NODES)
+            table = brdf.directional_albedo(model, params)
+            assert np.abs(page - table).max() < 0.01, model.id
