@@ -389,7 +389,7 @@ def _explore(args) -> int:
 
     registry = model_files.registry()  # with the user's models of --models-dir
     models = [registry[m] for m in parse_models(args.models)]
-    path = write_explorer(writable_folder(args.out), models)
+    path = write_explorer(writable_folder(args.out), models, progress)
     if args.json:
         print(json.dumps({"explorer": str(path), "models": [m.id for m in models]}))
     else:

@@ -364,7 +364,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     if linear_exr:
         files["cells"] = write_cells(out_dir / "cells", scene, cells, reference, alpha, shown)
     cmp.write_png(files["sheet"], sheet)
-    write_explorer(out_dir, models)
+    write_explorer(out_dir, models, report)
     cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
     cmp.write_text(files["json"], cmp.report_json(result))
     return result

@@ -21,6 +21,7 @@ A URL hash sets the state, e.g. ``explorer.html#models=phong,lambert&theta=30&fr
 
 from __future__ import annotations
 
+import html
 import json
 import math
 from pathlib import Path
@@ -29,7 +30,7 @@ import numpy as np
 
 from . import brdf, geometry, primitives
 from .compare import LOBE_ANGLES, LUMINANCE, PALETTE, write_text
-from .js_backend import JS_RUNTIME, emit, input_layout
+from .js_backend import JS_RUNTIME, JsBackendError, emit, input_layout
 
 #: The sphere tessellations the page offers (segments; rings are half as many).
 SPHERE_SEGMENTS = (4, 6, 8, 12, 16, 24, 32, 48, 64)
@@ -111,25 +112,41 @@ def _script_json(value) -> str:
     return json.dumps(value, separators=(",", ":")).replace("</", "<\\/")
 
 
-def explorer_html(models) -> str:
-    """The page for ``models`` (an iterable of core Models, e.g. a Registry)."""
+def explorer_html(models, report=None) -> str:
+    """The page for ``models`` (an iterable of core Models, e.g. a Registry).
+
+    A model the JavaScript backend cannot emit (an operation without JavaScript) is left
+    out of the page, which says so and why, and ``report(message)`` is called with the
+    reason; the other models are there."""
     models = list(models)
-    entries = [model_entry(m) for m in models]
+    entries, left_out = [], []
+    for model in models:
+        try:
+            entries.append(model_entry(model))
+        except JsBackendError as exc:
+            left_out.append(f"{model.id}: {exc}")
+            if report is not None:
+                report(f"explorer: left out {model.id}: {exc}")
     code = ",\n".join(
         f"{json.dumps(e['id'])}: {{prepare: {e['code']['prepare']},\nshade: {e['code']['shade']}}}"
         for e in entries)
     described = [{k: v for k, v in e.items() if k != "code"} for e in entries]
+    shown = [m for m in models if m.id in {e["id"] for e in entries}]
+    notice = "".join(f"<p class=\"warning\">Not shown: {html.escape(line)}</p>"
+                     for line in left_out)
     return (_PAGE.replace("/*CSS*/", _CSS)
+            .replace("<!--NOTICE-->", notice)
             .replace("/*RUNTIME*/", JS_RUNTIME)
             .replace("/*CODE*/", code)
             .replace("/*MODELS*/", _script_json(described))
-            .replace("/*DATA*/", _script_json(page_data(models)))
+            .replace("/*DATA*/", _script_json(page_data(shown)))
             .replace("/*UI*/", _UI_JS))
 
 
-def write_explorer(out_dir, models) -> Path:
-    """Write ``out_dir/explorer.html`` (atomically); returns its path."""
-    return write_text(Path(out_dir) / "explorer.html", explorer_html(models))
+def write_explorer(out_dir, models, report=None) -> Path:
+    """Write ``out_dir/explorer.html`` (atomically); returns its path. ``report`` as for
+    explorer_html."""
+    return write_text(Path(out_dir) / "explorer.html", explorer_html(list(models), report))
 
 
 _CSS = """
@@ -137,7 +154,7 @@ body { background: #111215; color: #ddd; font-family: sans-serif; margin: 16px; 
 h1 { font-size: 18px; margin: 0 0 8px 0; } h2 { font-size: 14px; margin: 4px 0; }
 .row { display: flex; flex-wrap: wrap; gap: 16px; align-items: flex-start; }
 .card { background: #1a1c20; border: 1px solid #2c2f36; padding: 10px; border-radius: 4px; }
-.muted { color: #888; } canvas { display: block; background: #181a1e; }
+.muted { color: #888; } .warning { color: #f0a040; } canvas { display: block; background: #181a1e; }
 label { display: block; margin: 3px 0; } .param input[type=range] { width: 150px; }
 .param span.value { display: inline-block; width: 56px; text-align: right; color: #aaa; }
 .param { margin-top: 5px; } .param .name { display: inline-block; width: 140px; }
@@ -153,6 +170,7 @@ _PAGE = """<!DOCTYPE html>
 <p class="muted">Every number on this page is computed in your browser by JavaScript emitted
 from each model file's formula (the same IR as the numpy software pass). Drag on the lobe plot
 to set the incidence angle, on a sphere to move the light. The URL keeps the settings.</p>
+<!--NOTICE-->
 <div id="models" class="card"></div>
 <div class="row" style="margin-top:12px">
   <div class="card"><h2>Lobes in the plane of incidence</h2>
@@ -188,7 +206,7 @@ var SM_DATA = /*DATA*/;
 _UI_JS = r"""
 (function () {
   "use strict";
-  var byId = {};
+  var byId = Object.create(null);  // model ids are user data: no inherited names
   SM_MODELS.forEach(function (m) { byId[m.id] = m; });
 
   // ---------------------------------------------------------------- evaluation

@@ -52,7 +52,7 @@ def test_main_command_writes_the_comparison_sheet_of_lookdev(tmp_path):
     print(f"\nmain command: {seconds:.1f} s (bpy {bpy.app.version_string})")
     assert result.returncode == 0, result.stderr
     out = tmp_path / "out"
-    assert files_in(out) == ["report.html", "report.json", "sheet.png"]
+    assert files_in(out) == ["explorer.html", "report.html", "report.json", "sheet.png"]
     assert "out/sheet.png" in result.stdout and "report.html" in result.stdout
     report = json.loads((out / "report.json").read_text())
     assert report["scene"]["file"] == "lookdev.blend"
@@ -89,7 +89,7 @@ def test_compare_with_options_and_json(tmp_path):
     assert by[("lambert", "phong")]["rmse"] < by[("lambert", "flat")]["rmse"]
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == 1 + 1 + 4 + 4  # sheet, reference, cells, heat
-    assert files_in(out) == ["report.html", "report.json", "sheet.png"]
+    assert files_in(out) == ["explorer.html", "report.html", "report.json", "sheet.png"]
 
 
 def test_view_transform_is_checked_before_rendering(tmp_path):

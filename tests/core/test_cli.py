@@ -63,3 +63,19 @@ def test_core_imports_and_shades_without_bpy():
     result = run("-c", code)
     assert result.returncode == 0, result.stderr
     assert abs(float(result.stdout) - 0.8 / 3.141592653589793) < 1e-6
+
+
+def test_explore_writes_the_page_without_blender_and_refuses_unknown_models(tmp_path):
+    code = ("import sys; sys.modules['bpy'] = None\n"
+            "from addon.cli import main\n"
+            "sys.exit(main(sys.argv[1:]))")
+    good = subprocess.run([sys.executable, "-c", code, "explore", "--models", "lambert,phong",
+                           "--out", str(tmp_path / "ok"), "--json"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert good.returncode == 0, good.stderr
+    report = json.loads(good.stdout)
+    assert report["models"] == ["lambert", "phong"]
+    assert Path(report["explorer"]).read_text().startswith("<!DOCTYPE html>")
+    bad = run("-m", "addon", "explore", "--models", "lambert,nope", "--out", str(tmp_path / "no"))
+    assert bad.returncode == 2 and "unknown model 'nope'" in bad.stderr
+    assert not (tmp_path / "no").exists()  # nothing created before the input is good

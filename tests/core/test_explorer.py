@@ -40,6 +40,16 @@ def test_an_operation_without_javascript_raises_when_emitted(monkeypatch):
         js_backend.emit(list(brdf.directional(model)), parameters, brdf.DIRECTION_INPUTS)
 
 
+def test_a_model_the_backend_cannot_emit_is_left_out_and_the_page_says_why(monkeypatch):
+    monkeypatch.delitem(js_backend.JS_OPERATIONS, "exp")
+    messages = []
+    page = explorer_html(bundled(), messages.append)
+    assert messages == [m for m in messages if m.startswith("explorer: left out cook_torrance")]
+    assert len(messages) == 1
+    assert "Not shown: cook_torrance: the JavaScript backend has no operation &#x27;exp&#x27;" in page
+    assert '"lambert": {prepare:' in page and '"cook_torrance": {prepare:' not in page
+
+
 def test_literals_parse_back_to_the_same_double():
     assert js_backend.literal(0.1) == "0.1"
     assert js_backend.literal(-2.5) == "(-2.5)"  # so that '-{0}' never makes '--2.5'
