@@ -274,7 +274,7 @@ _UI_JS = r"""
   // ---------------------------------------------------------------- state and the URL hash
   var state = {models: SM_DATA.default_models.slice(), params: {}, theta: 45,
                light: [-0.5, 0.5, Math.SQRT1_2], freq: "phong", res: SM_DATA.default_segments,
-               irradiance: Math.PI};
+               irradiance: 2};
   SM_MODELS.forEach(function (m) { state.params[m.id] = resolve(m, {}); });
 
   function parseValue(i, text) {
@@ -415,6 +415,7 @@ _UI_JS = r"""
       ctx.fillText(model(state.models[k]).name + ": max " + peak.toFixed(3) + " at " + at + "\u00b0",
                    left + 8, top + 14 + 14 * k);
     });
+    ctx.fillStyle = "#aaa";
     ctx.fillText("angle of incidence \u03b8i", (left + right) / 2 - 50, bottom + 30);
   }
 

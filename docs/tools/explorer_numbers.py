@@ -1,11 +1,12 @@
 """Remake the numbers of docs/explorer.md: every bundled model's directional albedo and
 reciprocity (core.brdf, float64), the albedo curves as a PNG and the lobes at 45 degrees.
 
-    .venv-bpy5.0/bin/python docs/tools/explorer_numbers.py
+    .venv-bpy5.0/bin/python docs/tools/explorer_numbers.py [--screenshot]
 
 Writes docs/explorer.json (the numbers tests/core/test_brdf.py pins), docs/images/
 explorer_albedo.png, docs/images/explorer_lobes.png, and the tables of docs/explorer.md
-between its <!-- numbers --> and <!-- /numbers --> markers. About 10 s.
+between its <!-- numbers --> and <!-- /numbers --> markers. About 20 s. With --screenshot
+also docs/images/explorer.png: the page in headless Chromium (tests/browser.py).
 """
 
 from __future__ import annotations
@@ -27,8 +28,10 @@ DOCS = ROOT / "docs"
 NUMBERS = DOCS / "explorer.json"
 PAGE = DOCS / "explorer.md"
 
-#: The normalized Blinn-Phong lobe's (p + 8) / (8 pi) over a range of exponents.
+#: The normalized Blinn-Phong lobe's (p + 8) / (8 pi) over a range of exponents, with twice
+#: the table's nodes (the sharpest lobes grazing the horizon need them).
 BLINN_SHININESS = (1.0, 4.0, 16.0, 32.0, 64.0, 256.0, 1000.0)
+BLINN_NODES = (2 * brdf.ALBEDO_NODES[0], 2 * brdf.ALBEDO_NODES[1])
 
 
 def blinn_sweep() -> list[dict]:
@@ -36,11 +39,11 @@ def blinn_sweep() -> list[dict]:
     rows = []
     for p in BLINN_SHININESS:
         params = {**brdf.variants(model)["lobe"], "normalize_specular": True, "shininess": p}
-        rho = brdf.directional_albedo(model, params).max(axis=1)
+        rho = brdf.directional_albedo(model, params, nodes=BLINN_NODES).max(axis=1)
         rows.append({"shininess": p, "normal_albedo": float(rho[0]),
                      "max_albedo": float(rho.max()),
                      "at_theta": float(brdf.ALBEDO_ANGLES[int(np.argmax(rho))]),
-                     "quadrature_error": brdf.albedo_error(model, params)})
+                     "quadrature_error": brdf.albedo_error(model, params, nodes=BLINN_NODES)})
     return rows
 
 
@@ -83,7 +86,26 @@ def albedo_sheet(rows) -> np.ndarray:
                            for k in range(0, len(panels), 2)], axis=0)
 
 
-def main() -> int:
+SCREENSHOT_VIEW = "models=blinn_phong,cook_torrance,phong&theta=45&freq=gouraud&res=16"
+
+
+def screenshot(path: Path) -> None:
+    import tempfile
+
+    from addon.core.explorer import write_explorer
+    from tests import browser
+
+    with tempfile.TemporaryDirectory() as folder:
+        page = write_explorer(folder, bundled())
+        console = browser.screenshot(f"{page.as_uri()}#{SCREENSHOT_VIEW}", path, (1300, 1020))
+    if console:
+        raise RuntimeError("the page logged: " + "; ".join(console))
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if "--screenshot" in argv:
+        screenshot(DOCS / "images" / "explorer.png")
     registry = bundled()
     rows = [row for model in registry for row in brdf.study(model)]
     sweep = blinn_sweep()
@@ -106,8 +128,9 @@ def main() -> int:
     print(table(rows))
     print()
     print(sweep_table(sweep))
-    print(f"Wrote {NUMBERS}, docs/images/explorer_albedo.png, docs/images/explorer_lobes.png "
-          f"and the tables of {PAGE}")
+    print(f"Wrote {NUMBERS}, docs/images/explorer_albedo.png, docs/images/explorer_lobes.png"
+          f"{', docs/images/explorer.png' if '--screenshot' in argv else ''} and the tables "
+          f"of {PAGE}")
     return 0
 
 
