@@ -77,21 +77,27 @@ def parameter_inputs(model: Model) -> list[str]:
     return [name for name in model.inputs if name in read]
 
 
-def radiance_program(model: Model, params: dict | None = None) -> Program:
+def radiance_program(model: Model, params: dict | None = None, *,
+                     with_ambient: bool = False) -> Program:
     """The numpy program of one light's radiance for these parameters: varying N, L, V
-    (3 each) and E (3); outputs the 3 channels."""
+    (3 each) and E (3); outputs the 3 channels (with_ambient: plus the ambient term)."""
     bindings = model.bindings(model.resolve(params))
     lowering = Lowering(bindings, {name: 3 for name in DIRECTION_INPUTS})
-    return Program.compile(list(lowering.lower(directional(model)[0])))
+    radiance, ambient = directional(model)
+    if with_ambient:
+        radiance = ir.make("add", radiance, ambient)
+    return Program.compile(list(lowering.lower(radiance)))
 
 
-def evaluate(model: Model, params, N, L, V, E, dtype=np.float64) -> np.ndarray:
+def evaluate(model: Model, params, N, L, V, E, dtype=np.float64, *,
+             with_ambient: bool = False) -> np.ndarray:
     """One light's radiance, (n, 3) of ``dtype``, at n sets of (n, 3) N, L, V (unit
-    vectors, used as given) and E (RGB irradiance on a surface facing the light)."""
+    vectors, used as given) and E (RGB irradiance on a surface facing the light);
+    with_ambient: plus the model's ambient term (what the explorer's sphere shows)."""
     arrays = {k: np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype), np.shape(N)))
               for k, v in zip(DIRECTION_INPUTS, (N, L, V, E))}
     count = len(arrays["N"])
-    return radiance_program(model, params).run(arrays, count, dtype)
+    return radiance_program(model, params, with_ambient=with_ambient).run(arrays, count, dtype)
 
 
 def brdf(model: Model, params, l, v, program: Program | None = None) -> np.ndarray:

@@ -246,6 +246,51 @@ pre.textContent = JSON.stringify({{evaluate: results}}); document.body.appendChi
         assert same.all(), (op, pairs[~same][:4].tolist(), js[~same][:4], want[~same][:4])
 
 
+SPHERE = """
+<script>
+(function () {
+  var sm = window.shadingModels, canvas = document.createElement("canvas");
+  canvas.width = canvas.height = 256;
+  sm.state.freq = "phong"; sm.state.light = %(light)s; sm.state.irradiance = %(E)s;
+  sm.state.params.phong = Object.assign(sm.state.params.phong, %(params)s);
+  sm.renderSphere("phong", canvas);
+  var data = canvas.getContext("2d").getImageData(0, 0, 256, 256).data, rgb = [];
+  for (var k = 0; k < data.length; k += 4) { rgb.push(data[k], data[k + 1], data[k + 2]); }
+  var pre = document.createElement("pre"); pre.id = "sm-sphere"; pre.textContent = JSON.stringify(rgb);
+  document.body.appendChild(pre);
+})();
+</script>
+"""
+
+
+@browser.needs_chromium
+def test_the_per_pixel_sphere_shows_the_models_radiance(tmp_path):
+    """Every pixel of the 256 x 256 per-pixel sphere is the numpy backend's radiance (plus
+    ambient) at that pixel's normal, sRGB-encoded as the comparison sheet encodes it."""
+    light = [-0.48, 0.6, 0.64]
+    params = {"shininess": 12.0, "ambient": [0.02, 0.01, 0.0], "diffuse": [0.6, 0.3, 0.1]}
+    path = make_page(tmp_path, bundled(), extra=SPHERE % {
+        "light": json.dumps(light), "E": 1.5, "params": json.dumps(params)})
+    dom, console = browser.dump_dom(path.as_uri())
+    assert console == []
+    start = dom.index('<pre id="sm-sphere">') + len('<pre id="sm-sphere">')
+    pixels = np.array(json.loads(dom[start:dom.index("</pre>", start)]), np.uint8)
+    pixels = pixels.reshape(256, 256, 3)
+    centre = (np.arange(256) + 0.5 - 128) / 124  # the page's radius: half the size - 4
+    x, y = np.meshgrid(centre, -centre)
+    inside = x * x + y * y <= 1
+    normals = np.stack([x, y, np.sqrt(np.maximum(0, 1 - x * x - y * y))], -1)[inside]
+    expected = brdf.evaluate(bundled()["phong"], {**params, "ambient": tuple(params["ambient"]),
+                                                  "diffuse": tuple(params["diffuse"])},
+                             normals, [light], [[0, 0, 1]], [[1.5] * 3], with_ambient=True)
+    want = cmp.to_display(expected[None])[0].astype(int)
+    got = pixels[inside].astype(int)
+    assert np.abs(got - want).max() <= 1  # rounding of the last 8-bit step
+    assert np.mean(got == want) > 0.99
+    assert (pixels[~inside] == [24, 26, 30]).all()  # the background, nothing drawn outside
+    assert len({tuple(c) for c in got}) > 1000  # a shaded sphere, not a flat disk
+
+
 RECTS = """
 <script>
 (function () {
