@@ -379,7 +379,8 @@ _UI_JS = r"""
       line(ctx, xs, ys, color(state.models[k]), 2);
     });
     ctx.fillStyle = "#aaa"; ctx.font = "12px sans-serif";
-    ctx.fillText("radius: radiance / irradiance, peak " + peak.toPrecision(3) + " (1/sr)", 8, cy + 20);
+    ctx.fillText("radius: radiance / irradiance E (f cos \u03b8i), peak " + peak.toPrecision(3) +
+                 " 1/sr: BRDF f = " + (peak / Math.cos(t)).toPrecision(3) + " 1/sr", 8, cy + 20);
     state.models.forEach(function (id, k) {
       ctx.fillStyle = color(id); ctx.fillRect(8 + 150 * k, cy + 32, 12, 4);
       ctx.fillStyle = "#ddd"; ctx.fillText(model(id).name, 24 + 150 * k, cy + 38);
