@@ -3,11 +3,11 @@ Chromium, per model and shading frequency, and the time of a whole redraw (lobes
 curve and spheres) after a slider moves.
 
 The page is the real explorer.html with a script appended that renders each sphere
-repeatedly for ``--seconds`` and writes the rates into the DOM (read back with
---dump-dom). Headless Chromium here has no GPU: the canvas is drawn by the CPU, and the
+repeatedly for ``--seconds``, in ten bursts, and writes the best and the median burst's
+rate into the DOM (read back with --dump-dom). Headless Chromium here has no GPU: the canvas is drawn by the CPU, and the
 JavaScript (the emitted model code and the page's rasterizer) is what is measured.
 
-    .venv-bpy5.0/bin/python bench/bench_explorer.py [--seconds 1.5] [--models blinn_phong,cook_torrance]
+    .venv-bpy5.0/bin/python bench/bench_explorer.py [--seconds 2] [--models blinn_phong,cook_torrance]
 """
 
 from __future__ import annotations
@@ -28,11 +28,18 @@ MEASURE = """
 <script>
 (function () {
   var sm = window.shadingModels, budget = %(seconds)s * 1000, results = [];
+  // Frames per second in bursts of a tenth of the budget: the best burst is the one the
+  // other work on the machine disturbed least; the median is typical.
   function rate(fn) {
     fn();  // warm up: the first call compiles
-    var frames = 0, start = performance.now(), now = start;
-    while (now - start < budget) { fn(); frames++; now = performance.now(); }
-    return frames / ((now - start) / 1000);
+    var rates = [];
+    for (var b = 0; b < 10; b++) {
+      var frames = 0, start = performance.now(), now = start;
+      while (now - start < budget / 10) { fn(); frames++; now = performance.now(); }
+      rates.push(frames / ((now - start) / 1000));
+    }
+    rates.sort(function (x, y) { return x - y; });
+    return {best: rates[9], median: (rates[4] + rates[5]) / 2};
   }
   var canvas = document.createElement("canvas");
   canvas.width = canvas.height = 256;
@@ -59,7 +66,7 @@ MEASURE = """
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=1.5, help="per measurement")
+    parser.add_argument("--seconds", type=float, default=2.0, help="per measurement")
     parser.add_argument("--models", default="blinn_phong,cook_torrance")
     args = parser.parse_args(argv)
     if browser.CHROMIUM is None:
@@ -81,12 +88,13 @@ def main(argv=None) -> int:
     start = dom.index('<pre id="sm-bench">') + len('<pre id="sm-bench">')
     result = json.loads(dom[start:dom.index("</pre>", start)])
     print(f"Explorer lit sphere, 256 x 256, {result['agent'].split(' ')[-2]}, headless, no GPU")
-    print(f"{'model':<16}{'frequency':<12}{'segments':>9}{'fps':>9}")
+    print(f"{'model':<16}{'frequency':<12}{'segments':>9}{'best fps':>10}{'median':>9}")
     for row in result["spheres"]:
         print(f"{row['model']:<16}{row['frequency']:<12}{row['segments'] or '-':>9}"
-              f"{row['fps']:>9.1f}")
-    print(f"whole redraw (lobes, albedo, {len(ids)} per-pixel spheres): "
-          f"{result['redraw_per_second']:.1f} per second")
+              f"{row['fps']['best']:>10.1f}{row['fps']['median']:>9.1f}")
+    redraw = result["redraw_per_second"]
+    print(f"whole redraw (lobes, albedo, {len(ids)} per-pixel spheres): best "
+          f"{redraw['best']:.1f}, median {redraw['median']:.1f} per second")
     print(json.dumps(result))
     return 0
 
