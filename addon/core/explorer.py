@@ -524,7 +524,7 @@ _UI_JS = r"""
           var slider = control("input"), shown = document.createElement("span");
           if (channels === 3) { slider.id += "-" + c; }
           slider.type = "range"; slider.min = range[0]; slider.max = range[1];
-          slider.step = (range[1] - range[0]) / 1000;
+          slider.step = i.type === "int" ? 1 : (range[1] - range[0]) / 1000;
           slider.value = channels === 3 ? value[c] : value;
           shown.className = "value";
           function show() { var v = state.params[id][i.name]; shown.textContent = (+(channels === 3 ? v[c] : v)).toPrecision(3); }

@@ -82,6 +82,8 @@ def random_params(model, rng):
             params[name] = spec.choices[rng.integers(len(spec.choices))]
         elif spec.type == "bool":
             params[name] = bool(rng.integers(2))
+        elif spec.type == "int":
+            params[name] = int(rng.integers(math.ceil(lo), math.floor(hi) + 1))
         elif spec.type == "color":
             params[name] = tuple(float(v) for v in rng.uniform(lo, hi, 3))
         else:
@@ -200,20 +202,22 @@ def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
 
 
 EDGES = [0.0, -0.0, 1.0, -1.0, 2.0, -2.5, 0.5, math.inf, -math.inf, math.nan, 1e-300, 1e300]
+#: Operations both sides leave to their C library (V8's fdlibm port, glibc): not always
+#: the same rounding of the last bit.
+LIBM = ("exp", "log", "pow", "sin", "cos", "tan", "acos")
 
 
 @browser.needs_chromium
 def test_every_operation_has_the_numpy_edge_semantics_in_chromium(tmp_path):
     """Each scalar operation on every pair of edge values (0, -0, +-1, inf, NaN, tiny,
     huge, ...), emitted as JavaScript and run by numpy: the same number, or both NaN (the
-    sign of a zero is not compared). exp, log and pow are libm calls in both, each within
-    an ulp or so of the true value but not always the same one: a few ulps apart."""
+    sign of a zero is not compared). The LIBM operations are C library calls in both, each
+    within an ulp or so of the true value but not always the same one: a few ulps apart."""
     from addon.core import ir
 
     x, y, z = (ir.inp(n, ir.SCALAR) for n in "xyz")
     exprs = {op: ir.Expr(op, ir.SCALAR, (x, y, z)[:ir.OPERATIONS[op].arity])
-             for op in ("add", "sub", "mul", "div", "neg", "max", "min", "abs", "sqrt", "exp",
-                        "log", "pow", "gt", "lt", "eq", "select")}
+             for op in program._RUN}  # every scalar operation the numpy backend runs
     assert set(exprs) == set(js_backend.JS_OPERATIONS)
     pairs = np.array([(a, b, c) for a in EDGES for b in EDGES for c in (2.0, math.nan)])
     code = {op: js_backend.emit([e], {}, {"x": ir.SCALAR, "y": ir.SCALAR, "z": ir.SCALAR})
@@ -239,7 +243,7 @@ pre.textContent = JSON.stringify({{evaluate: results}}); document.body.appendChi
         want = program.Program.compile(list(lowering.lower(expr))).run(
             inputs, len(pairs), np.float64)[:, 0]
         js = np.array([float(v) for v in got[op]])
-        ulps = 4 * np.finfo(np.float64).eps if op in ("exp", "log", "pow") else 0.0
+        ulps = 4 * np.finfo(np.float64).eps if op in LIBM else 0.0
         with np.errstate(invalid="ignore"):
             same = ((js == want) | (np.isnan(js) & np.isnan(want))
                     | (np.abs(js - want) <= ulps * np.abs(want)))
