@@ -6,6 +6,7 @@ parsed from Chromium's ``--enable-logging=stderr`` output.
 
     dom, console = dump_dom(url)            the page's DOM after load, and its console lines
     console = screenshot(url, path, size)   a PNG of the page
+    dom, console = capture(url, path, size) both, from one page load
 """
 
 from __future__ import annotations
@@ -50,6 +51,11 @@ def dump_dom(url: str, *args: str, timeout: float = 120) -> tuple[str, list[str]
 
 def screenshot(url: str, path, size=(1200, 1400), *args: str, timeout: float = 120) -> list[str]:
     """Write a PNG of the page at ``size`` (width, height) to ``path``; the console lines."""
-    _, console = run(url, f"--window-size={size[0]},{size[1]}", f"--screenshot={path}", *args,
-                     timeout=timeout)
-    return console
+    return capture(url, path, size, *args, timeout=timeout)[1]
+
+
+def capture(url: str, path, size=(1200, 1400), *args: str,
+            timeout: float = 120) -> tuple[str, list[str]]:
+    """A screenshot as ``screenshot`` and the DOM as ``dump_dom``, from one page load."""
+    return run(url, "--dump-dom", f"--window-size={size[0]},{size[1]}", f"--screenshot={path}",
+               *args, timeout=timeout)

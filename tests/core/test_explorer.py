@@ -311,18 +311,14 @@ RECTS = """
 WINDOW = (1300, 1500)
 
 
-def regions(page_path, hash_):
-    dom, console = browser.dump_dom(f"{page_path.as_uri()}#{hash_}",
-                                    f"--window-size={WINDOW[0]},{WINDOW[1]}")
+def shot(page_path, hash_, tmp_path, name):
+    """The page at ``hash_``: its pixels and where its plots are ({id: (x, y, w, h)})."""
+    path = tmp_path / f"{name}.png"
+    dom, console = browser.capture(f"{page_path.as_uri()}#{hash_}", path, WINDOW)
     assert console == []
     start = dom.index('<pre id="sm-rects">') + len('<pre id="sm-rects">')
-    return json.loads(dom[start:dom.index("</pre>", start)])
-
-
-def shot(page_path, hash_, tmp_path, name):
-    path = tmp_path / f"{name}.png"
-    assert browser.screenshot(f"{page_path.as_uri()}#{hash_}", path, WINDOW) == []
-    return cmp.read_png(path)[..., :3].astype(int)
+    return (cmp.read_png(path)[..., :3].astype(int),
+            json.loads(dom[start:dom.index("</pre>", start)]))
 
 
 def changed(a, b, rect) -> float:
@@ -337,11 +333,10 @@ def test_controls_change_the_plots_they_should_and_only_those(tmp_path):
     hashes = {"before": base, "sharper": base + "&phong.shininess=200",
               "ambient": base + "&phong.ambient=0.2,0.1,0.0",
               "gouraud": "models=phong&theta=45&freq=gouraud&res=8"}
-    with ThreadPoolExecutor(3) as pool:  # one Chromium each, side by side
-        rects = pool.submit(regions, path, base)
+    with ThreadPoolExecutor(2) as pool:  # one Chromium each, side by side
         shots = {k: pool.submit(shot, path, h, tmp_path, k) for k, h in hashes.items()}
-        rects = rects.result()
-        before, sharper, ambient, gouraud = (shots[k].result() for k in hashes)
+        (before, rects), sharper, ambient, gouraud = (
+            shots["before"].result(), *(shots[k].result()[0] for k in list(hashes)[1:]))
     # The exponent changes the lobe, the albedo curve and the sphere's highlight.
     for key in ("lobe", "albedo", "sphere-phong"):
         assert changed(before, sharper, rects[key]) > 0.005, key
