@@ -563,7 +563,11 @@ _UI_JS = r"""
   }
   function dragging(canvas, onMove) {
     var down = false;
-    canvas.addEventListener("pointerdown", function (e) { down = true; canvas.setPointerCapture(e.pointerId); onMove(e); });
+    canvas.addEventListener("pointerdown", function (e) {
+      down = true;
+      try { canvas.setPointerCapture(e.pointerId); } catch (err) { /* a synthetic pointer */ }
+      onMove(e);
+    });
     canvas.addEventListener("pointermove", function (e) { if (down) { onMove(e); } });
     canvas.addEventListener("pointerup", function () { down = false; });
   }

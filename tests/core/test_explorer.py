@@ -349,6 +349,56 @@ def test_controls_change_the_plots_they_should_and_only_those(tmp_path):
     assert changed(before, gouraud, rects["lobe"]) == 0
 
 
+INTERACT = """
+<script>
+(function () {
+  var sm = window.shadingModels, out = {};
+  function at(element, x, y) {  // a press and a drag to (x, y) inside element, in its pixels
+    var box = element.getBoundingClientRect();
+    ["pointerdown", "pointermove", "pointerup"].forEach(function (kind) {
+      element.dispatchEvent(new PointerEvent(kind, {clientX: box.left + x, clientY: box.top + y,
+                                                    pointerId: 1, bubbles: true}));
+    });
+  }
+  at(document.getElementById("sphere-phong"), 128 + 62, 128 - 62);  // upper right
+  out.light = sm.state.light.slice();
+  var lobe = document.getElementById("lobe");
+  at(lobe, lobe.width / 2 - 100, lobe.height - 50 - 100);  // 45 degrees up-left of the centre
+  out.theta = sm.state.theta;
+  var slider = document.getElementById("p-phong-shininess");
+  slider.value = 100; slider.dispatchEvent(new Event("input"));
+  var box = document.getElementById("show-lambert");
+  box.checked = true; box.dispatchEvent(new Event("input"));
+  out.shininess = sm.state.params.phong.shininess;
+  out.models = sm.state.models.slice();
+  out.cards = Array.from(document.querySelectorAll("#spheres .card")).map(function (c) { return c.id; });
+  out.hash = location.hash;
+  var pre = document.createElement("pre"); pre.id = "sm-interact"; pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+})();
+</script>
+"""
+
+
+@browser.needs_chromium
+def test_dragging_and_sliders_move_the_state_and_the_url(tmp_path):
+    path = make_page(tmp_path, bundled(), extra=INTERACT)
+    dom, console = browser.dump_dom(f"{path.as_uri()}#models=phong&theta=10",
+                                    f"--window-size={WINDOW[0]},{WINDOW[1]}")
+    assert console == []
+    start = dom.index('<pre id="sm-interact">') + len('<pre id="sm-interact">')
+    state = json.loads(dom[start:dom.index("</pre>", start)])
+    x, y, z = state["light"]
+    assert x == pytest.approx(0.5, abs=0.01) and y == pytest.approx(0.5, abs=0.01)
+    assert z == pytest.approx(math.sqrt(0.5), abs=0.02)  # on the sphere, towards the viewer
+    assert state["theta"] == 45
+    assert state["shininess"] == 100
+    assert state["models"] == ["lambert", "phong"] and state["cards"] == ["model-lambert",
+                                                                          "model-phong"]
+    assert "theta=45" in state["hash"] and "phong.shininess=100" in state["hash"]
+    assert "models=lambert,phong" in state["hash"]
+
+
 USER_MODEL = textwrap.dedent('''
     id = "wrapped"
     name = "Wrapped Diffuse"
