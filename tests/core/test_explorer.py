@@ -19,6 +19,8 @@ from addon.core.explorer import PAGE_ALBEDO_NODES, explorer_html
 from tests import browser
 
 REPO = Path(__file__).resolve().parents[2]
+#: Every scalar operation the numpy backend runs (a ufunc, or a function with a mask).
+NUMPY_OPERATIONS = set(program._RUN) | set(program._UFUNCS)
 SAMPLES_PER_MODEL = 1000
 PARAMETER_SETS = 50  # x 20 directions each: one numpy program per parameter set
 RELATIVE = 1e-9
@@ -29,7 +31,7 @@ RELATIVE = 1e-9
 def test_every_numpy_operation_has_javascript():
     """The table covers exactly the scalar operations the numpy backend runs: an operation
     added to program.py without its JavaScript fails here, not as a NaN in the page."""
-    assert set(js_backend.JS_OPERATIONS) == set(program._RUN)
+    assert set(js_backend.JS_OPERATIONS) == NUMPY_OPERATIONS
 
 
 def test_an_operation_without_javascript_raises_when_emitted(monkeypatch):
@@ -217,7 +219,7 @@ def test_every_operation_has_the_numpy_edge_semantics_in_chromium(tmp_path):
 
     x, y, z = (ir.inp(n, ir.SCALAR) for n in "xyz")
     exprs = {op: ir.Expr(op, ir.SCALAR, (x, y, z)[:ir.OPERATIONS[op].arity])
-             for op in program._RUN}  # every scalar operation the numpy backend runs
+             for op in NUMPY_OPERATIONS}
     assert set(exprs) == set(js_backend.JS_OPERATIONS)
     pairs = np.array([(a, b, c) for a in EDGES for b in EDGES for c in (2.0, math.nan)])
     code = {op: js_backend.emit([e], {}, {"x": ir.SCALAR, "y": ir.SCALAR, "z": ir.SCALAR})
