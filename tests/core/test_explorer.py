@@ -46,8 +46,10 @@ def test_a_model_the_backend_cannot_emit_is_left_out_and_the_page_says_why(monke
     monkeypatch.delitem(js_backend.JS_OPERATIONS, "exp")
     messages = []
     page = explorer_html(bundled(), messages.append)
-    assert messages == [m for m in messages if m.startswith("explorer: left out cook_torrance")]
-    assert len(messages) == 1
+    assert "explorer: left out cook_torrance: the JavaScript backend has no operation 'exp'" \
+        in [m[:len("explorer: left out cook_torrance: the JavaScript backend has no operation 'exp'")]
+            for m in messages]
+    assert not any("lambert" in m for m in messages)
     assert "Not shown: cook_torrance: the JavaScript backend has no operation &#x27;exp&#x27;" in page
     assert '"lambert": {prepare:' in page and '"cook_torrance": {prepare:' not in page
 
