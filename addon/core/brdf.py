@@ -192,27 +192,31 @@ def reciprocity(model: Model, params=None, directions=None) -> dict:
 
 def variants(model: Model) -> dict[str, dict]:
     """The settings the albedo and reciprocity table shows for ``model``, {label: params}:
-    its defaults; its reflection lobe alone (``diffuse`` 0, every other color the light's
-    formula reads 1, ambient aside); and that lobe with each switch (bool) the formula
-    reads flipped, or each other choice (enum) taken."""
-    read = [n for n in parameter_inputs(model) if n != "ambient"]
-    out = {"defaults": {}}
-    colors = [n for n in read if model.inputs[n].type == "color" and n != "diffuse"]
-    if not colors:
-        return out
-    lobe = {n: (1.0, 1.0, 1.0) for n in colors}
-    if "diffuse" in read:
-        lobe["diffuse"] = (0.0, 0.0, 0.0)
-    out["lobe"] = lobe
-    for name in read:
-        spec = model.inputs[name]
-        if spec.type == "bool":
-            out[f"lobe, {name} = {str(not spec.default).lower()}"] = {**lobe,
-                                                                      name: not spec.default}
-        elif spec.type == "enum":
-            for choice in spec.choices:
-                if choice != spec.default:
-                    out[f"lobe, {name} = {choice}"] = {**lobe, name: choice}
+    its defaults; its reflection lobe alone ("lobe": the colors one light's formula reads
+    whose name starts with ``diffuse`` set to 0, the other colors to 1); and each of those
+    two with each switch (bool) the formula reads flipped, or each other choice (enum)
+    taken."""
+    radiance = directional(model)[0]
+    read = [n for n in parameter_inputs(model) if n in ir.inputs_of([radiance])]
+    bases = {"": {}}
+    colors = [n for n in read if model.inputs[n].type == "color"]
+    if any(not n.startswith("diffuse") for n in colors):
+        bases["lobe"] = {n: (0.0, 0.0, 0.0) if n.startswith("diffuse") else (1.0, 1.0, 1.0)
+                         for n in colors}
+    out = {"defaults": {}, **({"lobe": bases["lobe"]} if "lobe" in bases else {})}
+    for base, params in bases.items():
+        for name in read:
+            spec = model.inputs[name]
+            if spec.type == "bool":
+                choices = [not spec.default]
+            elif spec.type == "enum":
+                choices = [c for c in spec.choices if c != spec.default]
+            else:
+                continue
+            for choice in choices:
+                shown = str(choice).lower() if spec.type == "bool" else choice
+                label = f"{base}, {name} = {shown}" if base else f"{name} = {shown}"
+                out[label] = {**params, name: choice}
     return out
 
 
