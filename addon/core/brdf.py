@@ -193,17 +193,20 @@ def reciprocity(model: Model, params=None, directions=None) -> dict:
 def variants(model: Model) -> dict[str, dict]:
     """The settings the albedo and reciprocity table shows for ``model``, {label: params}:
     its defaults; its reflection lobe alone ("lobe": the colors one light's formula reads
-    whose name starts with ``diffuse`` set to 0, the other colors to 1); and each of those
-    two with each switch (bool) the formula reads flipped, or each other choice (enum)
-    taken."""
+    whose name starts with ``diffuse`` set to 0, the other colors to 1); its diffuse term
+    alone ("diffuse alone": the other colors 0); and each of those with each switch (bool)
+    the formula reads flipped, or each other choice (enum) taken."""
     radiance = directional(model)[0]
     read = [n for n in parameter_inputs(model) if n in ir.inputs_of([radiance])]
     bases = {"": {}}
     colors = [n for n in read if model.inputs[n].type == "color"]
-    if any(not n.startswith("diffuse") for n in colors):
-        bases["lobe"] = {n: (0.0, 0.0, 0.0) if n.startswith("diffuse") else (1.0, 1.0, 1.0)
+    diffuse = [n for n in colors if n.startswith("diffuse")]
+    if len(diffuse) < len(colors):
+        bases["lobe"] = {n: (0.0, 0.0, 0.0) if n in diffuse else (1.0, 1.0, 1.0)
                          for n in colors}
-    out = {"defaults": {}, **({"lobe": bases["lobe"]} if "lobe" in bases else {})}
+        if diffuse:
+            bases["diffuse alone"] = {n: (0.0, 0.0, 0.0) for n in colors if n not in diffuse}
+    out = {"defaults": {}, **{k: v for k, v in bases.items() if k}}
     for base, params in bases.items():
         for name in read:
             spec = model.inputs[name]
