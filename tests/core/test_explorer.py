@@ -29,9 +29,10 @@ RELATIVE = 1e-9
 # ------------------------------------------------------------------ the backend, no browser
 
 def test_every_numpy_operation_has_javascript():
-    """The table covers exactly the scalar operations the numpy backend runs: an operation
-    added to program.py without its JavaScript fails here, not as a NaN in the page."""
-    assert set(js_backend.JS_OPERATIONS) == NUMPY_OPERATIONS
+    """The table covers every scalar operation the numpy backend runs: an operation added
+    to program.py without its JavaScript fails here, not as a NaN in the page. (It may
+    hold operations the numpy backend does not run yet: nothing emits those.)"""
+    assert NUMPY_OPERATIONS <= set(js_backend.JS_OPERATIONS)
 
 
 def test_an_operation_without_javascript_raises_when_emitted(monkeypatch):
@@ -222,7 +223,6 @@ def test_every_operation_has_the_numpy_edge_semantics_in_chromium(tmp_path):
     x, y, z = (ir.inp(n, ir.SCALAR) for n in "xyz")
     exprs = {op: ir.Expr(op, ir.SCALAR, (x, y, z)[:ir.OPERATIONS[op].arity])
              for op in NUMPY_OPERATIONS}
-    assert set(exprs) == set(js_backend.JS_OPERATIONS)
     pairs = np.array([(a, b, c) for a in EDGES for b in EDGES for c in (2.0, math.nan)])
     code = {op: js_backend.emit([e], {}, {"x": ir.SCALAR, "y": ir.SCALAR, "z": ir.SCALAR})
             for op, e in exprs.items()}
