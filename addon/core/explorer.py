@@ -223,7 +223,18 @@ _UI_JS = r"""
         throw new Error("model '" + m.id + "' has no parameter '" + name + "'");
       }
     });
-    m.inputs.forEach(function (i) { out[i.name] = (i.name in params) ? params[i.name] : i.default; });
+    m.inputs.forEach(function (i) {
+      var v = (i.name in params) ? params[i.name] : i.default;
+      var bad = i.type === "enum" ? i.choices.indexOf(v) < 0 && !(v >= 0 && v < i.choices.length && v === Math.floor(v))
+        : i.type === "color" ? !(v && v.length === 3 && Array.prototype.every.call(v, isFinite))
+        : i.type === "bool" ? false : !isFinite(v);
+      if (bad) {
+        throw new Error("model '" + m.id + "': '" + i.name + "' must be " + (i.type === "enum" ?
+          "one of " + i.choices.join(", ") : i.type === "color" ? "three numbers" : "a number") +
+          "; got " + JSON.stringify(v));
+      }
+      out[i.name] = v;
+    });
     return out;
   }
   function pack(m, params) {
@@ -237,7 +248,10 @@ _UI_JS = r"""
       return Number(v);
     });
   }
-  function prepared(id, params) { return SM_CODE[id].prepare(pack(model(id), params)); }
+  function prepared(id, params) {
+    var values = pack(model(id), params);  // checks the id and the parameters first
+    return SM_CODE[id].prepare(values);
+  }
   function three(x) { return (typeof x === "number") ? [x, x, x] : x; }
 
   function evaluate(id, params, N, L, V, E) {

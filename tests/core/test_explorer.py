@@ -377,6 +377,10 @@ INTERACT = """
   out.models = sm.state.models.slice();
   out.cards = Array.from(document.querySelectorAll("#spheres .card")).map(function (c) { return c.id; });
   out.hash = location.hash;
+  out.errors = [[], {nope: 1}, {fresnel: "bogus"}, {specular: [1, 1]}, {roughness: "x"}].map(function (p, k) {
+    try { sm.evaluate(k ? "cook_torrance" : "nope", p, [0, 0, 1], [0, 0, 1], [0, 0, 1], 1); return null; }
+    catch (e) { return e.message; }
+  });
   var pre = document.createElement("pre"); pre.id = "sm-interact"; pre.textContent = JSON.stringify(out);
   document.body.appendChild(pre);
 })();
@@ -401,6 +405,14 @@ def test_dragging_and_sliders_move_the_state_and_the_url(tmp_path):
                                                                           "model-phong"]
     assert "theta=45" in state["hash"] and "phong.shininess=100" in state["hash"]
     assert "models=lambert,phong" in state["hash"]
+    # evaluate() refuses what the model does not have, saying what it expected.
+    unknown, name, choice, color, number = state["errors"]
+    assert unknown.startswith("unknown model 'nope' (models: blinn_phong, ")
+    assert name == "model 'cook_torrance' has no parameter 'nope'"
+    assert choice == ("model 'cook_torrance': 'fresnel' must be one of exact, schlick; "
+                      'got "bogus"')
+    assert color == "model 'cook_torrance': 'specular' must be three numbers; got [1,1]"
+    assert number == "model 'cook_torrance': 'roughness' must be a number; got \"x\""
 
 
 USER_MODEL = textwrap.dedent('''
