@@ -1,6 +1,6 @@
 """Benchmark: frames per second of the model explorer's lit sphere (256 x 256) in headless
-Chromium, per model and shading frequency, and the time of a whole redraw (lobes, albedo
-curve and spheres) after a slider moves.
+Chromium, per model and shading frequency, and the rate of whole redraws (lobes, albedo
+curve and spheres) while the light or a slider moves.
 
 The page is the real explorer.html with a script appended that renders each sphere
 repeatedly for ``--seconds``, in ten bursts, and writes the best and the median burst's
@@ -55,9 +55,16 @@ MEASURE = """
     });
   });
   sm.state.freq = "phong"; sm.state.models = %(models)s;
-  var redraw = rate(function () { sm.draw(); });
+  sm.draw();  // builds nothing new: the page's cards are for the hash's models
+  var k = 0, first = %(models)s[0], name = sm.models.filter(function (m) { return m.id === first; })[0]
+    .inputs.filter(function (i) { return i.type === "float"; })[0].name, start = sm.state.params[first][name];
+  // A light drag redraws the spheres and the plots (the albedo curve is cached: it depends
+  // on the parameters only); a slider redraws everything, the albedo curve recomputed.
+  var light = rate(function () { k++; sm.state.light = [0.6 * Math.sin(k / 50), 0.5, Math.sqrt(0.75 - 0.36 * Math.pow(Math.sin(k / 50), 2))]; sm.draw(); });
+  var slider = rate(function () { k++; sm.state.params[first][name] = start * (1 + 0.1 * Math.sin(k)); sm.draw(); });
   var pre = document.createElement("pre"); pre.id = "sm-bench";
-  pre.textContent = JSON.stringify({spheres: results, redraw_per_second: redraw, agent: navigator.userAgent});
+  pre.textContent = JSON.stringify({spheres: results, redraw_light: light, redraw_slider: slider,
+                                    slider: first + "." + name, agent: navigator.userAgent});
   document.body.appendChild(pre);
 })();
 </script>
@@ -92,9 +99,10 @@ def main(argv=None) -> int:
     for row in result["spheres"]:
         print(f"{row['model']:<16}{row['frequency']:<12}{row['segments'] or '-':>9}"
               f"{row['fps']['best']:>10.1f}{row['fps']['median']:>9.1f}")
-    redraw = result["redraw_per_second"]
-    print(f"whole redraw (lobes, albedo, {len(ids)} per-pixel spheres): best "
-          f"{redraw['best']:.1f}, median {redraw['median']:.1f} per second")
+    for key, what in (("redraw_light", "the light moves"),
+                      ("redraw_slider", f"a slider ({result['slider']}) moves")):
+        print(f"whole redraw (lobes, albedo, {len(ids)} per-pixel spheres) as {what}: best "
+              f"{result[key]['best']:.1f}, median {result[key]['median']:.1f} per second")
     print(json.dumps(result))
     return 0
 

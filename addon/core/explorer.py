@@ -402,12 +402,17 @@ _UI_JS = r"""
     document.getElementById("theta_value").textContent = state.theta;
   }
 
+  var albedoCache = Object.create(null);
   function drawAlbedo() {
     var canvas = document.getElementById("albedo"), ctx = canvas.getContext("2d");
     var w = canvas.width, h = canvas.height, left = 44, right = w - 12, top = 12, bottom = h - 40;
     ctx.fillStyle = "#181a1e"; ctx.fillRect(0, 0, w, h);
-    var curves = state.models.map(function (id) {
-      return albedo(id, state.params[id]).map(luminance);
+    var curves = state.models.map(function (id) {  // the light and the sphere do not change it
+      var key = JSON.stringify(state.params[id]);
+      if (!albedoCache[id] || albedoCache[id].key !== key) {
+        albedoCache[id] = {key: key, curve: albedo(id, state.params[id]).map(luminance)};
+      }
+      return albedoCache[id].curve;
     });
     var hi = 1.2;
     curves.forEach(function (c) { c.forEach(function (v) { if (isFinite(v) && v * 1.1 > hi) { hi = v * 1.1; } }); });
