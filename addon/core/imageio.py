@@ -110,8 +110,8 @@ def openimageio():
 
 def read_png(path) -> np.ndarray:
     """(h, w, c) uint8 of an 8-bit PNG, the stored values (alpha not premultiplied): read by
-    OpenImageIO when it is importable, else by decode_png here (about 100x slower on a
-    filtered 1300 x 1500 screenshot: 27 s)."""
+    OpenImageIO when it is importable, else by decode_png here (a filtered 1300 x 1500
+    screenshot: 0.1 s against 0.9 s here; the byte-by-byte decoder it replaced took 27 s)."""
     oiio = openimageio()
     if oiio is None:
         return decode_png(path)
@@ -143,31 +143,26 @@ def decode_png(path) -> np.ndarray:
             idat += body
         pos += 12 + length
     raw = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, 1 + w * c)
-    out = np.zeros((h, w * c), np.int32)
-    for row in range(h):
-        f, line = raw[row, 0], raw[row, 1:].astype(np.int32)
-        prev = out[row - 1] if row else np.zeros(w * c, np.int32)
-        if f == 0:
-            out[row] = line
-        elif f == 2:
-            out[row] = (line + prev) & 255
-        else:  # Sub, Average, Paeth need the left neighbour: byte by byte
-            cur = np.zeros(w * c, np.int32)
-            for i in range(w * c):
-                a = cur[i - c] if i >= c else 0
-                b = prev[i]
-                d = prev[i - c] if i >= c else 0
-                if f == 1:
-                    pred = a
-                elif f == 3:
-                    pred = (a + b) // 2
-                else:
-                    p = a + b - d
-                    pa, pb, pc = abs(p - a), abs(p - b), abs(p - d)
-                    pred = a if pa <= pb and pa <= pc else (b if pb <= pc else d)
-                cur[i] = (line[i] + pred) & 255
-            out[row] = cur
-    return out.astype(np.uint8).reshape(h, w, c)
+    filters = raw[:, 0].astype(np.int32)
+    lines = raw[:, 1:].reshape(h, w, c).astype(np.int32)
+    if not filters.any():
+        return lines.astype(np.uint8)
+    # Sub, Average and Paeth predict a byte from the decoded bytes left, above and above-left
+    # of it, so the rows are decoded along anti-diagonals (pixels r + x = k), each a vector
+    # step: h + w steps instead of h w. ``out`` has a zero row and column in front.
+    out = np.zeros((h + 1, w + 1, c), np.int32)
+    for k in range(h + w - 1):
+        rows = np.arange(max(0, k - w + 1), min(h - 1, k) + 1)
+        cols = k - rows
+        a, b, d = out[rows + 1, cols], out[rows, cols + 1], out[rows, cols]
+        f = filters[rows][:, None]
+        p = a + b - d
+        pa, pb, pc = np.abs(p - a), np.abs(p - b), np.abs(p - d)
+        paeth = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, d))
+        predicted = np.select([f == 0, f == 1, f == 2, f == 3],
+                              [np.zeros_like(a), a, b, (a + b) // 2], paeth)
+        out[rows + 1, cols + 1] = (lines[rows, cols] + predicted) & 255
+    return out[1:, 1:].astype(np.uint8)
 
 
 # --------------------------------------------------------------------------- OpenEXR
