@@ -689,7 +689,7 @@ def report_html(report: dict, images: dict, polar: str = "") -> str:
     colour = _colour_note(report)
     explorer = report.get("files", {}).get("explorer")
     shown = ",".join(dict.fromkeys(c["model"] for c in report["cells"]))
-    explorer_link = (f'<p><a href="{esc(Path(explorer).name)}#models={esc(shown)}">Open the model '
+    explorer_link = (f'<p><a href="{esc(os.path.basename(explorer))}#models={esc(shown)}">Open the model '
                      f'explorer</a>: these models\' parameters, lobes, lit spheres and albedo, '
                      f'live.</p>' if explorer else "")
     return f"""<!DOCTYPE html>

@@ -172,3 +172,8 @@ def test_sheet_and_report(tmp_path):
     assert "<svg" in text and "addEventListener('click'" in text
     assert "http://" not in text.replace("http://www.w3.org/2000/svg", "")  # self-contained
     assert 'data-value="0.01"' in text or 'data-value="0.0100000' in text
+    assert "explorer.html" not in text  # no explorer written, no link
+    report["files"] = {"explorer": str(tmp_path / "explorer.html")}
+    linked = cmp.report_html(report, images, cmp.polar_svg(curves, 45.0))
+    models = ",".join(dict.fromkeys(c["model"] for c in report["cells"]))
+    assert f'<a href="explorer.html#models={models}">Open the model explorer</a>' in linked
