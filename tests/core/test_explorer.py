@@ -162,22 +162,17 @@ def make_page(tmp_path, models, cases=None, albedo=None, extra="") -> Path:
     return path
 
 
-@browser.needs_chromium
-def test_page_loads_without_console_errors_and_lists_the_models(tmp_path):
-    path = make_page(tmp_path, bundled())
-    dom, console = browser.dump_dom(path.as_uri())
-    assert console == []
-    listed = {m["id"]: [i["name"] for i in m["inputs"]] for m in results_of(dom)["models"]}
-    assert listed == {m.id: brdf.parameter_inputs(m) for m in bundled()}
-    assert "cook_torrance" in listed and "fresnel" in listed["cook_torrance"]
-    # The page needs nothing from the network: no external script, style or image.
-    text = path.read_text()
-    assert "http://" not in text.replace("http://www.w3.org", "") and "https://" not in text
-    assert "<script src" not in text and "<link" not in text
+SPHERE_LIGHT = [-0.48, 0.6, 0.64]
+SPHERE_E = 1.5
+SPHERE_PARAMS = {"shininess": 12.0, "ambient": [0.02, 0.01, 0.0], "diffuse": [0.6, 0.3, 0.1]}
+WINDOW = (1300, 1500)
 
 
-@browser.needs_chromium
-def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
+@pytest.fixture(scope="module")
+def loaded(tmp_path_factory):
+    """One load of the page for the checks that only read it back: the evaluate and albedo
+    cases (RUNNER), then the per-pixel sphere (SPHERE), then the interactions (INTERACT),
+    each script writing its own results into the DOM."""
     registry = bundled()
     cases, expected = {}, {}
     for seed, model in enumerate(registry):
@@ -185,10 +180,38 @@ def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
     thetas = [0.0, 30.0, 60.0, 85.0]
     albedo = {m.id: {"params": random_params(m, np.random.default_rng(99)), "thetas": thetas}
               for m in registry}
-    dom, console = browser.dump_dom(make_page(tmp_path, registry, cases, albedo).as_uri())
-    assert console == []
-    results = results_of(dom)
-    for model in registry:
+    extra = SPHERE % {"light": json.dumps(SPHERE_LIGHT), "E": SPHERE_E,
+                      "params": json.dumps(SPHERE_PARAMS)} + INTERACT
+    path = make_page(tmp_path_factory.mktemp("page"), registry, cases, albedo, extra)
+    dom, console = browser.dump_dom(f"{path.as_uri()}#models=phong&theta=10",
+                                    f"--window-size={WINDOW[0]},{WINDOW[1]}")
+    return {"dom": dom, "console": console, "expected": expected, "albedo": albedo,
+            "path": path}
+
+
+def pre(dom: str, name: str):
+    start = dom.index(f'<pre id="{name}">') + len(f'<pre id="{name}">')
+    return json.loads(dom[start:dom.index("</pre>", start)])
+
+
+@browser.needs_chromium
+def test_page_loads_without_console_errors_and_lists_the_models(loaded):
+    assert loaded["console"] == []
+    listed = {m["id"]: [i["name"] for i in m["inputs"]]
+              for m in results_of(loaded["dom"])["models"]}
+    assert listed == {m.id: brdf.parameter_inputs(m) for m in bundled()}
+    assert "cook_torrance" in listed and "fresnel" in listed["cook_torrance"]
+    # The page needs nothing from the network: no external script, style or image.
+    text = loaded["path"].read_text()
+    assert "http://" not in text.replace("http://www.w3.org", "") and "https://" not in text
+    assert "<script src" not in text and "<link" not in text
+
+
+@browser.needs_chromium
+def test_evaluate_equals_the_numpy_backend_in_float64(loaded):
+    results, expected, albedo = results_of(loaded["dom"]), loaded["expected"], loaded["albedo"]
+    assert loaded["console"] == []
+    for model in bundled():
         got = np.array([[float(x) for x in row] for row in results["evaluate"][model.id]])
         want = expected[model.id]
         assert got.shape == (SAMPLES_PER_MODEL, 3)
@@ -201,7 +224,8 @@ def test_evaluate_equals_the_numpy_backend_in_float64(tmp_path):
         assert np.count_nonzero(want) > SAMPLES_PER_MODEL, model.id  # not all zero
         # The page's albedo (its coarser nodes) is numpy's at the same nodes.
         spec = albedo[model.id]
-        numpy_rho = brdf.directional_albedo(model, spec["params"], thetas, PAGE_ALBEDO_NODES)
+        numpy_rho = brdf.directional_albedo(model, spec["params"], spec["thetas"],
+                                            PAGE_ALBEDO_NODES)
         np.testing.assert_allclose(results["albedo"][model.id], numpy_rho, rtol=RELATIVE,
                                    atol=1e-15)
 
@@ -272,25 +296,19 @@ SPHERE = """
 
 
 @browser.needs_chromium
-def test_the_per_pixel_sphere_shows_the_models_radiance(tmp_path):
+def test_the_per_pixel_sphere_shows_the_models_radiance(loaded):
     """Every pixel of the 256 x 256 per-pixel sphere is the numpy backend's radiance (plus
     ambient) at that pixel's normal, sRGB-encoded as the comparison sheet encodes it."""
-    light = [-0.48, 0.6, 0.64]
-    params = {"shininess": 12.0, "ambient": [0.02, 0.01, 0.0], "diffuse": [0.6, 0.3, 0.1]}
-    path = make_page(tmp_path, bundled(), extra=SPHERE % {
-        "light": json.dumps(light), "E": 1.5, "params": json.dumps(params)})
-    dom, console = browser.dump_dom(path.as_uri())
-    assert console == []
-    start = dom.index('<pre id="sm-sphere">') + len('<pre id="sm-sphere">')
-    pixels = np.array(json.loads(dom[start:dom.index("</pre>", start)]), np.uint8)
-    pixels = pixels.reshape(256, 256, 3)
+    light, params = SPHERE_LIGHT, SPHERE_PARAMS
+    assert loaded["console"] == []
+    pixels = np.array(pre(loaded["dom"], "sm-sphere"), np.uint8).reshape(256, 256, 3)
     centre = (np.arange(256) + 0.5 - 128) / 124  # the page's radius: half the size - 4
     x, y = np.meshgrid(centre, -centre)
     inside = x * x + y * y <= 1
     normals = np.stack([x, y, np.sqrt(np.maximum(0, 1 - x * x - y * y))], -1)[inside]
     expected = brdf.evaluate(bundled()["phong"], {**params, "ambient": tuple(params["ambient"]),
                                                   "diffuse": tuple(params["diffuse"])},
-                             normals, [light], [[0, 0, 1]], [[1.5] * 3], with_ambient=True)
+                             normals, [light], [[0, 0, 1]], [[SPHERE_E] * 3], with_ambient=True)
     want = cmp.to_display(expected[None])[0].astype(int)
     got = pixels[inside].astype(int)
     assert np.abs(got - want).max() <= 1  # rounding of the last 8-bit step
@@ -311,9 +329,6 @@ RECTS = """
 })();
 </script>
 """
-
-WINDOW = (1300, 1500)
-
 
 def shot(page_path, hash_, tmp_path, name):
     """The page at ``hash_``: its pixels and where its plots are ({id: (x, y, w, h)})."""
@@ -389,13 +404,11 @@ INTERACT = """
 
 
 @browser.needs_chromium
-def test_dragging_and_sliders_move_the_state_and_the_url(tmp_path):
-    path = make_page(tmp_path, bundled(), extra=INTERACT)
-    dom, console = browser.dump_dom(f"{path.as_uri()}#models=phong&theta=10",
-                                    f"--window-size={WINDOW[0]},{WINDOW[1]}")
-    assert console == []
-    start = dom.index('<pre id="sm-interact">') + len('<pre id="sm-interact">')
-    state = json.loads(dom[start:dom.index("</pre>", start)])
+def test_dragging_and_sliders_move_the_state_and_the_url(loaded):
+    """The page opened at #models=phong&theta=10; a press on the sphere, a drag on the lobe
+    plot, the shininess slider and the Lambert box, as a user's events."""
+    assert loaded["console"] == []
+    state = pre(loaded["dom"], "sm-interact")
     x, y, z = state["light"]
     assert x == pytest.approx(0.5, abs=0.01) and y == pytest.approx(0.5, abs=0.01)
     assert z == pytest.approx(math.sqrt(0.5), abs=0.02)  # on the sphere, towards the viewer
