@@ -117,7 +117,8 @@ def main(argv=None) -> int:
     cmp.write_png(DOCS / "images" / "explorer_lobes.png", cmp.polar_plot_image(curves, 45.0, 420))
     text = PAGE.read_text()
     block = (f"<!-- numbers -->\n{table(rows)}\n\nThe normalized Blinn-Phong lobe alone "
-             f"(`normalize_specular = true`, `specular` 1, `diffuse` 0) over its exponent:\n\n"
+             f"(`normalize_specular = true`, `specular` 1, `diffuse` 0) over its exponent, "
+             f"with {BLINN_NODES[0]} x {BLINN_NODES[1]} nodes:\n\n"
              f"{sweep_table(sweep)}\n<!-- /numbers -->")
     text, count = re.subn(r"<!-- numbers -->.*?<!-- /numbers -->", lambda m: block, text,
                           flags=re.S)
