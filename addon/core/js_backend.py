@@ -46,9 +46,8 @@ JS_OPERATIONS = {
     "lt": "({0} < {1} ? 1 : 0)",
     "eq": "({0} === {1} ? 1 : 0)",
     "select": "({0} !== 0 ? {1} : {2})",
-    # Issue 13's operations (C floor, fmod with fmod(a, 0) = 0, acos clamped to [-1, 1],
-    # sin, cos, tan in radians), checked against its numpy backend in a trial merge; the
-    # tests cover each as soon as the numpy backend runs it.
+    # Blender's Math FLOOR, MODULO (fmod, fmod(a, 0) = 0), ARCCOSINE (clamped to [-1, 1]),
+    # SINE, COSINE, TANGENT (radians), as the numpy backend runs them.
     "floor": "Math.floor({0})",
     "fmod": "({1} === 0 ? 0 : {0} % {1})",
     "acos": "Math.acos(Math.min(Math.max({0}, -1), 1))",

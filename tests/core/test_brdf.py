@@ -126,6 +126,13 @@ def test_the_table_says_what_the_issue_expects(pinned):
     # The seed's unnormalized lobes and the 1982 Cook-Torrance are not energy-conserving.
     assert rows[("blinn_phong", "defaults")]["max_albedo"] > 1.1
     assert rows[("cook_torrance", "defaults")]["max_albedo"] > 2.0
+    if "blender_internal" in bundled():
+        bi = {v: r for (m, v), r in rows.items() if m == "blender_internal"}
+        assert bi["lobe"]["reciprocity_relative"] > 0.3  # CookTorr: spec / (0.1 + n.v)
+        assert bi["lobe, specular_shader = wardiso"]["reciprocity_relative"] < ROUNDING
+        assert bi["diffuse alone"]["reciprocity_relative"] < ROUNDING
+        assert bi["diffuse alone, diffuse_shader = oren_nayar"]["reciprocity_relative"] < ROUNDING
+        assert bi["diffuse alone, diffuse_shader = toon"]["reciprocity_relative"] == 1.0
     sweep = pinned["blinn_phong_normalized"]
     assert max(r["max_albedo"] for r in sweep) == pytest.approx(1.0669, abs=1e-4)
 

@@ -30,9 +30,8 @@ RELATIVE = 1e-9
 
 def test_every_numpy_operation_has_javascript():
     """The table covers every scalar operation the numpy backend runs: an operation added
-    to program.py without its JavaScript fails here, not as a NaN in the page. (It may
-    hold operations the numpy backend does not run yet: nothing emits those.)"""
-    assert NUMPY_OPERATIONS <= set(js_backend.JS_OPERATIONS)
+    to program.py without its JavaScript fails here, not as a NaN in the page."""
+    assert NUMPY_OPERATIONS == set(js_backend.JS_OPERATIONS)
 
 
 def test_an_operation_without_javascript_raises_when_emitted(monkeypatch):
@@ -420,7 +419,7 @@ def test_dragging_and_sliders_move_the_state_and_the_url(loaded):
     assert "models=lambert,phong" in state["hash"]
     # evaluate() refuses what the model does not have, saying what it expected.
     unknown, name, choice, color, number = state["errors"]
-    assert unknown.startswith("unknown model 'nope' (models: blinn_phong, ")
+    assert unknown.startswith("unknown model 'nope' (models: ") and "blinn_phong, " in unknown
     assert name == "model 'cook_torrance' has no parameter 'nope'"
     assert choice == ("model 'cook_torrance': 'fresnel' must be one of exact, schlick; "
                       'got "bogus"')
