@@ -124,7 +124,8 @@ def test_jobs_on_the_cluster_equal_the_local_run(cluster, local, tmp_path):
 
     compared = run(*COMPARE, "--output", tmp_path / "compare", "--scheduler", address)
     assert compared.returncode == 0, compared.stderr
-    assert listing(tmp_path / "compare") == ["report.html", "report.json", "sheet.png"]
+    assert listing(tmp_path / "compare") == ["explorer.html", "report.html", "report.json",
+                                            "sheet.png"]
     ours = json.loads((tmp_path / "compare" / "report.json").read_text())
     theirs = json.loads((local / "compare" / "report.json").read_text())
     keys = ("model", "frequency", "rmse", "max", "pixels", "bad")
@@ -175,7 +176,7 @@ def test_a_cell_that_always_fails_is_reported_and_the_rest_completes(cluster, lo
         client.run(lambda: os.environ.pop(farm.FAULT_VARIABLE, None))
     assert result.returncode == 1, result.stderr
     assert "lambert phong: FAILED" in result.stderr
-    assert listing(tmp_path) == ["report.html", "report.json", "sheet.png"]
+    assert listing(tmp_path) == ["explorer.html", "report.html", "report.json", "sheet.png"]
     report = json.loads((tmp_path / "report.json").read_text())
     cells = {(c["model"], c["frequency"]): c for c in report["cells"]}
     assert "fault injected" in cells[("lambert", "phong")]["error"]
