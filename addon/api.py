@@ -24,7 +24,8 @@ def add_models_dir(folder) -> dict:
     return models.folder_report(folder)
 
 
-def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None):
+def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
+          shadows=None):
     """Shade mesh objects with a model under the scene's lights and active camera.
 
     objects   : an object, an object's name, or an iterable of those (non-meshes, unknown
@@ -34,6 +35,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     frequency : "flat" (one color per face) or "gouraud" (one color per vertex)
     params    : {parameter name: value} by the model file's names; the rest are defaults
     scene     : the scene whose lights and camera are used (default: the context's)
+    shadows   : None follows the scene (a light casts when its Cast Shadow is on; an object
+                blocks light when it is visible to shadow rays and not hidden for render),
+                True makes every light cast, False is the classic formula alone (today's
+                values exactly). Hard shadows from each light's centre, exact (docs/shadows.md)
 
     The evaluated mesh (modifiers applied) is shaded in world space and the linear radiance
     stored as FLOAT_COLOR attributes: ``sm_gouraud`` (POINT, or CORNER where the mesh has
@@ -45,16 +50,22 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     """
     from .blender import software_pass
 
-    return software_pass.shade(objects, model, frequency, params=params, scene=scene)
+    return software_pass.shade(objects, model, frequency, params=params, scene=scene,
+                               shadows=shadows)
 
 
-def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict:
+def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows=None) -> dict:
     """Give every material slot of ``objects`` a material of ``model`` at ``frequency``.
 
     frequency : "phong" or "flat_normal" (the node group per pixel, with the smooth or the
                 face's true normal), or "flat" / "gouraud" (shows the software pass's color
                 attributes: run ``shade`` first)
     params    : starting values override those read from each slot's Principled BSDF
+
+    shadows   : per pixel (phong, flat_normal), None gives each light with Cast Shadow an
+                exact shadow in Cycles through an OSL script node (CPU, Shading System: Open
+                Shading Language; the report's 'warnings' says so when the scene lacks it),
+                True every light, False none (the classic formula alone)
 
     Lights drive the material without Python (drivers on their transform, power and color),
     so the file renders on a farm with scripts off. The slots' own materials are kept for
@@ -66,7 +77,7 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict
     """
     from .blender import materials
 
-    return materials.apply(objects, model, frequency, params, scene=scene)
+    return materials.apply(objects, model, frequency, params, scene=scene, shadows=shadows)
 
 
 def revert(objects) -> dict:

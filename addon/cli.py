@@ -429,7 +429,8 @@ def _compare(args) -> int:
                             params=params, heat_maps=args.heatmaps, incidence=args.incidence,
                             camera_object=camera, file_label=label,
                             view_transform=args.view_transform, linear_exr=args.linear_exr,
-                            report=say)
+                            report=say, shadows=SHADOW_CHOICES[args.shadows],
+                            reference=args.reference)
     report["seconds"] = time.perf_counter() - start
     if args.json:
         _print_json(report)
@@ -534,7 +535,8 @@ def render_job(args) -> dict:
             "frames": frames, "engine": args.engine,
             "path_for": lambda **t: _output_path(args.output, **t), "suffix": suffix,
             "samples": args.samples, "params": params, "camera_object": camera,
-            "view_transform": args.view_transform, "report": say, "label": label}
+            "view_transform": args.view_transform, "report": say, "label": label,
+            "shadows": SHADOW_CHOICES[getattr(args, "shadows", "scene")]}
 
 
 def _render(args) -> int:
@@ -611,7 +613,8 @@ def shade_file(args, path) -> dict:
         from .api import shade
     except ImportError as exc:
         raise CliError(f"the software pass is not available: {exc}", 1) from None
-    result = shade(objects, models[0], frequency, params=params, scene=scene)
+    result = shade(objects, models[0], frequency, params=params, scene=scene,
+                   shadows=SHADOW_CHOICES[args.shadows])
     errors = list(getattr(result, "errors", []))
     if errors:
         raise CliError(errors[0], 1)
@@ -712,6 +715,17 @@ def pick_line(pick) -> str:
 
 # --------------------------------------------------------------------------- the parser
 
+#: --shadows on the command line -> the API's shadows choice
+SHADOW_CHOICES = {"scene": None, "on": True, "off": False}
+
+
+def _shadows_option(sub):
+    sub.add_argument("--shadows", choices=tuple(SHADOW_CHOICES), default="scene",
+                     help="scene: each light's Cast Shadow and each object's shadow "
+                          "visibility (default); on: every light casts; off: the classic "
+                          "formula alone")
+
+
 def on_farm(args) -> bool:
     """--scheduler or --workers: the job's cells run as tasks on Dask (addon.farm)."""
     return bool(getattr(args, "scheduler", None) or getattr(args, "workers", None))
@@ -780,6 +794,11 @@ def parser() -> argparse.ArgumentParser:
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
     _farm_options(compare, "cell and the reference")
+    _shadows_option(compare)
+    compare.add_argument("--reference", choices=("direct", "full"), default="direct",
+                         help="direct: the same Principled BSDF, lights and shadows, no "
+                              "indirect light (default: a cell's error is its model); full: "
+                              "path tracing with indirect light")
     compare.set_defaults(run=_compare)
 
     render = sub.add_parser("render", help="render models x frequencies x frames")
@@ -801,6 +820,7 @@ def parser() -> argparse.ArgumentParser:
                         help="file pattern with {model} {frequency} {engine} {frame} or #### "
                              "(.png or .exr; default out/{model}_{frequency}_####.png)")
     _farm_options(render, "file (model x frequency x frame)")
+    _shadows_option(render)
     render.set_defaults(run=_render)
 
     shade = sub.add_parser("shade", help="the software pass on a file's meshes; save the file")
@@ -809,6 +829,7 @@ def parser() -> argparse.ArgumentParser:
     shade.add_argument("--frequency", default="gouraud", help="flat or gouraud")
     shade.add_argument("--output", help="save to this .blend instead of over the file")
     _farm_options(shade, "file")
+    _shadows_option(shade)
     shade.set_defaults(run=_shade)
 
     bench = sub.add_parser("bench", help="benchmarks: --time-vs-error")

@@ -31,12 +31,15 @@ from ..core import interrupts
 from ..core import looks
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
 from ..core.explorer import write_explorer
+from ..core import shadows as core_shadows
 from ..core.raster import FREQUENCIES, render
+from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
 from .materials import principled_look
 from .properties import own_params
+from . import occluders
 from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
@@ -146,9 +149,10 @@ def cell_params(model, look: dict, extra: dict | None) -> dict:
 class SceneData:
     """What the renders need, read once: camera, lights, world-space meshes and looks."""
 
-    def __init__(self, scene, objects, camera_object=None):
+    def __init__(self, scene, objects, camera_object=None, shadows=None):
         self.scene = scene
         self.objects = list(objects)
+        self.shadows = shadows  # None: the scene's; True: every light casts; False: none
         camera_object = camera_object or scene.camera
         if camera_object is None:
             raise ValueError("the scene has no camera (give --camera NAME)")
@@ -160,11 +164,32 @@ class SceneData:
         depsgraph = bpy.context.evaluated_depsgraph_get()
         self.camera = camera_from_object(self.camera_object, scene)
         self.lights, self.skipped_lights = scene_io.scene_lights(scene)
+        self.lights = scene_io.with_shadow_choice(self.lights, self.shadows)
         names = [o.name for o in self.objects]
         by_name = {m.name: m for m in meshes_from_scene(scene, depsgraph)}
         self.meshes = [by_name[n] for n in names if n in by_name]
+        # the cells' shadow casters: the chosen objects that cast (the reference hides
+        # every other object), built once per frame
+        casting = {o.name for o in self.objects if occluders.casts_shadow(o)}
+        self.caster = None
+        if any(light.casts_shadow for light in self.lights):
+            self.caster = core_shadows.caster_of([m for m in self.meshes if m.name in casting])
         self.looks = [look_of(o) for o in self.objects if o.name in by_name]
         self.names = [m.name for m in self.meshes]
+
+
+def world_color(scene) -> tuple:
+    """The world's constant color (a Background node's Color x Strength, else the world's
+    color; black without a world): what the traced rays see where they leave the scene."""
+    world = scene.world
+    if world is None:
+        return (0.0, 0.0, 0.0)
+    tree = world.node_tree if getattr(world, "use_nodes", True) else None
+    for node in (tree.nodes if tree is not None else ()):
+        if node.type == "BACKGROUND" and not node.inputs["Color"].is_linked:
+            strength = float(node.inputs["Strength"].default_value)
+            return tuple(float(c) * strength for c in node.inputs["Color"].default_value[:3])
+    return tuple(float(c) for c in world.color)
 
 
 class Cell(NamedTuple):
@@ -188,8 +213,13 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None) -
     depth = np.full((h, w), np.inf, np.float32)
     index = np.full((h, w), -1, np.int32)
     bad = 0
+    traced = None
+    if model.traced and frequency == "phong":  # Whitted, Hall: their rays, in this scene
+        traced = TracedScene(data.meshes, model, data.lights, params,
+                             world=world_color(data.scene), shadow_caster=data.caster)
     for k, mesh in enumerate(data.meshes):
-        frame = render([mesh], cam, model, data.lights, params[k], frequency, buffers=True)
+        frame = render([mesh], cam, model, data.lights, params[k], frequency, buffers=True,
+                       shadow_caster=data.caster, traced=traced)
         nearer = frame.coverage & (frame.depth < depth)
         image[nearer] = frame.image[nearer]
         depth[nearer] = frame.depth[nearer]
@@ -212,11 +242,22 @@ def reference_material(look: dict, name: str):
     return material
 
 
-def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
+#: The comparison's references: what Cycles renders the chosen objects with.
+REFERENCES = {
+    "direct": "direct light only (bounces 0), each light casting as the cells' shadows do",
+    "full": "path tracing with indirect light and the scene's own shadows",
+}
+
+
+def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES, reference="direct"):
     """Cycles path tracing of the chosen objects, each with a Principled BSDF from its look,
     under the scene's lights: (image (h, w, 3) linear, alpha (h, w), seconds). Denoiser off,
     pixel-centre filter (as the rasterizer samples), Standard view, 32-bit EXR read back.
-    Everything changed in the file is put back afterwards."""
+    reference 'direct': no bounces and each light's Cast Shadow set as the cells' lights
+    (``data.lights``); 'full': today's path tracing. Everything changed in the file is put
+    back afterwards."""
+    if reference not in REFERENCES:
+        raise ValueError(f"reference must be one of {', '.join(REFERENCES)}; got {reference!r}")
     scene = data.scene
     saved = Saved()
     made, slot_materials = [], []
@@ -242,6 +283,12 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
                             ("filter_width", 0.01), ("sample_clamp_direct", 0.0),
                             ("sample_clamp_indirect", 0.0)):
             saved.set(cycles, name, value)
+        if reference == "direct":
+            saved.set(cycles, "max_bounces", 0)
+            casting = {light.name: light.casts_shadow for light in data.lights}
+            for obj in scene.objects:
+                if obj.type == "LIGHT" and obj.name in casting:
+                    saved.set(obj.data, "use_shadow", casting[obj.name])
         saved.set(scene.render, "film_transparent", True)
         saved.set(scene.view_settings, "view_transform", "Standard")
         saved.set(scene.view_settings, "look", "None")
@@ -269,7 +316,8 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
 
 def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_SAMPLES,
             params=None, heat_maps=True, incidence=45.0, camera_object=None,
-            file_label="", view_transform=None, linear_exr=False, report=progress) -> dict:
+            file_label="", view_transform=None, linear_exr=False, report=progress,
+            shadows=None, reference="direct") -> dict:
     """The comparison sheet: writes sheet.png, report.html, report.json and the model
     explorer of the compared models (explorer.html, linked from the report) into
     ``out_dir`` and returns the report (also holding the paths). The cells and the
@@ -278,16 +326,18 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     cell and the reference into ``out_dir/cells`` as a linear float EXR (alpha: coverage)
     next to its display PNG. The cells and the reference are rendered here, in this
     process; ``addon.farm`` renders them on Dask workers instead; both hand them to
-    ``assemble``."""
+    ``assemble``. shadows: the cells' (None: the scene's, True, False; see
+    ``api.shade``); reference: ``REFERENCES``."""
     models = resolve_models(models)
     colour_io.view_settings(scene, view_transform)  # a bad name fails before renders
-    data = SceneData(scene, objects, camera_object)
+    data = SceneData(scene, objects, camera_object, shadows)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
     cam = data.camera
     report(f"reference: Cycles, {samples} samples, {cam.resolution_x} x {cam.resolution_y} px, "
            f"objects {', '.join(data.names)}")
-    reference, alpha, ref_seconds = render_reference(data, samples)
+    reference_kind = reference
+    reference, alpha, ref_seconds = render_reference(data, samples, reference_kind)
     report(f"reference: {ref_seconds:.2f} s")
     ref_covered = alpha > COVERED_ALPHA
     cells, total = {}, len(models) * len(frequencies)
@@ -302,7 +352,8 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     return assemble(data, models, frequencies, cells, reference, alpha, ref_seconds, out_dir,
                     samples=samples, params=params, heat_maps=heat_maps, incidence=incidence,
                     file_label=file_label, view_transform=view_transform,
-                    linear_exr=linear_exr, report=report)
+                    linear_exr=linear_exr, report=report,
+                    shadows=shadows, reference_kind=reference_kind)
 
 
 def resolve_models(models) -> list:
@@ -332,7 +383,8 @@ def failed_entry(model_id: str, frequency: str, error: str) -> dict:
 def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha,
              ref_seconds, out_dir, *, samples=REFERENCE_SAMPLES, params=None, heat_maps=True,
              incidence=45.0, file_label="", view_transform=None, linear_exr=False,
-             reference_error=None, extra=None, report=progress) -> dict:
+             reference_error=None, extra=None, report=progress, shadows=None,
+             reference_kind="direct") -> dict:
     """The sheet, the HTML and the JSON (and with ``linear_exr`` the cells' files) from
     rendered parts, the same for a run in this process and a job on a farm: writes them
     into ``out_dir`` and returns the report.
@@ -341,6 +393,7 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
     reference : (h, w, 3) float32 linear, alpha (h, w); ref_seconds (None if it failed,
                 then ``reference_error`` says why and the reference is black)
     extra     : more top-level keys for the report (a farm job's tasks and failures)
+    shadows, reference_kind : what the cells and the reference used (recorded)
     """
     models = resolve_models(models)
     out_dir = Path(out_dir)
@@ -362,7 +415,7 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
     report(f"display: {view.label()} (Blender's colour management)")
     shown = colour_io.display({"reference": reference,
                                **{k: c["image"] for k, c in rendered.items()}}, scene, view)
-    reference_label = (f"REFERENCE: CYCLES {samples} SPP",
+    reference_label = (f"REFERENCE: CYCLES {samples} SPP, {reference_kind.upper()}",
                        f"{ref_seconds:.2f} S, PRINCIPLED BSDF" if reference_error is None
                        else f"FAILED: {reference_error}")
     sheet = cmp.compose_sheet(cells, reference, models=[m.id for m in models],
@@ -377,7 +430,9 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
                   "resolution": [cam.resolution_x, cam.resolution_y],
                   "blender": bpy.app.version_string},
         "looks": {n: {k: v for k, v in look.items()} for n, look in zip(data.names, data.looks)},
-        "reference": {"engine": "CYCLES", "samples": int(samples), "seconds": ref_seconds,
+        "shadows": {None: "scene", True: "on", False: "off"}[shadows],
+        "reference": {"kind": reference_kind, "description": REFERENCES[reference_kind],
+                      "engine": "CYCLES", "samples": int(samples), "seconds": ref_seconds,
                       "denoising": False, "filter_width": 0.01,
                       "file": "linear 32-bit float OpenEXR", "pixels": int(ref_covered.sum()),
                       **({"error": reference_error} if reference_error is not None else {})},
@@ -393,8 +448,10 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
         "heat_map_scale": heat_scale if heat_maps else None,
         "notes": [
             "Cells: the software rasterizer; time is the render of the cell (all objects).",
-            "Reference: Cycles path tracing, Principled BSDF from each object's look, real "
-            "lights with shadows and indirect light, denoiser off, filter width 0.01 px.",
+            f"Reference ({reference_kind}): Cycles, Principled BSDF from each object's look, "
+            f"{REFERENCES[reference_kind]}, denoiser off, filter width 0.01 px.",
+            f"Cells: shadows {'from each light' if shadows is None else ('on' if shadows else 'off')};"
+            " Whitted and Hall per pixel trace their mirror and refracted rays (depth 2).",
             "Errors: RMSE and maximum of the linear RGB difference over pixels covered in "
             "both the cell and the reference.",
             f"Display: every image through {view.label()}, by Blender's own colour "

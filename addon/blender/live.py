@@ -119,7 +119,8 @@ def flush(scene=None):
     started = time.perf_counter()
     reports = []
     for model, frequency, params, objs in _settings_groups(targets, scene):
-        reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene))
+        reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene,
+                                           shadows=properties.shadows_choice(scene)))
     _state["last_seconds"] = time.perf_counter() - started
     _state["last_report"] = reports
     return reports

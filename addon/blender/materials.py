@@ -34,7 +34,7 @@ import bpy
 
 from ..core import ir, looks, models as model_files
 from ..core.models import Model
-from . import nodes, scene as scene_io
+from . import nodes, osl_shadows, scene as scene_io
 
 FREQUENCIES = ("phong", "flat_normal", "flat", "gouraud")
 #: The software pass's color attributes shown by the flat and gouraud frequencies.
@@ -361,8 +361,10 @@ def _lit_objects(scene):
     return [obj for obj in scene.objects if obj.type == "LIGHT" and obj.name in names]
 
 
-def build_material(model: Model, frequency: str, resolved: dict, light_objects, name: str):
-    """A new material showing ``model`` at ``frequency`` under ``light_objects``."""
+def build_material(model: Model, frequency: str, resolved: dict, light_objects, name: str,
+                   shadowed=frozenset()):
+    """A new material showing ``model`` at ``frequency`` under ``light_objects``; the
+    lights named in ``shadowed`` get an OSL shadow node (``osl_shadows``)."""
     material = bpy.data.materials.new(name)
     _use_nodes(material)
     tree = material.node_tree
@@ -408,15 +410,19 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
             rig.location = (-300, -700 * index - 300)
             for socket in rig.outputs:
                 tree.links.new(socket, node.inputs[socket.name])
+        radiance = node.outputs["Radiance"]
+        if light is not None and light.name in shadowed:  # this light's term x visibility
+            radiance, _ = osl_shadows.times_visibility(tree, rig, radiance,
+                                                       (150, -700 * index - 200))
         if first is None:
             first = node
-            total = node.outputs["Radiance"]
+            total = radiance
         else:
             add = tree.nodes.new("ShaderNodeVectorMath")
             add.operation = "ADD"
             add.location = (250, -700 * index)
             tree.links.new(total, add.inputs[0])
-            tree.links.new(node.outputs["Radiance"], add.inputs[1])
+            tree.links.new(radiance, add.inputs[1])
             total = add.outputs[0]
     add = tree.nodes.new("ShaderNodeVectorMath")
     add.operation = "ADD"
@@ -633,20 +639,29 @@ def _validated_starts(objects, model, params) -> dict:
 
 
 def apply(objects, model, frequency: str = "phong", params: dict | None = None,
-          scene=None) -> dict:
+          scene=None, shadows=None) -> dict:
     """Give every material slot of ``objects`` a generated material of ``model``.
 
+    shadows (per pixel: phong, flat_normal): None gives each light with Cast Shadow an OSL
+    shadow node, True every light, False none (the classic formula alone).
     Returns a report: {'materials': names made, 'lights': light names used,
-    'skipped': [(object name, reason)]}. Raises ValueError for an unknown frequency,
-    model or parameter before anything is changed.
+    'shadowed': lights with a shadow node, 'warnings': [...], 'skipped': [(object name,
+    reason)]}. Raises ValueError for an unknown frequency, model, parameter or shadows
+    choice before anything is changed.
     """
     objects = scene_io.usable_or_raise(objects)
     model = _model(model)
     if frequency not in FREQUENCIES:
         raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
+    if scene_io.check_shadows(shadows):
+        raise ValueError(scene_io.check_shadows(shadows))
     starts = _validated_starts(objects, model, params)  # raises before anything changes
     scene = scene or bpy.context.scene
     lights = _lit_objects(scene) if frequency not in ATTRIBUTES else []
+    shadowed = frozenset(light.name for light in lights
+                         if (light.data.use_shadow if shadows is None else shadows))
+    warnings = [osl_shadows.warning(scene)] if shadowed and osl_shadows.warning(scene) else []
+    osl_shadows.failures.clear()
     for light in lights:  # once per call; every material below shares these rigs
         ensure_light_rig(light, rebuild=True)
     made: dict = {}  # original material (or None) -> generated material, for this call
@@ -671,7 +686,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                 resolved = starts[key]
                 label = original.name if original is not None else "empty slot"
                 generated = build_material(model, frequency, resolved, lights,
-                                           f"SM {model.name} | {label}")
+                                           f"SM {model.name} | {label}", shadowed)
                 generated[GENERATED_PROP] = model.id
                 generated[FREQUENCY_PROP] = frequency
                 if original is not None:
@@ -681,8 +696,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                 replaced.add(current.name_full)
             slot.material = generated
     _remove_unused(replaced)
+    if osl_shadows.failures:
+        warnings.append(osl_shadows.NO_SOCKETS.format(", ".join(sorted(set(osl_shadows.failures)))))
     return {"materials": [m.name for m in made.values()],
-            "lights": [light.name for light in lights], "skipped": skipped}
+            "lights": [light.name for light in lights], "shadowed": sorted(shadowed),
+            "warnings": warnings, "skipped": skipped}
 
 
 def revert(objects) -> dict:

@@ -58,13 +58,16 @@ def apply_settings(objects, scene):
     applied, problems = 0, []
     for model, frequency, params, objs in _settings_groups(objects, scene):
         if frequency in properties.SOFTWARE_FREQUENCIES:
-            report = software_pass.shade(objs, model, frequency, params=params, scene=scene)
+            report = software_pass.shade(objs, model, frequency, params=params, scene=scene,
+                                         shadows=properties.shadows_choice(scene))
             problems += report.errors
             problems += [f"{o.name}: {o.reason}" for o in report.skipped]
             objs = [o for o in objs if o.name not in {s.name for s in report.skipped}]
             if not report.ok or not objs:
                 continue
-        result = materials.apply(objs, model, frequency, params, scene=scene)
+        result = materials.apply(objs, model, frequency, params, scene=scene,
+                                 shadows=properties.shadows_choice(scene))
+        problems += result.get("warnings", [])
         problems += [f"{name}: {why}" for name, why in result["skipped"]]
         applied += len(objs) - len(result["skipped"])
     return applied, problems
@@ -171,7 +174,8 @@ class OBJECT_OT_sm_bake(_SelectionOperator, bpy.types.Operator):
         model = library.registry()[settings.model]
         params = properties.params_of(settings, model)
         report = software_pass.shade([obj], model, self.frequency, params=params,
-                                     scene=context.scene)
+                                     scene=context.scene,
+                                     shadows=properties.shadows_choice(context.scene))
         self._problems += report.errors + [f"{o.name}: {o.reason}" for o in report.skipped]
         self._done += len(report.done) + len(report.cached)
 
@@ -246,8 +250,24 @@ class OBJECT_OT_sm_ab_toggle(_SelectionOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class SCENE_OT_sm_enable_osl(bpy.types.Operator):
+    """Switch the scene to what the per-pixel shadow nodes need: Cycles on the CPU with
+    Open Shading Language (OSL does not run on the GPU)"""
+
+    bl_idname = "scene.sm_enable_osl"
+    bl_label = "Enable OSL Shadows"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        from . import osl_shadows
+
+        osl_shadows.enable(context.scene)
+        self.report({"INFO"}, "Cycles, CPU, Open Shading Language: per-pixel shadows on")
+        return {"FINISHED"}
+
+
 classes = (OBJECT_OT_sm_apply_model, OBJECT_OT_sm_revert, OBJECT_OT_sm_bake,
-           OBJECT_OT_sm_ab_toggle)
+           OBJECT_OT_sm_ab_toggle, SCENE_OT_sm_enable_osl)
 _keymaps = []
 
 

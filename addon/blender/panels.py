@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import library
+from . import library, scene as scene_io
 from .properties import effective, params_attr
 
 LIGHT_ICONS = {"POINT": "LIGHT_POINT", "SUN": "LIGHT_SUN", "SPOT": "LIGHT_SPOT",
@@ -32,6 +32,11 @@ def draw_shading(layout, context):
         column.prop(active.sm_settings, "override", text=f"Own Settings for {active.name}")
     column.prop(settings, "model")
     column.prop(settings, "frequency")
+    column.prop(scene.sm_settings, "shadows")
+    kind, text = scene_io.shadow_support(scene, settings.frequency)
+    column.label(text=text, icon="CHECKMARK" if kind == "exact" else "INFO")
+    if kind == "none" and scene.sm_settings.shadows != "OFF":
+        column.operator("scene.sm_enable_osl", icon="SHADING_RENDERED")
 
     model = library.registry().models.get(settings.model)
     if model is not None:

@@ -96,6 +96,21 @@ def _settings_class(name: str, param_classes: dict, extra: dict):
     return type(name, (bpy.types.PropertyGroup,), {"__annotations__": annotations})
 
 
+#: The panel's Shadows setting -> the API's ``shadows`` choice (scene.SHADOW_CHOICES).
+SHADOW_ITEMS = [
+    ("SCENE", "Follow Scene", "Each light's Cast Shadow and each object's shadow visibility"),
+    ("ON", "All Lights", "Every light casts shadows"),
+    ("OFF", "Off", "No shadows: the classic formula alone"),
+]
+_SHADOW_CHOICE = {"SCENE": None, "ON": True, "OFF": False}
+
+
+def shadows_choice(scene):
+    """The scene's Shadows setting as the API's choice (None, True or False)."""
+    settings = getattr(scene, "sm_settings", None)
+    return _SHADOW_CHOICE.get(getattr(settings, "shadows", "SCENE"), None)
+
+
 def params_of(settings, model) -> dict:
     """The parameter dict (the model file's names) held by ``settings`` for ``model``."""
     group = getattr(settings, params_attr(model.id))
@@ -188,6 +203,9 @@ def register():
         "initialized": bpy.props.BoolProperty(
             default=False, options={"HIDDEN"},
             description="Set once the add-on's preferences gave this scene its defaults"),
+        "shadows": bpy.props.EnumProperty(
+            name="Shadows", items=SHADOW_ITEMS, default="SCENE",
+            description="Which lights cast shadows in the software pass (flat, Gouraud)"),
         "live": bpy.props.BoolProperty(
             name="Live", default=False,
             description="Re-run the software pass when lights, camera, meshes or parameters change"),

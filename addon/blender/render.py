@@ -27,14 +27,14 @@ def _shown_as(suffix, view) -> str:
 
 
 def _software(scene, objects, models, frequencies, frames, path_for, suffix, params,
-              camera_object, view_transform, report):
+              camera_object, view_transform, report, shadows=None):
     rows = []
     registry = model_files.registry()
     view = colour_io.view_settings(scene, view_transform)
     shown_as = _shown_as(suffix, view)
     for frame in frames:
         scene.frame_set(frame)
-        data = bc.SceneData(scene, objects, camera_object)
+        data = bc.SceneData(scene, objects, camera_object, shadows)
         for model_id in models:
             for frequency in frequencies:
                 image, covered, _, seconds, bad = bc.software_render(
@@ -53,7 +53,7 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
 
 
 def _blender(scene, objects, models, frequencies, frames, engine, path_for, suffix, samples,
-             params, camera_object, view_transform, report):
+             params, camera_object, view_transform, report, shadows=None):
     try:
         from . import materials
     except ImportError as exc:
@@ -88,10 +88,12 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
                         model = model_files.registry()[model_id]
                         for obj in objects:  # each with its own look, as the software engine
                             own = bc.cell_params(model, looks[obj.name], params)
-                            shaded = shade([obj], model_id, frequency, params=own, scene=scene)
+                            shaded = shade([obj], model_id, frequency, params=own, scene=scene,
+                                           shadows=shadows)
                             if getattr(shaded, "errors", None):
                                 raise ValueError(shaded.errors[0])
-                    materials.apply(objects, model_id, frequency, params or None, scene=scene)
+                    materials.apply(objects, model_id, frequency, params or None, scene=scene,
+                                    shadows=shadows)
                     path = path_for(model=model_id, frequency=frequency, engine=engine,
                                     frame=frame)
                     start = time.perf_counter()
@@ -110,10 +112,12 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
 
 def render_jobs(scene, objects, models, frequencies, frames, engine, path_for, *, suffix,
                 samples=None, params=None, camera_object=None, view_transform=None,
-                report=bc.progress) -> list:
-    """Render every (frame, model, frequency); returns one row per file written."""
+                report=bc.progress, shadows=None) -> list:
+    """Render every (frame, model, frequency); returns one row per file written.
+    shadows: as ``api.shade`` (the software engine and the software pass; per pixel the
+    node groups' OSL shadow nodes, which only Cycles on the CPU with OSL runs)."""
     if engine == "software":
         return _software(scene, objects, models, frequencies, frames, path_for, suffix,
-                         params, camera_object, view_transform, report)
+                         params, camera_object, view_transform, report, shadows)
     return _blender(scene, objects, models, frequencies, frames, engine, path_for, suffix,
-                    samples, params, camera_object, view_transform, report)
+                    samples, params, camera_object, view_transform, report, shadows)

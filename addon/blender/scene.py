@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import bpy
@@ -31,7 +32,28 @@ def light_from_object(obj) -> Light:
                  position=tuple(float(c) for c in obj.matrix_world.translation),
                  direction=_axis(obj),
                  spot_size=float(getattr(data, "spot_size", math.radians(45.0))),
-                 spot_blend=float(getattr(data, "spot_blend", 0.15)), name=obj.name)
+                 spot_blend=float(getattr(data, "spot_blend", 0.15)), name=obj.name,
+                 casts_shadow=bool(getattr(data, "use_shadow", True)))
+
+
+#: The ``shadows`` choice of every entry point (API, CLI, panel).
+SHADOW_CHOICES = {None: "follow the scene (each light's Cast Shadow)", True: "every light casts",
+                  False: "no shadows: the classic formula alone"}
+
+
+def check_shadows(shadows) -> str:
+    """'' for a valid ``shadows`` choice, else the message saying what is allowed."""
+    if shadows is None or shadows is True or shadows is False:
+        return ""
+    return f"shadows must be None (follow the scene), True or False; got {shadows!r}"
+
+
+def with_shadow_choice(lights, shadows):
+    """The lights with ``casts_shadow`` as the choice says: None keeps each light's own
+    (``use_shadow``), True makes every light cast, False none."""
+    if shadows is None:
+        return list(lights)
+    return [dataclasses.replace(light, casts_shadow=bool(shadows)) for light in lights]
 
 
 def scene_lights(scene, view_layer=None):
@@ -126,3 +148,16 @@ def usable_or_raise(objects) -> list:
     if bad:
         raise ValueError(f"cannot use {', '.join(bad)}; nothing was changed")
     return items
+
+
+def shadow_support(scene, frequency: str):
+    """(kind, text): the shadows a user gets from this add-on at ``frequency`` in the
+    scene's render engine: kind is 'exact' or 'none' (the table in docs/shadows.md)."""
+    if frequency in ("flat", "gouraud"):
+        return "exact", "Shadows: exact (software pass, any engine)"
+    cycles = getattr(scene, "cycles", None)
+    if scene.render.engine == "CYCLES" and cycles is not None:
+        if cycles.shading_system and cycles.device == "CPU":
+            return "exact", "Shadows: exact (Cycles, OSL shadow rays)"
+        return "none", "Shadows: none (needs OSL on the CPU)"
+    return "none", "Shadows: none per pixel in this engine (Cycles with OSL only)"

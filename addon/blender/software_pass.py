@@ -32,7 +32,9 @@ import numpy as np
 import bpy
 
 from ..core import geometry, lighting, models as model_files, shading
+from ..core import shadows as core_shadows
 from ..core.lighting import Light, View
+from . import occluders
 from . import handlers, mesh_io, scene as scene_io
 
 FREQUENCIES = ("flat", "gouraud")
@@ -68,6 +70,7 @@ class ObjectReport:
     attribute: str = ""
     domain: str = ""
     count: int = 0  # colors written (points, corners)
+    shadow_rays: int = 0  # points x casting lights (points facing away then skip theirs)
     points: int = 0  # points shaded (vertices, corners or faces)
     seconds: float = 0.0
     timings: dict = field(default_factory=dict)  # step -> seconds
@@ -182,6 +185,7 @@ _cache: dict[tuple, _Entry] = {}
 
 def clear_cache():
     _cache.clear()
+    occluders.clear_cache()
 
 
 # --------------------------------------------------------------------------------------
@@ -324,7 +328,7 @@ def _inside_cone(positions: np.ndarray, light: Light) -> np.ndarray:
 
 
 def _shade_points(model, positions, normals, lights, view, params, resolved, offsets,
-                  unit_normals=False, rows=False):
+                  unit_normals=False, rows=False, caster=None):
     """Shade a batch of objects' points: the one place the pass calls the core.
 
     positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
@@ -332,10 +336,13 @@ def _shade_points(model, positions, normals, lights, view, params, resolved, off
     is dropped for the points outside its cone. Returns (rgba (n, 4) float32, bad (k,) int:
     points made black per object, notes: per object a list of
     (light, reason) for the spots it was dropped at, operations (k,) int: per point of
-    the largest program that shaded some of the object's points).
+    the largest program that shaded some of the object's points). With a caster, each
+    casting light's term is multiplied by its shadow rays' visibility (``_visibility``).
     """
     n, k = int(offsets[-1]), len(offsets) - 1
     options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals, "rows": rows}
+    visibility = _visibility(caster, model, positions, normals, lights, view, params,
+                             unit_normals, rows)
     rgba = _rgba_buffer(n)
     bad = np.zeros(k, np.int64)
     operations = np.zeros(k, np.int64)
@@ -346,6 +353,10 @@ def _shade_points(model, positions, normals, lights, view, params, resolved, off
         return np.bincount(np.searchsorted(offsets, rows, side="right") - 1, minlength=k)
 
     def run(subset, rows=None):  # rows: the point indices to shade with ``subset``
+        options["visibility"] = {new: visibility[lights.index(light)] if rows is None
+                                 else visibility[lights.index(light)][rows]
+                                 for new, light in enumerate(subset)
+                                 if lights.index(light) in visibility}
         if rows is None:
             result = shading.shade_points(model, positions, normals, subset, view, params,
                                           out=rgba, **options)
@@ -552,7 +563,19 @@ def _batch(jobs, frequency):
     return points, normals, offsets, True
 
 
-def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view):
+def _visibility(caster, model, positions, normals, lights, view, params, unit_normals, rows):
+    """{light index: (n,) float32} of a batch's points (``core.shadows``); {} without a
+    caster. The rows (3, n) layout is read through a transposed view."""
+    if caster is None:
+        return {}
+    if rows:
+        positions, normals = positions.T, normals.T
+    return core_shadows.visibility(caster, model, positions, normals, lights, view, params,
+                                   unit_normals=unit_normals)
+
+
+def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view,
+                caster=None):
     """Shade the prepared objects in as few core calls as possible: one batch per kind of
     normals (unit or not), since every object of a pass shares the model, parameters,
     lights and view. Fills each job's colors and report; the shade and transform times of
@@ -567,7 +590,7 @@ def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, v
         t = time.perf_counter()
         rgba, bad, notes, operations = _shade_points(
             model, points, normals, lights, view, params, resolved, offsets,
-            unit_normals=unit_normals, rows=rows)
+            unit_normals=unit_normals, rows=rows, caster=caster)
         shaded = time.perf_counter() - t
         total = max(int(offsets[-1]), 1)
         for j, job in enumerate(group):
@@ -575,6 +598,9 @@ def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, v
             report = job.report
             report.timings["transform"] = transformed * share
             report.timings["shade"] = shaded * share
+            if caster is not None:  # the shade time includes the shadow rays
+                report.timings["shadows"] = shaded * share
+                report.shadow_rays = job.count * sum(light.casts_shadow for light in lights)
             job.seconds += (transformed + shaded) * share
             report.points, report.bad = job.count, int(bad[j])
             report.operations = int(operations[j])
@@ -598,9 +624,12 @@ def _write(job, frequency):
 
 
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
-          use_cache=True) -> ShadeReport:
+          use_cache=True, shadows=None) -> ShadeReport:
     """Shade ``objects`` and store the colors; see the module docstring. Never raises for
-    bad input: problems are in ``report.errors`` (nothing changed) or per object."""
+    bad input: problems are in ``report.errors`` (nothing changed) or per object.
+
+    shadows: None follows the scene (each light's Cast Shadow), True makes every light
+    cast, False is the classic formula alone (see ``occluders`` for what blocks light)."""
     started = time.perf_counter()
     report = ShadeReport()
     objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
@@ -625,6 +654,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             resolved = model.resolve(params)
         except (TypeError, ValueError) as exc:
             report.errors.append(str(exc))
+    if scene_io.check_shadows(shadows):
+        report.errors.append(scene_io.check_shadows(shadows))
     scene = scene or bpy.context.scene
     if scene is None:
         report.errors.append("no scene to take lights and camera from")
@@ -645,6 +676,12 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     lights, light_notes = scene_io.scene_lights(scene, view_layer)
     if not lights:
         report.warnings.append("the scene has no light that contributes: ambient only")
+    lights = scene_io.with_shadow_choice(lights, shadows)
+    caster, caster_version = None, 0
+    if any(light.casts_shadow for light in lights):
+        t = time.perf_counter()
+        caster, caster_version = occluders.scene_caster(depsgraph)
+        report.timings["casters"] = time.perf_counter() - t
     view, camera_note = scene_io.scene_view(scene)
     if camera_note:
         report.warnings.append(camera_note)
@@ -653,7 +690,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     # the formula's Exprs themselves (interned, kept alive here), not id(model), which a
     # reloaded model could reuse; parameter values are floats, bools, strings, 3-tuples
     scene_key = _scene_key((model.id, model.radiance, model.ambient, frequency,
-                            tuple(resolved.items()), tuple(lights), tuple(light_notes), view))
+                            tuple(resolved.items()), tuple(lights), tuple(light_notes), view,
+                            caster_version))
     epoch = handlers.epoch()
     jobs = []
     seen = set()
@@ -690,7 +728,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
 
     # -- shade them together, write each ------------------------------------------------
     try:
-        _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view)
+        _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view,
+                    caster)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
             _fail(job, exc)

@@ -116,6 +116,7 @@ class Light:
     kind: one of LIGHT_KINDS. power: watts (POINT, SPOT, AREA) or irradiance in W/m^2
     (SUN: Blender's Strength). direction: the way the light points (sun rays, spot axis,
     area normal). spot_size: full cone angle in radians; spot_blend in [0, 1] (Blender's).
+    Shadows are cast from the light's centre, for every kind (area lights too).
     """
 
     kind: str
@@ -126,6 +127,9 @@ class Light:
     spot_size: float = math.radians(45.0)
     spot_blend: float = 0.15
     name: str = ""
+    #: whether shadow rays are traced for this light (Blender's ``use_shadow``); only the
+    #: shadow machinery reads it (core/shadows.py), never the formula
+    casts_shadow: bool = True
 
     def __post_init__(self):
         if self.kind not in LIGHT_KINDS:

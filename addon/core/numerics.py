@@ -21,3 +21,20 @@ MIN_NORMALIZABLE_LENGTH = {np.dtype(np.float32): 1e-18, np.dtype(np.float64): 1e
 #: Default number of points evaluated at once: small enough that a program's temporaries
 #: stay in the CPU cache, large enough that numpy's per-call overhead is amortised.
 DEFAULT_CHUNK = 16384
+
+#: The self-hit rule of the ray caster (core/raycast.py): a ray's hits count only beyond
+#: this distance times the scene's size (its largest absolute coordinate, at least 1), so
+#: a shaded point is never hidden by its own faces. About 80 float32 ulps of the scene's
+#: size; measured in tests/core/test_raycast.py on a plane of many triangles at grazing
+#: light and on a smooth sphere (docs/shadows.md).
+SELF_HIT_RELATIVE_DISTANCE = 1e-5
+
+#: The ray caster's boxes are this much (times the scene's size) larger on every side than
+#: the triangles they hold: about 8 float32 ulps, more than the rounding of a slab test's
+#: distances, so a ray through a shared vertex or along a flat plane's box is never lost.
+BOX_PAD_RELATIVE = 1e-6
+
+#: The ray caster's triangles are this much larger in barycentric units (every edge moved
+#: out by this fraction of the triangle's height), so that float32 rounding cannot open a
+#: crack at a shared edge or vertex (docs/shadows.md).
+BARYCENTRIC_TOLERANCE = 1e-6

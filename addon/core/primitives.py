@@ -44,3 +44,25 @@ def grid(count: int = 10, size: float = 2.0, z: float = 0.0):
     corner_verts = np.stack([v, v + count + 1, v + count + 2, v + 1], -1).ravel().astype(np.int32)
     face_offsets = np.arange(0, corner_verts.size + 1, 4, dtype=np.int32)
     return positions, corner_verts, face_offsets
+
+
+def torus(major_segments: int = 48, minor_segments: int = 12, major_radius: float = 1.0,
+          minor_radius: float = 0.25):
+    """A torus around +Z like Blender's: quads. Returns positions (v, 3) float32,
+    corner_verts (c,) int32, face_offsets (f + 1,) int32 and the exact unit normals."""
+    u = np.linspace(0, 2 * np.pi, major_segments, endpoint=False)
+    v = np.linspace(0, 2 * np.pi, minor_segments, endpoint=False)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    normals = np.stack([np.cos(vv) * np.cos(uu), np.cos(vv) * np.sin(uu), np.sin(vv)], -1)
+    centre = np.stack([np.cos(uu), np.sin(uu), np.zeros_like(uu)], -1) * major_radius
+    positions = (centre + minor_radius * normals).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(major_segments), np.arange(minor_segments), indexing="ij")
+
+    def index(a, b):
+        return (a % major_segments) * minor_segments + (b % minor_segments)
+
+    corner_verts = np.stack([index(i, j), index(i + 1, j), index(i + 1, j + 1),
+                             index(i, j + 1)], -1).ravel().astype(np.int32)
+    face_offsets = np.arange(0, corner_verts.size + 1, 4, dtype=np.int32)
+    return (positions.astype(np.float32), corner_verts, face_offsets,
+            normals.reshape(-1, 3).astype(np.float32))

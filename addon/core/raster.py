@@ -44,9 +44,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry
+from . import geometry, shadows
 from .lighting import View
-from .shading import shade_corners, shade_flat, shade_gouraud, shade_points
 
 #: Shading frequencies, with the names the add-on's preferences use ("phong" = per pixel).
 FREQUENCIES = ("flat", "gouraud", "phong")
@@ -635,9 +634,26 @@ def _pixel_normals(surface: Surface, meshes) -> np.ndarray:
     return unit
 
 
+def _traced_terms(traced, surface, meshes, camera, positions, normals):
+    """(n, 3) the traced terms at the covered pixels, mesh by mesh (each its own params)."""
+    if camera.orthographic:
+        towards = np.broadcast_to(-camera.forward.astype(np.float32), positions.shape)
+    else:
+        towards = camera.position.astype(np.float32) - positions
+        towards = towards / np.linalg.norm(towards, axis=1, keepdims=True)
+    out = np.zeros_like(positions)
+    mesh_of = surface.mesh
+    for j in np.unique(mesh_of):
+        rows = np.flatnonzero(mesh_of == j)
+        out[rows] = traced.traced(traced.index_of(meshes[j]), positions[rows], normals[rows],
+                                  towards[rows], entering=~surface.backfacing[rows])
+    return out
+
+
 def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = None,
            frequency: str = "phong", *, background=(0.0, 0.0, 0.0), cull_backfaces: bool = True,
-           buffers: bool = False, fragment_batch: int = FRAGMENT_BATCH):
+           buffers: bool = False, fragment_batch: int = FRAGMENT_BATCH, shadow_caster=None,
+           traced=None):
     """Render ``meshes`` (a list of :class:`Mesh`, world space) seen from ``camera``.
 
     frequency : 'flat' (one color per face, ``shade_flat``), 'gouraud' (a color per vertex
@@ -645,6 +661,13 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
         correctly) or 'phong' (alias 'pixel': the model evaluated at every covered pixel).
     model, lights, params : as for ``shade_points``; the view is the camera's. ``model``
         may be None only when every mesh brings the colors its frequency needs.
+    shadow_caster : a ``raycast.RayCaster`` of the scene's shadow casters (e.g.
+        ``shadows.caster_of(meshes)``): every light with ``casts_shadow`` is blocked per
+        pixel, face or vertex (as the frequency shades) where the caster is in the way.
+        None: the classic formula, bit for bit.
+    traced : a ``tracing.TracedScene`` holding these meshes: per pixel ('phong'), a model
+        with traced terms (Whitted, Hall) adds its mirror and refracted rays, traced in
+        that scene. None: local terms only.
     Returns the image (h, w, 3) float32 linear, row 0 at the top, pixel centres at
     (i + 0.5, j + 0.5); with ``buffers=True`` a :class:`Frame` with the buffers as well.
     """
@@ -664,17 +687,25 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
     normals = None
     if frequency == "phong" and surface.count:
         normals = _pixel_normals(surface, meshes)
-        result = shade_points(need_model(), surface.positions().astype(np.float32),
-                              normals.astype(np.float32), lights, view, params)
+        positions = surface.positions().astype(np.float32)
+        result = shadows.shade(shadow_caster, need_model(), positions,
+                               normals.astype(np.float32), lights, view, params)
         colors, bad = result.colors, result.bad
+        if traced is not None and traced.active:
+            colors = colors + _traced_terms(traced, surface, meshes, camera, positions,
+                                            normals.astype(np.float32))
     elif frequency == "flat" and needed:
         per_face = []
         for mesh in meshes:
             if mesh.face_colors is not None:
                 per_face.append(np.asarray(mesh.face_colors, np.float32))
             elif mesh.face_count:
-                per_face.append(shade_flat(need_model(), mesh.positions, mesh.corner_verts,
-                                           mesh.face_offsets, lights, view, params).colors)
+                face_normals, _ = geometry.face_normals(mesh.positions, mesh.corner_verts,
+                                                        mesh.face_offsets, np.float32)
+                centroids = geometry.face_centroids(mesh.positions, mesh.corner_verts,
+                                                    mesh.face_offsets, np.float32)
+                per_face.append(shadows.shade(shadow_caster, need_model(), centroids,
+                                              face_normals, lights, view, params).colors)
         per_face = np.concatenate(per_face) if per_face else np.zeros((0, 3), np.float32)
         colors = per_face[surface.face]
     elif frequency == "gouraud" and needed:
@@ -685,15 +716,17 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
             elif mesh.vertex_colors is not None:
                 per_corner.append(np.asarray(mesh.vertex_colors, np.float32)[mesh.corner_verts])
             elif mesh.corner_normals is not None:
-                per_corner.append(shade_corners(need_model(), mesh.positions, mesh.corner_verts,
-                                                mesh.corner_normals, lights, view, params).colors)
+                corner_positions = np.asarray(mesh.positions)[mesh.corner_verts]
+                per_corner.append(shadows.shade(shadow_caster, need_model(), corner_positions,
+                                                mesh.corner_normals, lights, view,
+                                                params).colors)
             elif len(mesh.corner_verts):
                 vertex_normals = mesh.vertex_normals
                 if vertex_normals is None:
                     vertex_normals, _ = geometry.vertex_normals(
                         mesh.positions, mesh.corner_verts, mesh.face_offsets)
-                per_vertex = shade_gouraud(need_model(), mesh.positions, vertex_normals,
-                                           lights, view, params).colors
+                per_vertex = shadows.shade(shadow_caster, need_model(), mesh.positions,
+                                           vertex_normals, lights, view, params).colors
                 per_corner.append(per_vertex[mesh.corner_verts])
         per_corner = np.concatenate(per_corner) if per_corner else np.zeros((0, 3), np.float32)
         colors = np.maximum(surface.interpolate(per_corner), 0)

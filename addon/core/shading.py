@@ -53,13 +53,38 @@ def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
     return ir.replace_inputs([expr], constants)[0]
 
 
-def radiance_expression(model: Model, resolved: dict, lights, view: View) -> ir.Expr:
-    """The whole shading of one point as one color expression: ambient + sum over lights."""
-    shared = {**model.bindings(resolved), **lighting.view_bindings(view)}
-    total = substitute(model.ambient, shared)
-    for light in lights:
-        values = {**shared, **lighting.light_bindings(light)}
-        total = ir.make("add", total, substitute(model.radiance, values))
+def visibility_input(index: int) -> str:
+    """The name of the varying input that carries light ``index``'s visibility."""
+    return f"visibility_{index}"
+
+
+def _shared_bindings(model: Model, resolved: dict, view: View | None) -> dict:
+    """view None: the view direction varies per point (the varying ``view_vector``, unit,
+    towards the viewer, with view_w = 0), as for the hits of traced rays."""
+    view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
+    return {**model.bindings(resolved), **view_values}
+
+
+def light_term_expression(model: Model, resolved: dict, light: Light, view: View) -> ir.Expr:
+    """One light's term of the shading (no ambient), as a color expression."""
+    return substitute(model.radiance, {**_shared_bindings(model, resolved, view),
+                                       **lighting.light_bindings(light)})
+
+
+def radiance_expression(model: Model, resolved: dict, lights, view: View,
+                        shadowed=()) -> ir.Expr:
+    """The whole shading of one point as one color expression: ambient + sum over lights.
+
+    shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
+    (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
+    only place where shadows enter the shading; ambient is never multiplied.
+    """
+    total = substitute(model.ambient, _shared_bindings(model, resolved, view))
+    for index, light in enumerate(lights):
+        term = light_term_expression(model, resolved, light, view)
+        if index in shadowed:
+            term = ir.make("mul", term, ir.inp(visibility_input(index), ir.SCALAR))
+        total = ir.make("add", total, term)
     return total
 
 
@@ -80,20 +105,28 @@ def compile_program(model: Model, resolved: dict, lights, view: View) -> Program
 
 
 def _cached_program(model, resolved, lights, view, *, with_normal_length,
-                    unit_normals=False) -> Program:
+                    unit_normals=False, shadowed=(), term_of=None) -> Program:
     """compile_program, optionally with one more output: the normal's squared length
     (already computed by normalize, so it costs no operation), which is how shade_points
-    finds zero normals without another pass over the points."""
+    finds zero normals without another pass over the points. shadowed: see
+    radiance_expression. term_of: a light index: the program of that light's term alone.
+    view None: the view direction is the varying ``view_vector``."""
+    shadowed = tuple(sorted(shadowed))
     key = (model.id, model.path, _frozen(resolved), lights, view, with_normal_length,
-           unit_normals)
+           unit_normals, shadowed, term_of)
     cached = _programs.get(key)
     if cached is not None and cached[0] is model:  # not a reloaded model of the same id
         _programs.move_to_end(key)
         return cached[1]
-    expression = radiance_expression(model, resolved, lights, view)
+    if term_of is None:
+        expression = radiance_expression(model, resolved, lights, view, shadowed)
+    else:
+        expression = light_term_expression(model, resolved, lights[term_of], view)
+    varying = {**VARYING, **{visibility_input(i): 1 for i in shadowed},
+               **({"view_vector": 3} if view is None else {})}
 
     def lower(rewrites):
-        lowering = Lowering(varying=VARYING, unit=("normal",) if unit_normals else (),
+        lowering = Lowering(varying=varying, unit=("normal",) if unit_normals else (),
                             rewrites=rewrites)
         components = list(lowering.lower(expression))
         if with_normal_length:
@@ -122,10 +155,47 @@ def _all_finite(array) -> bool:
     return bool(np.isfinite(np.add.reduce(array, axis=None)))
 
 
+def _varying_inputs(positions, normals, view, view_directions, dtype, rows=False):
+    """(inputs, view): the program's varying arrays; view None when it varies per point."""
+    inputs = {"P": _as_points("positions", positions, dtype, rows),
+              "normal": _as_points("normals", normals, dtype, rows)}
+    if view_directions is not None:
+        inputs["view_vector"] = _as_points("view_directions", view_directions, dtype, rows)
+        if inputs["view_vector"].shape != inputs["P"].shape:
+            raise ValueError(f"view directions {inputs['view_vector'].shape} for points "
+                             f"{inputs['P'].shape}")
+        view = None
+    return inputs, view
+
+
+def light_term_nonzero(model: Model, positions, normals, light: Light, view: View = View(),
+                       params: dict | None = None, *, dtype=np.float32,
+                       chunk: int = DEFAULT_CHUNK, unit_normals: bool = False,
+                       view_directions=None) -> np.ndarray:
+    """(n,) bool: the points ((n, 3) arrays) where ``light``'s term is not exactly 0 (or
+    not finite). Only these points need a shadow ray: where the term is 0 (a surface facing
+    away from the light, outside a spot's cone) a visibility factor changes nothing."""
+    inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype)
+    count = len(inputs["P"])
+    program = _cached_program(model, model.resolve(params), (light,), view,
+                              with_normal_length=False, unit_normals=unit_normals, term_of=0)
+    needed = np.empty(count, bool)
+
+    def store(start, stop, values):
+        part = needed[start:stop]
+        part[...] = False
+        for v in values:
+            part |= (v != 0) if isinstance(v, np.ndarray) else bool(v != 0)
+
+    program.run(inputs, count, dtype, chunk, on_chunk=store)
+    return needed
+
+
 def shade_points(model: Model, positions, normals, lights=(), view: View = View(),
                  params: dict | None = None, *, dtype=np.float32,
                  chunk: int = DEFAULT_CHUNK, out: np.ndarray | None = None,
-                 unit_normals: bool = False, rows: bool = False) -> ShadeResult:
+                 unit_normals: bool = False, rows: bool = False,
+                 visibility: dict | None = None, view_directions=None) -> ShadeResult:
     """Shade n points with their normals: (n, 3), (n, 3) -> colors (n, 3) of ``dtype``.
 
     rows: positions and normals are given as (3, n) instead, one contiguous row per
@@ -137,17 +207,35 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
 
     out: optionally an (n, k >= 3) array of ``dtype`` to write the colors into (columns 0-2;
     e.g. an RGBA buffer for Blender); ``colors`` is then a view of it.
+
+    visibility: {index into ``lights``: (n,) array, 0 where the light is blocked, 1 where
+    it is not} (``core.shadows.visibility``): that light's term is multiplied by it, point
+    by point. Lights not in it, and ``None``, are the classic formula, bit for bit.
+
+    view_directions: optionally (n, 3) (rows: (3, n)) unit vectors from each point towards
+    its viewer, instead of ``view`` (the hits of traced rays are each seen from the ray).
     """
-    positions = _as_points("positions", positions, dtype, rows)
-    normals = _as_points("normals", normals, dtype, rows)
+    inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype, rows)
+    positions, normals = inputs["P"], inputs["normal"]
     count = positions.shape[1] if rows else len(positions)
     if normals.shape != positions.shape:
         raise ValueError(f"{count} positions but {normals.shape[rows]} normals")
     resolved = model.resolve(params)
     used = [light for light in lights if light.contributes]
     skipped = [light.name for light in lights if not light.contributes]
+    shadowed = []
+    for index, values in (visibility or {}).items():
+        if not lights[index].contributes:
+            continue
+        values = np.asarray(values, dtype).reshape((1, -1) if rows else (-1, 1))
+        if values.size != count:
+            raise ValueError(f"visibility of light {index} has {values.size} values for "
+                             f"{count} points")
+        new_index = sum(1 for light in lights[:index] if light.contributes)
+        shadowed.append(new_index)
+        inputs[visibility_input(new_index)] = values
     program = _cached_program(model, resolved, tuple(used), view, with_normal_length=True,
-                              unit_normals=unit_normals)
+                              unit_normals=unit_normals, shadowed=shadowed)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -180,8 +268,7 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
             chunk_colors[~good] = 0
             bad_rows.append(np.flatnonzero(~good) + start)
 
-    program.run({"P": positions, "normal": normals}, count, dtype, chunk,
-                on_chunk=store, rows=rows)
+    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
                        len(program.steps), bad)
@@ -212,3 +299,28 @@ def shade_flat(model: Model, positions, corner_verts, face_offsets, lights=(),
     normals, _ = geometry.face_normals(positions, corner_verts, face_offsets, dtype)
     centroids = geometry.face_centroids(positions, corner_verts, face_offsets, dtype)
     return shade_points(model, centroids, normals, lights, view, params, dtype=dtype, **options)
+
+
+def evaluate_expressions(model: Model, exprs, positions, normals, view_directions,
+                         params: dict | None = None, *, dtype=np.float32) -> list:
+    """Model expressions without lights (e.g. the weights of ``[formula.traced]``) at n
+    points seen along ``view_directions``: one (n, 1 or 3) array of ``dtype`` each."""
+    inputs, _ = _varying_inputs(positions, normals, None, view_directions, dtype)
+    resolved = model.resolve(params)
+    key = ("expressions", model.id, model.path, _frozen(resolved), tuple(exprs))
+    cached = _programs.get(key)
+    if cached is None or cached[0] is not model:
+        shared = _shared_bindings(model, resolved, None)
+        lowering = Lowering(varying={**VARYING, "view_vector": 3})
+        components, widths = [], []
+        for expr in exprs:
+            lowered = lowering.lower(substitute(expr, shared))
+            components += lowered
+            widths.append(len(lowered))
+        cached = _programs[key] = (model, (Program.compile(components), widths))
+        if len(_programs) > _PROGRAM_CACHE_SIZE:
+            _programs.popitem(last=False)
+    program, widths = cached[1]
+    out = program.run(inputs, len(inputs["P"]), dtype)
+    split = np.cumsum([0, *widths])
+    return [out[:, a:b] for a, b in zip(split[:-1], split[1:])]

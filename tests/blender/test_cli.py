@@ -84,6 +84,7 @@ def test_compare_with_options_and_json(tmp_path):
     assert len(report["cells"]) == 4 and report["heat_map_scale"] > 0
     assert report["lobes"]["incidence_degrees"] == 30
     assert set(report["lobes"]["values"]) == {"lambert", "blinn_phong"}
+    assert report["reference"]["kind"] == "direct" and report["shadows"] == "scene"
     by = {(c["model"], c["frequency"]): c for c in report["cells"]}
     # On the smooth sphere, per-pixel shading is closer to the path-traced reference than flat.
     assert by[("lambert", "phong")]["rmse"] < by[("lambert", "flat")]["rmse"]
@@ -99,6 +100,24 @@ def test_view_transform_is_checked_before_rendering(tmp_path):
     assert "--view-transform: view transform 'Nope' is not one of" in result.stderr
     assert "AgX" in result.stderr and "Filmic" in result.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_compare_direct_reference_measures_the_model_and_whitted_traces(tmp_path):
+    """--reference direct and full: each report (JSON, HTML) says which it used and they
+    differ; Whitted's cell is no longer Blinn-Phong's (its rays are traced)."""
+    reports = {}
+    for kind in ("direct", "full"):
+        out = tmp_path / kind
+        result = run("compare", SAMPLES / "lookdev.blend", "--models", "blinn_phong,whitted",
+                     "--frequencies", "phong", "--samples", "4", "--resolution", "64x48",
+                     "--reference", kind, "--output", out, "--json")
+        assert result.returncode == 0, result.stderr
+        reports[kind] = json.loads(result.stdout)
+        assert reports[kind]["reference"]["kind"] == kind
+        assert kind in (out / "report.html").read_text()
+    by = {c["model"]: c for c in reports["direct"]["cells"]}
+    assert by["whitted"]["rmse"] != by["blinn_phong"]["rmse"]
+    assert reports["direct"]["cells"][0]["rmse"] != reports["full"]["cells"][0]["rmse"]
 
 
 def test_blender_command_compares_the_open_file(tmp_path, registered):
@@ -150,6 +169,24 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "one.exr"))
     expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
     assert np.abs(cmp.read_png(tmp_path / "agx.png").astype(int) - expected).max() <= 1
+
+
+def test_render_software_shadows_on_and_off(tmp_path):
+    """--shadows: off is the classic formula; on (and the sample's lights, which cast)
+    darkens the ground under the objects and nowhere brightens."""
+    images = {}
+    for choice in ("off", "on", "scene"):
+        result = run("render", SAMPLES / "lookdev.blend", "--models", "lambert",
+                     "--frequencies", "phong", "--resolution", "96x64", "--shadows", choice,
+                     "--output", tmp_path / f"{choice}_{{model}}_{{frequency}}_#.exr")
+        assert result.returncode == 0, result.stderr
+        (path,) = tmp_path.glob(f"{choice}_*.exr")
+        images[choice], _ = cmp.exr_rgba(cmp.read_exr(path))
+    off, on = images["off"], images["on"]
+    assert np.all(on <= off)
+    assert np.count_nonzero(on.max(axis=2) < off.max(axis=2) - 1e-3) > 50
+    bad = run("render", SAMPLES / "lookdev.blend", "--shadows", "maybe")
+    assert bad.returncode == 2 and "--shadows" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_render_cycles_exr_linear_png_standard(tmp_path):

@@ -103,12 +103,13 @@ def test_cells_composite_objects_by_depth():
     data = bc.SceneData(scene, bc.pick_objects(scene))
     model = bundled()["lambert"]
     image, covered, index, seconds, bad = bc.software_render(data, model, "phong")
-    joint = render(data.meshes, data.camera, model, data.lights, {}, "phong", buffers=True)
+    joint = render(data.meshes, data.camera, model, data.lights, {}, "phong", buffers=True,
+                   shadow_caster=data.caster)
     assert np.array_equal(covered, joint.coverage)
     assert (index != joint.mesh).sum() <= 0.002 * index.size  # ties on touching silhouettes
     for k, (mesh, look) in enumerate(zip(data.meshes, data.looks)):
         alone = render([mesh], data.camera, model, data.lights,
-                       bc.cell_params(model, look, None), "phong")
+                       bc.cell_params(model, look, None), "phong", shadow_caster=data.caster)
         assert np.array_equal(image[index == k], alone[index == k])
     assert seconds > 0
 

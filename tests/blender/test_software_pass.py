@@ -100,7 +100,7 @@ LIGHTS = {
 def test_gouraud_matches_lamberts_formula_at_vertices(shape, light):
     obj = add(shape)
     light_obj = only_light(**LIGHTS[light])
-    report = sm.shade([obj], "lambert", "gouraud")
+    report = sm.shade([obj], "lambert", "gouraud", shadows=False)
     assert report.ok and report[obj.name].status == "done", str(report)
     domain, got = colors(obj, "sm_gouraud")
     assert domain == "POINT"
@@ -121,7 +121,7 @@ def test_cube_split_normals_keep_hard_edges(light):
     faces get their faces' colors."""
     obj = add("cube", smooth=False)
     light_obj = only_light(**LIGHTS[light])
-    sm.shade(obj, "lambert", "gouraud")
+    sm.shade(obj, "lambert", "gouraud", shadows=False)
     domain, got = colors(obj, "sm_gouraud")
     assert domain == "CORNER"
     mesh = obj.data
@@ -145,7 +145,7 @@ def test_sharp_edge_on_smooth_mesh_splits_the_color():
     sharp.data.foreach_set("value", values)
     mesh.update()
     assert mesh.normals_domain == "CORNER"
-    sm.shade(obj, "lambert", "gouraud")
+    sm.shade(obj, "lambert", "gouraud", shadows=False)
     domain, got = colors(obj, "sm_gouraud")
     assert domain == "CORNER" and len(got) == len(mesh.loops)
     normals = np.empty(len(mesh.loops) * 3, np.float32)
@@ -164,7 +164,7 @@ def test_sharp_edge_on_smooth_mesh_splits_the_color():
 def test_flat_is_constant_per_face_and_matches_the_formula(shape, light):
     obj = add(shape)
     light_obj = only_light(**LIGHTS[light])
-    report = sm.shade(obj, "lambert", "flat")
+    report = sm.shade(obj, "lambert", "flat", shadows=False)
     assert report[obj.name].status == "done"
     domain, got = colors(obj, "sm_flat")
     assert domain == "CORNER"
@@ -187,7 +187,7 @@ def test_transformed_and_negatively_scaled_objects(scale, frequency):
     obj.rotation_euler = (0.4, -0.2, 1.1)
     obj.scale = scale
     light_obj = only_light(**LIGHTS["point"])
-    sm.shade(obj, "lambert", frequency)
+    sm.shade(obj, "lambert", frequency, shadows=False)
     _, got = colors(obj, f"sm_{frequency}")
     mesh = obj.data
     lit = 0
@@ -221,7 +221,7 @@ def test_blinn_phong_with_four_lights_matches_the_core_in_world_space():
         bpy.context.scene.collection.objects.link(extra)
         extra.location = (3 * math.cos(k), 3 * math.sin(k), 1.0 + k)
     params = {"shininess": 20.0, "specular": (0.4, 0.3, 0.2)}
-    sm.shade(obj, "blinn_phong", "gouraud", params=params)
+    sm.shade(obj, "blinn_phong", "gouraud", params=params, shadows=False)
     _, got = colors(obj, "sm_gouraud")
     bpy.context.view_layer.update()
     lights, _ = scene_io.scene_lights(bpy.context.scene)
@@ -242,7 +242,8 @@ def test_spot_is_dropped_outside_its_cone_and_reported():
     obj = add("sphere", segments=64, ring_count=32)
     only_light(kind="SPOT", energy=1000.0, location=(0, 0, 4), spot_size=math.radians(20),
                spot_blend=0.0)
-    report = sm.shade(obj, "lambert", "gouraud", params={"ambient": (0.01, 0.02, 0.03)})
+    report = sm.shade(obj, "lambert", "gouraud", params={"ambient": (0.01, 0.02, 0.03)},
+                      shadows=False)
     entry = report[obj.name]
     assert any("outside its cone" in why for _, why in entry.lights_skipped)
     _, got = colors(obj, "sm_gouraud")
@@ -261,7 +262,7 @@ def test_deforming_modifier_is_seen():
     light_obj = only_light(**LIGHTS["point"])
     modifier = obj.modifiers.new("push", "DISPLACE")
     modifier.strength = 0.5  # no texture: moves every vertex along its normal
-    sm.shade(obj, "lambert", "gouraud")
+    sm.shade(obj, "lambert", "gouraud", shadows=False)
     _, got = colors(obj, "sm_gouraud")
     evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
     for v in list(evaluated.vertices)[::23]:
@@ -273,7 +274,7 @@ def test_subdivision_shades_the_original_vertices_on_the_subdivided_surface():
     obj = add("suzanne")
     light_obj = only_light(**LIGHTS["point"])
     obj.modifiers.new("subdivide", "SUBSURF").levels = 2
-    report = sm.shade(obj, "lambert", "gouraud")
+    report = sm.shade(obj, "lambert", "gouraud", shadows=False)
     entry = report[obj.name]
     assert entry.status == "done" and any("topology" in note for note in entry.notes)
     domain, got = colors(obj, "sm_gouraud")
@@ -286,7 +287,7 @@ def test_subdivision_shades_the_original_vertices_on_the_subdivided_surface():
     # the user sees it: the evaluated (subdivided) mesh carries the interpolated colors
     assert "sm_gouraud" in evaluated.attributes
     assert len(evaluated.attributes["sm_gouraud"].data) == len(evaluated.vertices)
-    flat = sm.shade(obj, "lambert", "flat")[obj.name]
+    flat = sm.shade(obj, "lambert", "flat", shadows=False)[obj.name]
     assert flat.status == "done" and flat.count == len(obj.data.loops)
 
 
@@ -370,7 +371,7 @@ def test_linked_library_mesh_is_not_written(tmp_path):
     assert linked.library is not None
     obj = bpy.data.objects.new("uses_linked", linked)
     bpy.context.scene.collection.objects.link(obj)
-    report = sm.shade(obj, "lambert", "gouraud")
+    report = sm.shade(obj, "lambert", "gouraud", shadows=False)
     assert report["uses_linked"].status == "skipped"
     assert "linked" in report["uses_linked"].reason and "library" in report["uses_linked"].reason
     assert "sm_gouraud" not in linked.attributes
@@ -480,8 +481,8 @@ def test_fast_face_offsets_equal_loop_start(shape):
 def test_cached_entry_reports_the_saving():
     obj = add("sphere")
     only_light(**LIGHTS["point"])
-    first = sm.shade(obj, "lambert", "gouraud")[obj.name]
-    again = sm.shade(obj, "lambert", "gouraud")
+    first = sm.shade(obj, "lambert", "gouraud", shadows=False)[obj.name]
+    again = sm.shade(obj, "lambert", "gouraud", shadows=False)
     entry = again[obj.name]
     assert entry.status == "cached" and "saving about" in entry.reason
     assert entry.count == first.count and entry.seconds >= 0

@@ -98,7 +98,7 @@ def test_a_zero_area_face_is_black_and_counted_as_in_the_core(registered):
     mesh.from_pydata(vertices, [], [(0, 1, 2), (3, 4, 5)])  # the second has zero area
     obj = bpy.data.objects.new("Sliver", mesh)
     bpy.context.scene.collection.objects.link(obj)
-    report = sm.shade([obj], "lambert", "flat")
+    report = sm.shade([obj], "lambert", "flat", shadows=False)  # the classic formula
     assert report["Sliver"].status == "done" and report["Sliver"].bad == 1, report
     data = mesh.attributes["sm_flat"].data
     colors = np.empty(len(data) * 4, np.float32)

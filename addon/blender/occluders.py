@@ -1,0 +1,106 @@
+"""The scene's shadow casters as one core RayCaster, rebuilt only when they change.
+
+    caster, version = occluders.scene_caster(depsgraph)
+
+Blender's semantics (what Cycles does): every object of the evaluated scene (modifiers
+applied, instances included) that has geometry, is not hidden for render
+(``hide_render``, for an instance also its instancer's) and is visible to shadow rays
+(``visible_shadow``) blocks light. The shaded objects themselves are in it: self-shadowing
+counts. Objects the viewport's depsgraph leaves out (hidden in the viewport) are not in it.
+
+Triangles: each face as a fan from its first corner (mesh_io's fast arrays); a mesh with
+faces of more than 4 corners uses Blender's own triangulation (``loop_triangles``, a slower
+read), so a concave n-gon casts the shadow it renders with.
+
+Cache: the key lists every caster instance's original object and mesh, their geometry
+versions (the depsgraph's updates, ``handlers``) and its world matrix, so a moved, edited,
+hidden or added object rebuilds the caster and nothing else does. ``version`` changes with
+every rebuild, so the software pass's per-object cache knows its shadows changed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.raycast import RayCaster, triangulate
+from . import handlers, mesh_io
+
+#: Object types whose evaluated geometry is a mesh (curves, text and surfaces cast too).
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+_state = {"key": None, "caster": None, "version": 0}
+
+
+def clear_cache():
+    _state.update(key=None, caster=None)
+
+
+def casts_shadow(obj, parent=None) -> bool:
+    """Blender's rule for an evaluated object (and its instancer, for an instance)."""
+    original = obj.original
+    if original.hide_render or not getattr(original, "visible_shadow", True):
+        return False
+    return parent is None or not parent.original.hide_render
+
+
+def _instances(depsgraph):
+    """(evaluated object, world matrix as (4, 4) float64, key part) of every caster."""
+    for instance in depsgraph.object_instances:
+        obj = instance.object
+        if obj.type not in GEOMETRY_TYPES:
+            continue
+        parent = instance.parent if instance.is_instance else None
+        if not casts_shadow(obj, parent):
+            continue
+        matrix = np.array(instance.matrix_world, np.float64)
+        original = obj.original
+        data = getattr(original, "data", None)
+        owner = parent.original if parent is not None else original
+        key = (original.as_pointer(), handlers.geometry_version(original),
+               handlers.geometry_version(data) if data is not None else 0,
+               handlers.geometry_version(owner), tuple(matrix.ravel()))
+        yield obj, matrix, key
+
+
+def _triangles_of(mesh) -> np.ndarray:
+    """(t, 3) int64 vertex indices of the mesh's triangles (see the module doc)."""
+    face_offsets = mesh_io.read_face_offsets(mesh)
+    if len(face_offsets) > 1 and np.diff(face_offsets).max() > 4:
+        out = np.empty(len(mesh.loop_triangles) * 3, np.int32)
+        mesh.loop_triangles.foreach_get("vertices", out)
+        return out.reshape(-1, 3).astype(np.int64)
+    return triangulate(mesh_io.read_corner_verts(mesh), face_offsets)
+
+
+def _gather(depsgraph, instances):
+    vertices, triangles, offset = [], [], 0
+    for obj, matrix, _ in instances:
+        if obj.type == "MESH":
+            mesh, temporary = obj.data, False
+        else:
+            mesh, temporary = obj.to_mesh(), True
+        try:
+            if mesh is None or len(mesh.polygons) == 0:
+                continue
+            positions = mesh_io.read_positions(mesh).astype(np.float64)
+            tris = _triangles_of(mesh)
+        finally:
+            if temporary:
+                obj.to_mesh_clear()
+        vertices.append(positions @ matrix[:3, :3].T + matrix[:3, 3])
+        triangles.append(tris + offset)
+        offset += len(positions)
+    if not vertices:
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
+    return np.concatenate(vertices), np.concatenate(triangles)
+
+
+def scene_caster(depsgraph):
+    """(RayCaster, version) of the depsgraph's shadow casters; cached (module doc)."""
+    instances = list(_instances(depsgraph))
+    key = (handlers.epoch(), tuple(part for _, _, part in instances))
+    if key != _state["key"] or _state["caster"] is None:
+        vertices, triangles = _gather(depsgraph, instances)
+        _state.update(key=key, caster=RayCaster(vertices, triangles),
+                      version=_state["version"] + 1)
+    return _state["caster"], _state["version"]

@@ -1,0 +1,111 @@
+"""Per-pixel shadows of the node groups in Cycles (OSL, CPU, 1 sample, no denoiser): a UV
+sphere above a plane under a point light. Shadowed plane pixels are 0, lit ones equal the
+software rasterizer with the same shadows; the file saved and reopened without the
+extension and with scripts off renders the same."""
+
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+import addon.api as sm
+from addon.blender import osl_shadows
+from addon.blender.camera import camera_from_object, meshes_from_scene
+from addon.blender.scene import scene_lights
+from addon.core import bundled
+from addon.core.compare import read_exr
+from addon.core.raster import render
+from addon.core.shadows import caster_of
+
+from .test_raster_cycles import exact_cycles
+from .test_shadows import scene_with_sphere
+
+pytestmark = pytest.mark.slow
+PARAMS = {"diffuse": (0.8, 0.8, 0.8)}
+
+
+def cycles_image(scene, path):
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    channels = read_exr(path)
+    stem = next(n for n in channels if n.endswith(".Combined.R"))[:-2]
+    return np.stack([channels[f"{stem}.{c}"] for c in "RGB"], -1)
+
+
+def neighbours_all(mask):
+    """(h, w) bool: the pixel and its 8 neighbours are all True."""
+    out = mask.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            out &= np.roll(np.roll(mask, dy, 0), dx, 1)
+    out[[0, -1], :] = out[:, [0, -1]] = False
+    return out
+
+
+def test_osl_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
+    plane, sphere, light = scene_with_sphere("point")
+    scene = bpy.context.scene
+    scene.world = None
+    camera = bpy.data.objects["Camera"]
+    camera.location, camera.rotation_euler = (0.0, -9.0, 7.0), (0.93, 0.0, 0.0)
+    scene.render.resolution_x, scene.render.resolution_y = 96, 72
+    scene.render.resolution_percentage = 100
+    exact_cycles(scene)
+    scene.cycles.shading_system = False
+    report = sm.apply([plane, sphere], "lambert", "phong", PARAMS)
+    assert report["shadowed"] == [light.name]
+    assert report["warnings"] and "Open Shading Language" in report["warnings"][0]
+    scene.cycles.shading_system = True
+    assert osl_shadows.warning(scene) == ""
+    image = cycles_image(scene, tmp_path / "osl.exr")
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
+    lights, _ = scene_lights(scene)
+    frame = render(meshes, camera_from_object(camera, scene), bundled()["lambert"], lights,
+                   PARAMS, "phong", buffers=True, shadow_caster=caster_of(meshes))
+    on_plane = neighbours_all(frame.mesh == [m.name for m in meshes].index(plane.name))
+    dark = neighbours_all(frame.image.max(axis=2) == 0) & on_plane
+    lit = neighbours_all(frame.image.max(axis=2) > 1e-3) & on_plane
+    assert dark.sum() > 20 and lit.sum() > 500
+    assert np.abs(image[dark]).max() < 1e-6
+    np.testing.assert_allclose(image[lit], frame.image[lit], rtol=1e-3)
+    # without shadows the same pixels are lit: the shadow came from the OSL node
+    sm.apply([plane, sphere], "lambert", "phong", PARAMS, shadows=False)
+    unshadowed = cycles_image(scene, tmp_path / "plain.exr")
+    assert np.all(unshadowed[dark].max(axis=1) > 1e-3)
+
+    # OSL off: the shadow nodes do not run and must leave every light whole (not black,
+    # not half: a dropped script link reads its input's own value)
+    scene.cycles.shading_system = False
+    sm.apply([plane, sphere], "lambert", "phong", PARAMS)
+    # (the plain render ran through OSL, this one through SVM: float32 rounding apart)
+    np.testing.assert_allclose(cycles_image(scene, tmp_path / "svm.exr"), unshadowed,
+                               rtol=1e-5, atol=1e-6)
+    scene.cycles.shading_system = True
+    path = tmp_path / "shadows.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    script = tmp_path / "render.py"
+    script.write_text(FRESH_RENDER)
+    exr = tmp_path / "fresh.exr"
+    result = subprocess.run([sys.executable, str(script), str(path), str(exr)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    channels = read_exr(exr)
+    stem = next(n for n in channels if n.endswith(".Combined.R"))[:-2]
+    again = np.stack([channels[f"{stem}.{c}"] for c in "RGB"], -1)
+    np.testing.assert_array_equal(again, image)
+
+
+#: A fresh Blender (no extension, no oslquery on the path, scripts off) renders the file.
+FRESH_RENDER = """
+import sys, bpy
+blend, exr = sys.argv[-2:]
+bpy.context.preferences.filepaths.use_scripts_auto_execute = False
+bpy.ops.wm.open_mainfile(filepath=blend)
+assert not any("shading_models" in a.module for a in bpy.context.preferences.addons)
+bpy.context.scene.render.filepath = exr
+bpy.ops.render.render(write_still=True)
+"""

@@ -1,0 +1,172 @@
+"""Shadows in the core shading: a sphere above a plane under a point light, a sun and a
+spot; points inside the analytic shadow get exactly the ambient, points outside it exactly
+the classic formula; no visibility is today's formula bit for bit; self-shadowing of a
+torus against an independent brute force."""
+
+import math
+
+import numpy as np
+import pytest
+
+from addon.core import Light, View, bundled, primitives, shade_points
+from addon.core.raycast import RayCaster, triangulate
+from addon.core.shadows import visibility
+from addon.core.shading import light_term_nonzero
+
+from .test_raycast import brute_force
+
+CENTRE = np.array([0.0, 0.0, 1.5])
+RADIUS = 1.0
+SEGMENTS, RINGS = 32, 16
+VIEW = View(position=(0.0, -6.0, 8.0))
+LIGHTS = {
+    "point": Light("POINT", 2000.0, position=(0.6, 0.4, 5.0), name="point"),
+    "sun": Light("SUN", 3.0, direction=(-0.25, -0.15, -1.0), name="sun"),
+    "spot": Light("SPOT", 3000.0, position=(-0.5, 0.3, 5.5), direction=(0.1, -0.06, -1.0),
+                  spot_size=math.radians(90), spot_blend=0.2, name="spot"),
+}
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """The plane (flat grid of 48 x 48 quads, 8 m) and the sphere, as one caster."""
+    plane, plane_corners, plane_offsets = primitives.grid(48, 8.0)
+    sphere, sphere_corners, sphere_offsets, _ = primitives.uv_sphere(SEGMENTS, RINGS, RADIUS)
+    sphere = sphere + CENTRE.astype(np.float32)
+    vertices = np.concatenate([plane, sphere])
+    triangles = np.concatenate([triangulate(plane_corners, plane_offsets),
+                                triangulate(sphere_corners, sphere_offsets) + len(plane)])
+    centres = plane[plane_corners.reshape(-1, 4)].mean(axis=1)
+    return {"caster": RayCaster(vertices, triangles), "vertices": plane, "centres": centres,
+            "vertices_sphere": sphere, "triangles": triangles, "all_vertices": vertices}
+
+
+def segment_distance_to_centre(points, light):
+    """Distance from the sphere's centre to each shadow ray's segment (point -> light)."""
+    if light.kind == "SUN":
+        d = -np.asarray(light.direction, float)
+        d = np.broadcast_to(d / np.linalg.norm(d), points.shape)
+        length = np.full(len(points), np.inf)
+    else:
+        d = np.asarray(light.position, float) - points
+        length = np.linalg.norm(d, axis=1)
+        d = d / length[:, None]
+    along = np.clip(np.einsum("ij,ij->i", CENTRE - points, d), 0, length)
+    return np.linalg.norm(points + along[:, None] * d - CENTRE, axis=1)
+
+
+@pytest.mark.parametrize("kind", ["point", "sun", "spot"])
+@pytest.mark.parametrize("where", ["vertices", "centres"])  # Gouraud, flat
+def test_sphere_shadow_on_the_plane(scene, kind, where):
+    model = bundled()["blinn_phong"]
+    params = {"ambient": (0.01, 0.02, 0.03)}
+    light = LIGHTS[kind]
+    points = scene[where].astype(np.float32)
+    normals = np.broadcast_to(np.float32([0, 0, 1]), points.shape)
+    vis = visibility(scene["caster"], model, points, normals, [light], VIEW, params)
+    shadowed = shade_points(model, points, normals, [light], VIEW, params, visibility=vis)
+    classic = shade_points(model, points, normals, [light], VIEW, params)
+    distance = segment_distance_to_centre(points.astype(float), light)
+    # the faceted sphere lies between its inscribed and its circumscribed sphere
+    inscribed = RADIUS * math.cos(math.pi / SEGMENTS) * math.cos(math.pi / RINGS)
+    inside = distance < inscribed - 0.02
+    outside = distance > RADIUS + 0.02
+    lit = classic.colors.max(axis=1) > 0.05
+    assert (inside & lit).sum() > 20 and (outside & lit).sum() > 200  # the test means something
+    np.testing.assert_array_equal(shadowed.colors[inside],
+                                  np.broadcast_to(np.float32(params["ambient"]),
+                                                  shadowed.colors[inside].shape))
+    np.testing.assert_array_equal(shadowed.colors[outside], classic.colors[outside])
+
+
+def test_no_visibility_is_the_classic_formula_bit_for_bit(scene):
+    model = bundled()["blinn_phong"]
+    points = scene["vertices"]
+    normals = np.broadcast_to(np.float32([0, 0, 1]), points.shape)
+    lights = list(LIGHTS.values())
+    classic = shade_points(model, points, normals, lights, VIEW)
+    assert np.array_equal(shade_points(model, points, normals, lights, VIEW,
+                                       visibility={}).colors, classic.colors)
+    ones = {i: np.ones(len(points), np.float32) for i in range(3)}
+    assert np.array_equal(shade_points(model, points, normals, lights, VIEW,
+                                       visibility=ones).colors, classic.colors)
+    # a light that does not cast gets no visibility; no caster gives none at all
+    quiet = [LIGHTS["point"], Light("SUN", 3.0, casts_shadow=False)]
+    assert list(visibility(scene["caster"], model, points, normals, quiet, VIEW)) == [0]
+    assert visibility(None, model, points, normals, quiet, VIEW) == {}
+
+
+def test_rays_only_where_the_term_is_not_zero(scene):
+    """Points facing away from the light (and outside a spot's cone) get no ray."""
+    model = bundled()["lambert"]
+    points = scene["vertices_sphere"]
+    normals = (points - CENTRE).astype(np.float32)
+    light = LIGHTS["point"]
+    needed = light_term_nonzero(model, points, normals, light, VIEW)
+    facing = np.einsum("ij,ij->i", normals, np.float32(light.position) - points) > 0
+    assert np.array_equal(needed, facing)
+    stats = {}
+    visibility(scene["caster"], model, points, normals, [light], VIEW, stats=stats)
+    assert stats == {"rays": int(facing.sum()), "points": len(points)}
+
+
+def test_torus_shadows_itself():
+    """A low sun across a torus: the far side of the hole is shadowed by the near side.
+    Visibility per vertex equals an independent float64 brute force over all triangles."""
+    positions, corner_verts, face_offsets, normals = primitives.torus(48, 16, 1.0, 0.35)
+    triangles = triangulate(corner_verts, face_offsets)
+    caster = RayCaster(positions, triangles)
+    sun = Light("SUN", 3.0, direction=(-1.0, 0.0, -0.25))
+    model = bundled()["lambert"]
+    vis = visibility(caster, model, positions, normals, [sun])[0]
+    to_sun = np.broadcast_to(-np.float32(sun.direction), positions.shape)
+    t, _ = brute_force(positions, triangles, positions, to_sun, caster.min_distance, np.inf)
+    facing = normals @ -np.float32(sun.direction) > 0
+    expected = np.where(facing & np.isfinite(t), 0.0, 1.0)
+    assert np.array_equal(vis, expected)
+    # the self-shadow is there: facing the sun, on the inner side of the far half (x < 0)
+    # of the ring, hidden by the near half
+    hole_side = (positions[:, 0] < -0.3) & (np.hypot(positions[:, 0], positions[:, 1]) < 1.0)
+    assert (facing & hole_side & (vis == 0)).sum() > 10
+    shaded = shade_points(model, positions, normals, [sun], visibility={0: vis})
+    assert np.all(shaded.colors[vis == 0] == 0)
+
+
+@pytest.mark.parametrize("kind", ["point", "sun", "spot"])
+@pytest.mark.parametrize("frequency", ["phong", "gouraud", "flat"])
+def test_rasterizer_shadows_per_pixel_vertex_and_face(kind, frequency):
+    """The rasterizer with a shadow caster: plane pixels inside the analytic shadow are
+    exactly ambient (0 here) per pixel; vertices and faces, interpolated or constant, too,
+    away from the shadow's edge; outside it every pixel is the classic image's."""
+    from addon.core.raster import Camera, Mesh, render
+    from addon.core.shadows import caster_of
+
+    plane, plane_corners, plane_offsets = primitives.grid(48, 8.0)
+    sphere, corners, offsets, normals = primitives.uv_sphere(SEGMENTS, RINGS, RADIUS)
+    meshes = [Mesh(plane, plane_corners, plane_offsets,
+                   vertex_normals=np.broadcast_to(np.float32([0, 0, 1]), plane.shape)),
+              Mesh(sphere + CENTRE.astype(np.float32), corners, offsets, vertex_normals=normals)]
+    camera = Camera.look_at((0.0, -14.0, 14.0), (0.0, 0.0, 0.0), orthographic=True,
+                            ortho_scale=9.0, resolution_x=64, resolution_y=64, clip_end=50.0)
+    model, light = bundled()["lambert"], LIGHTS[kind]
+    classic = render(meshes, camera, model, [light], frequency=frequency, buffers=True)
+    shadowed = render(meshes, camera, model, [light], frequency=frequency, buffers=True,
+                      shadow_caster=caster_of(meshes))
+    on_plane = classic.mesh == 0
+    points = classic.position[on_plane].astype(float)
+    distance = segment_distance_to_centre(points, light)
+    # a vertex or face color spreads over its faces: keep a face's size from the edge
+    margin = {"phong": 0.02, "gouraud": 0.25, "flat": 0.2}[frequency]
+    inscribed = RADIUS * math.cos(math.pi / SEGMENTS) * math.cos(math.pi / RINGS)
+    inside = distance < inscribed - margin
+    outside = distance > RADIUS + margin
+    got, want = shadowed.image[on_plane], classic.image[on_plane]
+    assert (inside & (want.max(axis=1) > 1e-3)).sum() > 20 and outside.sum() > 200
+    assert np.all(got[inside] == 0)
+    np.testing.assert_array_equal(got[outside], want[outside])
+    # the sphere's own lit side is untouched (a convex mesh, no other caster above it)
+    top = (classic.mesh == 1)
+    np.testing.assert_array_equal(shadowed.image[top & (classic.image.max(axis=2) > 0.05)
+                                                 & (classic.normal[..., 2] > 0.5)],
+                                  classic.image[top & (classic.image.max(axis=2) > 0.05)
+                                                & (classic.normal[..., 2] > 0.5)])
