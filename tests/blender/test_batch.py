@@ -86,13 +86,15 @@ def test_batch_equals_each_object_alone_bit_for_bit(scene, model, frequency):
 
 
 def test_cache_skips_exactly_the_unchanged_objects_of_a_batch(scene):
-    first = software_pass.shade(scene, "lambert", "gouraud")
+    # shadows off: with shadows, moving one object may change every object's shadows, and
+    # a changed caster re-shades them all (docs/shadows.md)
+    first = software_pass.shade(scene, "lambert", "gouraud", shadows=False)
     assert [o.status for o in first.objects] == ["done"] * len(scene)
     before = {obj.name: _colors(obj, "sm_gouraud") for obj in scene}
     scene[1].location.x += 0.25  # a transform
     scene[4].data.vertices[0].co.z += 0.5  # a mesh edit
     scene[4].data.update()
-    again = software_pass.shade(scene, "lambert", "gouraud")
+    again = software_pass.shade(scene, "lambert", "gouraud", shadows=False)
     changed = {scene[1].name, scene[4].name}
     assert {o.name for o in again.objects if o.status == "done"} == changed
     assert {o.name for o in again.objects if o.status == "cached"} == \
@@ -100,7 +102,8 @@ def test_cache_skips_exactly_the_unchanged_objects_of_a_batch(scene):
     for obj in scene:
         same = np.array_equal(_colors(obj, "sm_gouraud"), before[obj.name])
         assert same == (obj.name not in changed), obj.name
-    assert [o.status for o in software_pass.shade(scene, "lambert", "gouraud").objects] == \
+    assert [o.status for o in software_pass.shade(scene, "lambert", "gouraud",
+                                                  shadows=False).objects] == \
         ["cached"] * len(scene)
 
 
