@@ -136,35 +136,32 @@ def test_one_clear_line_each(capfd, tmp_path):
     assert "Saved" in out and "Read blend" not in out + err and "Saved:" not in err
 
 
-@pytest.mark.slow
-def test_ctrl_c_during_a_cycles_render_leaves_nothing(tmp_path):
-    """Ctrl+C inside a render ends it early inside Cycles' callback, which used to return as
-    if done and save the partial image: now the run stops and keeps nothing."""
-    import os
+def test_ctrl_c_swallowed_inside_a_render_keeps_nothing(tmp_path, monkeypatch):
+    """Ctrl+C during a Cycles render lands in Cycles' Python callback, which Blender prints
+    and swallows: the render returns early as if done, with a partial image (seen with a
+    real SIGINT; the bpy module cannot stop the render itself). render_still must then
+    raise and keep nothing. Simulated here exactly so, without depending on timing."""
     import signal
-    import subprocess
-    import sys
-    import time
+    from types import SimpleNamespace
 
-    out = tmp_path / "out"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "addon", "render", str(SMALL), "--engine", "cycles",
-         "--samples", "4096", "--resolution", "200x150", "--frames", "1-2",
-         "--output", str(out / "{model}_#.png")],
-        cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, stderr=subprocess.PIPE,
-        stdout=subprocess.DEVNULL, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    for line in process.stderr:  # the job has started: it says how many files it writes
-        if line.startswith("render: 2 file(s)"):
-            break
-    time.sleep(1.5)
-    process.send_signal(signal.SIGINT)
-    rest = process.stderr.read()
-    assert process.wait(60) == 1, rest
-    assert "shading_models: interrupted" in rest
-    # The render under way when Ctrl+C came left nothing; one finished before it may stay.
-    left = sorted(p.name for p in out.rglob("*")) if out.exists() else []
-    assert left in ([], ["blinn_phong_1.png"]), left  # no frame 2, no temporary files
-    if left:
-        from addon.core import imageio
-        assert imageio.read_png(out / left[0]).shape[:2] == (150, 200)
+    import bpy
+
+    from addon.blender import compare as bc
+    from addon.core import interrupts
+
+    scene = bpy.context.scene
+
+    def render_hit_by_ctrl_c(**_kwargs):
+        Path(scene.render.filepath).write_bytes(b"a partial image")  # what Blender saved
+        try:
+            interrupts._handler(signal.SIGINT, None)  # the signal, inside the callback...
+        except KeyboardInterrupt:
+            pass  # ...which Blender prints and swallows
+        return {"FINISHED"}
+
+    fake = SimpleNamespace(ops=SimpleNamespace(render=SimpleNamespace(render=render_hit_by_ctrl_c)))
+    monkeypatch.setattr(bc, "bpy", fake)
+    with interrupts.handled():
+        with pytest.raises(KeyboardInterrupt):
+            bc.render_still(scene, tmp_path / "frame.png")
+    assert list(tmp_path.iterdir()) == []  # neither the file nor the staging folder
