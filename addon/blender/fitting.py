@@ -1,0 +1,211 @@
+"""Blender glue for "Match my material": measure a material's Principled BSDF with Cycles
+over the direction set of ``core.fitting`` and fit a model to what Cycles rendered.
+
+The measurement renders, in a scene of its own that is removed afterwards, a smooth UV
+sphere carrying a fresh Principled BSDF with every unlinked input, the distribution and
+the subsurface method copied from the user's node (a linked input, a texture say, takes
+its socket's own value, and is named in the report). Per phase angle one render: a sun
+of angle 0, an orthographic camera, no world (black), Cycles on the CPU with 1 sample,
+no denoising, no adaptive sampling, seed 0, a pixel-centre filter and no bounces (direct
+light only). A sun of angle 0 is a delta light, so its direct light is evaluated, not
+sampled: one sample is exact. The sphere casts no shadows (``visible_shadow``), so the
+faceted mesh does not shadow itself near the terminator.
+
+Measurements are cached in memory per Blender version, copied BSDF settings and
+direction set, so fitting several models to one material renders it once.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections import OrderedDict
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..core import compare as cmp
+from ..core import fitting
+from ..core import models as model_files
+from .camera import mesh_arrays
+from .compare import Saved, render_still, set_output_format
+
+#: Measured materials kept in memory (each a few hundred KB).
+CACHE_SIZE = 32
+#: Pixels whose Cycles alpha is above this count as the sphere's.
+COVERED_ALPHA = 0.999
+#: Node properties of the Principled BSDF that change what it renders.
+NODE_PROPERTIES = ("distribution", "subsurface_method")
+
+_cache: "OrderedDict[tuple, fitting.Samples]" = OrderedDict()
+
+
+def principled_of(material):
+    """The material's first Principled BSDF node, or None."""
+    if material is None or material.node_tree is None:
+        return None
+    if bpy.app.version < (5, 0, 0) and not material.use_nodes:
+        return None
+    return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+
+
+def _plain(value):
+    try:
+        return tuple(float(v) for v in value)
+    except TypeError:
+        return float(value) if not isinstance(value, str) else value
+
+
+def bsdf_settings(bsdf) -> tuple:
+    """(settings, linked): the node's input values by position and its rendering properties
+    (hashable, the cache's key), and the names of the inputs something is linked to."""
+    values = tuple((i.identifier, _plain(i.default_value)) for i in bsdf.inputs
+                   if hasattr(i, "default_value"))
+    props = tuple((p, getattr(bsdf, p)) for p in NODE_PROPERTIES if hasattr(bsdf, p))
+    linked = [i.name for i in bsdf.inputs if i.is_linked]
+    return (values, props), linked
+
+
+def _object_from_arrays(name, positions, corner_verts, face_offsets, collection):
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(positions))
+    mesh.vertices.foreach_set("co", np.asarray(positions, np.float32).ravel())
+    mesh.loops.add(len(corner_verts))
+    mesh.loops.foreach_set("vertex_index", np.asarray(corner_verts, np.int32))
+    mesh.polygons.add(len(face_offsets) - 1)
+    mesh.polygons.foreach_set("loop_start", np.asarray(face_offsets[:-1], np.int32))
+    mesh.update()
+    mesh.polygons.foreach_set("use_smooth", np.ones(len(face_offsets) - 1, bool))
+    mesh.update()
+    obj = bpy.data.objects.new(name, mesh)
+    collection.objects.link(obj)
+    return obj
+
+
+def _copy_settings(bsdf, settings) -> None:
+    values, props = settings
+    by_identifier = {i.identifier: i for i in bsdf.inputs}
+    for identifier, value in values:
+        socket = by_identifier.get(identifier)
+        if socket is not None and hasattr(socket, "default_value"):
+            socket.default_value = value
+    for name, value in props:
+        setattr(bsdf, name, value)
+
+
+def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
+    """Cycles' images of the sphere, one per phase angle: (phases, h, w, 3) linear, the
+    alpha coverage (phases, h, w) bool and Blender's vertex normals (v, 3)."""
+    scene = bpy.data.scenes.new("sm_fit_measure")
+    made = []  # (collection, datablock) to remove, in reverse
+    try:
+        positions, corner_verts, face_offsets, _ = dset.sphere()
+        sphere = _object_from_arrays("sm_fit_sphere", positions, corner_verts, face_offsets,
+                                     scene.collection)
+        made += [(bpy.data.objects, sphere), (bpy.data.meshes, sphere.data)]
+        sphere.visible_shadow = False
+        material = bpy.data.materials.new("sm_fit_material")
+        made.append((bpy.data.materials, material))
+        if bpy.app.version < (5, 0, 0):
+            material.use_nodes = True
+        bsdf = principled_of(material)
+        _copy_settings(bsdf, settings)
+        sphere.data.materials.append(material)
+        camera_data = bpy.data.cameras.new("sm_fit_camera")
+        made.append((bpy.data.cameras, camera_data))
+        cam = dset.camera()
+        camera_data.type = "ORTHO"
+        camera_data.ortho_scale = cam.ortho_scale
+        camera_data.clip_start, camera_data.clip_end = cam.clip_start, cam.clip_end
+        camera = bpy.data.objects.new("sm_fit_camera", camera_data)
+        made.insert(0, (bpy.data.objects, camera))
+        camera.location = tuple(cam.world_from_camera[:3, 3])
+        scene.collection.objects.link(camera)
+        scene.camera = camera
+        sun_data = bpy.data.lights.new("sm_fit_sun", "SUN")
+        made.append((bpy.data.lights, sun_data))
+        sun_data.energy = dset.sun_strength
+        sun_data.angle = 0.0
+        sun_data.color = (1.0, 1.0, 1.0)
+        sun = bpy.data.objects.new("sm_fit_sun", sun_data)
+        made.insert(0, (bpy.data.objects, sun))
+        scene.collection.objects.link(sun)
+        scene.world = None
+        render = scene.render
+        render.engine = "CYCLES"
+        render.resolution_x = render.resolution_y = dset.resolution
+        render.resolution_percentage = 100
+        render.film_transparent = True
+        scene.view_settings.view_transform = "Standard"
+        cycles = scene.cycles
+        for name, value in (("device", "CPU"), ("samples", 1), ("use_denoising", False),
+                            ("use_adaptive_sampling", False), ("filter_width", 0.01),
+                            ("seed", 0), ("use_animated_seed", False), ("max_bounces", 0),
+                            ("sample_clamp_direct", 0.0), ("sample_clamp_indirect", 0.0)):
+            setattr(cycles, name, value)
+        saved = Saved()
+        set_output_format(saved, scene, "OPEN_EXR")
+        images, coverage = [], []
+        with tempfile.TemporaryDirectory(prefix="sm_fit_") as folder:
+            for k, g in enumerate(dset.phase_degrees):
+                if report is not None:
+                    report(f"measuring: Cycles render {k + 1} of {len(dset.phase_degrees)} "
+                           f"(sun at {g:g} degrees from the view)")
+                sun.rotation_euler = (0.0, float(np.radians(g)), 0.0)
+                path = Path(folder) / f"phase_{k}.exr"
+                render_still(scene, path)
+                rgb, alpha = cmp.exr_rgba(cmp.read_exr(path))
+                images.append(np.asarray(rgb, np.float64))
+                coverage.append(alpha > COVERED_ALPHA if alpha is not None
+                                else np.ones(rgb.shape[:2], bool))
+        vertex_normals = mesh_arrays(sphere.data)[4]
+        return np.stack(images), np.stack(coverage), vertex_normals
+    finally:
+        bpy.data.scenes.remove(scene)
+        for collection, block in made:
+            try:
+                collection.remove(block)
+            except (ReferenceError, RuntimeError):
+                pass
+
+
+def measure(material, dset: fitting.DirectionSet = fitting.DirectionSet(), *, report=None):
+    """(samples, linked): what Cycles renders of ``material``'s Principled BSDF over the
+    direction set (see the module doc), cached; ``linked`` names the inputs that were
+    linked in the user's material (their socket values were used). ValueError when the
+    material has no Principled BSDF."""
+    bsdf = principled_of(material)
+    if bsdf is None:
+        name = material.name if material is not None else "None"
+        raise ValueError(f"material {name!r} has no Principled BSDF to match")
+    settings, linked = bsdf_settings(bsdf)
+    key = (bpy.app.version, settings, dset.key)
+    samples = _cache.get(key)
+    if samples is None:
+        images, coverage, vertex_normals = _render_sphere(settings, dset, report)
+        samples = fitting.samples_from_images(dset, images, coverage, vertex_normals)
+        _cache[key] = samples
+        if len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+    else:
+        _cache.move_to_end(key)
+    return samples, linked
+
+
+def fit_material(material, model, *, fixed=None, dset=fitting.DirectionSet(), start=None,
+                 report=None) -> fitting.FitResult:
+    """Fit ``model`` (an id or Model) to ``material``; the start is the rule
+    (``materials.params_from_material``) unless ``start`` is given."""
+    from . import materials
+
+    model = model if isinstance(model, model_files.Model) else model_files.registry()[model]
+    if fixed:
+        model.resolve(fixed)  # a bad name or value: ValueError before any render
+    samples, linked = measure(material, dset, report=report)
+    if start is None:
+        start = materials.params_from_material(model, material)
+    result = fitting.fit(model, samples, start, fixed=fixed, progress=report)
+    if linked:
+        result.message += (f"; linked inputs ({', '.join(linked)}) were measured at their "
+                           "socket values")
+    return result

@@ -1,0 +1,551 @@
+"""Fit a model's parameters to measured radiance: weighted least squares, numpy only.
+
+The measurement (the "direction set", :class:`DirectionSet`) is a smooth UV sphere seen by
+an orthographic camera along -Z and lit by one sun at a time, the sun's direction at each
+phase angle g (the angle between the directions towards the light and towards the
+viewer) in ``phase_degrees``. Each covered pixel is one sample (n, l, v): within one
+image the normals cover the whole visible hemisphere, and the phase angles sweep the
+third degree of freedom of an isotropic BRDF (theta_i, theta_o and the azimuth between
+them), from retro-reflection (g = 0) to grazing forward scattering (g = 150). Pixels the
+sun does not reach (n . l <= 0) are dropped: every model and Cycles give them no direct
+light. A sun and an orthographic view need no positions (no falloff, one view vector).
+
+The fit minimises the weighted sum of squared differences of linear radiance,
+sum_i w_i |f(x; n_i, l_i, v_i) - t_i|^2 over every sample i and colour channel. The weight
+w_i is 1 per pixel, so the error is the RMSE over the sphere images' pixels, and every
+pixel of the images counts as it does on screen (grazing normals cover fewer pixels).
+``relative_rmse`` divides by the RMS of the target.
+
+The solver is a projected Levenberg-Marquardt (Marquardt's diagonal scaling, steps
+clipped to the model file's [min, max] for every float and colour channel), with the
+Jacobian by forward differences. Coordinates whose range spans more than two decades
+(a shininess in [0, 1e6], a specular colour in [0, 1000]) are fitted as log(1 + x).
+Enum and bool inputs are tried exhaustively (each choice compiles its own program, as the
+software pass does); floats start from several points, the caller's starting rule first.
+Because every accepted step lowers the cost and the rule is one of the starts, the fit
+never ends worse than the rule.
+
+Only the inputs the per-light formula reads are fitted (an ambient term is added once per
+scene, not per light, so it is held at its start value), and ``fixed`` ones are held.
+
+The model is evaluated by the numpy backend (``program.Lowering`` and ``Program``) in
+float64, with the fitted parameters as varying inputs, so one compiled program evaluates
+every parameter vector of a Jacobian in one run.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import ir, lighting, primitives
+from .lighting import Light
+from .models import Model
+from .program import Lowering, Program
+from .raster import Camera, Mesh, _pixel_normals, rasterize
+
+#: A fit whose relative RMSE is above this is reported as not matching the material.
+MATCH_TOLERANCE = 0.10
+#: A coordinate whose upper bound is above this (and whose lower bound is 0) is fitted in
+#: log(1 + x): a shininess or a specular weight spans decades.
+LOG_SCALE_ABOVE = 100.0
+#: Forward-difference step in the fitted coordinates (float64: about sqrt(machine eps)).
+DIFFERENCE_STEP = 1e-7
+#: Levenberg-Marquardt stops when a step lowers the cost by less than this fraction.
+RELATIVE_DECREASE = 1e-9
+MAX_ITERATIONS = 60
+#: Every (choice, start) run first takes SHORT_ITERATIONS steps on SCREEN_SAMPLES samples
+#: spread over the set; the REFINED_RUNS best then go on to the end on every sample.
+REFINED_RUNS = 2
+SHORT_ITERATIONS = 12
+SCREEN_SAMPLES = 2000
+
+_GEOMETRY = {"normal": 3, "light_vector": 3, "view_vector": 3, "P": 3}
+
+
+# --------------------------------------------------------------------------- direction set
+
+@dataclass(frozen=True)
+class DirectionSet:
+    """The measurement set-up (see the module doc). Its ``key`` names it in caches."""
+
+    phase_degrees: tuple = (0.0, 30.0, 60.0, 90.0, 120.0, 150.0)
+    resolution: int = 64
+    segments: int = 64
+    rings: int = 32
+    sun_strength: float = 1.0
+    camera_distance: float = 5.0
+    ortho_scale: float = 2.2
+
+    @property
+    def key(self) -> tuple:
+        return (self.phase_degrees, self.resolution, self.segments, self.rings,
+                self.sun_strength, self.camera_distance, self.ortho_scale)
+
+    def sphere(self):
+        """positions (v, 3) float32, corner_verts (c,), face_offsets (f + 1,), exact unit
+        normals (v, 3): the unit sphere at the origin (``primitives.uv_sphere``)."""
+        return primitives.uv_sphere(self.segments, self.rings)
+
+    def camera(self) -> Camera:
+        world = np.eye(4)
+        world[2, 3] = self.camera_distance
+        return Camera(world_from_camera=world, orthographic=True, ortho_scale=self.ortho_scale,
+                      resolution_x=self.resolution, resolution_y=self.resolution,
+                      clip_start=0.1, clip_end=2 * self.camera_distance)
+
+    def towards_light(self, phase_degrees: float) -> np.ndarray:
+        """(3,) unit vector towards the sun at this phase angle (rotated about +Y from +Z,
+        which is towards the camera): Blender's sun with rotation (0, g, 0)."""
+        g = math.radians(phase_degrees)
+        return np.array([math.sin(g), 0.0, math.cos(g)])
+
+    def suns(self) -> list:
+        return [Light("SUN", self.sun_strength, direction=tuple(-self.towards_light(g)),
+                      name=f"sun {g:g}") for g in self.phase_degrees]
+
+    def pixel_normals(self, vertex_normals=None):
+        """covered (h, w) bool and the interpolated shading normal (h, w, 3) float64 of each
+        pixel centre (the rasterizer's, which interpolates as Cycles does). vertex_normals:
+        the mesh's (Blender's when the target was rendered there; else the exact ones)."""
+        positions, corner_verts, face_offsets, exact = self.sphere()
+        normals = exact if vertex_normals is None else vertex_normals
+        mesh = Mesh(positions.astype(np.float64), corner_verts, face_offsets,
+                    vertex_normals=np.asarray(normals, np.float64))
+        surface = rasterize([mesh], self.camera())
+        normals = surface.image(_pixel_normals(surface, [mesh]))
+        return surface.coverage, np.asarray(normals, np.float64)
+
+
+@dataclass
+class Samples:
+    """Directions and the measured radiance: normals, to_light, to_view (n, 3) float64
+    unit vectors; target (n, 3) float64 linear radiance; weights (n,) float64; light
+    (irradiance of the sun on a surface facing it, W/m^2); phase (n,) the phase angle of
+    each sample, degrees (for reports)."""
+
+    normals: np.ndarray
+    to_light: np.ndarray
+    to_view: np.ndarray
+    target: np.ndarray
+    weights: np.ndarray
+    light: float = 1.0
+    phase: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.normals)
+
+    def subset(self, count: int) -> "Samples":
+        """About ``count`` samples evenly spread over these (all of them if fewer)."""
+        if len(self) <= count:
+            return self
+        keep = np.linspace(0, len(self) - 1, count).round().astype(int)
+        return Samples(self.normals[keep], self.to_light[keep], self.to_view[keep],
+                       self.target[keep], self.weights[keep], self.light,
+                       None if self.phase is None else self.phase[keep])
+
+
+def samples_from_images(dset: DirectionSet, images, coverage=None, vertex_normals=None
+                        ) -> Samples:
+    """Samples from one linear image (h, w, 3) per phase angle of ``dset``: the covered,
+    lit pixels. coverage: optional (phases, h, w) bool of what the renderer saw (its
+    alpha), and-ed with the rasterizer's."""
+    covered, normals = dset.pixel_normals(vertex_normals)
+    parts = {"normals": [], "to_light": [], "target": [], "phase": []}
+    for k, g in enumerate(dset.phase_degrees):
+        image = np.asarray(images[k], np.float64)
+        towards = dset.towards_light(g)
+        keep = covered & (normals @ towards > 0)
+        if coverage is not None:
+            keep &= np.asarray(coverage[k], bool)
+        keep &= np.isfinite(image).all(axis=-1)
+        parts["normals"].append(normals[keep])
+        parts["target"].append(image[keep][:, :3])
+        parts["to_light"].append(np.broadcast_to(towards, (int(keep.sum()), 3)))
+        parts["phase"].append(np.full(int(keep.sum()), float(g)))
+    joined = {k: np.concatenate(v) for k, v in parts.items()}
+    n = len(joined["normals"])
+    return Samples(joined["normals"], joined["to_light"],
+                   np.broadcast_to(np.array([0.0, 0.0, 1.0]), (n, 3)), joined["target"],
+                   np.ones(n), dset.sun_strength, joined["phase"])
+
+
+def synthetic_samples(model: Model, params: dict | None = None,
+                      dset: DirectionSet = DirectionSet()) -> Samples:
+    """The direction set's samples with the model's own radiance as the target (tests and
+    benchmarks: a fit to them has a known answer)."""
+    covered, normals = dset.pixel_normals()
+    images = []
+    for g in dset.phase_degrees:
+        image = np.zeros(covered.shape + (3,))
+        probe = Samples(normals[covered], np.broadcast_to(dset.towards_light(g), (int(covered.sum()), 3)),
+                        np.broadcast_to(np.array([0.0, 0.0, 1.0]), (int(covered.sum()), 3)),
+                        np.zeros((int(covered.sum()), 3)), np.ones(int(covered.sum())),
+                        dset.sun_strength)
+        image[covered] = evaluate(model, model.resolve(params), probe)
+        images.append(image)
+    return samples_from_images(dset, images)
+
+
+# --------------------------------------------------------------------------- the model
+
+def fitted_inputs(model: Model, fixed=()) -> list:
+    """Names of the inputs a fit varies: those the per-light formula reads, in file order."""
+    read = ir.inputs_of([model.radiance])
+    return [name for name in model.inputs if name in read and name not in fixed]
+
+
+def _choice_inputs(model: Model, names) -> list:
+    return [n for n in names if model.inputs[n].type in ("enum", "bool")]
+
+
+def _float_inputs(model: Model, names) -> list:
+    return [n for n in names if model.inputs[n].type in ("float", "color")]
+
+
+class _Evaluator:
+    """The model's radiance for one choice of enums and bools, the float inputs ``free``
+    left varying: one compiled program for every parameter vector."""
+
+    def __init__(self, model: Model, resolved: dict, free: list, samples: Samples):
+        self.model, self.free, self.samples = model, list(free), samples
+        constants = {name: model.inputs[name].binding(value) for name, value in resolved.items()
+                     if name not in self.free}
+        sun = lighting.light_bindings(Light("SUN", samples.light))
+        sun.pop("light_vector")
+        constants.update(sun)
+        constants["view_w"] = 0.0
+        expr = ir.make("add", _substitute(model.ambient, constants),
+                       _substitute(model.radiance, constants))
+        widths = {name: 3 if model.inputs[name].type == "color" else 1 for name in self.free}
+        lowering = Lowering(varying={**_GEOMETRY, **widths})
+        self.program = Program.compile(list(lowering.lower(expr)))
+        self.widths = widths
+        self.size = sum(widths.values())
+
+    def __call__(self, vectors: np.ndarray) -> np.ndarray:
+        """vectors (k, size) float64 parameter vectors -> radiance (k, n, 3) float64."""
+        vectors = np.atleast_2d(np.asarray(vectors, np.float64))
+        k, s = len(vectors), self.samples
+        n = len(s)
+        inputs = {"normal": np.tile(s.normals, (k, 1)), "light_vector": np.tile(s.to_light, (k, 1)),
+                  "view_vector": np.tile(s.to_view, (k, 1)), "P": np.zeros((n * k, 3))}
+        column = 0
+        for name in self.free:
+            width = self.widths[name]
+            inputs[name] = np.repeat(vectors[:, column:column + width], n, axis=0)
+            column += width
+        inputs = {name: inputs[name] for name in self.program.varying}
+        out = self.program.run(inputs, n * k, np.float64)[:, :3]
+        out = np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
+        return out.reshape(k, n, 3)
+
+
+def _substitute(expr, values):
+    types = ir.inputs_of([expr])
+    constants = {name: ir.const(value, types[name]) for name, value in values.items()
+                 if name in types}
+    return ir.replace_inputs([expr], constants)[0]
+
+
+def evaluate(model: Model, resolved: dict, samples: Samples) -> np.ndarray:
+    """The model's radiance at every sample: (n, 3) float64 (``resolved``: Model.resolve)."""
+    return _Evaluator(model, resolved, [], samples)(np.zeros((1, 0)))[0]
+
+
+def relative_rmse(prediction, samples: Samples) -> float:
+    """sqrt(sum w |f - t|^2 / sum w |t|^2): 0 is exact, 1 is as far as black is."""
+    w = samples.weights[:, None]
+    total = float(np.sum(w * samples.target ** 2))
+    residual = float(np.sum(w * (prediction - samples.target) ** 2))
+    if total == 0.0:
+        return 0.0 if residual == 0.0 else math.inf
+    return math.sqrt(residual / total)
+
+
+def rmse(prediction, samples: Samples) -> float:
+    """The weighted RMSE of linear radiance over samples and channels (W/(m^2 sr))."""
+    w = samples.weights[:, None]
+    return math.sqrt(float(np.sum(w * (prediction - samples.target) ** 2))
+                     / (3.0 * float(np.sum(samples.weights))))
+
+
+# --------------------------------------------------------------------------- the solver
+
+@dataclass
+class Bounds:
+    """Per fitted coordinate: lower, upper (fitted space) and whether it is log(1 + x)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    log: np.ndarray
+
+    @classmethod
+    def of(cls, model: Model, free) -> "Bounds":
+        lower, upper, log = [], [], []
+        for name in free:
+            spec = model.inputs[name]
+            width = 3 if spec.type == "color" else 1
+            logged = spec.min == 0.0 and spec.max > LOG_SCALE_ABOVE
+            lo, hi = (math.log1p(spec.min), math.log1p(spec.max)) if logged else (spec.min, spec.max)
+            lower += [lo] * width
+            upper += [hi] * width
+            log += [logged] * width
+        return cls(np.array(lower, float), np.array(upper, float), np.array(log, bool))
+
+    def to_model(self, u):
+        u = np.asarray(u, float)
+        return np.where(self.log, np.expm1(u), u)
+
+    def to_fitted(self, x):
+        x = np.asarray(x, float)
+        return np.clip(np.where(self.log, np.log1p(np.maximum(x, 0)), x), self.lower, self.upper)
+
+
+@dataclass
+class LMResult:
+    x: np.ndarray
+    cost: float
+    start_cost: float
+    iterations: int
+    evaluations: int
+
+
+def levenberg_marquardt(residuals, x0, lower, upper, *, jacobian=None,
+                        max_iterations: int = MAX_ITERATIONS, step: float = DIFFERENCE_STEP,
+                        relative_decrease: float = RELATIVE_DECREASE) -> LMResult:
+    """Minimise |r(x)|^2 within lower <= x <= upper (projected, damped Gauss-Newton).
+
+    residuals : r(X) for X (k, p) parameter vectors -> (k, m) residuals (evaluated in one
+        call, so the forward-difference Jacobian is one call of p + 1 vectors).
+    jacobian : optional J(x) -> (m, p); by forward differences otherwise (stepping inward
+        at an upper bound).
+    Every accepted step lowers the cost, so the result is never worse than x0 (clipped).
+    """
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    x = np.clip(np.asarray(x0, float), lower, upper)
+    p = x.size
+    r = residuals(x[None])[0]
+    evaluations = 1
+    cost = start_cost = float(r @ r)
+    damping = 1e-3
+    iteration = 0
+    for iteration in range(1, max_iterations + 1):
+        if p == 0 or cost == 0.0:
+            break
+        if jacobian is not None:
+            J = np.asarray(jacobian(x), float)
+        else:
+            h = step * np.maximum(1.0, np.abs(x))
+            h = np.where(x + h > upper, -h, h)
+            probes = x[None] + np.diag(h)
+            J = ((residuals(probes) - r[None]) / h[:, None]).T
+            evaluations += p
+        g = J.T @ r
+        A = J.T @ J
+        # a coordinate held at a bound by a gradient pushing it out does not move
+        held = ((x <= lower) & (g > 0)) | ((x >= upper) & (g < 0))
+        moving = ~held & (np.diag(A) > 0)
+        if not moving.any():
+            break
+        Am, gm = A[np.ix_(moving, moving)], g[moving]
+        scale = np.diag(Am).copy()
+        accepted = False
+        for _ in range(12):
+            try:
+                delta = np.linalg.solve(Am + damping * np.diag(scale), -gm)
+            except np.linalg.LinAlgError:
+                damping *= 10.0
+                continue
+            trial = x.copy()
+            trial[moving] += delta
+            trial = np.clip(trial, lower, upper)
+            r_trial = residuals(trial[None])[0]
+            evaluations += 1
+            cost_trial = float(r_trial @ r_trial)
+            if np.isfinite(cost_trial) and cost_trial < cost:
+                decrease = (cost - cost_trial) / cost
+                x, r, cost = trial, r_trial, cost_trial
+                damping = max(damping / 3.0, 1e-12)
+                accepted = True
+                break
+            damping *= 4.0
+        if not accepted or decrease < relative_decrease:
+            break
+    return LMResult(x, cost, start_cost, iteration, evaluations)
+
+
+# --------------------------------------------------------------------------- the fit
+
+@dataclass
+class FitResult:
+    """params: the fitted parameters (Model.resolve form, every input). error_before /
+    error_after: relative RMSE of the start (the rule) and of the fit over the samples;
+    rmse_before / rmse_after the same unnormalised; matched: error_after <= tolerance;
+    message: a sentence for the user; runs: (choice, start index) of the runs refined to the end."""
+
+    model: str
+    params: dict
+    start: dict
+    error_before: float
+    error_after: float
+    rmse_before: float
+    rmse_after: float
+    matched: bool
+    message: str
+    fitted: list = field(default_factory=list)
+    samples: int = 0
+    runs: list = field(default_factory=list)
+    evaluations: int = 0
+    seconds: float = 0.0
+
+
+def _vector(model: Model, resolved: dict, free) -> np.ndarray:
+    parts = []
+    for name in free:
+        value = resolved[name]
+        parts += list(value) if model.inputs[name].type == "color" else [float(value)]
+    return np.array(parts, float)
+
+
+def _unpack(model: Model, x, free) -> dict:
+    out, column = {}, 0
+    for name in free:
+        if model.inputs[name].type == "color":
+            out[name] = tuple(float(v) for v in x[column:column + 3])
+            column += 3
+        else:
+            out[name] = float(x[column])
+            column += 1
+    return out
+
+
+def _starts(model: Model, rule: dict, floats, bounds: Bounds) -> list:
+    """The rule, the model's defaults, and the rule's colours with every scalar float at a
+    quarter and three quarters of its fitted range (to the soft maximum where there is one)."""
+    starts = [_vector(model, rule, floats)]
+    defaults = model.resolve({})
+    starts.append(bounds.to_fitted(_vector(model, defaults, floats)))
+    starts[0] = bounds.to_fitted(starts[0])
+    scalar = np.array([model.inputs[n].type == "float" for n in floats
+                       for _ in range(3 if model.inputs[n].type == "color" else 1)], bool)
+    if scalar.any():
+        soft = []
+        for name in floats:
+            spec = model.inputs[name]
+            hi = spec.soft_max if spec.soft_max is not None else spec.max
+            soft += [hi] * (3 if spec.type == "color" else 1)
+        top = bounds.to_fitted(np.array(soft, float))
+        for t in (0.25, 0.75):
+            x = starts[0].copy()
+            x[scalar] = bounds.lower[scalar] + t * (top[scalar] - bounds.lower[scalar])
+            starts.append(x)
+    unique = []
+    for x in starts:
+        if not any(np.allclose(x, u) for u in unique):
+            unique.append(x)
+    return unique
+
+
+def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dict | None = None,
+        tolerance: float = MATCH_TOLERANCE, max_iterations: int = MAX_ITERATIONS,
+        progress=None) -> FitResult:
+    """Fit ``model`` to ``samples`` (see the module doc).
+
+    start : the starting rule's parameters (any subset; defaults fill the rest). Its error
+        is ``error_before``, and the fit never ends above it.
+    fixed : parameters held at the given values (enums and bools given here are not tried).
+    progress : optional callable(message) for long fits.
+    """
+    begin = time.perf_counter()
+    fixed = dict(fixed or {})
+    rule = model.resolve({**(start or {}), **fixed})
+    names = fitted_inputs(model, fixed)
+    choices, floats = _choice_inputs(model, names), _float_inputs(model, names)
+    bounds = Bounds.of(model, floats)
+    def error_of(prediction):
+        return relative_rmse(prediction, samples)
+
+    evaluators = {}
+
+    def evaluator(choice, over=samples):
+        key = (tuple(choice.items()), id(over))
+        if key not in evaluators:
+            evaluators[key] = _Evaluator(model, {**rule, **choice}, floats, over)
+        return evaluators[key]
+
+    def residuals_of(choice, over):
+        evaluate_choice = evaluator(choice, over)
+        weights = np.sqrt(over.weights)[None, :, None]
+        target = over.target[None]
+
+        def residuals(U):
+            values = evaluate_choice(bounds.to_model(U))
+            return ((values - target) * weights).reshape(len(U), len(over) * 3)
+        return residuals
+
+    rule_choice = {name: rule[name] for name in choices}
+    before = evaluator(rule_choice)(_vector(model, rule, floats)[None])[0]
+    error_before = error_of(before)
+    options = [model.inputs[c].choices if model.inputs[c].type == "enum" else (False, True)
+               for c in choices]
+    combos = [dict(zip(choices, values)) for values in itertools.product(*options)]
+    combos.sort(key=lambda c: c != rule_choice)  # the rule's choice first
+    starts = _starts(model, rule, floats, bounds)
+    screen = samples.subset(SCREEN_SAMPLES)
+    total_evaluations = 1
+    runs = []  # [cost, choice, start index, LMResult], in the order tried
+    for choice in combos:
+        residuals = residuals_of(choice, screen)
+        for index, x0 in enumerate(starts):
+            result = levenberg_marquardt(residuals, x0, bounds.lower, bounds.upper,
+                                         max_iterations=min(SHORT_ITERATIONS, max_iterations))
+            total_evaluations += result.evaluations
+            runs.append([result.cost, choice, index, result])
+        if progress is not None:
+            progress(f"{model.id}: tried "
+                     f"{', '.join(f'{k}={v}' for k, v in choice.items()) or 'its inputs'}")
+    refined = sorted(runs, key=lambda run: run[0])[:REFINED_RUNS]
+    for run in refined:
+        if not floats:
+            continue
+        result = levenberg_marquardt(residuals_of(run[1], samples), run[3].x, bounds.lower,
+                                     bounds.upper, max_iterations=max_iterations)
+        total_evaluations += result.evaluations
+        run[0], run[3] = result.cost, result
+    # the best; of (nearly) equal ones the first tried, so the rule's choice wins a tie
+    lowest = min((run[0] for run in refined), default=0.0)
+    best = next((run for run in runs if run in refined and run[0] <= lowest * (1 + 1e-6) + 1e-300),
+                None)
+    if best is None:  # nothing to vary: the fit is the rule
+        params, after = rule, before
+    else:
+        _, best_choice, _, result = best
+        params = model.resolve({**rule, **best_choice,
+                                **_unpack(model, bounds.to_model(result.x), floats)})
+        after = evaluator(best_choice)(_vector(model, params, floats)[None])[0]
+    error_after = error_of(after)
+    if error_after > error_before:  # cannot happen with the rule as a start; kept as a guard
+        params, after, error_after = rule, before, error_before
+    matched = error_after <= tolerance
+    if not np.any(samples.target):
+        message = ("the material reflects no direct light in the direction set (black, or a "
+                   "perfect mirror under a point-like sun): there is nothing to fit")
+        matched = False
+    elif matched:
+        message = (f"{model.name} matches within {error_after:.1%} relative RMSE "
+                   f"(the rule: {error_before:.1%})")
+    else:
+        message = (f"{model.name} cannot match this material: {error_after:.1%} relative RMSE "
+                   f"remains after the fit (the rule: {error_before:.1%}; tolerance "
+                   f"{tolerance:.0%})")
+    return FitResult(model=model.id, params=params, start=rule, error_before=error_before,
+                     error_after=error_after, rmse_before=rmse(before, samples),
+                     rmse_after=rmse(after, samples), matched=matched, message=message,
+                     fitted=names, samples=len(samples),
+                     runs=[(run[1], run[2]) for run in refined],
+                     evaluations=total_evaluations, seconds=time.perf_counter() - begin)
