@@ -76,3 +76,31 @@ def revert(objects) -> dict:
     from .blender import materials
 
     return materials.revert(objects)
+
+
+def fit(objects_or_material, model, *, frequency="phong", params_fixed=None):
+    """The parameters of ``model`` that best reproduce a material's Principled BSDF as
+    Cycles renders it ("Match my material"; docs/fitting.md).
+
+    objects_or_material : a Material, or objects as for ``shade`` (each distinct material
+                          in their slots is fitted; a generated one stands for its original)
+    model               : a model id
+    frequency           : the frequency the fitted parameters are meant for, validated as
+                          for ``apply``; the fit itself is of the model per pixel (the BRDF)
+    params_fixed        : {name: value} held fixed (an enum or bool given here is not tried)
+
+    The target: a sphere with the material, rendered by Cycles (1 exact sample, direct
+    light only) under one sun per phase angle 0, 30, ..., 150 degrees, cached per
+    material setting. The fit: weighted least squares on linear radiance (one weight per
+    pixel), a bounded Levenberg-Marquardt from several starts, the starting rule (the
+    mapping ``apply`` uses) first, every enum and bool tried; it never ends worse than
+    the rule. Returns a ``FitReport``: ``report.params`` (name -> value, ready for
+    ``apply(..., params=report.params)``), ``report.error_before`` (the rule) and
+    ``report.error_after`` (relative RMSE over the direction set), ``report.matched``
+    (within 10 %), ``report.message``; ``report[material name]`` per material. A bad
+    model, frequency or parameter raises ValueError before anything is rendered.
+    """
+    from .blender import fitting
+
+    return fitting.fit(objects_or_material, model, frequency=frequency,
+                       params_fixed=params_fixed)

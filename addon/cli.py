@@ -5,6 +5,7 @@
     compare          the comparison sheet: software cells next to a Cycles reference
     render           headless renders: models x frequencies x frames, any engine
     shade            the software pass on a file's meshes, then save the file
+    fit              fit a model to each material's Principled BSDF (--param holds one)
     bench            --time-vs-error: time and error over frequencies and tessellation
     models           the models and their parameters
     explore          the model explorer: one self-contained HTML page (no Blender needed)
@@ -407,6 +408,8 @@ def _resolution_of(scene) -> tuple:
 
 def _compare(args) -> int:
     need_bpy(args.command)
+    if args.fit and on_farm(args):
+        raise CliError("--fit runs in this process only: leave out the farm options")
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
@@ -429,7 +432,7 @@ def _compare(args) -> int:
                             params=params, heat_maps=args.heatmaps, incidence=args.incidence,
                             camera_object=camera, file_label=label,
                             view_transform=args.view_transform, linear_exr=args.linear_exr,
-                            report=say)
+                            report=say, fit=args.fit)
     report["seconds"] = time.perf_counter() - start
     if args.json:
         _print_json(report)
@@ -455,6 +458,40 @@ def _main_command() -> int:
     args = parser().parse_args(["compare", "--output", str(MAIN_OUTPUT)])
     need_bpy("the main command (the comparison sheet of sample_blends/lookdev.blend)")
     return _compare(args)
+
+
+# --------------------------------------------------------------------------- fit
+
+def _fit(args) -> int:
+    need_bpy(args.command)
+    try:
+        model = model_files.registry()[args.model]
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    params = parse_params(args.param, [model])
+    scene, label = open_file(args.file)
+    from .blender import compare as bc
+    from .blender import fitting
+
+    try:
+        objects = bc.pick_objects(scene, _split(args.objects))
+        report = fitting.fit(objects, model, params_fixed=params or None,
+                             report=progress if not args.quiet else None)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.json:
+        print(json.dumps({"file": label, **report.as_dict()}, indent=2, default=list))
+        return 0
+    for name, why in report.skipped:
+        print(f"warning: {name}: skipped ({why})", file=sys.stderr)
+    for name, result in report.fits.items():
+        print(f"{name}: {result.message}")
+        for key in result.fitted:
+            value = result.params[key]
+            shown = ", ".join(f"{v:.4g}" for v in value) if isinstance(value, tuple) else (
+                f"{value:.4g}" if isinstance(value, float) else str(value))
+            print(f"  {key} = {shown}")
+    return 0 if report.fits else 1
 
 
 # --------------------------------------------------------------------------- render
@@ -776,6 +813,9 @@ def parser() -> argparse.ArgumentParser:
                          "(default: the scene's colour management, e.g. AgX, Filmic, Standard)")
     compare.add_argument("--linear-exr", action="store_true", help="also write each cell and "
                          "the reference as a linear float EXR (and its PNG) into OUTPUT/cells")
+    compare.add_argument("--fit", action="store_true",
+                         help="each cell uses the model's parameters fitted to the object's "
+                              "look as Cycles renders it, not the starting rule's")
     compare.add_argument("--incidence", type=within(0.0, 90.0), default=45.0,
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
@@ -828,6 +868,12 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--camera")
     bench.add_argument("--output", default="out/bench", help="output folder (default out/bench)")
     bench.set_defaults(run=_bench)
+
+    fit = sub.add_parser("fit", help="fit a model to each material's Principled BSDF as "
+                                     "Cycles renders it")
+    _common(fit)
+    fit.add_argument("--model", required=True, help="the model id to fit")
+    fit.set_defaults(run=_fit)
 
     models = sub.add_parser("models", help="list the models and their parameters")
     models.add_argument("--json", action="store_true")

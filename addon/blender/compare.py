@@ -133,9 +133,16 @@ def look_of(obj) -> dict:
     return {**principled_look(bsdf), "material": material.name, **own}
 
 
-def cell_params(model, look: dict, extra: dict | None) -> dict:
+def cell_params(model, look: dict, extra: dict | None, fit: bool = False) -> dict:
     """The look's parameters for ``model`` with the user's ``extra`` ones that the model
-    has on top, validated (ValueError on a bad value)."""
+    has on top, validated (ValueError on a bad value). fit: the parameters fitted to the
+    look's Principled BSDF as Cycles renders it (``fitting.look_params``; ``extra`` held)
+    instead of the rule's."""
+    if fit:
+        from . import fitting
+
+        model.resolve({k: v for k, v in (extra or {}).items() if k in model.inputs})
+        return fitting.look_params(model, look, extra)
     params = params_from_look(model, look)
     params.update(look.get("own", {}).get(model.id, {}))
     params.update({k: v for k, v in (extra or {}).items() if k in model.inputs})
@@ -178,11 +185,12 @@ class Cell(NamedTuple):
     bad: int
 
 
-def software_render(data: SceneData, model, frequency: str, extra_params=None) -> Cell:
+def software_render(data: SceneData, model, frequency: str, extra_params=None,
+                    fit: bool = False) -> Cell:
     """One cell: each object rendered with its own parameters, composited by depth."""
     cam = data.camera
     h, w = cam.resolution_y, cam.resolution_x
-    params = [cell_params(model, look, extra_params) for look in data.looks]
+    params = [cell_params(model, look, extra_params, fit) for look in data.looks]
     start = time.perf_counter()
     image = np.zeros((h, w, 3), np.float32)
     depth = np.full((h, w), np.inf, np.float32)
@@ -269,7 +277,8 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES):
 
 def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_SAMPLES,
             params=None, heat_maps=True, incidence=45.0, camera_object=None,
-            file_label="", view_transform=None, linear_exr=False, report=progress) -> dict:
+            file_label="", view_transform=None, linear_exr=False, report=progress,
+            fit=False) -> dict:
     """The comparison sheet: writes sheet.png, report.html, report.json and the model
     explorer of the compared models (explorer.html, linked from the report) into
     ``out_dir`` and returns the report (also holding the paths). The cells and the
@@ -278,7 +287,8 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     cell and the reference into ``out_dir/cells`` as a linear float EXR (alpha: coverage)
     next to its display PNG. The cells and the reference are rendered here, in this
     process; ``addon.farm`` renders them on Dask workers instead; both hand them to
-    ``assemble``."""
+    ``assemble``. fit: every cell uses the parameters fitted to its object's look
+    (cell_params), not the rule's."""
     models = resolve_models(models)
     colour_io.view_settings(scene, view_transform)  # a bad name fails before renders
     data = SceneData(scene, objects, camera_object)
@@ -293,7 +303,8 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     cells, total = {}, len(models) * len(frequencies)
     for model in models:
         for frequency in frequencies:
-            entry = cell_entry(model.id, frequency, software_render(data, model, frequency, params),
+            cell = software_render(data, model, frequency, params, fit)
+            entry = cell_entry(model.id, frequency, cell,
                                reference, ref_covered)
             cells[(model.id, frequency)] = entry
             report(f"[{len(cells)}/{total}] {model.id} {frequency}: "
@@ -302,7 +313,7 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
     return assemble(data, models, frequencies, cells, reference, alpha, ref_seconds, out_dir,
                     samples=samples, params=params, heat_maps=heat_maps, incidence=incidence,
                     file_label=file_label, view_transform=view_transform,
-                    linear_exr=linear_exr, report=report)
+                    linear_exr=linear_exr, report=report, fit=fit)
 
 
 def resolve_models(models) -> list:
@@ -332,7 +343,7 @@ def failed_entry(model_id: str, frequency: str, error: str) -> dict:
 def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha,
              ref_seconds, out_dir, *, samples=REFERENCE_SAMPLES, params=None, heat_maps=True,
              incidence=45.0, file_label="", view_transform=None, linear_exr=False,
-             reference_error=None, extra=None, report=progress) -> dict:
+             reference_error=None, extra=None, report=progress, fit=False) -> dict:
     """The sheet, the HTML and the JSON (and with ``linear_exr`` the cells' files) from
     rendered parts, the same for a run in this process and a job on a farm: writes them
     into ``out_dir`` and returns the report.
@@ -355,7 +366,7 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
         heat = {k: cmp.heat_map(c["image"], reference, c["mask"], heat_scale)
                 for k, c in rendered.items()}
     first_look = data.looks[0]
-    lobe_models = {m.id: (m, cell_params(m, first_look, params)) for m in models}
+    lobe_models = {m.id: (m, cell_params(m, first_look, params, fit)) for m in models}
     curves = cmp.lobe_curves(lobe_models, incidence)
     polar = cmp.polar_plot_image(curves, incidence, min(cam.resolution_x, 360))
     title = f"SHADING MODELS: {file_label or 'scene'}"
@@ -385,6 +396,7 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
                  "source": f"Blender {bpy.app.version_string} colour management, "
                            "Image.save_render",
                  "config": str(colour_io.config_path())},
+        "fitted_params": bool(fit),
         "cells": [{k: v for k, v in c.items() if k not in ("image", "mask", "covered")}
                   for c in cells.values()],
         "lobes": {"incidence_degrees": incidence, "object": data.names[0],

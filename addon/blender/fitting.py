@@ -38,6 +38,7 @@ COVERED_ALPHA = 0.999
 NODE_PROPERTIES = ("distribution", "subsurface_method")
 
 _cache: "OrderedDict[tuple, fitting.Samples]" = OrderedDict()
+_fits: dict = {}
 
 
 def principled_of(material):
@@ -195,7 +196,8 @@ def measure(material, dset: fitting.DirectionSet = fitting.DirectionSet(), *, re
 def fit_material(material, model, *, fixed=None, dset=fitting.DirectionSet(), start=None,
                  report=None) -> fitting.FitResult:
     """Fit ``model`` (an id or Model) to ``material``; the start is the rule
-    (``materials.params_from_material``) unless ``start`` is given."""
+    (``materials.params_from_material``) unless ``start`` is given. Fits are cached like
+    the measurements (per material setting, model file, start and fixed parameters)."""
     from . import materials
 
     model = model if isinstance(model, model_files.Model) else model_files.registry()[model]
@@ -204,8 +206,121 @@ def fit_material(material, model, *, fixed=None, dset=fitting.DirectionSet(), st
     samples, linked = measure(material, dset, report=report)
     if start is None:
         start = materials.params_from_material(model, material)
+    key = (id(samples), model.id, model.path, repr(sorted((fixed or {}).items())),
+           repr(sorted(start.items())))
+    cached = _fits.get(key)
+    if cached is not None and cached[0] is samples and cached[1] is model:
+        return cached[2]
     result = fitting.fit(model, samples, start, fixed=fixed, progress=report)
     if linked:
         result.message += (f"; linked inputs ({', '.join(linked)}) were measured at their "
                            "socket values")
+    _fits[key] = (samples, model, result)
+    if len(_fits) > CACHE_SIZE:
+        _fits.pop(next(iter(_fits)))
     return result
+
+
+def look_params(model, look: dict, extra=None) -> dict:
+    """The fitted parameters of ``model`` for a comparison look (the reference's Principled
+    BSDF from Base Color, Roughness and IOR), the user's ``extra`` ones held fixed; the
+    start is the comparison's rule (``compare.params_from_look``)."""
+    from .compare import params_from_look, reference_material
+
+    fixed = {k: v for k, v in (extra or {}).items() if k in model.inputs}
+    material = reference_material(look, "sm_fit_look")
+    try:
+        result = fit_material(material, model, fixed=fixed or None,
+                              start=params_from_look(model, look))
+    finally:
+        bpy.data.materials.remove(material)
+    return dict(result.params)
+
+
+# --------------------------------------------------------------------------- api.fit
+
+class FitReport:
+    """The fit of one model to each distinct material (by name) of what was given.
+
+    ``params``, ``error_before``, ``error_after`` (relative RMSE over the direction set),
+    ``matched`` and ``message`` are those of the first material; ``report[name]`` gives
+    a material's :class:`~..core.fitting.FitResult`, ``report.fits`` all of them in order;
+    ``skipped`` lists (name, why) of what could not be fitted."""
+
+    def __init__(self, model_id: str, frequency: str, fits: dict, skipped: list):
+        self.model, self.frequency, self.fits, self.skipped = model_id, frequency, fits, skipped
+
+    def _first(self) -> fitting.FitResult:
+        if not self.fits:
+            raise ValueError("nothing was fitted: " + "; ".join(f"{n}: {w}" for n, w in self.skipped))
+        return next(iter(self.fits.values()))
+
+    def __getitem__(self, name) -> fitting.FitResult:
+        return self.fits[name]
+
+    params = property(lambda self: self._first().params)
+    error_before = property(lambda self: self._first().error_before)
+    error_after = property(lambda self: self._first().error_after)
+    matched = property(lambda self: self._first().matched)
+    message = property(lambda self: self._first().message)
+
+    def as_dict(self) -> dict:
+        return {"model": self.model, "frequency": self.frequency,
+                "materials": {name: {"params": r.params, "fitted": r.fitted,
+                                     "start": r.start, "error_before": r.error_before,
+                                     "error_after": r.error_after, "rmse_before": r.rmse_before,
+                                     "rmse_after": r.rmse_after, "matched": r.matched,
+                                     "message": r.message, "samples": r.samples,
+                                     "seconds": r.seconds}
+                              for name, r in self.fits.items()},
+                "skipped": [list(s) for s in self.skipped]}
+
+    def __str__(self) -> str:
+        lines = [f"{name}: {r.message}" for name, r in self.fits.items()]
+        lines += [f"{name}: skipped ({why})" for name, why in self.skipped]
+        return "\n".join(lines)
+
+
+def materials_of(objects_or_material) -> tuple:
+    """(materials, skipped): a Material alone, or the distinct original materials (before
+    any ``apply``) in the slots of the objects (as ``api.shade`` takes them)."""
+    from . import materials as mats
+    from . import scene as scene_io
+
+    if isinstance(objects_or_material, bpy.types.Material):
+        return [objects_or_material], []
+    found, skipped = {}, []
+    for obj in scene_io.usable_or_raise(objects_or_material):
+        slots = [s.material for s in getattr(obj, "material_slots", [])]
+        originals = [mats._original_of(m)[0] for m in slots if m is not None]
+        if not originals:
+            skipped.append((obj.name, "has no material"))
+        for material in originals:
+            if material is not None:
+                found.setdefault(material.name_full, material)
+    return list(found.values()), skipped
+
+
+def fit(objects_or_material, model, *, frequency: str = "phong", params_fixed=None,
+        report=None) -> FitReport:
+    """See ``api.fit``."""
+    from . import materials as mats
+
+    if frequency not in mats.FREQUENCIES:
+        raise ValueError(f"frequency must be one of {', '.join(mats.FREQUENCIES)}; "
+                         f"got {frequency!r}")
+    registry = model_files.registry()
+    if not isinstance(model, model_files.Model):
+        if model not in registry.models:
+            raise ValueError(f"unknown model {model!r} (models: {', '.join(registry.models)})")
+        model = registry[model]
+    if params_fixed:
+        model.resolve(params_fixed)
+    found, skipped = materials_of(objects_or_material)
+    fits = {}
+    for material in found:
+        if principled_of(material) is None:
+            skipped.append((material.name, "has no Principled BSDF"))
+            continue
+        fits[material.name] = fit_material(material, model, fixed=params_fixed, report=report)
+    return FitReport(model.id, frequency, fits, skipped)

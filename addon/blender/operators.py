@@ -5,6 +5,7 @@ other objects, reports through ``self.report`` and is undoable (``{'REGISTER', '
     object.sm_revert        the materials each slot had before
     object.sm_bake          the software pass only, into color attributes (Esc cancels)
     object.sm_ab_toggle     switch the selection between the scene's models A and B (F5)
+    object.sm_match_material  fit the model to the active object's material (Cycles-measured)
 """
 
 
@@ -246,7 +247,56 @@ class OBJECT_OT_sm_ab_toggle(_SelectionOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (OBJECT_OT_sm_apply_model, OBJECT_OT_sm_revert, OBJECT_OT_sm_bake,
+#: Where the last fit's message is kept (an ID property of the settings' owner), for the panel.
+FIT_MESSAGE_PROP = "sm_fit_message"
+
+
+def set_params(settings, model, params) -> None:
+    """Write ``params`` (the model file's names) into ``settings``' group for ``model``."""
+    group = getattr(settings, properties.params_attr(model.id))
+    for name, value in params.items():
+        if name in model.inputs:
+            setattr(group, name, value)
+
+
+class OBJECT_OT_sm_match_material(bpy.types.Operator):
+    """Fit the model's parameters to the active object's material as Cycles renders it, and
+    fill them in (the residual is shown below the button)"""
+
+    bl_idname = "object.sm_match_material"
+    bl_label = "Match Selected Material"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.type != "MESH" or obj.active_material is None:
+            cls.poll_message_set("Make a mesh with a material the active object")
+            return False
+        return True
+
+    def execute(self, context):
+        from . import fitting, materials
+
+        obj = context.active_object
+        settings = properties.effective(obj, context.scene)
+        model = library.registry().models.get(settings.model)
+        if model is None:
+            self.report({"ERROR"}, f"unknown model {settings.model!r}")
+            return {"CANCELLED"}
+        material = materials._original_of(obj.active_material)[0]
+        try:
+            result = fitting.fit_material(material, model)
+        except ValueError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        set_params(settings, model, {k: result.params[k] for k in result.fitted})
+        settings.id_data[FIT_MESSAGE_PROP] = f"{material.name}: {result.message}"
+        self.report({"INFO"} if result.matched else {"WARNING"}, result.message)
+        return {"FINISHED"}
+
+
+classes = (OBJECT_OT_sm_apply_model, OBJECT_OT_sm_match_material, OBJECT_OT_sm_revert, OBJECT_OT_sm_bake,
            OBJECT_OT_sm_ab_toggle)
 _keymaps = []
 

@@ -56,7 +56,12 @@ def draw_shading(layout, context):
                   icon=LIGHT_ICONS.get(data.type, "LIGHT"))
 
     column = layout.column(align=True)
-    column.operator("object.sm_apply_model", icon="SHADING_RENDERED")
+    row = column.row(align=True)
+    row.operator("object.sm_apply_model", icon="SHADING_RENDERED")
+    row.operator("object.sm_match_material", icon="EYEDROPPER")
+    fitted = settings.id_data.get("sm_fit_message")  # operators.FIT_MESSAGE_PROP
+    if fitted:
+        column.label(text=fitted, icon="INFO")
     column.operator("object.sm_revert", icon="LOOP_BACK")
     column.operator("object.sm_bake", icon="VPAINT_HLT")
     column.operator("object.sm_compare", icon="IMAGE_DATA")
