@@ -1,0 +1,87 @@
+"""The fit in the core: Levenberg-Marquardt on problems with known answers, and fits to
+targets the models made themselves (the fit must recover the parameters)."""
+
+import numpy as np
+import pytest
+
+from addon.core import fitting, models
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return models.registry()
+
+
+def test_lm_rosenbrock_reaches_the_minimum():
+    def residuals(X):
+        x, y = X[:, 0], X[:, 1]
+        return np.stack([10 * (y - x * x), 1 - x], axis=1)
+
+    result = fitting.levenberg_marquardt(residuals, [-1.2, 1.0], [-5, -5], [5, 5],
+                                         max_iterations=200)
+    assert np.allclose(result.x, [1.0, 1.0], atol=1e-6)
+    assert result.cost < 1e-12 < result.start_cost
+
+
+def test_lm_exponential_decay_with_bounds():
+    t = np.linspace(0, 4, 40)
+    data = 2.5 * np.exp(-1.3 * t)
+
+    def residuals(X):
+        return X[:, :1] * np.exp(-X[:, 1:2] * t[None]) - data[None]
+
+    result = fitting.levenberg_marquardt(residuals, [1.0, 0.1], [0, 0], [10, 10])
+    assert np.allclose(result.x, [2.5, 1.3], rtol=1e-6)
+    # the bound holds the answer when the truth is outside: a at most 2
+    held = fitting.levenberg_marquardt(residuals, [1.0, 0.1], [0, 0], [2.0, 10])
+    assert held.x[0] == 2.0 and held.cost < held.start_cost
+
+
+def test_lm_never_ends_worse_than_its_start():
+    def residuals(X):  # a bumpy cost: many local minima
+        return np.stack([np.sin(5 * X[:, 0]) + 0.1 * X[:, 0]], axis=1)
+
+    for x0 in np.linspace(-3, 3, 13):
+        result = fitting.levenberg_marquardt(residuals, [x0], [-3], [3])
+        assert result.cost <= result.start_cost
+
+
+@pytest.mark.parametrize("model_id, truth, start", [
+    ("lambert", {"diffuse": (0.2, 0.5, 0.7)}, {}),
+    ("phong", {"diffuse": (0.3, 0.4, 0.5), "specular": (0.2, 0.25, 0.3), "shininess": 30.0},
+     {"shininess": 5.0}),
+    ("blinn_phong", {"diffuse": (0.3, 0.4, 0.5), "specular": (0.2, 0.2, 0.2),
+                     "shininess": 80.0, "normalize_specular": True}, {"shininess": 10.0}),
+    ("cook_torrance", {"diffuse": (0.3, 0.4, 0.5), "specular": (0.6, 0.6, 0.6),
+                       "roughness": 0.2, "ior": 1.6, "fresnel": "schlick"}, {}),
+])
+def test_fit_recovers_a_models_own_parameters(registry, model_id, truth, start):
+    model = registry[model_id]
+    samples = fitting.synthetic_samples(model, truth)
+    result = fitting.fit(model, samples, start)
+    assert result.error_after < 1e-6 < result.error_before
+    assert result.matched
+    for name, value in truth.items():
+        if isinstance(value, tuple):
+            assert np.allclose(result.params[name], value, rtol=1e-4), name
+        elif isinstance(value, float):
+            assert result.params[name] == pytest.approx(value, rel=1e-4), name
+        else:
+            assert result.params[name] == value, name
+    assert result.error_after <= result.error_before
+
+
+def test_fixed_parameters_are_held_and_a_mismatch_is_flagged(registry):
+    shiny = fitting.synthetic_samples(registry["blinn_phong"],
+                                      {"diffuse": (0.05,) * 3, "specular": (1.0,) * 3,
+                                       "shininess": 500.0})
+    lambert = fitting.fit(registry["lambert"], shiny, {"diffuse": (0.5,) * 3})
+    assert not lambert.matched and lambert.error_after > 0.5
+    assert "cannot match" in lambert.message
+    held = fitting.fit(registry["blinn_phong"], shiny, {}, fixed={"shininess": 50.0})
+    assert held.params["shininess"] == 50.0 and "shininess" not in held.fitted
+
+
+def test_only_per_light_inputs_are_fitted(registry):
+    assert "ambient" not in fitting.fitted_inputs(registry["lambert"])
+    assert fitting.fitted_inputs(registry["lambert"]) == ["diffuse"]
