@@ -26,9 +26,10 @@ import numpy as np
 
 from ..core import compare as cmp
 from ..core import fitting
+from ..core.console import captured_output
 from ..core import models as model_files
 from .camera import mesh_arrays
-from .compare import Saved, render_still, set_output_format
+from .compare import Saved, _principled, render_still, set_output_format
 
 #: Measured materials kept in memory (each a few hundred KB).
 CACHE_SIZE = 32
@@ -41,13 +42,7 @@ _cache: "OrderedDict[tuple, fitting.Samples]" = OrderedDict()
 _fits: dict = {}
 
 
-def principled_of(material):
-    """The material's first Principled BSDF node, or None."""
-    if material is None or material.node_tree is None:
-        return None
-    if bpy.app.version < (5, 0, 0) and not material.use_nodes:
-        return None
-    return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+principled_of = _principled  # the material's first Principled BSDF node, or None
 
 
 def _plain(value):
@@ -67,7 +62,10 @@ def bsdf_settings(bsdf) -> tuple:
     return (values, props), linked
 
 
-def _object_from_arrays(name, positions, corner_verts, face_offsets, collection):
+def object_from_arrays(name, positions, corner_verts, face_offsets, collection=None,
+                       smooth=True):
+    """A new mesh object from core arrays (positions (v, 3), corner_verts (c,),
+    face_offsets (f + 1,)), linked into ``collection`` (default: the context scene's)."""
     mesh = bpy.data.meshes.new(name)
     mesh.vertices.add(len(positions))
     mesh.vertices.foreach_set("co", np.asarray(positions, np.float32).ravel())
@@ -76,10 +74,10 @@ def _object_from_arrays(name, positions, corner_verts, face_offsets, collection)
     mesh.polygons.add(len(face_offsets) - 1)
     mesh.polygons.foreach_set("loop_start", np.asarray(face_offsets[:-1], np.int32))
     mesh.update()
-    mesh.polygons.foreach_set("use_smooth", np.ones(len(face_offsets) - 1, bool))
+    mesh.polygons.foreach_set("use_smooth", np.full(len(face_offsets) - 1, smooth))
     mesh.update()
     obj = bpy.data.objects.new(name, mesh)
-    collection.objects.link(obj)
+    (collection or bpy.context.scene.collection).objects.link(obj)
     return obj
 
 
@@ -101,7 +99,7 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
     made = []  # (collection, datablock) to remove, in reverse
     try:
         positions, corner_verts, face_offsets, _ = dset.sphere()
-        sphere = _object_from_arrays("sm_fit_sphere", positions, corner_verts, face_offsets,
+        sphere = object_from_arrays("sm_fit_sphere", positions, corner_verts, face_offsets,
                                      scene.collection)
         made += [(bpy.data.objects, sphere), (bpy.data.meshes, sphere.data)]
         sphere.visible_shadow = False
@@ -154,7 +152,8 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
                            f"(sun at {g:g} degrees from the view)")
                 sun.rotation_euler = (0.0, float(np.radians(g)), 0.0)
                 path = Path(folder) / f"phase_{k}.exr"
-                render_still(scene, path)
+                with captured_output():  # Blender's "Saved:" lines: progress says enough
+                    render_still(scene, path)
                 rgb, alpha = cmp.exr_rgba(cmp.read_exr(path))
                 images.append(np.asarray(rgb, np.float64))
                 coverage.append(alpha > COVERED_ALPHA if alpha is not None

@@ -47,6 +47,7 @@ from .lighting import Light
 from .models import Model
 from .program import Lowering, Program
 from .raster import Camera, Mesh, _pixel_normals, rasterize
+from .shading import substitute
 
 #: A fit whose relative RMSE is above this is reported as not matching the material.
 MATCH_TOLERANCE = 0.10
@@ -219,8 +220,8 @@ class _Evaluator:
         sun.pop("light_vector")
         constants.update(sun)
         constants["view_w"] = 0.0
-        expr = ir.make("add", _substitute(model.ambient, constants),
-                       _substitute(model.radiance, constants))
+        expr = ir.make("add", substitute(model.ambient, constants),
+                       substitute(model.radiance, constants))
         widths = {name: 3 if model.inputs[name].type == "color" else 1 for name in self.free}
         lowering = Lowering(varying={**_GEOMETRY, **widths})
         self.program = Program.compile(list(lowering.lower(expr)))
@@ -243,13 +244,6 @@ class _Evaluator:
         out = self.program.run(inputs, n * k, np.float64)[:, :3]
         out = np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
         return out.reshape(k, n, 3)
-
-
-def _substitute(expr, values):
-    types = ir.inputs_of([expr])
-    constants = {name: ir.const(value, types[name]) for name, value in values.items()
-                 if name in types}
-    return ir.replace_inputs([expr], constants)[0]
 
 
 def evaluate(model: Model, resolved: dict, samples: Samples) -> np.ndarray:

@@ -108,19 +108,9 @@ def diffuse_bsdf(rho):
 # ------------------------------------------------------------------ the scene
 
 def new_object_from_arrays(name, positions, corner_verts, face_offsets, smooth=True):
-    mesh = bpy.data.meshes.new(name)
-    mesh.vertices.add(len(positions))
-    mesh.vertices.foreach_set("co", np.asarray(positions, np.float32).ravel())
-    mesh.loops.add(len(corner_verts))
-    mesh.loops.foreach_set("vertex_index", np.asarray(corner_verts, np.int32))
-    mesh.polygons.add(len(face_offsets) - 1)
-    mesh.polygons.foreach_set("loop_start", np.asarray(face_offsets[:-1], np.int32))
-    mesh.update()
-    mesh.polygons.foreach_set("use_smooth", np.full(len(face_offsets) - 1, smooth))
-    mesh.update()
-    obj = bpy.data.objects.new(name, mesh)
-    bpy.context.scene.collection.objects.link(obj)
-    return obj
+    from addon.blender.fitting import object_from_arrays
+
+    return object_from_arrays(name, positions, corner_verts, face_offsets, smooth=smooth)
 
 
 def build_scene(orthographic=False):
