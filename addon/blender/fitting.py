@@ -220,6 +220,15 @@ def fit_material(material, model, *, fixed=None, dset=fitting.DirectionSet(), st
     return result
 
 
+def progress_steps(model, dset=fitting.DirectionSet()) -> int:
+    """How many progress messages a fit of ``model`` sends: one per render, one per choice."""
+    choices = 1
+    for name in fitting.fitted_inputs(model):
+        spec = model.inputs[name]
+        choices *= len(spec.choices) if spec.type == "enum" else 2 if spec.type == "bool" else 1
+    return len(dset.phase_degrees) + choices
+
+
 def look_params(model, look: dict, extra=None) -> dict:
     """The fitted parameters of ``model`` for a comparison look (the reference's Principled
     BSDF from Base Color, Roughness and IOR), the user's ``extra`` ones held fixed; the
@@ -270,7 +279,9 @@ class FitReport:
                                      "error_after": r.error_after, "rmse_before": r.rmse_before,
                                      "rmse_after": r.rmse_after, "matched": r.matched,
                                      "message": r.message, "samples": r.samples,
-                                     "seconds": r.seconds}
+                                     "seconds": r.seconds,
+                                     "by_phase": {f"{g:g}": {"relative_rmse": e, "share": w}
+                                                  for g, (e, w) in r.by_phase.items()}}
                               for name, r in self.fits.items()},
                 "skipped": [list(s) for s in self.skipped]}
 

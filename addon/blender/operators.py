@@ -285,11 +285,22 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
             self.report({"ERROR"}, f"unknown model {settings.model!r}")
             return {"CANCELLED"}
         material = materials._original_of(obj.active_material)[0]
+        wm = context.window_manager
+        steps = [0]
+
+        def progress(message):  # six renders, then one line per enum choice tried
+            steps[0] += 1
+            wm.progress_update(steps[0])
+            print(f"Shading Models: {message}")
+
+        wm.progress_begin(0, fitting.progress_steps(model))
         try:
-            result = fitting.fit_material(material, model)
+            result = fitting.fit_material(material, model, report=progress)
         except ValueError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
+        finally:
+            wm.progress_end()
         set_params(settings, model, {k: result.params[k] for k in result.fitted})
         settings.id_data[FIT_MESSAGE_PROP] = f"{material.name}: {result.message}"
         self.report({"INFO"} if result.matched else {"WARNING"}, result.message)

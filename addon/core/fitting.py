@@ -261,6 +261,23 @@ def relative_rmse(prediction, samples: Samples) -> float:
     return math.sqrt(residual / total)
 
 
+def residual_by_phase(prediction, samples: Samples) -> dict:
+    """phase angle -> (relative RMSE within that phase's image, its share of the residual)."""
+    if samples.phase is None:
+        return {}
+    w = samples.weights[:, None]
+    squared = np.sum(w * (prediction - samples.target) ** 2, axis=1)
+    energy = np.sum(w * samples.target ** 2, axis=1)
+    total = float(squared.sum())
+    out = {}
+    for g in np.unique(samples.phase):
+        k = samples.phase == g
+        part, scale = float(squared[k].sum()), float(energy[k].sum())
+        out[float(g)] = (math.sqrt(part / scale) if scale > 0 else 0.0,
+                         part / total if total > 0 else 0.0)
+    return out
+
+
 def rmse(prediction, samples: Samples) -> float:
     """The weighted RMSE of linear radiance over samples and channels (W/(m^2 sr))."""
     w = samples.weights[:, None]
@@ -380,7 +397,8 @@ class FitResult:
     """params: the fitted parameters (Model.resolve form, every input). error_before /
     error_after: relative RMSE of the start (the rule) and of the fit over the samples;
     rmse_before / rmse_after the same unnormalised; matched: error_after <= tolerance;
-    message: a sentence for the user; runs: (choice, start index) of the runs refined to the end."""
+    message: a sentence for the user; runs: (choice, start index) of the runs refined to the end;
+    by_phase: where the residual is (see ``residual_by_phase``)."""
 
     model: str
     params: dict
@@ -396,6 +414,8 @@ class FitResult:
     runs: list = field(default_factory=list)
     evaluations: int = 0
     seconds: float = 0.0
+    #: phase angle (degrees) -> (relative RMSE of the fit there, its share of the residual)
+    by_phase: dict = field(default_factory=dict)
 
 
 def _vector(model: Model, resolved: dict, free) -> np.ndarray:
@@ -542,4 +562,5 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
                      rmse_after=rmse(after, samples), matched=matched, message=message,
                      fitted=names, samples=len(samples),
                      runs=[(run[1], run[2]) for run in refined],
-                     evaluations=total_evaluations, seconds=time.perf_counter() - begin)
+                     evaluations=total_evaluations, seconds=time.perf_counter() - begin,
+                     by_phase=residual_by_phase(after, samples))

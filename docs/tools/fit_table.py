@@ -1,6 +1,8 @@
-"""Remake the table of docs/fitting.md: every bundled sample material, every model, the
-starting rule's error and the fit's, over the direction set and over the comparison
-sheet's pixels (lookdev.blend, per pixel), and the time each fit takes.
+"""Remake the table of docs/fitting.md: every material of a mesh in the bundled samples,
+every model, the starting rule's error and the fit's (relative RMSE over the direction
+set), the time each fit takes (the Cycles measurement, once per material, apart), and the
+comparison sheet's RMSE over its pixels (lookdev.blend, per pixel) with the rule and with
+the fit.
 
     .venv-bpy5.0/bin/python docs/tools/fit_table.py [--samples 32] > table.md
 """
@@ -37,19 +39,27 @@ def main():
     for path in sorted((REPO / "sample_blends").glob("*.blend")):
         with captured_output():  # Blender's "Read blend:" line
             bpy.ops.wm.open_mainfile(filepath=str(path))
-        for material in bpy.data.materials:
-            if material.users == 0 or bfit.principled_of(material) is None:
-                continue
+        used = {}
+        for obj in bpy.data.objects:
+            if obj.type == "MESH":
+                for slot in obj.material_slots:
+                    if slot.material is not None and bfit.principled_of(slot.material):
+                        used.setdefault(slot.material.name, slot.material)
+        for material in used.values():
+            start = time.perf_counter()
+            bfit.measure(material)
+            measured = time.perf_counter() - start
             for model_id in ids:
                 start = time.perf_counter()
                 result = bfit.fit_material(material, model_id)
                 rows.append((path.name, material.name, model_id, result.error_before,
-                             result.error_after, time.perf_counter() - start, result.matched))
-    print("| file | material | model | rule | fit | fit time (s) | within 10 % |")
-    print("|---|---|---|---|---|---|---|")
-    for file, material, model_id, before, after, seconds, matched in rows:
+                             result.error_after, time.perf_counter() - start, result.matched,
+                             measured))
+    print("| file | material | model | rule | fit | fit (s) | within 10 % | measuring (s) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for file, material, model_id, before, after, seconds, matched, measured in rows:
         print(f"| {file} | {material} | {model_id} | {before:.1%} | {after:.1%} | "
-              f"{seconds:.2f} | {'yes' if matched else 'no'} |")
+              f"{seconds:.2f} | {'yes' if matched else 'no'} | {measured:.2f} |")
     # The comparison sheet's pixels: lookdev.blend, per pixel, rule against fit.
     with captured_output():
         bpy.ops.wm.open_mainfile(filepath=str(REPO / "sample_blends" / "lookdev.blend"))

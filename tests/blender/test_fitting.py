@@ -81,6 +81,14 @@ def test_api_fit_takes_objects_and_fills_params(registered):
     api.apply(cube, "lambert", params=report.params)
     refit = api.fit([cube], "lambert")  # a generated material stands for its original
     assert list(refit.fits) == ["diffuse only"]
+    emission = bpy.data.materials.new("no principled")
+    cube.data.materials.append(emission)
+    if bpy.app.version < (5, 0, 0):
+        emission.use_nodes = True
+    tree = emission.node_tree
+    tree.nodes.remove(next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"))
+    mixed = api.fit(cube, "lambert")
+    assert mixed.skipped == [("no principled", "has no Principled BSDF")]
     with pytest.raises(ValueError):
         api.fit(cube, "no_such_model")
     with pytest.raises(ValueError):

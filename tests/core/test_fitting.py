@@ -78,6 +78,9 @@ def test_fixed_parameters_are_held_and_a_mismatch_is_flagged(registry):
     lambert = fitting.fit(registry["lambert"], shiny, {"diffuse": (0.5,) * 3})
     assert not lambert.matched and lambert.error_after > 0.5
     assert "cannot match" in lambert.message
+    shares = [share for _, share in lambert.by_phase.values()]
+    assert sorted(lambert.by_phase) == [0.0, 30.0, 60.0, 90.0, 120.0, 150.0]
+    assert sum(shares) == pytest.approx(1.0)
     held = fitting.fit(registry["blinn_phong"], shiny, {}, fixed={"shininess": 50.0})
     assert held.params["shininess"] == 50.0 and "shininess" not in held.fitted
 
