@@ -29,8 +29,8 @@ Only the inputs the per-light formula reads are fitted (an ambient term is added
 scene, not per light, so it is held at its start value), and ``fixed`` ones are held.
 
 The model is evaluated by the numpy backend (``program.Lowering`` and ``Program``) in
-float64, with the fitted parameters as varying inputs, so one compiled program evaluates
-every parameter vector of a Jacobian in one run.
+float64, with the fitted parameters as varying inputs, so one compiled program serves every
+parameter vector of a fit (folding them in as constants would compile a program per vector).
 """
 
 from __future__ import annotations
@@ -229,21 +229,27 @@ class _Evaluator:
         self.size = sum(widths.values())
 
     def __call__(self, vectors: np.ndarray) -> np.ndarray:
-        """vectors (k, size) float64 parameter vectors -> radiance (k, n, 3) float64."""
+        """vectors (k, size) float64 parameter vectors -> radiance (k, n, 3) float64.
+
+        One program run per vector, the geometry as it is and each parameter broadcast
+        (never copied out per sample): measured faster than one run over k tiled copies
+        (bench/bench_fit.py)."""
         vectors = np.atleast_2d(np.asarray(vectors, np.float64))
-        k, s = len(vectors), self.samples
+        s = self.samples
         n = len(s)
-        inputs = {"normal": np.tile(s.normals, (k, 1)), "light_vector": np.tile(s.to_light, (k, 1)),
-                  "view_vector": np.tile(s.to_view, (k, 1)), "P": np.zeros((n * k, 3))}
-        column = 0
-        for name in self.free:
-            width = self.widths[name]
-            inputs[name] = np.repeat(vectors[:, column:column + width], n, axis=0)
-            column += width
-        inputs = {name: inputs[name] for name in self.program.varying}
-        out = self.program.run(inputs, n * k, np.float64)[:, :3]
-        out = np.where(np.isfinite(out), np.maximum(out, 0.0), 0.0)
-        return out.reshape(k, n, 3)
+        geometry = {"normal": s.normals, "light_vector": s.to_light, "view_vector": s.to_view,
+                    "P": np.broadcast_to(np.zeros(3), (n, 3))}
+        out = np.empty((len(vectors), n, 3))
+        for k, vector in enumerate(vectors):
+            inputs, column = dict(geometry), 0
+            for name in self.free:
+                width = self.widths[name]
+                inputs[name] = np.broadcast_to(vector[column:column + width], (n, width))
+                column += width
+            values = self.program.run({name: inputs[name] for name in self.program.varying},
+                                      n, np.float64)[:, :3]
+            out[k] = np.where(np.isfinite(values), np.maximum(values, 0.0), 0.0)
+        return out
 
 
 def evaluate(model: Model, resolved: dict, samples: Samples) -> np.ndarray:
