@@ -75,8 +75,8 @@ def test_every_model_draws_in_every_state(scene_objects, state):
         assert "falloff_constant" not in shown and "falloff" in shown
         assert shown <= drawn, f"{model.id}: missing {shown - drawn}"
         ops = {entry[1] for entry in log if entry[0] == "operator"}
-        assert ops == {"object.sm_apply_model", "object.sm_revert", "object.sm_bake",
-                       "object.sm_compare", "object.sm_ab_toggle"}
+        assert ops == {"object.sm_apply_model", "object.sm_match_material", "object.sm_revert",
+                       "object.sm_bake", "object.sm_compare", "object.sm_ab_toggle"}
 
 
 def test_opengl_falloff_shows_its_coefficients(scene_objects):
