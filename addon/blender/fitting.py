@@ -24,12 +24,13 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import compare as cmp
-from ..core import fitting
+from ..core import fitting, imageio
 from ..core.console import captured_output
 from ..core import models as model_files
 from .camera import mesh_arrays
-from .compare import Saved, _principled, render_still, set_output_format
+from .colour import set_output_format
+from .compare import _principled, render_still
+from .saved import Saved
 
 #: Measured materials kept in memory (each a few hundred KB).
 CACHE_SIZE = 32
@@ -154,7 +155,7 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
                 path = Path(folder) / f"phase_{k}.exr"
                 with captured_output():  # Blender's "Saved:" lines: progress says enough
                     render_still(scene, path)
-                rgb, alpha = cmp.exr_rgba(cmp.read_exr(path))
+                rgb, alpha = imageio.exr_rgba(imageio.read_exr(path))
                 images.append(np.asarray(rgb, np.float64))
                 coverage.append(alpha > COVERED_ALPHA if alpha is not None
                                 else np.ones(rgb.shape[:2], bool))
