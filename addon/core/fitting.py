@@ -21,7 +21,9 @@ clipped to the model file's [min, max] for every float and colour channel), with
 Jacobian by forward differences. Coordinates whose range spans more than two decades
 (a shininess in [0, 1e6], a specular colour in [0, 1000]) are fitted as log(1 + x).
 Enum and bool inputs are tried exhaustively (each choice compiles its own program, as the
-software pass does); floats start from several points, the caller's starting rule first.
+software pass does; a choice that changes nothing over the samples, such as a light
+falloff under a sun, is held); floats start from several points, the caller's starting
+rule first; ints are fitted as floats and rounded.
 Because every accepted step lowers the cost and the rule is one of the starts, the fit
 never ends worse than the rule.
 
@@ -59,8 +61,10 @@ DIFFERENCE_STEP = 1e-7
 #: Levenberg-Marquardt stops when a step lowers the cost by less than this fraction.
 RELATIVE_DECREASE = 1e-9
 MAX_ITERATIONS = 60
-#: Every (choice, start) run first takes SHORT_ITERATIONS steps on SCREEN_SAMPLES samples
-#: spread over the set; the REFINED_RUNS best then go on to the end on every sample.
+#: Every choice first takes SHORT_ITERATIONS steps from the rule on SCREEN_SAMPLES samples
+#: spread over the set; the SCREENED_CHOICES best take as many from every other start; the
+#: REFINED_RUNS best runs then go on to the end on every sample.
+SCREENED_CHOICES = 3
 REFINED_RUNS = 2
 SHORT_ITERATIONS = 12
 SCREEN_SAMPLES = 2000
@@ -205,7 +209,8 @@ def _choice_inputs(model: Model, names) -> list:
 
 
 def _float_inputs(model: Model, names) -> list:
-    return [n for n in names if model.inputs[n].type in ("float", "color")]
+    """Inputs fitted as continuous values: floats, colours, and ints (rounded at the end)."""
+    return [n for n in names if model.inputs[n].type in ("float", "color", "int")]
 
 
 class _Evaluator:
@@ -439,7 +444,8 @@ def _unpack(model: Model, x, free) -> dict:
             out[name] = tuple(float(v) for v in x[column:column + 3])
             column += 3
         else:
-            out[name] = float(x[column])
+            value = float(x[column])
+            out[name] = int(round(value)) if model.inputs[name].type == "int" else value
             column += 1
     return out
 
@@ -451,7 +457,7 @@ def _starts(model: Model, rule: dict, floats, bounds: Bounds) -> list:
     defaults = model.resolve({})
     starts.append(bounds.to_fitted(_vector(model, defaults, floats)))
     starts[0] = bounds.to_fitted(starts[0])
-    scalar = np.array([model.inputs[n].type == "float" for n in floats
+    scalar = np.array([model.inputs[n].type in ("float", "int") for n in floats
                        for _ in range(3 if model.inputs[n].type == "color" else 1)], bool)
     if scalar.any():
         soft = []
@@ -511,24 +517,39 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
     rule_choice = {name: rule[name] for name in choices}
     before = evaluator(rule_choice)(_vector(model, rule, floats)[None])[0]
     error_before = error_of(before)
-    options = [model.inputs[c].choices if model.inputs[c].type == "enum" else (False, True)
-               for c in choices]
+    screen = samples.subset(SCREEN_SAMPLES)
+    rule_vector = _vector(model, rule, floats)
+    # a choice that changes nothing here (a light falloff under a sun) is not tried
+    options = []
+    for name in choices:
+        values = model.inputs[name].choices if model.inputs[name].type == "enum" else (False, True)
+        reference = evaluator(rule_choice, screen)(rule_vector[None])[0]
+        if all(np.array_equal(evaluator({**rule_choice, name: v}, screen)(rule_vector[None])[0],
+                              reference) for v in values):
+            values = (rule[name],)
+        options.append(values)
     combos = [dict(zip(choices, values)) for values in itertools.product(*options)]
     combos.sort(key=lambda c: c != rule_choice)  # the rule's choice first
     starts = _starts(model, rule, floats, bounds)
-    screen = samples.subset(SCREEN_SAMPLES)
     total_evaluations = 1
     runs = []  # [cost, choice, start index, LMResult], in the order tried
+
+    def short_run(choice, index):
+        result = levenberg_marquardt(residuals_of(choice, screen), starts[index], bounds.lower,
+                                     bounds.upper,
+                                     max_iterations=min(SHORT_ITERATIONS, max_iterations))
+        runs.append([result.cost, choice, index, result])
+        return result.evaluations
+
+    # every choice from the rule, then the SCREENED_CHOICES best from every other start
     for choice in combos:
-        residuals = residuals_of(choice, screen)
-        for index, x0 in enumerate(starts):
-            result = levenberg_marquardt(residuals, x0, bounds.lower, bounds.upper,
-                                         max_iterations=min(SHORT_ITERATIONS, max_iterations))
-            total_evaluations += result.evaluations
-            runs.append([result.cost, choice, index, result])
+        total_evaluations += short_run(choice, 0)
         if progress is not None:
             progress(f"{model.id}: tried "
                      f"{', '.join(f'{k}={v}' for k, v in choice.items()) or 'its inputs'}")
+    for run in sorted(runs, key=lambda run: run[0])[:SCREENED_CHOICES]:
+        for index in range(1, len(starts)):
+            total_evaluations += short_run(run[1], index)
     refined = sorted(runs, key=lambda run: run[0])[:REFINED_RUNS]
     for run in refined:
         if not floats:

@@ -85,6 +85,12 @@ def test_fixed_parameters_are_held_and_a_mismatch_is_flagged(registry):
     assert held.params["shininess"] == 50.0 and "shininess" not in held.fitted
 
 
-def test_only_per_light_inputs_are_fitted(registry):
-    assert "ambient" not in fitting.fitted_inputs(registry["lambert"])
-    assert fitting.fitted_inputs(registry["lambert"]) == ["diffuse"]
+def test_only_per_light_inputs_are_fitted_and_idle_choices_are_held(registry):
+    lambert = registry["lambert"]
+    assert "ambient" not in fitting.fitted_inputs(lambert)
+    assert "diffuse" in fitting.fitted_inputs(lambert)
+    samples = fitting.synthetic_samples(lambert, {"diffuse": (0.2, 0.5, 0.7)})
+    result = fitting.fit(lambert, samples, {})
+    if "falloff" in result.fitted:  # a falloff changes nothing under a sun: never tried
+        assert result.params["falloff"] == lambert.resolve({})["falloff"]
+        assert all(choice == {} or set(choice) <= {"falloff"} for choice, _ in result.runs)
