@@ -37,6 +37,9 @@ from ..core.models import Model
 from . import nodes, scene as scene_io
 
 FREQUENCIES = ("phong", "flat_normal", "flat", "gouraud")
+#: Who computes the flat and gouraud colours: a Geometry Nodes modifier (live, no Python)
+#: or the numpy pass (``software_pass.shade``, stored on the mesh).
+BACKENDS = ("geometry_nodes", "software")
 #: The software pass's color attributes shown by the flat and gouraud frequencies.
 ATTRIBUTES = {"flat": "sm_flat", "gouraud": "sm_gouraud"}
 
@@ -126,28 +129,9 @@ def _math(tree, operation, a, b=None, location=(0, 0), label=""):
     return node.outputs[0]
 
 
-def ensure_light_rig(light_obj, rebuild=True):
-    """The shared group that gives ``light_obj``'s prelude inputs. ``rebuild``: build it
-    anew (``apply`` does so once per call, so a changed light type or a light re-created
-    under the same name is picked up); otherwise an existing group of the light's type is
-    reused, so that many materials share one rig at the cost of one."""
-    group = nodes.find_group(light_obj.name, LIGHT_KIND)
-    version = f"{nodes.EMITTER_VERSION}:{light_obj.data.type}"
-    if group is not None and not rebuild and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new(f"SM Light {light_obj.name}", "ShaderNodeTree")
-        group[nodes.ID_PROP] = light_obj.name
-        group[nodes.KIND_PROP] = LIGHT_KIND
-    group[nodes.VERSION_PROP] = version
-    if group.animation_data:
-        group.animation_data_clear()
-    group.nodes.clear()
-    nodes._sync_interface(group, [("OUTPUT", n, t) for n, t in RIG_OUTPUTS.items()])
-    tree, data, kind = group, light_obj.data, light_obj.data.type
-    out = tree.nodes.new("NodeGroupOutput")
-    out.location = (900, 0)
-
+def _light_transform(tree, light_obj):
+    """Shader rigs: the light's world location and -Z axis from TRANSFORMS drivers.
+    Returns (position, axis) output sockets."""
     frame_transform = tree.nodes.new("NodeFrame")
     frame_transform.label = f"{light_obj.name}: world location and -Z axis"
     loc = [_driven_value(tree, f"location_{a}", (0, -80 * i), ("TRANSFORMS", light_obj, f"LOC_{a.upper()}"))
@@ -172,19 +156,76 @@ def ensure_light_rig(light_obj, rebuild=True):
     tree.links.new(rotate.outputs[0], axis.inputs[0])
     for node in (*loc, *rot, position, euler, rotate, axis):
         node.parent = frame_transform
+    return position.outputs[0], axis.outputs[0]
 
-    tree.links.new(axis.outputs[0], out.inputs["spot_direction"])
+
+def _light_transform_geometry_nodes(tree, light_obj):
+    """Geometry Nodes rigs: the light's world location and normalized -Z axis of its world
+    matrix from an Object Info node (as ``scene.light_from_object`` reads them), so scale
+    and shear from parents are followed exactly. Returns (position, axis) sockets."""
+    frame_transform = tree.nodes.new("NodeFrame")
+    frame_transform.label = f"{light_obj.name}: world location and -Z axis (Object Info)"
+    info = tree.nodes.new("GeometryNodeObjectInfo")
+    info.transform_space = "ORIGINAL"
+    info.inputs["Object"].default_value = light_obj
+    info.location = (0, -100)
+    direction = tree.nodes.new("FunctionNodeTransformDirection")
+    direction.location = (250, -300)
+    direction.inputs["Direction"].default_value = (0.0, 0.0, -1.0)
+    tree.links.new(info.outputs["Transform"], direction.inputs["Transform"])
+    axis = tree.nodes.new("ShaderNodeVectorMath")
+    axis.operation = "NORMALIZE"
+    axis.location = (450, -300)
+    tree.links.new(direction.outputs[0], axis.inputs[0])
+    for node in (info, direction, axis):
+        node.parent = frame_transform
+    return info.outputs["Location"], axis.outputs[0]
+
+
+#: Light rigs per node system: (tree type, name prefix, transform builder).
+RIG_TREES = {"ShaderNodeTree": ("SM Light", _light_transform),
+             "GeometryNodeTree": ("SM GN Light", _light_transform_geometry_nodes)}
+
+
+def ensure_light_rig(light_obj, rebuild=True, tree_type="ShaderNodeTree"):
+    """The shared group that gives ``light_obj``'s prelude inputs. ``rebuild``: build it
+    anew (``apply`` does so once per call, so a changed light type or a light re-created
+    under the same name is picked up); otherwise an existing group of the light's type is
+    reused, so that many materials share one rig at the cost of one. ``tree_type``: a
+    shader rig (drivers on the transform) or a Geometry Nodes rig (Object Info); the
+    power, colour and cone part is the same nodes in both."""
+    prefix, transform = RIG_TREES[tree_type]
+    group = nodes.find_group(light_obj.name, LIGHT_KIND, tree_type)
+    version = f"{nodes.EMITTER_VERSION}:{light_obj.data.type}"
+    if group is not None and not rebuild and group.get(nodes.VERSION_PROP) == version:
+        return group
+    if group is None:
+        group = bpy.data.node_groups.new(f"{prefix} {light_obj.name}", tree_type)
+        group[nodes.ID_PROP] = light_obj.name
+        group[nodes.KIND_PROP] = LIGHT_KIND
+    group[nodes.VERSION_PROP] = version
+    if group.animation_data:
+        group.animation_data_clear()
+    group.nodes.clear()
+    nodes._sync_interface(group, [("OUTPUT", n, t) for n, t in RIG_OUTPUTS.items()])
+    tree, data, kind = group, light_obj.data, light_obj.data.type
+    out = tree.nodes.new("NodeGroupOutput")
+    out.location = (900, 0)
+
+    position, axis = transform(tree, light_obj)
+
+    tree.links.new(axis, out.inputs["spot_direction"])
     if kind == "SUN":
         towards = tree.nodes.new("ShaderNodeVectorMath")
         towards.operation = "SCALE"
         towards.inputs[3].default_value = -1.0
         towards.location = (750, -200)
         towards.label = "towards the sun"
-        tree.links.new(axis.outputs[0], towards.inputs[0])
+        tree.links.new(axis, towards.inputs[0])
         tree.links.new(towards.outputs[0], out.inputs["light_vector"])
         out.inputs["light_w"].default_value = 0.0
     else:
-        tree.links.new(position.outputs[0], out.inputs["light_vector"])
+        tree.links.new(position, out.inputs["light_vector"])
         out.inputs["light_w"].default_value = 1.0
     group.interface.items_tree["light_w"].default_value = out.inputs["light_w"].default_value
 
@@ -633,30 +674,43 @@ def _validated_starts(objects, model, params) -> dict:
 
 
 def apply(objects, model, frequency: str = "phong", params: dict | None = None,
-          scene=None) -> dict:
+          scene=None, backend: str = "geometry_nodes") -> dict:
     """Give every material slot of ``objects`` a generated material of ``model``.
 
+    backend (flat and gouraud only): "geometry_nodes" computes the colours live in a
+    Geometry Nodes modifier (``geometry_nodes``; mesh objects only, the parameters of the
+    object's first slot); "software" shows what the numpy pass (``shade``) stored.
     Returns a report: {'materials': names made, 'lights': light names used,
     'skipped': [(object name, reason)]}. Raises ValueError for an unknown frequency,
-    model or parameter before anything is changed.
+    backend, model or parameter before anything is changed.
     """
+    from . import geometry_nodes
+
     objects = scene_io.usable_or_raise(objects)
     model = _model(model)
     if frequency not in FREQUENCIES:
         raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}; got {backend!r}")
+    live = frequency in ATTRIBUTES and backend == "geometry_nodes"
     starts = _validated_starts(objects, model, params)  # raises before anything changes
     scene = scene or bpy.context.scene
-    lights = _lit_objects(scene) if frequency not in ATTRIBUTES else []
+    lights = _lit_objects(scene) if frequency not in ATTRIBUTES or live else []
     for light in lights:  # once per call; every material below shares these rigs
-        ensure_light_rig(light, rebuild=True)
+        ensure_light_rig(light, rebuild=True,
+                         tree_type=geometry_nodes.TREE if live else "ShaderNodeTree")
     made: dict = {}  # original material (or None) -> generated material, for this call
     replaced = set()
     skipped = []
     for obj in objects:
         why_not = _why_not_applicable(obj)
+        if not why_not and live and obj.type != "MESH":
+            why_not = "live flat and Gouraud colours need a mesh object"
         if why_not:
             skipped.append((obj.name, why_not))
             continue
+        if not live:
+            geometry_nodes.remove_from_object(obj)
         if len(obj.material_slots) == 0:
             obj.data.materials.append(None)
             obj[ADDED_SLOTS_PROP] = obj.get(ADDED_SLOTS_PROP, 0) + 1
@@ -680,6 +734,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             if was_generated:
                 replaced.add(current.name_full)
             slot.material = generated
+        if live:
+            first, _ = _original_of(obj.material_slots[0].material)
+            geometry_nodes.apply_to_object(
+                obj, model, frequency, starts[first.name_full if first is not None else None],
+                lights, scene)
     _remove_unused(replaced)
     return {"materials": [m.name for m in made.values()],
             "lights": [light.name for light in lights], "skipped": skipped}
@@ -688,8 +747,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
 def revert(objects) -> dict:
     """Put back the material every slot had before ``apply`` (also after save and reopen);
     remove the slots apply added; remove generated materials nothing uses any more."""
+    from . import geometry_nodes
+
     restored, replaced = 0, set()
     for obj in scene_io.usable_or_raise(objects):
+        geometry_nodes.remove_from_object(obj)
         if not _slots_capable(obj):
             continue
         for slot in obj.material_slots:

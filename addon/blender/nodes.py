@@ -167,11 +167,11 @@ def is_ours(group, kind: str = "model") -> bool:
     return group.get(ID_PROP) is not None and group.get(KIND_PROP, "model") == kind
 
 
-def find_group(model_id: str, kind: str = "model"):
+def find_group(model_id: str, kind: str = "model", tree_type: str = "ShaderNodeTree"):
     """Our group for ``model_id`` (a local one first), or None. A group without our
     identity property is never returned, whatever its name."""
     found = [g for g in bpy.data.node_groups
-             if g.bl_idname == "ShaderNodeTree" and is_ours(g, kind)
+             if g.bl_idname == tree_type and is_ours(g, kind)
              and g.get(ID_PROP) == model_id]
     found.sort(key=lambda g: g.library is not None)
     return found[0] if found else None

@@ -1,0 +1,425 @@
+"""The Geometry Nodes backend of the formula IR: live flat and Gouraud colours, no Python.
+
+``apply(objects, model, frequency, starts)`` gives each mesh object a Geometry Nodes
+modifier, last in its stack, named ``Shading Models (<model>, <Frequency>)``, which stores
+the model's colour of the evaluated mesh in ``sm_gouraud`` (POINT, or CORNER where the mesh
+has split normals) or ``sm_flat`` (FACE: one colour per face). The material that shows the
+attribute is the software pass's (``materials.ensure_software_pass_group``). Three groups:
+
+``SM GN <model>: <light kinds>`` (the shading group)
+    ambient + the sum over the lights of the model's radiance, clamped at 0, as one IR
+    expression emitted by the shader backend's own emitter (``nodes.TreeEmitter``): Math,
+    Vector Math, Mix and Combine XYZ nodes exist in both node systems, so the emitter is
+    shared and only the plumbing around it differs. The per-light prelude inputs are
+    renamed per light (``light_vector 2``) and the light's *kind* is bound as constants
+    before emitting (``light_w``, ``light_is_spot``, ``light_is_area``), so interning
+    shares N, V and everything light-independent across lights, and folding drops a sun's
+    falloff and a point light's cone. One node per interned IR node. Model parameters are
+    group inputs, fed by the modifier's inputs: a parameter change sets an input, never
+    rebuilds the tree.
+``SM GN Light <light>`` (a light rig, ``materials.ensure_light_rig`` for Geometry Nodes)
+    world location and -Z axis from an Object Info node, power, colour, spot size and blend
+    from SUM drivers (no Python expression), the cone and intensity maths shared with the
+    shader rigs.
+``SM GN Modifier <model> ...`` (the modifier's tree)
+    world-space positions (Self Object > Object Info > Transform Point) and normals (the
+    inverse transpose of the world matrix, as the numpy pass: not renormalized, the
+    formulas normalize), the viewer from the Active Camera node where the model reads V,
+    the rigs, the shading group, Store Named Attribute.
+
+Lights that cannot contribute when the modifier is built (hidden, no power, black) build
+no nodes; a light added, deleted or retyped is picked up when the model is applied again
+(live mode does that, see ``live``). Shared trees: objects with the same model, frequency,
+normal domain and lights share one modifier tree and one shading group.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import bpy
+
+from ..core import ir, lighting
+from ..core.lighting import Light
+from ..core.models import Model
+from . import nodes
+
+SHADING_KIND = "gn_shading"
+MODIFIER_KIND = "gn_modifier"
+KEY_PROP = "sm_key"
+TREE = "GeometryNodeTree"
+
+#: Bump when the emitted structure changes: every tree is rebuilt on next use.
+GN_EMITTER_VERSION = 1
+
+#: Prelude inputs that the light rig gives per light (renamed per light in the IR).
+LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
+                 "spot_smooth")
+#: Prelude inputs fixed by the light's kind: bound as constants, so the IR folds them.
+KIND_CONSTANTS = ("light_w", "light_is_spot", "light_is_area")
+
+ATTRIBUTES = {"flat": "sm_flat", "gouraud": "sm_gouraud"}
+FREQUENCY_LABELS = {"flat": "Flat", "gouraud": "Gouraud"}
+
+#: What the viewer is, for models that read V: (view_w, how the tree finds view_vector).
+VIEW_MODES = {"perspective": 1.0, "orthographic": 0.0, "fixed": 1.0}
+
+
+def light_input(name: str, index: int) -> str:
+    return f"{name} {index + 1}"
+
+
+# --------------------------------------------------------------------------------------
+# What the shading group computes (pure IR)
+# --------------------------------------------------------------------------------------
+
+def shading_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
+    """ambient + sum over lights of ``kinds`` of the model's radiance, max 0, as a plan
+    with output ``Color``. Inputs: the model's parameters, P, normal, view_vector (when
+    read) and per light ``<prelude input> <i>``."""
+    base = nodes.plan(model)
+    view = {"view_w": ir.const(float(view_w))}
+    exprs = [base.outputs["Radiance"]] + [e for _, e, _ in base.terms]
+    shared = ir.replace_inputs(exprs, view)  # the light-independent form of each term
+    ambient = ir.replace_inputs([base.outputs["Ambient"]], view)[0]
+    total = ambient
+    terms, seen = [], set()
+    for index, kind in enumerate(kinds):
+        constants = lighting.light_bindings(Light(kind, 1.0))
+        mapping = dict(view)
+        mapping.update({n: ir.const(constants[n]) for n in KIND_CONSTANTS})
+        mapping.update({n: ir.inp(light_input(n, index), lighting.PRELUDE_INPUTS[n])
+                        for n in LIGHT_SOCKETS})
+        lit = ir.replace_inputs(exprs, mapping)
+        total = ir.make("add", total, lit[0])
+        for (name, _, label), expr, common in zip(base.terms, lit[1:], shared[1:]):
+            if id(expr) in seen:
+                continue
+            seen.add(id(expr))
+            if expr is common:  # the same for every light (N, V, the ambient term)
+                terms.append((name, expr, label))
+            else:
+                terms.append((f"{name} {index + 1}", expr,
+                              f"light {index + 1} ({kind.lower()}): {label}"[:63]))
+    color = ir.make("max", total, ir.const(0.0))
+    terms.append(("color", color, "color = max(ambient + sum over lights, 0)"))
+    used = ir.inputs_of([color])
+    inputs = {n: s.ir_type for n, s in model.inputs.items()}
+    for name in ("P", "normal", "view_vector"):
+        if name in used:
+            inputs[name] = lighting.PRELUDE_INPUTS[name]
+    for index in range(len(kinds)):
+        for name in LIGHT_SOCKETS:
+            if light_input(name, index) in used:
+                inputs[light_input(name, index)] = lighting.PRELUDE_INPUTS[name]
+    return nodes.GroupPlan({"Color": color}, terms, inputs)
+
+
+def reads_view(model: Model) -> bool:
+    """True when the model's colour depends on where the viewer is."""
+    base = nodes.plan(model)
+    return "view_vector" in ir.inputs_of(list(base.outputs.values()))
+
+
+# --------------------------------------------------------------------------------------
+# Finding and building our trees
+# --------------------------------------------------------------------------------------
+
+def _find(kind: str, key: str):
+    for group in bpy.data.node_groups:
+        if group.bl_idname == TREE and group.library is None and nodes.is_ours(group, kind) \
+                and group.get(KEY_PROP) == key:
+            return group
+    return None
+
+
+def _version(model: Model, key: str) -> str:
+    digest = hashlib.sha256(nodes.model_version(model).encode())
+    digest.update(f"{GN_EMITTER_VERSION}:{key}".encode())
+    return digest.hexdigest()[:16]
+
+
+def _ensure(kind: str, key: str, name: str, model: Model, build):
+    """The tree of ``kind`` for ``key``: reused when current, rebuilt in place otherwise."""
+    version = _version(model, key)
+    group = _find(kind, key)
+    if group is not None and group.get(nodes.VERSION_PROP) == version:
+        return group
+    if group is None:
+        group = bpy.data.node_groups.new(name, TREE)
+    build(group)
+    group[nodes.ID_PROP] = model.id
+    group[nodes.KIND_PROP] = kind
+    group[KEY_PROP] = key
+    group[nodes.VERSION_PROP] = version
+    return group
+
+
+def _parameter_sockets(model: Model) -> list:
+    return [("INPUT", name, nodes._socket_type(spec)) for name, spec in model.inputs.items()]
+
+
+def ensure_shading_group(model: Model, kinds, view_w: float):
+    """``SM GN <model>: <kinds>``: the shading of one point under lights of ``kinds``."""
+    kinds = tuple(kinds)
+    key = f"{model.id}|{','.join(kinds)}|{view_w:g}"
+    label = ", ".join(k.lower() for k in kinds) or "no lights"
+
+    def build(group):
+        p = shading_plan(model, kinds, view_w)
+        wanted = [("OUTPUT", "Color", "NodeSocketColor")] + _parameter_sockets(model)
+        wanted += [("INPUT", n, nodes._SOCKET_TYPES[t]) for n, t in p.inputs.items()
+                   if n not in model.inputs]
+        sockets = nodes._sync_interface(group, wanted)
+        for name, spec in model.inputs.items():
+            nodes._configure_input(sockets[("INPUT", name)], spec)
+        for _, name, _ in wanted[1 + len(model.inputs):]:
+            base = name.rsplit(" ", 1)[0] if name not in nodes.PRELUDE_SOCKETS else name
+            sockets[("INPUT", name)].description = nodes.PRELUDE_SOCKETS.get(base, "")
+        sockets[("OUTPUT", "Color")].description = "Linear radiance, clamped at 0"
+        group.nodes.clear()
+        nodes.TreeEmitter(group, p).emit()
+
+    return _ensure(SHADING_KIND, key, f"SM GN {model.name}: {label}", model, build)
+
+
+def _lights_key(light_objects) -> str:
+    return ";".join(f"{o.name}:{o.data.type}" for o in light_objects)
+
+
+def corner_normals_native() -> bool:
+    """True where the Normal node gives Blender's corner normals on the CORNER domain
+    (4.3+: its ``legacy_corner_normals`` option off); 4.2 gives the face normal there."""
+    return "legacy_corner_normals" in bpy.types.GeometryNodeInputNormal.bl_rna.properties
+
+
+def _link(tree, a, b):
+    tree.links.new(a, b)
+
+
+def _node(tree, idname, location, label="", **props):
+    node = tree.nodes.new(idname)
+    node.location = location
+    if label:
+        node.label = label
+    for name, value in props.items():
+        setattr(node, name, value)
+    return node
+
+
+def _normal_source(tree, domain: str):
+    """The object-space normal field for ``domain`` (see ``corner_normals_native``)."""
+    normal = _node(tree, "GeometryNodeInputNormal", (-1400, -250))
+    if hasattr(normal, "legacy_corner_normals"):
+        normal.legacy_corner_normals = False
+    if domain != "CORNER" or corner_normals_native():
+        return normal.outputs[0]
+    # Blender 4.2: a sharp face's corners take its face normal, a smooth face's corners the
+    # vertex normal. Exact for meshes whose faces are all flat or all smooth with no sharp
+    # edge or custom normal; an approximation where smooth faces meet sharp edges.
+    on_points = _node(tree, "GeometryNodeFieldOnDomain", (-1200, -150), "vertex normal",
+                      domain="POINT", data_type="FLOAT_VECTOR")
+    _link(tree, normal.outputs[0], on_points.inputs[0])
+    sharp = _node(tree, "GeometryNodeInputNamedAttribute", (-1400, -450), "sharp_face",
+                  data_type="BOOLEAN")
+    sharp.inputs["Name"].default_value = "sharp_face"
+    switch = _node(tree, "GeometryNodeSwitch", (-1000, -250), "corner normal (4.2)",
+                   input_type="VECTOR")
+    _link(tree, sharp.outputs["Attribute"], switch.inputs["Switch"])
+    _link(tree, on_points.outputs[0], switch.inputs["False"])
+    _link(tree, normal.outputs[0], switch.inputs["True"])
+    return switch.outputs[0]
+
+
+def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_objects,
+                         view_mode: str, camera_position=(0.0, 0.0, 10.0)):
+    """The modifier's tree: world-space geometry, rigs, the shading group, the store."""
+    from . import materials
+
+    light_objects = list(light_objects)
+    kinds = [lighting_kind(o) for o in light_objects]
+    uses_view = reads_view(model)
+    view_w = VIEW_MODES[view_mode] if uses_view else 1.0
+    key = (f"{model.id}|{frequency}|{domain}|{_lights_key(light_objects)}|"
+           f"{view_mode if uses_view else '-'}|{tuple(camera_position)}")
+
+    def build(tree):
+        wanted = [("OUTPUT", "Geometry", "NodeSocketGeometry"),
+                  ("INPUT", "Geometry", "NodeSocketGeometry")] + _parameter_sockets(model)
+        sockets = nodes._sync_interface(tree, wanted)
+        for name, spec in model.inputs.items():
+            nodes._configure_input(sockets[("INPUT", name)], spec)
+        if tree.animation_data:
+            tree.animation_data_clear()
+        tree.nodes.clear()
+        group_in = _node(tree, "NodeGroupInput", (-1700, 300))
+        group_out = _node(tree, "NodeGroupOutput", (900, 300))
+
+        frame = _node(tree, "NodeFrame", (0, 0), "world space: positions and normals as the "
+                                                 "numpy pass (inverse transpose for normals)")
+        self_object = _node(tree, "GeometryNodeSelfObject", (-1700, -100))
+        info = _node(tree, "GeometryNodeObjectInfo", (-1550, -100), transform_space="ORIGINAL")
+        _link(tree, self_object.outputs[0], info.inputs["Object"])
+        position = _node(tree, "GeometryNodeInputPosition", (-1400, 0))
+        world_p = _node(tree, "FunctionNodeTransformPoint", (-1000, 0), "P (world)")
+        _link(tree, position.outputs[0], world_p.inputs[0])
+        _link(tree, info.outputs["Transform"], world_p.inputs["Transform"])
+        invert = _node(tree, "FunctionNodeInvertMatrix", (-1200, -400))
+        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1000, -400))
+        _link(tree, info.outputs["Transform"], invert.inputs[0])
+        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
+        world_n = _node(tree, "FunctionNodeTransformDirection", (-800, -250), "normal (world)")
+        _link(tree, _normal_source(tree, domain), world_n.inputs[0])
+        _link(tree, transpose.outputs[0], world_n.inputs["Transform"])
+        for node in (self_object, info, position, world_p, invert, transpose, world_n):
+            node.parent = frame
+
+        shading = _node(tree, "GeometryNodeGroup", (-200, 0), f"{model.name}")
+        shading.node_tree = ensure_shading_group(model, kinds, view_w)
+        shading.width = 260
+        for name in model.inputs:
+            _link(tree, group_in.outputs[name], shading.inputs[name])
+        for name, source in (("P", world_p), ("normal", world_n)):
+            if name in shading.inputs:
+                _link(tree, source.outputs[0], shading.inputs[name])
+        if "view_vector" in shading.inputs:
+            _view_vector(tree, view_mode, camera_position, shading.inputs["view_vector"])
+        for index, light in enumerate(light_objects):
+            rig = _node(tree, "GeometryNodeGroup", (-600, -600 - 250 * index), light.name)
+            rig.node_tree = materials.ensure_light_rig(light, rebuild=False, tree_type=TREE)
+            for name in LIGHT_SOCKETS:
+                socket = shading.inputs.get(light_input(name, index))
+                if socket is not None:
+                    _link(tree, rig.outputs[name], socket)
+
+        color = shading.outputs["Color"]
+        if frequency == "flat":
+            on_faces = _node(tree, "GeometryNodeFieldOnDomain", (150, 0),
+                             "per face: centroid, true normal", domain="FACE",
+                             data_type="FLOAT_COLOR")
+            _link(tree, color, on_faces.inputs[0])
+            color = on_faces.outputs[0]
+        store = _node(tree, "GeometryNodeStoreNamedAttribute", (450, 300),
+                      data_type="FLOAT_COLOR", domain="FACE" if frequency == "flat" else domain)
+        store.inputs["Name"].default_value = ATTRIBUTES[frequency]
+        _link(tree, group_in.outputs["Geometry"], store.inputs["Geometry"])
+        _link(tree, color, next(s for s in store.inputs if s.name == "Value" and s.enabled))
+        _link(tree, store.outputs[0], group_out.inputs["Geometry"])
+
+    names = ", ".join(o.name for o in light_objects) or "no lights"
+    name = f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]} ({names})"[:63]
+    return _ensure(MODIFIER_KIND, key, name, model, build)
+
+
+def _view_vector(tree, view_mode, camera_position, socket):
+    """view_vector from the Active Camera: its position (perspective) or the unit vector
+    towards it (orthographic), as ``scene.view_from_camera``; a fixed point without one."""
+    if view_mode == "fixed":
+        socket.default_value = tuple(camera_position)
+        return
+    camera = _node(tree, "GeometryNodeInputActiveCamera", (-1000, 400))
+    info = _node(tree, "GeometryNodeObjectInfo", (-800, 400), "viewer",
+                 transform_space="ORIGINAL")
+    _link(tree, camera.outputs[0], info.inputs["Object"])
+    if view_mode == "perspective":
+        _link(tree, info.outputs["Location"], socket)
+        return
+    direction = _node(tree, "FunctionNodeTransformDirection", (-600, 400))
+    direction.inputs["Direction"].default_value = (0.0, 0.0, 1.0)  # minus the -Z axis
+    _link(tree, info.outputs["Transform"], direction.inputs["Transform"])
+    unit = _node(tree, "ShaderNodeVectorMath", (-400, 400), "towards the camera",
+                 operation="NORMALIZE")
+    _link(tree, direction.outputs[0], unit.inputs[0])
+    _link(tree, unit.outputs[0], socket)
+
+
+def lighting_kind(light_obj) -> str:
+    from .scene import LIGHT_KINDS
+
+    return LIGHT_KINDS[light_obj.data.type]
+
+
+# --------------------------------------------------------------------------------------
+# Modifiers on objects
+# --------------------------------------------------------------------------------------
+
+def modifier_name(model: Model, frequency: str) -> str:
+    return f"Shading Models ({model.name}, {FREQUENCY_LABELS[frequency]})"
+
+
+def is_our_modifier(modifier) -> bool:
+    group = getattr(modifier, "node_group", None)
+    return modifier.type == "NODES" and group is not None and nodes.is_ours(group, MODIFIER_KIND)
+
+
+def our_modifiers(obj) -> list:
+    return [m for m in obj.modifiers if is_our_modifier(m)]
+
+
+def gouraud_domain(obj) -> str:
+    """POINT where the mesh has one normal per vertex, else CORNER (as the numpy pass)."""
+    return "POINT" if getattr(obj.data, "normals_domain", "CORNER") == "POINT" else "CORNER"
+
+
+def view_mode(scene) -> tuple:
+    """(mode, fixed position) for the scene's camera (see ``scene.scene_view``)."""
+    from .scene import NO_CAMERA_VIEW
+
+    if scene.camera is None:
+        return "fixed", tuple(NO_CAMERA_VIEW.position)
+    return ("orthographic" if scene.camera.data.type == "ORTHO" else "perspective"), \
+        (0.0, 0.0, 10.0)
+
+
+def set_inputs(modifier, model: Model, resolved: dict) -> None:
+    """The model's parameters into the modifier's inputs (the tree is left alone)."""
+    items = {item.name: item for item in modifier.node_group.interface.items_tree
+             if getattr(item, "in_out", None) == "INPUT"}
+    changed = False
+    for name, spec in model.inputs.items():
+        item = items.get(name)
+        if item is None:
+            continue
+        value = resolved[name]
+        if spec.type == "color":
+            value = (*(float(c) for c in value), 1.0)
+        elif spec.type == "enum":
+            value = spec.choices.index(value)
+        elif spec.type == "bool":
+            value = bool(value)
+        else:
+            value = float(value)
+        if modifier.get(item.identifier) != value:
+            modifier[item.identifier] = value
+            changed = True
+    if changed:  # an ID property set from Python tags nothing: say the object changed
+        modifier.id_data.update_tag()
+
+
+def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_objects,
+                    scene):
+    """Give ``obj`` our modifier (reusing one it has), last in its stack."""
+    domain = "FACE" if frequency == "flat" else gouraud_domain(obj)
+    mode, position = view_mode(scene)
+    tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position)
+    existing = our_modifiers(obj)
+    modifier = existing[0] if existing else obj.modifiers.new(modifier_name(model, frequency),
+                                                              "NODES")
+    for extra in existing[1:]:
+        obj.modifiers.remove(extra)
+    modifier.name = modifier_name(model, frequency)
+    if modifier.node_group is not tree:
+        modifier.node_group = tree
+    set_inputs(modifier, model, resolved)
+    index = list(obj.modifiers).index(modifier)
+    if index != len(obj.modifiers) - 1:
+        obj.modifiers.move(index, len(obj.modifiers) - 1)
+    return modifier
+
+
+def remove_from_object(obj) -> int:
+    """Remove our modifiers from ``obj``; the trees nothing uses go with ``_remove_unused``."""
+    found = our_modifiers(obj) if hasattr(obj, "modifiers") else []
+    for modifier in found:
+        obj.modifiers.remove(modifier)
+    return len(found)
