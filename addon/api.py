@@ -48,13 +48,22 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     return software_pass.shade(objects, model, frequency, params=params, scene=scene)
 
 
-def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict:
+def apply(objects, model, frequency="phong", params=None, *, scene=None,
+          backend="geometry_nodes") -> dict:
     """Give every material slot of ``objects`` a material of ``model`` at ``frequency``.
 
     frequency : "phong" or "flat_normal" (the node group per pixel, with the smooth or the
-                face's true normal), or "flat" / "gouraud" (shows the software pass's color
-                attributes: run ``shade`` first)
+                face's true normal), or "flat" / "gouraud" (colours per face / per vertex
+                in the ``sm_flat`` / ``sm_gouraud`` attributes)
+    backend   : for "flat" and "gouraud": "geometry_nodes" (the default) adds a Geometry
+                Nodes modifier, last in each mesh's stack, that computes the colours live
+                (lights, camera, mesh, transform) with no Python, also on a farm with
+                scripts off (docs/geometry-nodes.md); "software" only shows what ``shade``
+                (the numpy pass) stored: run ``shade`` first. Either way the material is
+                the same; applying with the other backend or a per-pixel frequency removes
+                the modifier, and ``revert`` removes it too.
     params    : starting values override those read from each slot's Principled BSDF
+                (the modifier takes the object's first slot's)
 
     Lights drive the material without Python (drivers on their transform, power and color),
     so the file renders on a farm with scripts off. The slots' own materials are kept for
@@ -66,13 +75,13 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None) -> dict
     """
     from .blender import materials
 
-    return materials.apply(objects, model, frequency, params, scene=scene)
+    return materials.apply(objects, model, frequency, params, scene=scene, backend=backend)
 
 
 def revert(objects) -> dict:
     """Put back exactly the material every slot had before ``apply`` (also after the file
-    was saved and reopened) and remove the generated materials and node groups nothing
-    uses. ``objects`` as for ``apply``. Returns {'restored': number of slots}."""
+    was saved and reopened), remove our Geometry Nodes modifiers, and remove the generated
+    materials and node groups nothing uses. ``objects`` as for ``apply``. Returns {'restored': number of slots}."""
     from .blender import materials
 
     return materials.revert(objects)

@@ -44,7 +44,8 @@ from ..core.lighting import Light
 from ..core.models import Model
 from . import nodes
 
-SHADING_KIND = "gn_shading"
+SHARED_KIND = "gn_shared"
+LIGHT_GROUP_KIND = "gn_light"
 MODIFIER_KIND = "gn_modifier"
 KEY_PROP = "sm_key"
 TREE = "GeometryNodeTree"
@@ -70,49 +71,100 @@ def light_input(name: str, index: int) -> str:
 
 
 # --------------------------------------------------------------------------------------
-# What the shading group computes (pure IR)
+# What the groups compute (pure IR)
 # --------------------------------------------------------------------------------------
 
-def shading_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
-    """ambient + sum over lights of ``kinds`` of the model's radiance, max 0, as a plan
-    with output ``Color``. Inputs: the model's parameters, P, normal, view_vector (when
-    read) and per light ``<prelude input> <i>``."""
+def _base(model: Model, view_w: float):
+    """The model's plan (``nodes.plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
     base = nodes.plan(model)
     view = {"view_w": ir.const(float(view_w))}
-    exprs = [base.outputs["Radiance"]] + [e for _, e, _ in base.terms]
-    shared = ir.replace_inputs(exprs, view)  # the light-independent form of each term
-    ambient = ir.replace_inputs([base.outputs["Ambient"]], view)[0]
-    total = ambient
-    terms, seen = [], set()
-    for index, kind in enumerate(kinds):
-        constants = lighting.light_bindings(Light(kind, 1.0))
-        mapping = dict(view)
-        mapping.update({n: ir.const(constants[n]) for n in KIND_CONSTANTS})
-        mapping.update({n: ir.inp(light_input(n, index), lighting.PRELUDE_INPUTS[n])
-                        for n in LIGHT_SOCKETS})
-        lit = ir.replace_inputs(exprs, mapping)
-        total = ir.make("add", total, lit[0])
-        for (name, _, label), expr, common in zip(base.terms, lit[1:], shared[1:]):
-            if id(expr) in seen:
-                continue
-            seen.add(id(expr))
-            if expr is common:  # the same for every light (N, V, the ambient term)
-                terms.append((name, expr, label))
-            else:
-                terms.append((f"{name} {index + 1}", expr,
-                              f"light {index + 1} ({kind.lower()}): {label}"[:63]))
-    color = ir.make("max", total, ir.const(0.0))
-    terms.append(("color", color, "color = max(ambient + sum over lights, 0)"))
-    used = ir.inputs_of([color])
-    inputs = {n: s.ir_type for n, s in model.inputs.items()}
+    exprs = ir.replace_inputs([base.outputs["Radiance"], base.outputs["Ambient"]]
+                              + [e for _, e, _ in base.terms], view)
+    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[2:])]
+    return exprs[0], exprs[1], terms
+
+
+def _kind_radiance(radiance: ir.Expr, terms, kind: str):
+    """Radiance and terms for one light of ``kind`` (its kind's inputs bound). A term that
+    the binding changed is named for the kind (``attenuation_linear (sun)``), so the
+    shared group never gives two kinds' different values one name."""
+    constants = lighting.light_bindings(Light(kind, 1.0))
+    mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
+    exprs = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
+    return exprs[0], [(n if e is old else f"{n} ({kind.lower()})", e, label)
+                      for (n, old, label), e in zip(terms, exprs[1:])]
+
+
+def _shared_name(expr: ir.Expr, names: dict) -> str:
+    name = names.get(id(expr))
+    if name is not None:
+        return name
+    return "shared " + hashlib.sha256(repr(expr).encode()).hexdigest()[:6]
+
+
+def _frontier(radiance: ir.Expr) -> list:
+    """The light-independent nodes that light-dependent nodes read (N, V, ...), in walk
+    order: computed once per point in the shared group, inputs of each light's group."""
+    depends: set[int] = set()
+    frontier: dict[int, ir.Expr] = {}
+    for node in ir.walk([radiance]):
+        if node.op == "input" and node.value in LIGHT_SOCKETS:
+            depends.add(id(node))
+        elif any(id(a) in depends for a in node.args):
+            depends.add(id(node))
+            for a in node.args:
+                if id(a) not in depends and a.op not in ("const", "input"):
+                    frontier[id(a)] = a
+    if id(radiance) not in depends and radiance.op not in ("const", "input"):
+        frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
+    return list(frontier.values())
+
+
+def _inputs(model: Model, used: dict, extra: dict) -> dict:
+    """Socket order: model parameters, P, normal, view_vector, then ``extra``."""
+    inputs = {n: s.ir_type for n, s in model.inputs.items() if n in used}
     for name in ("P", "normal", "view_vector"):
         if name in used:
             inputs[name] = lighting.PRELUDE_INPUTS[name]
-    for index in range(len(kinds)):
-        for name in LIGHT_SOCKETS:
-            if light_input(name, index) in used:
-                inputs[light_input(name, index)] = lighting.PRELUDE_INPUTS[name]
-    return nodes.GroupPlan({"Color": color}, terms, inputs)
+    inputs.update({n: t for n, t in extra.items() if n in used})
+    return inputs
+
+
+def light_plan(model: Model, kind: str, view_w: float) -> nodes.GroupPlan:
+    """One light of ``kind``: output ``Radiance``; inputs the parameters and prelude
+    inputs it reads, the light's sockets (``LIGHT_SOCKETS``) and the shared values it
+    reads (``shared_plan``'s outputs, by name)."""
+    radiance, ambient, terms = _base(model, view_w)
+    radiance, terms = _kind_radiance(radiance, terms, kind)
+    names = {id(e): n for n, e, _ in terms}
+    cut = {e: ir.inp(_shared_name(e, names), e.type) for e in _frontier(radiance)}
+    exprs = ir.replace_nodes([radiance] + [e for _, e, _ in terms], cut)
+    radiance = exprs[0]
+    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[1:])
+            if e.op not in ("const", "input")]
+    used = ir.inputs_of([radiance])
+    extra = {node.value: node.type for node in cut.values()}
+    extra.update({n: lighting.PRELUDE_INPUTS[n] for n in LIGHT_SOCKETS})
+    return nodes.GroupPlan({"Radiance": radiance}, kept, _inputs(model, used, extra))
+
+
+def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
+    """What every light reads and does not depend on the light (N, V, ...), once per
+    point, and the ambient term: outputs ``Ambient`` then the shared values by name."""
+    radiance, ambient, base_terms = _base(model, view_w)
+    outputs = {"Ambient": ambient}
+    terms = {}
+    for kind in dict.fromkeys(kinds):
+        kind_radiance, kind_terms = _kind_radiance(radiance, base_terms, kind)
+        names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
+        for expr in _frontier(kind_radiance):
+            outputs.setdefault(_shared_name(expr, names), expr)
+        for term in kind_terms:
+            terms.setdefault(id(term[1]), term)
+    roots = list(outputs.values())
+    reachable = {id(n) for n in ir.walk(roots)}
+    kept = [(n, e, label) for n, e, label in terms.values() if id(e) in reachable]
+    return nodes.GroupPlan(outputs, kept, _inputs(model, ir.inputs_of(roots), {}))
 
 
 def reads_view(model: Model) -> bool:
@@ -159,28 +211,44 @@ def _parameter_sockets(model: Model) -> list:
     return [("INPUT", name, nodes._socket_type(spec)) for name, spec in model.inputs.items()]
 
 
-def ensure_shading_group(model: Model, kinds, view_w: float):
-    """``SM GN <model>: <kinds>``: the shading of one point under lights of ``kinds``."""
-    kinds = tuple(kinds)
-    key = f"{model.id}|{','.join(kinds)}|{view_w:g}"
-    label = ", ".join(k.lower() for k in kinds) or "no lights"
+def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
+    """A group emitted from ``make_plan()`` by the shared emitter (``nodes.TreeEmitter``)."""
 
     def build(group):
-        p = shading_plan(model, kinds, view_w)
-        wanted = [("OUTPUT", "Color", "NodeSocketColor")] + _parameter_sockets(model)
-        wanted += [("INPUT", n, nodes._SOCKET_TYPES[t]) for n, t in p.inputs.items()
-                   if n not in model.inputs]
+        p = make_plan()
+        wanted = [("OUTPUT", n, "NodeSocketColor" if n in ("Ambient", "Radiance")
+                   else nodes._SOCKET_TYPES[e.type]) for n, e in p.outputs.items()]
+        wanted += [("INPUT", n, nodes._socket_type(model.inputs[n]) if n in model.inputs
+                    else nodes._SOCKET_TYPES[t]) for n, t in p.inputs.items()]
         sockets = nodes._sync_interface(group, wanted)
-        for name, spec in model.inputs.items():
-            nodes._configure_input(sockets[("INPUT", name)], spec)
-        for _, name, _ in wanted[1 + len(model.inputs):]:
-            base = name.rsplit(" ", 1)[0] if name not in nodes.PRELUDE_SOCKETS else name
-            sockets[("INPUT", name)].description = nodes.PRELUDE_SOCKETS.get(base, "")
-        sockets[("OUTPUT", "Color")].description = "Linear radiance, clamped at 0"
+        for in_out, socket_name, _ in wanted:
+            item = sockets[(in_out, socket_name)]
+            if in_out == "INPUT" and socket_name in model.inputs:
+                nodes._configure_input(item, model.inputs[socket_name])
+            elif in_out == "INPUT":
+                item.description = nodes.PRELUDE_SOCKETS.get(
+                    socket_name, "a value every light reads, computed once per point")
         group.nodes.clear()
         nodes.TreeEmitter(group, p).emit()
 
-    return _ensure(SHADING_KIND, key, f"SM GN {model.name}: {label}", model, build)
+    return _ensure(kind_prop, key, name, model, build)
+
+
+def ensure_shared_group(model: Model, kinds, view_w: float):
+    """``SM GN <model> shared``: per point, what every light reads (N, V, ...) and the
+    ambient term."""
+    kinds = tuple(sorted(set(kinds)))
+    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}"
+    return _plan_group(SHARED_KIND, key, f"SM GN {model.name} shared", model,
+                       lambda: shared_plan(model, kinds, view_w))
+
+
+def ensure_light_group(model: Model, kind: str, view_w: float):
+    """``SM GN <model> (<kind> light)``: one light's radiance; one group per light kind,
+    instanced once per light."""
+    key = f"{model.id}|{kind}|{view_w:g}"
+    return _plan_group(LIGHT_GROUP_KIND, key, f"SM GN {model.name} ({kind.lower()} light)",
+                       model, lambda: light_plan(model, kind, view_w))
 
 
 def _lights_key(light_objects) -> str:
@@ -274,25 +342,42 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
         for node in (self_object, info, position, world_p, invert, transpose, world_n):
             node.parent = frame
 
-        shading = _node(tree, "GeometryNodeGroup", (-200, 0), f"{model.name}")
-        shading.node_tree = ensure_shading_group(model, kinds, view_w)
-        shading.width = 260
-        for name in model.inputs:
-            _link(tree, group_in.outputs[name], shading.inputs[name])
-        for name, source in (("P", world_p), ("normal", world_n)):
-            if name in shading.inputs:
-                _link(tree, source.outputs[0], shading.inputs[name])
-        if "view_vector" in shading.inputs:
-            _view_vector(tree, view_mode, camera_position, shading.inputs["view_vector"])
-        for index, light in enumerate(light_objects):
-            rig = _node(tree, "GeometryNodeGroup", (-600, -600 - 250 * index), light.name)
-            rig.node_tree = materials.ensure_light_rig(light, rebuild=False, tree_type=TREE)
-            for name in LIGHT_SOCKETS:
-                socket = shading.inputs.get(light_input(name, index))
-                if socket is not None:
-                    _link(tree, rig.outputs[name], socket)
+        shared = _node(tree, "GeometryNodeGroup", (-500, 200), f"{model.name}: shared")
+        shared.node_tree = ensure_shared_group(model, kinds, view_w)
+        view_socket = _view_vector(tree, view_mode, camera_position)
+        sources = {"P": world_p.outputs[0], "normal": world_n.outputs[0],
+                   "view_vector": view_socket}
+        sources.update({n: group_in.outputs[n] for n in model.inputs})
 
-        color = shading.outputs["Color"]
+        def feed(node, extra):
+            for socket in node.inputs:
+                source = extra.get(socket.name, sources.get(socket.name))
+                if source is not None:
+                    _link(tree, source, socket)
+                elif socket.name == "view_vector":
+                    socket.default_value = tuple(camera_position)
+
+        feed(shared, {})
+        shared_out = {s.name: s for s in shared.outputs}
+        total = shared_out["Ambient"]
+        for index, light in enumerate(light_objects):
+            y = -250 - 300 * index
+            rig = _node(tree, "GeometryNodeGroup", (-500, y), light.name)
+            rig.node_tree = materials.ensure_light_rig(light, rebuild=False, tree_type=TREE)
+            one = _node(tree, "GeometryNodeGroup", (-250, y), f"{model.name}: {light.name}")
+            one.node_tree = ensure_light_group(model, kinds[index], view_w)
+            one.width = 220
+            feed(one, {**shared_out, **{n: rig.outputs[n] for n in LIGHT_SOCKETS}})
+            add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
+                        operation="ADD")
+            _link(tree, total, add.inputs[0])
+            _link(tree, one.outputs["Radiance"], add.inputs[1])
+            total = add.outputs[0]
+        clamp = _node(tree, "ShaderNodeVectorMath", (150, 0), "max(colour, 0)",
+                      operation="MAXIMUM")
+        _link(tree, total, clamp.inputs[0])
+        clamp.inputs[1].default_value = (0.0, 0.0, 0.0)
+        color = clamp.outputs[0]
         if frequency == "flat":
             on_faces = _node(tree, "GeometryNodeFieldOnDomain", (150, 0),
                              "per face: centroid, true normal", domain="FACE",
@@ -311,26 +396,25 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
     return _ensure(MODIFIER_KIND, key, name, model, build)
 
 
-def _view_vector(tree, view_mode, camera_position, socket):
+def _view_vector(tree, view_mode, camera_position):
     """view_vector from the Active Camera: its position (perspective) or the unit vector
-    towards it (orthographic), as ``scene.view_from_camera``; a fixed point without one."""
+    towards it (orthographic), as ``scene.view_from_camera``; None (a fixed point, the
+    socket's value) without a camera."""
     if view_mode == "fixed":
-        socket.default_value = tuple(camera_position)
-        return
+        return None
     camera = _node(tree, "GeometryNodeInputActiveCamera", (-1000, 400))
     info = _node(tree, "GeometryNodeObjectInfo", (-800, 400), "viewer",
                  transform_space="ORIGINAL")
     _link(tree, camera.outputs[0], info.inputs["Object"])
     if view_mode == "perspective":
-        _link(tree, info.outputs["Location"], socket)
-        return
+        return info.outputs["Location"]
     direction = _node(tree, "FunctionNodeTransformDirection", (-600, 400))
     direction.inputs["Direction"].default_value = (0.0, 0.0, 1.0)  # minus the -Z axis
     _link(tree, info.outputs["Transform"], direction.inputs["Transform"])
     unit = _node(tree, "ShaderNodeVectorMath", (-400, 400), "towards the camera",
                  operation="NORMALIZE")
     _link(tree, direction.outputs[0], unit.inputs[0])
-    _link(tree, unit.outputs[0], socket)
+    return unit.outputs[0]
 
 
 def lighting_kind(light_obj) -> str:

@@ -241,7 +241,52 @@ def make(op: str, *args: Expr) -> Expr:
     node = Expr(op, type_, args)
     if all(a.is_const for a in args):
         return _fold(node)
-    return node
+    simpler = _identity(op, type_, args)
+    return node if simpler is None else simpler
+
+
+def _is_number(expr: Expr, number: float) -> bool:
+    """True for a constant whose every component is ``number``."""
+    if not expr.is_const:
+        return False
+    values = expr.value if isinstance(expr.value, tuple) else (expr.value,)
+    return all(v == number for v in values)
+
+
+def _identity(op: str, type_: str, args: tuple):
+    """The simplifications of ``program.Lowering`` that a constant operand allows (x + 0,
+    x * 1, x * 0 = 0, 0 / x = 0, x / 1, a select with a constant condition), so that binding
+    inputs as constants (a light's kind, say) removes what they switch off for every
+    backend. None when nothing simplifies; an operand is returned only when it already has
+    the node's type (a scalar is never returned for a vector)."""
+    def keep(expr):
+        return expr if expr.type == type_ else None
+
+    a = args[0]
+    b = args[1] if len(args) > 1 else None
+    zero = const(0.0) if type_ == SCALAR else const((0.0, 0.0, 0.0), type_)
+    if op == "add":
+        if _is_number(a, 0.0):
+            return keep(b)
+        if _is_number(b, 0.0):
+            return keep(a)
+    elif op == "sub" and _is_number(b, 0.0):
+        return keep(a)
+    elif op == "mul":
+        if _is_number(a, 0.0) or _is_number(b, 0.0):
+            return zero
+        if _is_number(a, 1.0):
+            return keep(b)
+        if _is_number(b, 1.0):
+            return keep(a)
+    elif op == "div":
+        if _is_number(a, 0.0) or _is_number(b, 0.0):
+            return zero  # x / 0 = 0 (Math > Divide), 0 / x = 0
+        if _is_number(b, 1.0):
+            return keep(a)
+    elif op == "select" and a.is_const:
+        return keep(args[1] if a.value != 0 else args[2])
+    return None
 
 
 def _fold(node: Expr) -> Expr:

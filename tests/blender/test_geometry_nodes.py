@@ -1,0 +1,348 @@
+"""The Geometry Nodes backend: the modifier's colours equal the numpy pass's (``api.shade``)
+for every model, frequency and light kind under any transform; they follow a moved light
+in a file opened without the extension; revert gives everything back; a change rebuilds
+only what changed."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+import addon.api as sm
+from addon.blender import geometry_nodes as gn, materials, nodes
+from addon.core import bundled, models
+
+REPO = Path(__file__).resolve().parents[2]
+RELATIVE_TOLERANCE = 1e-4
+#: Below this radiance the comparison is absolute (as test_nodegroups.FLOOR): near a
+#: terminator a float32 rounding of the centroid is the whole value.
+FLOOR = 1e-3
+USER_MODEL = re.findall(r"```toml\n(.*?)```", (REPO / "docs" / "extending.md").read_text(),
+                        re.S)[0]
+
+
+# --------------------------------------------------------------------------------------
+# A scene: four lights of every kind, a mesh under a transform with shear and mirroring
+# --------------------------------------------------------------------------------------
+
+def add_light(kind, location, rotation=(0.0, 0.0, 0.0), energy=100.0, color=(1.0, 0.8, 0.6)):
+    data = bpy.data.lights.new(kind.lower(), kind)
+    data.energy, data.color = energy, color
+    if kind == "SPOT":
+        data.spot_size, data.spot_blend = 1.2, 0.3
+    obj = bpy.data.objects.new(kind.lower(), data)
+    obj.location, obj.rotation_euler = location, rotation
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def four_lights():
+    return [add_light("POINT", (3, 2, 4)),
+            add_light("SUN", (0, 0, 5), (0.5, 0.3, 0.0), energy=3.0),
+            add_light("SPOT", (0, -3, 3), (math.radians(45), 0.0, 0.0)),
+            add_light("AREA", (-3, 1, 2), (0.0, -0.8, 0.0), energy=200.0)]
+
+
+def sheared_sphere(smooth=True, segments=16, rings=8):
+    """A UV sphere, mirrored and rotated, child of a non-uniformly scaled, rotated parent
+    (so its world matrix has shear)."""
+    for obj in list(bpy.data.objects):
+        if obj.type != "CAMERA":
+            bpy.data.objects.remove(obj)
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=rings)
+    sphere = bpy.context.object
+    sphere.data.materials.clear()
+    if smooth:
+        sphere.data.shade_smooth()
+    else:
+        sphere.data.shade_flat()
+    parent = bpy.data.objects.new("parent", None)
+    bpy.context.scene.collection.objects.link(parent)
+    parent.scale, parent.rotation_euler = (1.6, 0.6, 1.0), (0.0, 0.0, 0.7)
+    sphere.parent = parent
+    sphere.location, sphere.rotation_euler = (0.3, -0.2, 0.1), (0.4, 0.2, 0.0)
+    sphere.scale = (1.0, 1.0, -1.0)
+    bpy.context.view_layer.update()
+    return sphere
+
+
+def attribute(mesh, name) -> np.ndarray:
+    data = mesh.attributes[name].data
+    out = np.empty(len(data) * 4, np.float32)
+    data.foreach_get("color", out)
+    return out.reshape(-1, 4)[:, :3]
+
+
+def evaluated_colors(obj, frequency) -> np.ndarray:
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return attribute(obj.evaluated_get(depsgraph).data, gn.ATTRIBUTES[frequency])
+
+
+def numpy_colors(obj, model, frequency, params=None) -> np.ndarray:
+    """The numpy pass's colours, per element of the GN attribute's domain (flat: per face)."""
+    report = sm.shade([obj], model, frequency, params=params)
+    assert report.ok and report.done, str(report)
+    colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
+    obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
+    if frequency == "flat":
+        starts = np.empty(len(obj.data.polygons), np.int32)
+        obj.data.polygons.foreach_get("loop_start", starts)
+        colors = colors[starts]
+    return colors
+
+
+def assert_agrees(got, expected):
+    assert got.shape == expected.shape
+    lit = expected > FLOOR
+    assert lit.sum() > expected.size // 4  # enough is lit for the comparison to mean much
+    relative = np.abs(got[lit] - expected[lit]) / expected[lit]
+    assert relative.max() <= RELATIVE_TOLERANCE, relative.max()
+    dim = ~lit
+    assert np.abs(got[dim] - expected[dim]).max(initial=0.0) <= RELATIVE_TOLERANCE * FLOOR
+    assert np.array_equal(got[expected == 0], expected[expected == 0])  # black stays black
+    assert (expected == 0).any()  # the spot's cone and the back faces leave black points
+
+
+def shade_both(obj, model, frequency, params=None):
+    expected = numpy_colors(obj, model, frequency, params)
+    sm.apply([obj], model, frequency, params)
+    return evaluated_colors(obj, frequency), expected
+
+
+@pytest.fixture
+def user_model(tmp_path):
+    (tmp_path / "minnaert.toml").write_text(USER_MODEL)
+    models.add_user_folder("test", str(tmp_path))
+    yield "minnaert"
+    models.set_user_folders("test", [])
+
+
+# --------------------------------------------------------------------------------------
+# Agreement with the numpy pass
+# --------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("model_id", [m.id for m in bundled()])
+def test_every_model_agrees_with_the_numpy_pass_flat_and_gouraud(model_id):
+    sphere = sheared_sphere()
+    four_lights()
+    for frequency in ("gouraud", "flat"):
+        got, expected = shade_both(sphere, model_id, frequency)
+        assert_agrees(got, expected)
+    assert gn.our_modifiers(sphere)[0] == sphere.modifiers[-1]
+
+
+def test_a_user_model_agrees_with_the_numpy_pass(user_model):
+    sphere = sheared_sphere()
+    four_lights()
+    for frequency in ("gouraud", "flat"):
+        got, expected = shade_both(sphere, user_model, frequency)
+        assert_agrees(got, expected)
+
+
+def test_blinn_phong_parameters_and_an_orthographic_camera():
+    sphere = sheared_sphere()
+    four_lights()
+    bpy.context.scene.camera.data.type = "ORTHO"
+    params = {"shininess": 12.0, "specular": (0.9, 0.5, 0.2), "falloff": "opengl",
+              "falloff_linear": 0.3}
+    got, expected = shade_both(sphere, "blinn_phong", "gouraud", params)
+    assert_agrees(got, expected)
+
+
+def test_split_normals_are_shaded_per_corner():
+    """Flat faces on 4.2 (whose Normal node gives face normals per corner), sharp edges
+    between smooth faces where Blender's Normal node gives corner normals."""
+    sphere = sheared_sphere()
+    if gn.corner_normals_native():
+        sharp = sphere.data.attributes.new("sharp_edge", "BOOLEAN", "EDGE")
+        values = np.zeros(len(sphere.data.edges), bool)
+        values[::3] = True
+        sharp.data.foreach_set("value", values)
+    else:
+        sphere.data.shade_flat()
+    sphere.data.update()
+    assert sphere.data.normals_domain != "POINT"
+    four_lights()
+    got, expected = shade_both(sphere, "blinn_phong", "gouraud")
+    assert sphere.evaluated_get(bpy.context.evaluated_depsgraph_get()).data.attributes[
+        "sm_gouraud"].domain == "CORNER"
+    assert_agrees(got, expected)
+
+
+def test_moving_a_light_and_changing_its_power_and_the_camera_follow_live():
+    sphere = sheared_sphere()
+    point, sun, spot, area = four_lights()
+    sm.apply([sphere], "blinn_phong", "gouraud")
+    before = evaluated_colors(sphere, "gouraud")
+    point.location.x -= 2.0
+    spot.data.spot_size = 0.9
+    area.data.energy = 50.0
+    sun.data.color = (0.2, 0.4, 1.0)
+    bpy.context.scene.camera.location.z += 1.0
+    bpy.context.view_layer.update()
+    got = evaluated_colors(sphere, "gouraud")
+    assert not np.allclose(got, before)
+    assert_agrees(got, numpy_colors(sphere, "blinn_phong", "gouraud"))
+
+
+# --------------------------------------------------------------------------------------
+# What is built, and what a change rebuilds
+# --------------------------------------------------------------------------------------
+
+def _ours():
+    return {g.name: g for g in bpy.data.node_groups if g.get(nodes.ID_PROP) is not None}
+
+
+def test_a_light_that_cannot_contribute_builds_no_nodes():
+    sphere = sheared_sphere()
+    point, _, spot, _ = four_lights()
+    spot.data.energy = 0.0
+    point.hide_render = True
+    sm.apply([sphere], "lambert", "gouraud")
+    tree = gn.our_modifiers(sphere)[0].node_group
+    rigs = [n.node_tree for n in tree.nodes if n.bl_idname == "GeometryNodeGroup"
+            and n.node_tree.get(nodes.KIND_PROP) == materials.LIGHT_KIND]
+    assert sorted(r[nodes.ID_PROP] for r in rigs) == ["area", "sun"]
+    assert not [g for g in _ours() if "spot" in g or "point" in g]
+
+
+def test_a_parameter_changes_the_modifier_inputs_and_a_model_change_rebuilds_only_the_model():
+    sphere = sheared_sphere()
+    four_lights()
+    sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.2, 0.3, 0.4)})
+    modifier = gn.our_modifiers(sphere)[0]
+    tree = modifier.node_group
+    groups = {name: g.as_pointer() for name, g in _ours().items()}
+    versions = {name: g[nodes.VERSION_PROP] for name, g in _ours().items()}
+    node_count = len(tree.nodes)
+
+    sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.4)})
+    assert gn.our_modifiers(sphere)[0].node_group == tree and len(tree.nodes) == node_count
+    assert {n: g.as_pointer() for n, g in _ours().items()} == groups
+    assert {n: g[nodes.VERSION_PROP] for n, g in _ours().items()} == versions
+    got = evaluated_colors(sphere, "gouraud")
+    assert_agrees(got, numpy_colors(sphere, "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.4)}))
+
+    sm.apply([sphere], "blinn_phong", "gouraud")
+    after = _ours()
+    rigs = {n for n, g in after.items() if g[nodes.KIND_PROP] == materials.LIGHT_KIND}
+    assert len(rigs) == 4 and all(after[n].as_pointer() == groups[n] for n in rigs)
+    assert not [n for n in after if "Lambert" in n]  # what nothing uses is gone
+    assert len(gn.our_modifiers(sphere)) == 1
+    assert gn.our_modifiers(sphere)[0].name == "Shading Models (Blinn-Phong, Gouraud)"
+
+
+def test_objects_share_one_tree_with_their_own_inputs():
+    sphere = sheared_sphere()
+    four_lights()
+    other = sphere.copy()
+    other.data = sphere.data.copy()
+    other.location.x += 3
+    bpy.context.scene.collection.objects.link(other)
+    sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.1)})
+    sm.apply([other], "lambert", "gouraud", {"diffuse": (0.1, 0.1, 0.9)})
+    trees = {gn.our_modifiers(o)[0].node_group.as_pointer() for o in (sphere, other)}
+    assert len(trees) == 1
+    a, b = evaluated_colors(sphere, "gouraud"), evaluated_colors(other, "gouraud")
+    assert a[:, 0].max() > a[:, 2].max() and b[:, 2].max() > b[:, 0].max()
+
+
+def test_bad_input_changes_nothing():
+    sphere = sheared_sphere()
+    four_lights()
+    with pytest.raises(ValueError, match="backend"):
+        sm.apply([sphere], "lambert", "gouraud", backend="opengl")
+    with pytest.raises(ValueError):
+        sm.apply([sphere], "lambert", "gouraud", {"diffuse": (float("nan"),) * 3})
+    assert not gn.our_modifiers(sphere) and not _ours()
+
+
+def test_the_software_backend_and_per_pixel_frequencies_remove_the_modifier():
+    sphere = sheared_sphere()
+    four_lights()
+    sm.apply([sphere], "lambert", "flat")
+    assert gn.our_modifiers(sphere)
+    sm.shade([sphere], "lambert", "flat")
+    sm.apply([sphere], "lambert", "flat", backend="software")
+    assert not gn.our_modifiers(sphere)
+    sm.apply([sphere], "lambert", "gouraud")
+    sm.apply([sphere], "lambert", "phong")
+    assert not gn.our_modifiers(sphere)
+    assert not [g for g in _ours().values() if g.bl_idname == gn.TREE]
+
+
+# --------------------------------------------------------------------------------------
+# Revert, save and reopen, a fresh Blender without the extension
+# --------------------------------------------------------------------------------------
+
+def _snapshot(obj):
+    return ([s.material.name if s.material else None for s in obj.material_slots],
+            [(m.name, m.type) for m in obj.modifiers])
+
+
+def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
+    sphere = sheared_sphere()
+    four_lights()
+    own = bpy.data.materials.new("own")
+    sphere.data.materials.append(own)
+    sphere.modifiers.new("Bevel", "BEVEL")
+    before = _snapshot(sphere)
+    groups_before = set(bpy.data.node_groups.keys())
+    sm.apply([sphere], "blinn_phong", "flat")
+    assert sphere.modifiers[-1].name == "Shading Models (Blinn-Phong, Flat)"
+    path = tmp_path / "applied.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    sphere = bpy.data.objects["Sphere"]
+    assert gn.our_modifiers(sphere)
+    sm.revert([sphere])
+    assert _snapshot(sphere) == before
+    assert set(bpy.data.node_groups.keys()) == groups_before
+    assert not materials.generated_materials()
+
+
+FRESH = textwrap.dedent("""
+    import sys, bpy, numpy as np
+    blend, out = sys.argv[-2:]
+    bpy.context.preferences.filepaths.use_scripts_auto_execute = False
+    bpy.ops.wm.open_mainfile(filepath=blend)
+    assert not any("shading_models" in a.module for a in bpy.context.preferences.addons)
+    assert "addon" not in sys.modules
+    bpy.data.objects["point"].location.x -= 2.0   # a farm job moving a light
+    bpy.data.lights["spot"].energy = 40.0         # and changing another's power
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    data = bpy.data.objects["Sphere"].evaluated_get(depsgraph).data.attributes["sm_gouraud"].data
+    colors = np.empty(len(data) * 4, np.float32)
+    data.foreach_get("color", colors)
+    np.save(out, colors.reshape(-1, 4)[:, :3])
+""")
+
+
+@pytest.mark.slow
+def test_a_saved_file_recomputes_in_a_fresh_blender_without_the_extension(tmp_path):
+    sphere = sheared_sphere()
+    four_lights()
+    sm.apply([sphere], "blinn_phong", "gouraud")
+    before = evaluated_colors(sphere, "gouraud")
+    blend = tmp_path / "farm.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    script = tmp_path / "fresh.py"
+    script.write_text(FRESH)
+    out = tmp_path / "colors.npy"
+    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
+                            capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    bpy.data.objects["point"].location.x -= 2.0
+    bpy.data.lights["spot"].energy = 40.0
+    expected = numpy_colors(sphere, "blinn_phong", "gouraud")
+    got = np.load(out)
+    assert not np.allclose(got, before)  # it did recompute
+    assert_agrees(got, expected)
