@@ -299,6 +299,14 @@ def _normal_source(tree, domain: str):
     return switch.outputs[0]
 
 
+def modifier_key(model: Model, frequency: str, domain: str, light_objects, view_mode: str,
+                 camera_position=(0.0, 0.0, 10.0)) -> str:
+    """What a modifier tree is built for: a tree of another key is another tree."""
+    uses_view = reads_view(model)
+    return (f"{model.id}|{frequency}|{domain}|{_lights_key(light_objects)}|"
+            f"{view_mode if uses_view else '-'}|{tuple(camera_position) if uses_view else ''}")
+
+
 def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_objects,
                          view_mode: str, camera_position=(0.0, 0.0, 10.0)):
     """The modifier's tree: world-space geometry, rigs, the shading group, the store."""
@@ -308,8 +316,7 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
     kinds = [lighting_kind(o) for o in light_objects]
     uses_view = reads_view(model)
     view_w = VIEW_MODES[view_mode] if uses_view else 1.0
-    key = (f"{model.id}|{frequency}|{domain}|{_lights_key(light_objects)}|"
-           f"{view_mode if uses_view else '-'}|{tuple(camera_position)}")
+    key = modifier_key(model, frequency, domain, light_objects, view_mode, camera_position)
 
     def build(tree):
         wanted = [("OUTPUT", "Geometry", "NodeSocketGeometry"),
@@ -480,10 +487,26 @@ def set_inputs(modifier, model: Model, resolved: dict) -> None:
         modifier.id_data.update_tag()
 
 
+def _domain(obj, frequency: str) -> str:
+    return "FACE" if frequency == "flat" else gouraud_domain(obj)
+
+
+def is_current(obj, model: Model, frequency: str, light_objects, scene) -> bool:
+    """True when ``obj``'s modifier tree is the one ``apply_to_object`` would use now (same
+    model version, frequency, normal domain, lights and their kinds, camera kind)."""
+    found = our_modifiers(obj)
+    if len(found) != 1 or found[0] != obj.modifiers[-1]:
+        return False
+    tree = found[0].node_group
+    key = modifier_key(model, frequency, _domain(obj, frequency), light_objects,
+                       *view_mode(scene))
+    return tree.get(KEY_PROP) == key and tree.get(nodes.VERSION_PROP) == _version(model, key)
+
+
 def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_objects,
                     scene):
     """Give ``obj`` our modifier (reusing one it has), last in its stack."""
-    domain = "FACE" if frequency == "flat" else gouraud_domain(obj)
+    domain = _domain(obj, frequency)
     mode, position = view_mode(scene)
     tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position)
     existing = our_modifiers(obj)

@@ -1,5 +1,13 @@
-"""Live mode: when a light, the camera, a mesh or a parameter changes, re-run the software
-pass of the objects that show it, and only those.
+"""Live mode: when a light, the camera, a mesh or a parameter changes, update the objects
+that show flat or Gouraud colours, and only those.
+
+Objects with our Geometry Nodes modifier (``geometry_nodes``, what Apply builds) follow
+lights, the camera, the mesh and its transform by themselves, without Python; here a
+changed parameter only sets the modifier's inputs, and what Geometry Nodes cannot follow
+alone (a light added, deleted, hidden, switched off or retyped, another model or frequency,
+the mesh's normals changing between per-vertex and split, the camera turning orthographic)
+applies the model again (``materials.refresh_live``). Objects that show colours the numpy
+pass stored (baked, or applied with ``backend="software"``) are re-shaded by it.
 
 ``depsgraph_update_post`` collects what changed; a timer (``THROTTLE`` seconds) then runs
 one pass over the affected objects, so dragging a light re-shades at most ~10 times a
@@ -26,7 +34,7 @@ THROTTLE = 0.1  # seconds between live passes
 SOFTWARE_ATTRIBUTES = {"sm_gouraud": "gouraud", "sm_flat": "flat"}
 
 _state = {"pending": set(), "everything": False, "rendering": False, "timer": False,
-          "last_seconds": 0.0, "last_report": None}
+          "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None}
 
 
 def _preferences():
@@ -42,10 +50,13 @@ def vertex_limit() -> int:
 def live_objects(scene):
     """Meshes that show a software pass (they carry its color attribute) and are light
     enough for live updates, with the frequency each shows."""
+    from . import geometry_nodes
+
     limit = vertex_limit()
     shown = []
     for obj in scene.objects:
-        if obj.type != "MESH" or obj.data.library is not None:
+        if obj.type != "MESH" or obj.data.library is not None \
+                or geometry_nodes.our_modifiers(obj):
             continue
         frequency = properties.effective(obj, scene).frequency
         if frequency not in properties.SOFTWARE_FREQUENCIES:
@@ -120,9 +131,33 @@ def flush(scene=None):
     reports = []
     for model, frequency, params, objs in _settings_groups(targets, scene):
         reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene))
+    _state["last_geometry_nodes"] = _refresh_geometry_nodes(scene, pending, everything)
     _state["last_seconds"] = time.perf_counter() - started
     _state["last_report"] = reports
     return reports
+
+
+def geometry_nodes_objects(scene):
+    """Meshes showing our Geometry Nodes modifier, with a flat or Gouraud setting."""
+    from . import geometry_nodes
+
+    return [o for o in scene.objects if o.type == "MESH" and o.data.library is None
+            and geometry_nodes.our_modifiers(o)
+            and properties.effective(o, scene).frequency in properties.SOFTWARE_FREQUENCIES]
+
+
+def _refresh_geometry_nodes(scene, pending, everything) -> dict:
+    """Inputs set / objects re-applied, summed over the settings groups."""
+    from . import materials
+    from .operators import _settings_groups
+
+    total = {"inputs": 0, "rebuilt": 0}
+    targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
+    for model, frequency, params, objs in _settings_groups(targets, scene):
+        done = materials.refresh_live(objs, model, frequency, params, scene=scene)
+        for key in total:
+            total[key] += done[key]
+    return total
 
 
 def _reset(*_args):

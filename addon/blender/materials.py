@@ -744,6 +744,34 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             "lights": [light.name for light in lights], "skipped": skipped}
 
 
+def refresh_live(objects, model, frequency: str, params: dict | None = None,
+                 scene=None) -> dict:
+    """Live mode for objects showing our Geometry Nodes modifier: a parameter change sets
+    the modifier's inputs; a changed model, frequency, normal domain, set of lights that
+    contribute, light type or camera kind applies again (rebuilding only the trees that
+    changed). Returns {'inputs': objects whose inputs were set, 'rebuilt': re-applied}."""
+    from . import geometry_nodes
+
+    objects = scene_io.usable_or_raise(objects)
+    model = _model(model)
+    scene = scene or bpy.context.scene
+    starts = _validated_starts(objects, model, params)
+    lights = _lit_objects(scene)
+    stale, fresh = [], []
+    for obj in objects:
+        current = _is_generated(obj.material_slots[0].material) if obj.material_slots else False
+        if current and geometry_nodes.is_current(obj, model, frequency, lights, scene):
+            first, _ = _original_of(obj.material_slots[0].material)
+            geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model,
+                                      starts[first.name_full if first is not None else None])
+            fresh.append(obj)
+        else:
+            stale.append(obj)
+    if stale:
+        apply(stale, model, frequency, params, scene=scene)
+    return {"inputs": len(fresh), "rebuilt": len(stale)}
+
+
 def revert(objects) -> dict:
     """Put back the material every slot had before ``apply`` (also after save and reopen);
     remove the slots apply added; remove generated materials nothing uses any more."""

@@ -1,7 +1,8 @@
 """The panel's operators. Each works on every selected mesh at once, skips (and counts)
 other objects, reports through ``self.report`` and is undoable (``{'REGISTER', 'UNDO'}``).
 
-    object.sm_apply_model   the object's model at its frequency: software pass + material
+    object.sm_apply_model   the object's model at its frequency: a material, and for flat
+                            and Gouraud the live Geometry Nodes modifier
     object.sm_revert        the materials each slot had before
     object.sm_bake          the software pass only, into color attributes (Esc cancels)
     object.sm_ab_toggle     switch the selection between the scene's models A and B (F5)
@@ -52,18 +53,12 @@ def _skipped_text(others: int, extra: list) -> str:
 
 
 def apply_settings(objects, scene):
-    """Apply each object's model at its frequency. Returns (applied count, problems)."""
-    from . import materials, software_pass
+    """Apply each object's model at its frequency (flat and Gouraud: the live Geometry
+    Nodes modifier, no software pass). Returns (applied count, problems)."""
+    from . import materials
 
     applied, problems = 0, []
     for model, frequency, params, objs in _settings_groups(objects, scene):
-        if frequency in properties.SOFTWARE_FREQUENCIES:
-            report = software_pass.shade(objs, model, frequency, params=params, scene=scene)
-            problems += report.errors
-            problems += [f"{o.name}: {o.reason}" for o in report.skipped]
-            objs = [o for o in objs if o.name not in {s.name for s in report.skipped}]
-            if not report.ok or not objs:
-                continue
         result = materials.apply(objs, model, frequency, params, scene=scene)
         problems += [f"{name}: {why}" for name, why in result["skipped"]]
         applied += len(objs) - len(result["skipped"])
@@ -92,13 +87,6 @@ class OBJECT_OT_sm_apply_model(_SelectionOperator, bpy.types.Operator):
 
     def execute(self, context):
         meshes, others = selected_meshes(context)
-        software = [o for o in meshes if properties.effective(o, context.scene).frequency
-                    in properties.SOFTWARE_FREQUENCIES]
-        if context.mode == "EDIT_MESH" and software:
-            self.report({"ERROR"}, "Flat and Gouraud run the software pass, which needs Object "
-                                   "Mode: Edit Mode keeps the mesh in a copy that would "
-                                   "overwrite the colors. Press Tab, then apply again")
-            return {"CANCELLED"}
         try:
             applied, problems = apply_settings(meshes, context.scene)
         except ValueError as exc:  # a parameter out of range, an unknown model
@@ -233,11 +221,6 @@ class OBJECT_OT_sm_ab_toggle(_SelectionOperator, bpy.types.Operator):
                 continue  # objects sharing the scene's settings switch it once
             settings.model = b if settings.model == a else a
             switched.add(settings.as_pointer())
-        if context.mode == "EDIT_MESH" and any(
-                properties.effective(o, scene).frequency in properties.SOFTWARE_FREQUENCIES
-                for o in meshes):
-            self.report({"INFO"}, "Switched the model; press Tab and Apply to see it")
-            return {"FINISHED"}
         applied, problems = apply_settings(meshes, scene)
         self.report_problems(problems)
         model = properties.effective(meshes[0], scene).model

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import addon
-from addon.blender import live, operators, properties
+from addon.blender import geometry_nodes, live, operators, properties
 
 
 def select(*objects):
@@ -68,16 +68,21 @@ def test_apply_on_a_mixed_selection_then_revert(scene, capfd):
     assert not [m for m in bpy.data.materials if m.name.startswith("SM ")]  # no orphans
 
 
-def test_gouraud_apply_runs_the_software_pass_and_shows_it(scene):
+def test_gouraud_apply_builds_the_live_modifier_and_shows_it(scene):
     cube = scene.objects["Cube"]
     scene.sm_settings.frequency = "gouraud"
     select(cube)
     assert bpy.ops.object.sm_apply_model() == {"FINISHED"}
-    attribute = cube.data.attributes["sm_gouraud"]
+    assert cube.modifiers[-1].name == "Shading Models (Blinn-Phong, Gouraud)"
+    assert "sm_gouraud" not in cube.data.attributes  # no software pass ran
+    evaluated = cube.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    attribute = evaluated.attributes["sm_gouraud"]
     colors = np.empty(len(attribute.data) * 4, np.float32)
     attribute.data.foreach_get("color", colors)
     assert colors.reshape(-1, 4)[:, :3].max() > 0
     assert slot_names(cube)[0].startswith("SM Blinn-Phong")
+    assert bpy.ops.object.sm_revert() == {"FINISHED"}
+    assert not geometry_nodes.our_modifiers(cube)
 
 
 def test_own_settings_beat_the_scenes(scene):
@@ -122,10 +127,9 @@ def test_edit_mode_says_why_not(scene):
     bpy.ops.object.mode_set(mode="EDIT")
     try:
         assert not bpy.ops.object.sm_bake.poll()
-        scene.sm_settings.frequency = "gouraud"
-        with pytest.raises(RuntimeError, match="needs Object Mode"):
-            bpy.ops.object.sm_apply_model()
-        scene.sm_settings.frequency = "phong"  # per pixel works on the edited mesh
+        scene.sm_settings.frequency = "gouraud"  # the modifier works on the edited mesh
+        assert bpy.ops.object.sm_apply_model() == {"FINISHED"}
+        scene.sm_settings.frequency = "phong"  # per pixel too
         assert bpy.ops.object.sm_apply_model() == {"FINISHED"}
     finally:
         bpy.ops.object.mode_set(mode="OBJECT")
@@ -227,6 +231,33 @@ def test_live_mode_follows_parameter_changes_made_from_python(scene):
     reports = live.flush()
     assert [o.name for r in reports for o in r.done] == ["Sphere"]
     assert [o.name for r in reports for o in r.objects] == ["Sphere"]
+
+
+def test_live_mode_with_the_modifier_sets_inputs_and_rebuilds_only_for_new_lights(scene):
+    settings = scene.sm_settings
+    settings.model, settings.frequency, settings.live = "lambert", "gouraud", True
+    cube = scene.objects["Cube"]
+    select(cube)
+    bpy.ops.object.sm_apply_model()
+    live.flush()
+    tree = geometry_nodes.our_modifiers(cube)[0].node_group
+    scene.objects["Light"].location.x += 1.0  # followed by the modifier itself
+    bpy.context.view_layer.update()
+    assert live.flush() == [] and live._state["last_geometry_nodes"]["rebuilt"] == 0
+    settings.params_lambert.diffuse = (0.1, 0.9, 0.1)  # an input, not the tree
+    live.flush()
+    modifier = geometry_nodes.our_modifiers(cube)[0]
+    assert live._state["last_geometry_nodes"] == {"inputs": 1, "rebuilt": 0}
+    assert modifier.node_group == tree
+    diffuse = next(i for i in tree.interface.items_tree if i.name == "diffuse")
+    assert tuple(modifier[diffuse.identifier])[:3] == pytest.approx((0.1, 0.9, 0.1))
+    data = bpy.data.lights.new("second", "SUN")  # a new light: the tree is rebuilt
+    second = bpy.data.objects.new("second", data)
+    scene.collection.objects.link(second)
+    bpy.context.view_layer.update()
+    live.flush()
+    assert live._state["last_geometry_nodes"]["rebuilt"] == 1
+    assert "second" in geometry_nodes.our_modifiers(cube)[0].node_group[geometry_nodes.KEY_PROP]
 
 
 def test_live_mode_off_runs_nothing(scene):

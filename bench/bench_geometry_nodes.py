@@ -1,0 +1,200 @@
+"""Benchmark the Geometry Nodes backend against the numpy pass and its floor, after a light moves.
+
+    .venv-bpy5.0/bin/python bench/bench_geometry_nodes.py [--sizes 10000 100000 1000000]
+        [--repeat 5] [--objects 2000] [--object-vertices 500] [--json out.json]
+
+Side by side in one run, for a smooth UV sphere of each size (the software pass benchmark's
+mesh), Lambert with 1 point light and Blinn-Phong with 4, Gouraud:
+  gn         move one light, then what a viewport redraw or a farm needs: the depsgraph
+             update (the modifier recomputes sm_gouraud) plus reading the attribute back
+             from the evaluated mesh into numpy (foreach_get), as the floor reads
+  numpy      move one light, then ``software_pass.shade`` (cache off): the live handler's work
+  floor      the numpy pass's floor: read positions and vertex normals, write the colours
+             (buffers allocated once, ``bench_software_pass.floor_reused``)
+  threads    process CPU time / wall time during the GN updates (Blender's own pool; 1.0
+             means one core); the machine's cores are printed too
+and a scene of --objects spheres of --object-vertices vertices each (Lambert, 1 light): one
+depsgraph update after moving the light (every modifier recomputes) plus reading every
+object's attribute back, against the numpy pass over all objects.
+Times are the minimum of --repeat runs (the machine is shared). Prints a table, then JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import bpy  # noqa: E402
+
+from addon import api  # noqa: E402
+from addon.blender import software_pass  # noqa: E402
+
+_spec = importlib.util.spec_from_file_location("bench_software_pass",
+                                               Path(__file__).with_name("bench_software_pass.py"))
+software_bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(software_bench)
+
+CASES = (("lambert", 1), ("blinn_phong", 4))
+
+
+def timed(function, repeat):
+    """(min wall seconds, CPU/wall over all runs) of ``function``."""
+    walls, cpu, wall_total = [], 0.0, 0.0
+    for _ in range(repeat):
+        c, t = time.process_time(), time.perf_counter()
+        function()
+        wall = time.perf_counter() - t
+        walls.append(wall)
+        cpu += time.process_time() - c
+        wall_total += wall
+    return min(walls), cpu / wall_total if wall_total else 0.0
+
+
+def nudge(light):
+    """Move the light a little, back and forth, so every run sees a real change."""
+    light.location.x += 1e-3 if light.location.x < 4.0 else -1e-3
+
+
+def evaluated_attribute(obj, buffer):
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    obj.evaluated_get(depsgraph).data.attributes["sm_gouraud"].data.foreach_get("color",
+                                                                                buffer)
+
+
+def run_size(vertices, model, lights, repeat):
+    software_bench.reset(lights)
+    obj = software_bench.sphere(vertices)
+    light = bpy.data.objects["light0"]
+    view_layer = bpy.context.view_layer
+    mesh = obj.data
+    n = len(mesh.vertices)
+    buffers = (np.empty(n * 3, np.float32), np.empty(n * 3, np.float32),
+               np.ones(n * 4, np.float32),
+               mesh.color_attributes.new("floor", "FLOAT_COLOR", "POINT"))
+    floor, _ = timed(lambda: software_bench.floor_reused(mesh, buffers), repeat)
+
+    def numpy_pass():
+        nudge(light)
+        report = software_pass.shade(obj, model, "gouraud", use_cache=False)
+        assert report.ok and report.done, str(report)
+
+    numpy_seconds, _ = timed(numpy_pass, repeat)
+    mesh.attributes.remove(mesh.attributes["sm_gouraud"])
+
+    t = time.perf_counter()
+    api.apply(obj, model, "gouraud")
+    view_layer.update()
+    build = time.perf_counter() - t
+    colors = np.empty(n * 4, np.float32)
+
+    def gn_update():
+        nudge(light)
+        view_layer.update()
+        evaluated_attribute(obj, colors)
+
+    gn_seconds, threads = timed(gn_update, repeat)
+    return {"vertices": n, "model": model, "lights": lights, "floor_ms": floor * 1e3,
+            "numpy_ms": numpy_seconds * 1e3, "gn_ms": gn_seconds * 1e3,
+            "gn_over_floor": gn_seconds / floor, "numpy_over_floor": numpy_seconds / floor,
+            "gn_threads": threads, "first_apply_s": build}
+
+
+def run_objects(count, vertices, repeat):
+    software_bench.reset(1)
+    base = software_bench.sphere(vertices)
+    objects = [base]
+    for i in range(1, count):
+        copy = base.copy()
+        copy.data = base.data.copy()
+        copy.location = ((i % 50) * 2.5, (i // 50) * 2.5, 0.0)
+        bpy.context.scene.collection.objects.link(copy)
+        objects.append(copy)
+    light = bpy.data.objects["light0"]
+    view_layer = bpy.context.view_layer
+    view_layer.update()
+
+    def numpy_pass():
+        nudge(light)
+        report = software_pass.shade(objects, "lambert", "gouraud", use_cache=False)
+        assert report.ok and len(report.done) == count
+
+    numpy_seconds, _ = timed(numpy_pass, max(1, repeat // 2))
+    t = time.perf_counter()
+    api.apply(objects, "lambert", "gouraud")
+    view_layer.update()
+    build = time.perf_counter() - t
+    buffers = [np.empty(len(o.data.vertices) * 4, np.float32) for o in objects]
+
+    def update_only():
+        nudge(light)
+        view_layer.update()
+
+    def update_and_read():
+        update_only()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for obj, buffer in zip(objects, buffers):
+            obj.evaluated_get(depsgraph).data.attributes["sm_gouraud"].data.foreach_get(
+                "color", buffer)
+
+    update_seconds, threads = timed(update_only, repeat)
+    read_seconds, _ = timed(update_and_read, repeat)
+    return {"objects": count, "vertices_each": len(base.data.vertices),
+            "numpy_ms": numpy_seconds * 1e3, "gn_update_ms": update_seconds * 1e3,
+            "gn_update_and_read_ms": read_seconds * 1e3, "gn_threads": threads,
+            "first_apply_s": build}
+
+
+def table(rows, scene_row):
+    lines = [f"{'vertices':>9} {'model':<12} {'lights':>6} {'floor ms':>9} {'numpy ms':>9} "
+             f"{'GN ms':>8} {'GN/floor':>8} {'numpy/floor':>11} {'GN threads':>10} "
+             f"{'apply s':>7}"]
+    for r in rows:
+        lines.append(f"{r['vertices']:>9} {r['model']:<12} {r['lights']:>6} "
+                     f"{r['floor_ms']:>9.2f} {r['numpy_ms']:>9.2f} {r['gn_ms']:>8.2f} "
+                     f"{r['gn_over_floor']:>8.2f} {r['numpy_over_floor']:>11.2f} "
+                     f"{r['gn_threads']:>10.2f} {r['first_apply_s']:>7.2f}")
+    if scene_row:
+        s = scene_row
+        lines.append(f"{s['objects']} objects x {s['vertices_each']} vertices, Lambert 1 light: "
+                     f"numpy pass {s['numpy_ms']:.1f} ms; GN update {s['gn_update_ms']:.1f} ms, "
+                     f"update + read back {s['gn_update_and_read_ms']:.1f} ms "
+                     f"(threads {s['gn_threads']:.2f}); apply {s['first_apply_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--objects", type=int, default=2000, help="0 skips the scene")
+    parser.add_argument("--object-vertices", type=int, default=500)
+    parser.add_argument("--json", help="also write the JSON here")
+    args = parser.parse_args(argv)
+    rows = [run_size(size, model, lights, args.repeat)
+            for size in args.sizes for model, lights in CASES]
+    scene_row = run_objects(args.objects, args.object_vertices, args.repeat) \
+        if args.objects else None
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    print(f"Blender {bpy.app.version_string}, Python {platform.python_version()}, "
+          f"{cores} cores, render threads {bpy.context.scene.render.threads}")
+    print(table(rows, scene_row))
+    result = {"blender": bpy.app.version_string, "cores": cores, "rows": rows,
+              "scene": scene_row}
+    print(json.dumps(result))
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()
