@@ -3,7 +3,7 @@
 ``apply(objects, model, frequency, starts)`` gives each mesh object a Geometry Nodes
 modifier, last in its stack, named ``Shading Models (<model>, <Frequency>)``, which stores
 the model's colour of the evaluated mesh in ``sm_gouraud`` (POINT, or CORNER where the mesh
-has split normals) or ``sm_flat`` (FACE: one colour per face). The material that shows the
+has split normals) or ``sm_flat`` (CORNER, one colour per face, as the numpy pass stores it). The material that shows the
 attribute is the software pass's (``materials.ensure_software_pass_group``). Three groups:
 
 ``SM GN <model>: <light kinds>`` (the shading group)
@@ -48,6 +48,7 @@ SHARED_KIND = "gn_shared"
 LIGHT_GROUP_KIND = "gn_light"
 MODIFIER_KIND = "gn_modifier"
 KEY_PROP = "sm_key"
+ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour attribute
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
@@ -391,8 +392,10 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                              data_type="FLOAT_COLOR")
             _link(tree, color, on_faces.inputs[0])
             color = on_faces.outputs[0]
+        # flat: one colour per face, stored per corner as the numpy pass stores it (a FACE
+        # attribute is not a colour attribute: Workbench and the viewport could not show it)
         store = _node(tree, "GeometryNodeStoreNamedAttribute", (450, 300),
-                      data_type="FLOAT_COLOR", domain="FACE" if frequency == "flat" else domain)
+                      data_type="FLOAT_COLOR", domain="CORNER" if frequency == "flat" else domain)
         store.inputs["Name"].default_value = ATTRIBUTES[frequency]
         _link(tree, group_in.outputs["Geometry"], store.inputs["Geometry"])
         _link(tree, color, next(s for s in store.inputs if s.name == "Value" and s.enabled))
@@ -518,15 +521,32 @@ def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_obj
     if modifier.node_group is not tree:
         modifier.node_group = tree
     set_inputs(modifier, model, resolved)
+    _show_in_viewport(obj.data, ATTRIBUTES[frequency])
     index = list(obj.modifiers).index(modifier)
     if index != len(obj.modifiers) - 1:
         obj.modifiers.move(index, len(obj.modifiers) - 1)
     return modifier
 
 
+def _show_in_viewport(mesh, name: str) -> None:
+    """Make ``name`` the mesh's active colour attribute (Workbench and the viewport's
+    Attribute colour show it; the name may exist only in the evaluated mesh). The name it
+    had is kept on the mesh for ``remove_from_object``."""
+    colors = mesh.color_attributes
+    if mesh.get(ACTIVE_COLOR_PROP) is None:
+        mesh[ACTIVE_COLOR_PROP] = colors.active_color_name or ""
+    if colors.active_color_name != name:
+        colors.active_color_name = name
+
+
 def remove_from_object(obj) -> int:
-    """Remove our modifiers from ``obj``; the trees nothing uses go with ``_remove_unused``."""
+    """Remove our modifiers from ``obj`` and give its mesh back its active colour
+    attribute; the trees nothing uses go with ``materials._remove_unused``."""
     found = our_modifiers(obj) if hasattr(obj, "modifiers") else []
     for modifier in found:
         obj.modifiers.remove(modifier)
+    mesh = getattr(obj, "data", None)
+    if found and mesh is not None and mesh.get(ACTIVE_COLOR_PROP) is not None:
+        mesh.color_attributes.active_color_name = mesh[ACTIVE_COLOR_PROP]
+        del mesh[ACTIVE_COLOR_PROP]
     return len(found)

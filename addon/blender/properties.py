@@ -14,8 +14,10 @@ import bpy
 from . import library
 
 FREQUENCIES = (
-    ("gouraud", "Gouraud", "Software pass: one color per vertex, interpolated (Gouraud 1971)"),
-    ("flat", "Flat", "Software pass: one color per face, from its Newell normal"),
+    ("gouraud", "Gouraud", "One color per vertex, interpolated (Gouraud 1971), computed live "
+                           "by a Geometry Nodes modifier"),
+    ("flat", "Flat", "One color per face, from its true normal at its centroid, computed live "
+                     "by a Geometry Nodes modifier"),
     ("phong", "Per Pixel", "Node group: the model evaluated at every pixel with the smooth normal"),
     ("flat_normal", "Per Pixel, Flat Normal",
      "Node group: evaluated at every pixel with the face's true (flat) normal"),
@@ -190,7 +192,9 @@ def register():
             description="Set once the add-on's preferences gave this scene its defaults"),
         "live": bpy.props.BoolProperty(
             name="Live", default=False,
-            description="Re-run the software pass when lights, camera, meshes or parameters change"),
+            description="Follow parameter changes and added or retyped lights (the Geometry Nodes "
+                        "modifier follows moved lights by itself); re-run the software pass "
+                        "for baked colors"),
         "model_a": bpy.props.EnumProperty(name="A", items=items, default=items[0][0],
                                           description="First model of the A/B toggle"),
         "model_b": bpy.props.EnumProperty(name="B", items=items,

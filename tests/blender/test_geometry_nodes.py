@@ -92,10 +92,6 @@ def numpy_colors(obj, model, frequency, params=None) -> np.ndarray:
     assert report.ok and report.done, str(report)
     colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
     obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
-    if frequency == "flat":
-        starts = np.empty(len(obj.data.polygons), np.int32)
-        obj.data.polygons.foreach_get("loop_start", starts)
-        colors = colors[starts]
     return colors
 
 
@@ -279,13 +275,45 @@ def test_the_software_backend_and_per_pixel_frequencies_remove_the_modifier():
     assert not [g for g in _ours().values() if g.bl_idname == gn.TREE]
 
 
+def test_cycles_and_workbench_show_the_modifiers_colours(tmp_path):
+    for obj in [o for o in bpy.data.objects if o.type == "MESH"]:
+        bpy.data.objects.remove(obj)
+    bpy.ops.mesh.primitive_plane_add(size=2)
+    plane = bpy.context.object
+    camera = bpy.context.scene.camera
+    camera.location, camera.rotation_euler = (0.0, 0.0, 5.0), (0.0, 0.0, 0.0)
+    bpy.data.objects["Light"].location = (0.5, 0.3, 2.0)
+    scene = bpy.context.scene
+    render = scene.render
+    render.resolution_x = render.resolution_y = 16
+    render.image_settings.file_format = "OPEN_EXR"
+    render.image_settings.color_depth = "32"
+    scene.view_settings.view_transform = "Standard"
+    scene.cycles.samples, scene.cycles.use_denoising = 1, False
+    scene.display.shading.color_type, scene.display.shading.light = "VERTEX", "FLAT"
+
+    def centre(engine, name):
+        render.engine, render.filepath = engine, str(tmp_path / f"{name}.exr")
+        bpy.ops.render.render(write_still=True)
+        image = bpy.data.images.load(render.filepath)
+        pixels = np.array(image.pixels[:]).reshape(16, 16, 4)
+        return pixels[8, 8, :3]
+
+    sm.apply([plane], "lambert", "flat")
+    (color,) = set(map(tuple, evaluated_colors(plane, "flat")))  # one face, one colour
+    assert color[0] > 1.0  # far above the material's own 0.8: it is the model's radiance
+    assert centre("CYCLES", "cycles") == pytest.approx(color, rel=1e-5)
+    assert centre("BLENDER_WORKBENCH", "workbench")[0] > 1.0  # the active colour attribute
+
+
 # --------------------------------------------------------------------------------------
 # Revert, save and reopen, a fresh Blender without the extension
 # --------------------------------------------------------------------------------------
 
 def _snapshot(obj):
     return ([s.material.name if s.material else None for s in obj.material_slots],
-            [(m.name, m.type) for m in obj.modifiers])
+            [(m.name, m.type) for m in obj.modifiers],
+            obj.data.color_attributes.active_color_name, sorted(obj.data.keys()))
 
 
 def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
@@ -294,10 +322,13 @@ def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
     own = bpy.data.materials.new("own")
     sphere.data.materials.append(own)
     sphere.modifiers.new("Bevel", "BEVEL")
+    sphere.data.color_attributes.new("paint", "BYTE_COLOR", "CORNER")
+    sphere.data.color_attributes.active_color_name = "paint"
     before = _snapshot(sphere)
     groups_before = set(bpy.data.node_groups.keys())
     sm.apply([sphere], "blinn_phong", "flat")
     assert sphere.modifiers[-1].name == "Shading Models (Blinn-Phong, Flat)"
+    assert sphere.data.color_attributes.active_color_name == "sm_flat"  # Workbench shows it
     path = tmp_path / "applied.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     bpy.ops.wm.open_mainfile(filepath=str(path))
