@@ -276,6 +276,47 @@ def _node(tree, idname, location, label="", **props):
     return node
 
 
+def _matrix_times(tree, matrix, vector, translate: bool, location, label, frame):
+    """``matrix`` (a single value) times the ``vector`` field, with the translation when
+    ``translate``, in Vector Math: Blender's Transform Point / Direction nodes took 16 ms
+    per million points here, against 3 ms for this (bpy 5.0.1). Returns the socket."""
+    x, y = location
+    split = _node(tree, "FunctionNodeSeparateMatrix", (x, y), f"{label}: matrix")
+    columns = []
+    for column in range(4 if translate else 3):
+        combine = _node(tree, "ShaderNodeCombineXYZ", (x + 200, y - 120 * column))
+        for row in range(3):
+            _link(tree, split.outputs[4 * column + row], combine.inputs[row])
+        columns.append(combine.outputs[0])
+    components = _node(tree, "ShaderNodeSeparateXYZ", (x + 200, y + 150))
+    _link(tree, vector, components.inputs[0])
+    made = [split, components] + [c.node for c in columns]
+    total = None
+    for axis in range(3):
+        scaled = _node(tree, "ShaderNodeVectorMath", (x + 400, y - 120 * axis),
+                       operation="SCALE")
+        _link(tree, columns[axis], scaled.inputs[0])
+        _link(tree, components.outputs[axis], scaled.inputs["Scale"])
+        made.append(scaled)
+        total = scaled.outputs[0] if total is None else _add(tree, total, scaled.outputs[0],
+                                                             (x + 600, y - 120 * axis), made)
+    if translate:
+        total = _add(tree, total, columns[3], (x + 600, y - 400), made)
+    total.node.label = label
+    for node in made:
+        node.parent = frame
+    _link(tree, matrix, split.inputs[0])
+    return total
+
+
+def _add(tree, a, b, location, made):
+    node = _node(tree, "ShaderNodeVectorMath", location, operation="ADD")
+    _link(tree, a, node.inputs[0])
+    _link(tree, b, node.inputs[1])
+    made.append(node)
+    return node.outputs[0]
+
+
 def _normal_source(tree, domain: str):
     """The object-space normal field for ``domain`` (see ``corner_normals_native``)."""
     normal = _node(tree, "GeometryNodeInputNormal", (-1400, -250))
@@ -337,23 +378,21 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
         info = _node(tree, "GeometryNodeObjectInfo", (-1550, -100), transform_space="ORIGINAL")
         _link(tree, self_object.outputs[0], info.inputs["Object"])
         position = _node(tree, "GeometryNodeInputPosition", (-1400, 0))
-        world_p = _node(tree, "FunctionNodeTransformPoint", (-1000, 0), "P (world)")
-        _link(tree, position.outputs[0], world_p.inputs[0])
-        _link(tree, info.outputs["Transform"], world_p.inputs["Transform"])
-        invert = _node(tree, "FunctionNodeInvertMatrix", (-1200, -400))
-        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1000, -400))
+        invert = _node(tree, "FunctionNodeInvertMatrix", (-1400, -400))
+        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1200, -400))
         _link(tree, info.outputs["Transform"], invert.inputs[0])
         _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
-        world_n = _node(tree, "FunctionNodeTransformDirection", (-800, -250), "normal (world)")
-        _link(tree, _normal_source(tree, domain), world_n.inputs[0])
-        _link(tree, transpose.outputs[0], world_n.inputs["Transform"])
-        for node in (self_object, info, position, world_p, invert, transpose, world_n):
+        world_p = _matrix_times(tree, info.outputs["Transform"], position.outputs[0], True,
+                                (-1200, 200), "P (world)", frame)
+        world_n = _matrix_times(tree, transpose.outputs[0], _normal_source(tree, domain),
+                                False, (-1000, -300), "normal (world)", frame)
+        for node in (self_object, info, position, invert, transpose):
             node.parent = frame
 
         shared = _node(tree, "GeometryNodeGroup", (-500, 200), f"{model.name}: shared")
         shared.node_tree = ensure_shared_group(model, kinds, view_w)
         view_socket = _view_vector(tree, view_mode, camera_position)
-        sources = {"P": world_p.outputs[0], "normal": world_n.outputs[0],
+        sources = {"P": world_p, "normal": world_n,
                    "view_vector": view_socket}
         sources.update({n: group_in.outputs[n] for n in model.inputs})
 

@@ -324,9 +324,9 @@ def test_light_rigs_are_built_once_per_apply_and_shared(monkeypatch):
     builds = []
     original = materials.ensure_light_rig
 
-    def counting(light, rebuild=True):
+    def counting(light, rebuild=True, **options):
         builds.append(rebuild)
-        return original(light, rebuild)
+        return original(light, rebuild, **options)
 
     monkeypatch.setattr(materials, "ensure_light_rig", counting)
     materials.apply([cube, *copies], "lambert", "phong")
