@@ -125,22 +125,16 @@ def user_model(tmp_path):
 # Agreement with the numpy pass
 # --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("model_id", [m.id for m in bundled()])
-def test_every_model_agrees_with_the_numpy_pass_flat_and_gouraud(model_id):
+@pytest.mark.parametrize("model_id", [m.id for m in bundled()] + ["user model"])
+def test_every_model_agrees_with_the_numpy_pass_flat_and_gouraud(model_id, request):
+    if model_id == "user model":
+        model_id = request.getfixturevalue("user_model")
     sphere = sheared_sphere()
     four_lights()
     for frequency in ("gouraud", "flat"):
         got, expected = shade_both(sphere, model_id, frequency)
         assert_agrees(got, expected)
     assert gn.our_modifiers(sphere)[0] == sphere.modifiers[-1]
-
-
-def test_a_user_model_agrees_with_the_numpy_pass(user_model):
-    sphere = sheared_sphere()
-    four_lights()
-    for frequency in ("gouraud", "flat"):
-        got, expected = shade_both(sphere, user_model, frequency)
-        assert_agrees(got, expected)
 
 
 def test_blinn_phong_parameters_and_an_orthographic_camera():
