@@ -91,7 +91,9 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
                             shaded = shade([obj], model_id, frequency, params=own, scene=scene)
                             if getattr(shaded, "errors", None):
                                 raise ValueError(shaded.errors[0])
-                    materials.apply(objects, model_id, frequency, params or None, scene=scene)
+                    # flat / gouraud show the colours just shaded per object's look
+                    materials.apply(objects, model_id, frequency, params or None, scene=scene,
+                                    backend="software")
                     path = path_for(model=model_id, frequency=frequency, engine=engine,
                                     frame=frame)
                     start = time.perf_counter()
