@@ -267,3 +267,25 @@ class TestModelFiles:
             model.resolve({"falloff": "cubic"})
         with pytest.raises(ValueError, match="got nan"):
             model.resolve({"shininess": float("nan")})
+
+
+def test_make_simplifies_what_a_constant_operand_switches_off():
+    """Binding an input as a constant (a light's kind) removes what it switches off, in the
+    IR itself, as the numpy lowering does: every backend gets the smaller expression."""
+    x, v = ir.inp("x", ir.SCALAR), ir.inp("v", ir.VECTOR)
+    zero, one = ir.const(0.0), ir.const(1.0)
+    assert ir.make("add", x, zero) is x and ir.make("add", zero, x) is x
+    assert ir.make("sub", x, zero) is x
+    assert ir.make("mul", x, one) is x and ir.make("mul", one, v) is v
+    assert ir.make("mul", v, zero) is ir.const((0.0, 0.0, 0.0), ir.VECTOR)
+    assert ir.make("div", zero, x) is zero and ir.make("div", x, zero) is zero
+    assert ir.make("div", x, one) is x
+    assert ir.make("select", one, x, ir.make("sqrt", x)) is x
+    assert ir.make("select", zero, x, ir.make("sqrt", x)).op == "sqrt"
+    # an operand of another type than the node's is never returned: x + (0, 0, 0) is a vector
+    assert ir.make("add", x, ir.const((0.0, 0.0, 0.0), ir.VECTOR)).type == ir.VECTOR
+    assert ir.make("select", one, x, v).type == ir.VECTOR
+    # the numpy pass computes the same with the simplified expression
+    light = ir.replace_inputs([ir.make("mul", ir.inp("light_is_spot", ir.SCALAR), v)],
+                              {"light_is_spot": zero})[0]
+    assert light.is_const and light.value == (0.0, 0.0, 0.0)
