@@ -276,37 +276,90 @@ def _node(tree, idname, location, label="", **props):
     return node
 
 
-def _matrix_times(tree, matrix, vector, translate: bool, location, label, frame):
-    """``matrix`` (a single value) times the ``vector`` field, with the translation when
-    ``translate``, in Vector Math: Blender's Transform Point / Direction nodes took 16 ms
-    per million points here, against 3 ms for this (bpy 5.0.1). Returns the socket."""
+def _columns(tree, matrix, location, frame, count=4):
+    """The first three rows of ``matrix``'s first ``count`` columns, as vectors."""
     x, y = location
-    split = _node(tree, "FunctionNodeSeparateMatrix", (x, y), f"{label}: matrix")
+    split = _node(tree, "FunctionNodeSeparateMatrix", (x, y))
+    split.parent = frame
+    _link(tree, matrix, split.inputs[0])
     columns = []
-    for column in range(4 if translate else 3):
+    for column in range(count):
         combine = _node(tree, "ShaderNodeCombineXYZ", (x + 200, y - 120 * column))
+        combine.parent = frame
         for row in range(3):
             _link(tree, split.outputs[4 * column + row], combine.inputs[row])
         columns.append(combine.outputs[0])
-    components = _node(tree, "ShaderNodeSeparateXYZ", (x + 200, y + 150))
+    return columns
+
+
+def _times(tree, columns, vector, translate: bool, location, label, frame):
+    """The matrix of ``columns`` times ``vector``, plus the translation (the fourth column)
+    when ``translate``, in Vector Math: Blender's Transform Point / Direction nodes took
+    16 ms per million points here, against 3 ms for this (bpy 5.0.1). Returns the socket."""
+    x, y = location
+    components = _node(tree, "ShaderNodeSeparateXYZ", (x, y + 150))
     _link(tree, vector, components.inputs[0])
-    made = [split, components] + [c.node for c in columns]
+    made = [components]
     total = None
     for axis in range(3):
-        scaled = _node(tree, "ShaderNodeVectorMath", (x + 400, y - 120 * axis),
+        scaled = _node(tree, "ShaderNodeVectorMath", (x + 200, y - 120 * axis),
                        operation="SCALE")
         _link(tree, columns[axis], scaled.inputs[0])
         _link(tree, components.outputs[axis], scaled.inputs["Scale"])
         made.append(scaled)
         total = scaled.outputs[0] if total is None else _add(tree, total, scaled.outputs[0],
-                                                             (x + 600, y - 120 * axis), made)
+                                                             (x + 400, y - 120 * axis), made)
     if translate:
-        total = _add(tree, total, columns[3], (x + 600, y - 400), made)
+        total = _add(tree, total, columns[3], (x + 400, y - 400), made)
     total.node.label = label
     for node in made:
         node.parent = frame
-    _link(tree, matrix, split.inputs[0])
     return total
+
+
+#: How far from orthonormal a world matrix may be and still count as a rotation (plus
+#: translation, mirroring allowed): lengths and angles are then the same in object space.
+RIGID_TOLERANCE = 1e-6
+
+
+def _is_rigid(tree, columns, location, frame):
+    """A single boolean: the matrix's 3x3 part is orthonormal (within RIGID_TOLERANCE)."""
+    x, y = location
+    product = None
+    for i in range(3):
+        for j in range(i, 3):
+            dot = _node(tree, "ShaderNodeVectorMath", (x, y - 60 * (3 * i + j)),
+                        operation="DOT_PRODUCT")
+            _link(tree, columns[i], dot.inputs[0])
+            _link(tree, columns[j], dot.inputs[1])
+            near = _node(tree, "ShaderNodeMath", (x + 200, y - 60 * (3 * i + j)),
+                         operation="COMPARE")
+            _link(tree, dot.outputs["Value"], near.inputs[0])
+            near.inputs[1].default_value = 1.0 if i == j else 0.0
+            near.inputs[2].default_value = RIGID_TOLERANCE
+            for node in (dot, near):
+                node.parent = frame
+            if product is None:
+                product = near.outputs[0]
+            else:
+                both = _node(tree, "ShaderNodeMath", (x + 400, y - 60 * (3 * i + j)),
+                             operation="MULTIPLY")
+                both.parent = frame
+                _link(tree, product, both.inputs[0])
+                _link(tree, near.outputs[0], both.inputs[1])
+                product = both.outputs[0]
+    product.node.label = "rigid: shade in object space"
+    return product
+
+
+def _switch(tree, rigid, world, local, location, label):
+    """``local`` when the transform is rigid, else ``world``: a Switch on a single value
+    evaluates only the branch it takes."""
+    switch = _node(tree, "GeometryNodeSwitch", location, label, input_type="VECTOR")
+    _link(tree, rigid, switch.inputs["Switch"])
+    _link(tree, world, switch.inputs["False"])
+    _link(tree, local, switch.inputs["True"])
+    return switch.outputs[0]
 
 
 def _add(tree, a, b, location, made):
@@ -374,27 +427,52 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
 
         frame = _node(tree, "NodeFrame", (0, 0), "world space: positions and normals as the "
                                                  "numpy pass (inverse transpose for normals)")
-        self_object = _node(tree, "GeometryNodeSelfObject", (-1700, -100))
-        info = _node(tree, "GeometryNodeObjectInfo", (-1550, -100), transform_space="ORIGINAL")
+        self_object = _node(tree, "GeometryNodeSelfObject", (-1900, -100))
+        info = _node(tree, "GeometryNodeObjectInfo", (-1750, -100), transform_space="ORIGINAL")
         _link(tree, self_object.outputs[0], info.inputs["Object"])
-        position = _node(tree, "GeometryNodeInputPosition", (-1400, 0))
-        invert = _node(tree, "FunctionNodeInvertMatrix", (-1400, -400))
-        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1200, -400))
+        position = _node(tree, "GeometryNodeInputPosition", (-1600, 0))
+        invert = _node(tree, "FunctionNodeInvertMatrix", (-1750, -400))
+        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1600, -400))
         _link(tree, info.outputs["Transform"], invert.inputs[0])
         _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
-        world_p = _matrix_times(tree, info.outputs["Transform"], position.outputs[0], True,
-                                (-1200, 200), "P (world)", frame)
-        world_n = _matrix_times(tree, transpose.outputs[0], _normal_source(tree, domain),
-                                False, (-1000, -300), "normal (world)", frame)
         for node in (self_object, info, position, invert, transpose):
             node.parent = frame
+        world = _columns(tree, info.outputs["Transform"], (-1600, 300), frame)
+        normal_columns = _columns(tree, transpose.outputs[0], (-1600, -600), frame, 3)
+        local = _columns(tree, invert.outputs["Matrix"], (-1600, -1000), frame)
+        normal = _normal_source(tree, domain)
+        rigid = _is_rigid(tree, world, (-1200, 800), frame)
+        world_p = _times(tree, world, position.outputs[0], True, (-1200, 200), "P (world)",
+                         frame)
+        world_n = _times(tree, normal_columns, normal, False, (-1200, -300), "normal (world)",
+                         frame)
+
+        def object_space(socket, translate, label, y):
+            """A single value in world space, in object space (for the rigid branch)."""
+            return _times(tree, local, socket, translate, (-900, y), label, frame)
 
         shared = _node(tree, "GeometryNodeGroup", (-500, 200), f"{model.name}: shared")
         shared.node_tree = ensure_shared_group(model, kinds, view_w)
         view_socket = _view_vector(tree, view_mode, camera_position)
-        sources = {"P": world_p, "normal": world_n,
-                   "view_vector": view_socket}
+        sources = {"P": _switch(tree, rigid, world_p, position.outputs[0], (-700, 100), "P"),
+                   "normal": _switch(tree, rigid, world_n, normal, (-700, -100), "normal")}
+        if view_socket is not None:
+            sources["view_vector"] = _switch(
+                tree, rigid, view_socket,
+                object_space(view_socket, view_mode != "orthographic", "viewer (object)", 600),
+                (-700, 400), "view_vector")
         sources.update({n: group_in.outputs[n] for n in model.inputs})
+
+        def light_sources(rig, kind, y, used):
+            """The rig's outputs, position and directions in object space when rigid."""
+            found = {n: rig.outputs[n] for n in LIGHT_SOCKETS}
+            for name, translate in (("light_vector", kind != "SUN"), ("spot_direction", False)):
+                if name not in used:
+                    continue
+                found[name] = _switch(tree, rigid, rig.outputs[name],
+                                      object_space(rig.outputs[name], translate,
+                                                   f"{name} (object)", y), (-400, y), name)
+            return found
 
         def feed(node, extra):
             for socket in node.inputs:
@@ -414,7 +492,8 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
             one = _node(tree, "GeometryNodeGroup", (-250, y), f"{model.name}: {light.name}")
             one.node_tree = ensure_light_group(model, kinds[index], view_w)
             one.width = 220
-            feed(one, {**shared_out, **{n: rig.outputs[n] for n in LIGHT_SOCKETS}})
+            moved = light_sources(rig, kinds[index], y, {s.name for s in one.inputs})
+            feed(one, {**shared_out, **moved})
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
                         operation="ADD")
             _link(tree, total, add.inputs[0])
@@ -447,10 +526,13 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
 
 def _view_vector(tree, view_mode, camera_position):
     """view_vector from the Active Camera: its position (perspective) or the unit vector
-    towards it (orthographic), as ``scene.view_from_camera``; None (a fixed point, the
-    socket's value) without a camera."""
+    towards it (orthographic), as ``scene.view_from_camera``; without a camera the numpy
+    pass's fixed viewer, a constant."""
     if view_mode == "fixed":
-        return None
+        fixed = _node(tree, "ShaderNodeCombineXYZ", (-800, 400), "viewer: no camera")
+        for socket, value in zip(fixed.inputs, camera_position):
+            socket.default_value = value
+        return fixed.outputs[0]
     camera = _node(tree, "GeometryNodeInputActiveCamera", (-1000, 400))
     info = _node(tree, "GeometryNodeObjectInfo", (-800, 400), "viewer",
                  transform_space="ORIGINAL")

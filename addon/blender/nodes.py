@@ -369,7 +369,13 @@ class TreeEmitter:
     def _make_node(self, expr: ir.Expr, term: int, frame):
         nodes, op = self.tree.nodes, expr.op
         wide = expr.type != ir.SCALAR or any(a.type != ir.SCALAR for a in expr.args)
-        if op == "select":
+        if op == "select" and self.tree.bl_idname == "GeometryNodeTree":
+            # Geometry Nodes' Switch: on a single-value condition (a parameter) it evaluates
+            # only the branch it takes, where a Mix would compute both at every point
+            node = nodes.new("GeometryNodeSwitch")
+            node.input_type = "FLOAT" if expr.type == ir.SCALAR else "VECTOR"
+            out = node.outputs[0]
+        elif op == "select":
             node = nodes.new("ShaderNodeMix")
             node.data_type = "FLOAT" if expr.type == ir.SCALAR else "VECTOR"
             node.clamp_factor = False
@@ -396,6 +402,8 @@ class TreeEmitter:
     def _arg_sockets(self, expr: ir.Expr, node) -> list:
         """The input sockets that take ``expr.args``, in order (and constants to set)."""
         op = expr.op
+        if op == "select" and node.bl_idname == "GeometryNodeSwitch":
+            return [node.inputs["Switch"], node.inputs["True"], node.inputs["False"]]
         if op == "select":
             if expr.type == ir.SCALAR:
                 # Mix: Factor selects B at 1, A at 0; select(c, a, b) = c ? a : b
@@ -452,7 +460,20 @@ class TreeEmitter:
             source = self._input_socket(arg.value, term, frame)
         else:
             source = self.made[id(arg)]
+        if socket.type == "BOOLEAN" and source.type != "BOOLEAN" \
+                and not (arg.op in ("gt", "lt", "eq")):
+            source = self._truth(source, socket.node)  # select's condition is "!= 0"
         self.tree.links.new(source, socket)
+
+    def _truth(self, source, beside):
+        """``source != 0`` as a boolean (Blender converts a float to a boolean as > 0)."""
+        compare = self.tree.nodes.new("FunctionNodeCompare")
+        compare.data_type, compare.operation = "FLOAT", "NOT_EQUAL"
+        compare.inputs["B"].default_value = 0.0
+        compare.inputs["Epsilon"].default_value = 0.0
+        compare.parent, compare.width, compare.label = beside.parent, NODE_WIDTH, "!= 0"
+        self.tree.links.new(source, compare.inputs["A"])
+        return compare.outputs[0]
 
     def _input_socket(self, name: str, term, frame):
         key = (term, name)

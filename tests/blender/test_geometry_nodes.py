@@ -137,6 +137,24 @@ def test_every_model_agrees_with_the_numpy_pass_flat_and_gouraud(model_id, reque
     assert gn.our_modifiers(sphere)[0] == sphere.modifiers[-1]
 
 
+@pytest.mark.parametrize("camera", ["perspective", "orthographic", "none"])
+def test_a_rotated_object_is_shaded_in_object_space_alike(camera):
+    """A rotation and translation (mirrored too) keeps lengths and angles: the modifier
+    then shades in object space, with the lights and viewer brought into it."""
+    sphere = sheared_sphere()
+    sphere.parent = None
+    sphere.rotation_euler, sphere.location = (0.4, -0.3, 1.1), (0.5, -0.4, 0.2)
+    sphere.scale = (1.0, -1.0, 1.0) if camera == "none" else (1.0, 1.0, 1.0)
+    if camera == "orthographic":
+        bpy.context.scene.camera.data.type = "ORTHO"
+    elif camera == "none":
+        bpy.data.objects.remove(bpy.context.scene.camera)
+    four_lights()
+    for frequency in ("gouraud", "flat"):
+        got, expected = shade_both(sphere, "blinn_phong", frequency)
+        assert_agrees(got, expected)
+
+
 def test_blinn_phong_parameters_and_an_orthographic_camera():
     sphere = sheared_sphere()
     four_lights()
