@@ -10,7 +10,8 @@ mesh), Lambert with 1 point light and Blinn-Phong with 4, Gouraud:
              from the evaluated mesh into numpy (foreach_get), as the floor reads
   numpy      move one light, then ``software_pass.shade`` (cache off): the live handler's work
   floor      the numpy pass's floor: read positions and vertex normals, write the colours
-             (buffers allocated once, ``bench_software_pass.floor_reused``)
+             (buffers allocated once, ``bench_software_pass.floor_reused``); "fresh": the
+             same into new buffers, as a pass allocates them (``floor_gouraud``)
   threads    process CPU time / wall time during the GN updates (Blender's own pool; 1.0
              means one core); the machine's cores are printed too
 and a scene of --objects spheres of --object-vertices vertices each (Lambert, 1 light): one
@@ -48,16 +49,25 @@ _spec.loader.exec_module(software_bench)
 CASES = (("lambert", 1), ("blinn_phong", 4))
 
 
-def timed(function, repeat):
-    """(min wall seconds, CPU/wall over all runs) of ``function``."""
-    walls, cpu, wall_total = [], 0.0, 0.0
+CPU = {}  # label -> min process CPU seconds of the last timed() with that label
+
+
+def timed(function, repeat, label=None):
+    """(min wall seconds, CPU/wall over all runs) of ``function``; the min CPU seconds
+    (all threads) go to CPU[label]. On a shared machine the CPU time is the steadier one:
+    wall time counts the other processes' turns too."""
+    walls, cpus, cpu, wall_total = [], [], 0.0, 0.0
     for _ in range(repeat):
         c, t = time.process_time(), time.perf_counter()
         function()
         wall = time.perf_counter() - t
+        used = time.process_time() - c
         walls.append(wall)
-        cpu += time.process_time() - c
+        cpus.append(used)
+        cpu += used
         wall_total += wall
+    if label:
+        CPU[label] = min(cpus)
     return min(walls), cpu / wall_total if wall_total else 0.0
 
 
@@ -82,14 +92,15 @@ def run_size(vertices, model, lights, repeat):
     buffers = (np.empty(n * 3, np.float32), np.empty(n * 3, np.float32),
                np.ones(n * 4, np.float32),
                mesh.color_attributes.new("floor", "FLOAT_COLOR", "POINT"))
-    floor, _ = timed(lambda: software_bench.floor_reused(mesh, buffers), repeat)
+    floor, _ = timed(lambda: software_bench.floor_reused(mesh, buffers), repeat, "floor")
+    fresh, _ = timed(lambda: software_bench.floor_gouraud(mesh), repeat, "fresh")
 
     def numpy_pass():
         nudge(light)
         report = software_pass.shade(obj, model, "gouraud", use_cache=False)
         assert report.ok and report.done, str(report)
 
-    numpy_seconds, _ = timed(numpy_pass, repeat)
+    numpy_seconds, _ = timed(numpy_pass, repeat, "numpy")
     mesh.attributes.remove(mesh.attributes["sm_gouraud"])
 
     t = time.perf_counter()
@@ -103,8 +114,9 @@ def run_size(vertices, model, lights, repeat):
         view_layer.update()
         evaluated_attribute(obj, colors)
 
-    gn_seconds, threads = timed(gn_update, repeat)
-    return {"vertices": n, "model": model, "lights": lights, "floor_ms": floor * 1e3,
+    gn_seconds, threads = timed(gn_update, repeat, "gn")
+    return {**{f"{k}_cpu_ms": v * 1e3 for k, v in CPU.items()},"vertices": n, "model": model, "lights": lights, "floor_ms": floor * 1e3,
+            "floor_fresh_ms": fresh * 1e3, "gn_over_fresh_floor": gn_seconds / fresh,
             "numpy_ms": numpy_seconds * 1e3, "gn_ms": gn_seconds * 1e3,
             "gn_over_floor": gn_seconds / floor, "numpy_over_floor": numpy_seconds / floor,
             "gn_threads": threads, "first_apply_s": build}
@@ -156,14 +168,23 @@ def run_objects(count, vertices, repeat):
 
 
 def table(rows, scene_row):
-    lines = [f"{'vertices':>9} {'model':<12} {'lights':>6} {'floor ms':>9} {'numpy ms':>9} "
+    lines = [f"{'vertices':>9} {'model':<12} {'lights':>6} {'floor ms':>9} {'fresh ms':>9} "
+             f"{'numpy ms':>9} "
              f"{'GN ms':>8} {'GN/floor':>8} {'numpy/floor':>11} {'GN threads':>10} "
              f"{'apply s':>7}"]
     for r in rows:
         lines.append(f"{r['vertices']:>9} {r['model']:<12} {r['lights']:>6} "
-                     f"{r['floor_ms']:>9.2f} {r['numpy_ms']:>9.2f} {r['gn_ms']:>8.2f} "
+                     f"{r['floor_ms']:>9.2f} {r['floor_fresh_ms']:>9.2f} "
+                     f"{r['numpy_ms']:>9.2f} {r['gn_ms']:>8.2f} "
                      f"{r['gn_over_floor']:>8.2f} {r['numpy_over_floor']:>11.2f} "
                      f"{r['gn_threads']:>10.2f} {r['first_apply_s']:>7.2f}")
+    lines.append("CPU ms (all threads; steadier on a shared machine):")
+    for r in rows:
+        lines.append(f"{r['vertices']:>9} {r['model']:<12} {r['lights']:>6} "
+                     f"{r['floor_cpu_ms']:>9.2f} {r['fresh_cpu_ms']:>9.2f} "
+                     f"{r['numpy_cpu_ms']:>9.2f} {r['gn_cpu_ms']:>8.2f} "
+                     f"{r['gn_cpu_ms'] / r['fresh_cpu_ms']:>8.2f} "
+                     f"{r['numpy_cpu_ms'] / r['fresh_cpu_ms']:>11.2f}  (ratios to fresh)")
     if scene_row:
         s = scene_row
         lines.append(f"{s['objects']} objects x {s['vertices_each']} vertices, Lambert 1 light: "
