@@ -85,14 +85,33 @@ def _base(model: Model, view_w: float):
     return exprs[0], exprs[1], terms
 
 
-def _kind_radiance(radiance: ir.Expr, terms, kind: str):
-    """Radiance and terms for one light of ``kind`` (its kind's inputs bound). A term that
-    the binding changed is named for the kind (``attenuation_linear (sun)``), so the
-    shared group never gives two kinds' different values one name."""
+#: The falloff a light group may be specialized for (see ``variants``).
+FAST_FALLOFF = "inverse_square"
+
+
+def variants(model: Model, kind: str) -> list:
+    """The falloffs to build light groups for: None (any, read from the ``falloff``
+    input) and, for lights that fall off, the physical inverse square bound as a constant
+    (``1 / (r r)`` instead of ``1 / (c + l r + q r^2)``: a *Switch* on the input picks it,
+    and a Switch on a single value evaluates only the branch it takes)."""
+    if kind == "SUN" or "falloff" not in model.inputs:
+        return [None]
+    return [None, FAST_FALLOFF]
+
+
+def _kind_radiance(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
+    """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
+    ``falloff`` choice when given). A term that the binding changed is named for the
+    variant (``attenuation_linear (sun)``), so the shared group never gives two variants'
+    different values one name."""
     constants = lighting.light_bindings(Light(kind, 1.0))
     mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
+    qualifier = kind.lower()
+    if falloff is not None:
+        mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
+        qualifier += f", {falloff}"
     exprs = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
-    return exprs[0], [(n if e is old else f"{n} ({kind.lower()})", e, label)
+    return exprs[0], [(n if e is old else f"{n} ({qualifier})", e, label)
                       for (n, old, label), e in zip(terms, exprs[1:])]
 
 
@@ -131,12 +150,14 @@ def _inputs(model: Model, used: dict, extra: dict) -> dict:
     return inputs
 
 
-def light_plan(model: Model, kind: str, view_w: float) -> nodes.GroupPlan:
-    """One light of ``kind``: output ``Radiance``; inputs the parameters and prelude
-    inputs it reads, the light's sockets (``LIGHT_SOCKETS``) and the shared values it
-    reads (``shared_plan``'s outputs, by name)."""
+def light_plan(model: Model, kind: str, view_w: float,
+               falloff: str | None = None) -> nodes.GroupPlan:
+    """One light of ``kind`` (and ``falloff``, see ``variants``): output ``Radiance``;
+    inputs the parameters and prelude inputs it reads, the light's sockets
+    (``LIGHT_SOCKETS``) and the shared values it reads (``shared_plan``'s outputs, by
+    name)."""
     radiance, ambient, terms = _base(model, view_w)
-    radiance, terms = _kind_radiance(radiance, terms, kind)
+    radiance, terms = _kind_radiance(radiance, terms, kind, falloff, model)
     names = {id(e): n for n, e, _ in terms}
     cut = {e: ir.inp(_shared_name(e, names), e.type) for e in _frontier(radiance)}
     exprs = ir.replace_nodes([radiance] + [e for _, e, _ in terms], cut)
@@ -156,12 +177,14 @@ def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
     outputs = {"Ambient": ambient}
     terms = {}
     for kind in dict.fromkeys(kinds):
-        kind_radiance, kind_terms = _kind_radiance(radiance, base_terms, kind)
-        names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
-        for expr in _frontier(kind_radiance):
-            outputs.setdefault(_shared_name(expr, names), expr)
-        for term in kind_terms:
-            terms.setdefault(id(term[1]), term)
+        for falloff in variants(model, kind):
+            kind_radiance, kind_terms = _kind_radiance(radiance, base_terms, kind, falloff,
+                                                       model)
+            names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
+            for expr in _frontier(kind_radiance):
+                outputs.setdefault(_shared_name(expr, names), expr)
+            for term in kind_terms:
+                terms.setdefault(id(term[1]), term)
     roots = list(outputs.values())
     reachable = {id(n) for n in ir.walk(roots)}
     kept = [(n, e, label) for n, e, label in terms.values() if id(e) in reachable]
@@ -244,12 +267,13 @@ def ensure_shared_group(model: Model, kinds, view_w: float):
                        lambda: shared_plan(model, kinds, view_w))
 
 
-def ensure_light_group(model: Model, kind: str, view_w: float):
-    """``SM GN <model> (<kind> light)``: one light's radiance; one group per light kind,
-    instanced once per light."""
-    key = f"{model.id}|{kind}|{view_w:g}"
-    return _plan_group(LIGHT_GROUP_KIND, key, f"SM GN {model.name} ({kind.lower()} light)",
-                       model, lambda: light_plan(model, kind, view_w))
+def ensure_light_group(model: Model, kind: str, view_w: float, falloff: str | None = None):
+    """``SM GN <model> (<kind> light)``: one light's radiance; one group per light kind
+    (and falloff variant), instanced once per light."""
+    key = f"{model.id}|{kind}|{view_w:g}|{falloff or ''}"
+    label = f"{kind.lower()} light" + (f", {falloff.replace('_', ' ')}" if falloff else "")
+    return _plan_group(LIGHT_GROUP_KIND, key, f"SM GN {model.name} ({label})",
+                       model, lambda: light_plan(model, kind, view_w, falloff))
 
 
 def _lights_key(light_objects) -> str:
@@ -489,15 +513,23 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
             y = -250 - 300 * index
             rig = _node(tree, "GeometryNodeGroup", (-500, y), light.name)
             rig.node_tree = materials.ensure_light_rig(light, rebuild=False, tree_type=TREE)
-            one = _node(tree, "GeometryNodeGroup", (-250, y), f"{model.name}: {light.name}")
-            one.node_tree = ensure_light_group(model, kinds[index], view_w)
-            one.width = 220
-            moved = light_sources(rig, kinds[index], y, {s.name for s in one.inputs})
-            feed(one, {**shared_out, **moved})
+            instances = []
+            for number, falloff in enumerate(variants(model, kinds[index])):
+                one = _node(tree, "GeometryNodeGroup", (-250, y - 150 * number),
+                            f"{model.name}: {light.name}" + (f" ({falloff})" if falloff else ""))
+                one.node_tree = ensure_light_group(model, kinds[index], view_w, falloff)
+                one.width = 220
+                moved = light_sources(rig, kinds[index], y, {s.name for s in one.inputs})
+                feed(one, {**shared_out, **moved})
+                instances.append(one.outputs["Radiance"])
+            radiance = instances[0]
+            if len(instances) > 1:
+                radiance = _falloff_switch(tree, group_in.outputs["falloff"], model,
+                                           instances, (-50, y))
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
                         operation="ADD")
             _link(tree, total, add.inputs[0])
-            _link(tree, one.outputs["Radiance"], add.inputs[1])
+            _link(tree, radiance, add.inputs[1])
             total = add.outputs[0]
         clamp = _node(tree, "ShaderNodeVectorMath", (150, 0), "max(colour, 0)",
                       operation="MAXIMUM")
@@ -522,6 +554,22 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
     names = ", ".join(o.name for o in light_objects) or "no lights"
     name = f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]} ({names})"[:63]
     return _ensure(MODIFIER_KIND, key, name, model, build)
+
+
+def _falloff_switch(tree, falloff, model, instances, location):
+    """The specialized light group's radiance when the falloff input is FAST_FALLOFF, the
+    general one's otherwise."""
+    x, y = location
+    index = model.inputs["falloff"].choices.index(FAST_FALLOFF)
+    same = _node(tree, "FunctionNodeCompare", (x - 150, y - 100), f"falloff is {FAST_FALLOFF}",
+                 data_type="INT", operation="EQUAL")
+    _link(tree, falloff, same.inputs[2])  # the INT "A"
+    same.inputs[3].default_value = index  # the INT "B"
+    switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="RGBA")
+    _link(tree, same.outputs[0], switch.inputs["Switch"])
+    _link(tree, instances[0], switch.inputs["False"])
+    _link(tree, instances[1], switch.inputs["True"])
+    return switch.outputs[0]
 
 
 def _view_vector(tree, view_mode, camera_position):

@@ -238,6 +238,12 @@ def test_a_parameter_changes_the_modifier_inputs_and_a_model_change_rebuilds_onl
     assert {n: g[nodes.VERSION_PROP] for n, g in _ours().items()} == versions
     got = evaluated_colors(sphere, "gouraud")
     assert_agrees(got, numpy_colors(sphere, "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.4)}))
+    # the falloff too is an input: a Switch leaves the inverse-square light groups
+    changed = {"diffuse": (0.9, 0.1, 0.4), "falloff": "inverse"}
+    sm.apply([sphere], "lambert", "gouraud", changed)
+    assert {n: g.as_pointer() for n, g in _ours().items()} == groups
+    assert_agrees(evaluated_colors(sphere, "gouraud"), numpy_colors(sphere, "lambert",
+                                                                    "gouraud", changed))
 
     sm.apply([sphere], "blinn_phong", "gouraud")
     after = _ours()
