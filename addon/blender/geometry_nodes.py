@@ -3,34 +3,35 @@
 ``apply(objects, model, frequency, starts)`` gives each mesh object a Geometry Nodes
 modifier, last in its stack, named ``Shading Models (<model>, <Frequency>)``, which stores
 the model's colour of the evaluated mesh in ``sm_gouraud`` (POINT, or CORNER where the mesh
-has split normals) or ``sm_flat`` (CORNER, one colour per face, as the numpy pass stores it). The material that shows the
-attribute is the software pass's (``materials.ensure_software_pass_group``). Three groups:
+has split normals) or ``sm_flat`` (CORNER, one colour per face, as the numpy pass stores
+it). The material that shows the attribute is the software pass's
+(``materials.ensure_software_pass_group``). The groups:
 
-``SM GN <model>: <light kinds>`` (the shading group)
-    ambient + the sum over the lights of the model's radiance, clamped at 0, as one IR
-    expression emitted by the shader backend's own emitter (``nodes.TreeEmitter``): Math,
-    Vector Math, Mix and Combine XYZ nodes exist in both node systems, so the emitter is
-    shared and only the plumbing around it differs. The per-light prelude inputs are
-    renamed per light (``light_vector 2``) and the light's *kind* is bound as constants
-    before emitting (``light_w``, ``light_is_spot``, ``light_is_area``), so interning
-    shares N, V and everything light-independent across lights, and folding drops a sun's
-    falloff and a point light's cone. One node per interned IR node. Model parameters are
-    group inputs, fed by the modifier's inputs: a parameter change sets an input, never
-    rebuilds the tree.
+``SM GN <model> shared`` and ``SM GN <model> (<kind> light)`` (the shading groups)
+    emitted by the shader backend's own emitter (``nodes.TreeEmitter``): Math, Vector
+    Math and Combine XYZ exist in both node systems, so the emitter is shared and only
+    ``select`` differs (a Switch here, which evaluates one branch on a single-value
+    condition). The light's *kind* is bound as constants (``light_w``, ``light_is_spot``,
+    ``light_is_area``) so folding drops a sun's falloff and a point light's cone, and the
+    IR is cut where light-dependent nodes read light-independent ones: the shared group
+    computes those (N, V, ...) and the ambient term once per point, each light's group
+    takes them as inputs (one group per kind, and per falloff variant, instanced once per
+    light). One node per interned IR node. Model parameters are group inputs, fed by the
+    modifier's inputs: a parameter change sets an input, never rebuilds the tree.
 ``SM GN Light <light>`` (a light rig, ``materials.ensure_light_rig`` for Geometry Nodes)
     world location and -Z axis from an Object Info node, power, colour, spot size and blend
     from SUM drivers (no Python expression), the cone and intensity maths shared with the
     shader rigs.
 ``SM GN Modifier <model> ...`` (the modifier's tree)
-    world-space positions (Self Object > Object Info > Transform Point) and normals (the
-    inverse transpose of the world matrix, as the numpy pass: not renormalized, the
-    formulas normalize), the viewer from the Active Camera node where the model reads V,
-    the rigs, the shading group, Store Named Attribute.
+    world-space positions (Self Object > Object Info > the world matrix) and normals (its
+    inverse transpose, as the numpy pass: not renormalized, the formulas normalize), the viewer from the Active Camera node where the model reads V,
+    the rigs, the shading groups, their sum, Store Named Attribute; for a rigid transform
+    a Switch shades in object space instead (lights and viewer brought in).
 
 Lights that cannot contribute when the modifier is built (hidden, no power, black) build
 no nodes; a light added, deleted or retyped is picked up when the model is applied again
 (live mode does that, see ``live``). Shared trees: objects with the same model, frequency,
-normal domain and lights share one modifier tree and one shading group.
+normal domain and lights share one modifier tree and its shading groups.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from __future__ import annotations
 import hashlib
 
 import bpy
+import numpy as np
 
 from ..core import ir, lighting
 from ..core.lighting import Light
@@ -634,8 +636,22 @@ def view_mode(scene) -> tuple:
         (0.0, 0.0, 10.0)
 
 
-def set_inputs(modifier, model: Model, resolved: dict) -> None:
-    """The model's parameters into the modifier's inputs (the tree is left alone)."""
+def _stored(value):
+    """An input's value as stored (ID property floats are float32): comparable."""
+    if hasattr(value, "to_list"):
+        value = value.to_list()
+    if isinstance(value, (list, tuple)):
+        return tuple(float(np.float32(v)) for v in value)
+    if isinstance(value, float):
+        return float(np.float32(value))
+    return value
+
+
+def set_inputs(modifier, model: Model, resolved: dict) -> bool:
+    """The model's parameters into the modifier's inputs (the tree is left alone). Only
+    values that differ are written, and the object is tagged only then (live mode calls
+    this on every update: an unconditional tag would re-trigger it for ever). Returns
+    whether anything changed."""
     items = {item.name: item for item in modifier.node_group.interface.items_tree
              if getattr(item, "in_out", None) == "INPUT"}
     changed = False
@@ -652,11 +668,12 @@ def set_inputs(modifier, model: Model, resolved: dict) -> None:
             value = bool(value)
         else:
             value = float(value)
-        if modifier.get(item.identifier) != value:
+        if _stored(modifier.get(item.identifier)) != _stored(value):
             modifier[item.identifier] = value
             changed = True
     if changed:  # an ID property set from Python tags nothing: say the object changed
         modifier.id_data.update_tag()
+    return changed
 
 
 def _domain(obj, frequency: str) -> str:

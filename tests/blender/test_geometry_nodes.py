@@ -234,6 +234,9 @@ def test_a_parameter_changes_the_modifier_inputs_and_a_model_change_rebuilds_onl
 
     sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.4)})
     assert gn.our_modifiers(sphere)[0].node_group == tree and len(tree.nodes) == node_count
+    resolved = bundled()["lambert"].resolve({"diffuse": (0.9, 0.1, 0.4)})
+    # the same values again change nothing (no tag: live mode would re-trigger itself)
+    assert not gn.set_inputs(gn.our_modifiers(sphere)[0], bundled()["lambert"], resolved)
     assert {n: g.as_pointer() for n, g in _ours().items()} == groups
     assert {n: g[nodes.VERSION_PROP] for n, g in _ours().items()} == versions
     got = evaluated_colors(sphere, "gouraud")
