@@ -19,6 +19,7 @@ import pytest
 import addon.api as sm
 from addon.blender import geometry_nodes as gn, materials, nodes
 from addon.core import bundled, models
+from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 
 REPO = Path(__file__).resolve().parents[2]
 RELATIVE_TOLERANCE = 1e-4
@@ -361,13 +362,7 @@ def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
     assert not materials.generated_materials()
 
 
-FRESH = textwrap.dedent("""
-    import sys, bpy, numpy as np
-    blend, out = sys.argv[-2:]
-    bpy.context.preferences.filepaths.use_scripts_auto_execute = False
-    bpy.ops.wm.open_mainfile(filepath=blend)
-    assert not any("shading_models" in a.module for a in bpy.context.preferences.addons)
-    assert "addon" not in sys.modules
+FRESH = OPEN_WITHOUT_EXTENSION + textwrap.dedent("""
     bpy.data.objects["point"].location.x -= 2.0   # a farm job moving a light
     bpy.data.lights["spot"].energy = 40.0         # and changing another's power
     depsgraph = bpy.context.evaluated_depsgraph_get()

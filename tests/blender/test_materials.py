@@ -15,6 +15,7 @@ import pytest
 
 from addon.blender import materials, nodes
 from addon.core import bundled
+from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 
 _spec = importlib.util.spec_from_file_location(
     "sm_test_nodegroups", Path(__file__).with_name("test_nodegroups.py"))
@@ -267,15 +268,10 @@ def test_revert_after_save_and_reopen(tmp_path):
 # A saved file renders in a fresh Blender without the add-on, script auto-run off
 # --------------------------------------------------------------------------------------
 
-FRESH_RENDER = textwrap.dedent("""
-    import sys, json, bpy
-    blend, exr = sys.argv[-2:]
-    bpy.context.preferences.filepaths.use_scripts_auto_execute = False
-    bpy.ops.wm.open_mainfile(filepath=blend)
-    assert not any("shading_models" in a.module for a in bpy.context.preferences.addons)
+FRESH_RENDER = OPEN_WITHOUT_EXTENSION + textwrap.dedent("""
     spot = bpy.data.objects["spot"]
     spot.location.x += 0.5            # a farm job moving a light: the drivers must follow
-    bpy.context.scene.render.filepath = exr
+    bpy.context.scene.render.filepath = out
     bpy.ops.render.render(write_still=True)
     print("SM-RESULT", json.dumps({"location": list(spot.location)}))
 """)
