@@ -666,6 +666,8 @@ def set_inputs(modifier, model: Model, resolved: dict) -> bool:
             value = spec.choices.index(value)
         elif spec.type == "bool":
             value = bool(value)
+        elif spec.type == "int":  # an Integer socket's property takes ints only
+            value = int(value)
         else:
             value = float(value)
         if _stored(modifier.get(item.identifier)) != _stored(value):
