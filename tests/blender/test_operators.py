@@ -245,6 +245,9 @@ def test_live_mode_with_the_modifier_sets_inputs_and_rebuilds_only_for_new_light
     bpy.context.view_layer.update()
     assert live.flush() == [] and live._state["last_geometry_nodes"]["rebuilt"] == 0
     settings.params_lambert.diffuse = (0.1, 0.9, 0.1)  # an input, not the tree
+    if not properties.UPDATE_CALLBACKS:  # the 4.2 module: followed at the next update
+        scene.objects["Light"].location.x += 0.5
+        bpy.context.view_layer.update()
     live.flush()
     modifier = geometry_nodes.our_modifiers(cube)[0]
     assert live._state["last_geometry_nodes"] == {"inputs": 1, "rebuilt": 0}
