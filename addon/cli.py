@@ -408,8 +408,6 @@ def _resolution_of(scene) -> tuple:
 
 def _compare(args) -> int:
     need_bpy(args.command)
-    if args.fit and on_farm(args):
-        raise CliError("--fit runs in this process only: leave out the farm options")
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
@@ -768,6 +766,21 @@ def on_farm(args) -> bool:
     return bool(getattr(args, "scheduler", None) or getattr(args, "workers", None))
 
 
+#: Options the farm's tasks do not carry yet (they came with shadows and fitting): with
+#: --scheduler or --workers they are refused rather than silently ignored.
+LOCAL_ONLY_OPTIONS = (("shadows", "scene"), ("reference", "direct"), ("fit", False))
+
+
+def check_farm_options(args) -> None:
+    if not on_farm(args):
+        return
+    given = [f"--{name}" for name, default in LOCAL_ONLY_OPTIONS
+             if getattr(args, name, default) != default]
+    if given:
+        raise CliError(f"{', '.join(given)} run in this process only for now: leave out "
+                       "--scheduler / --workers")
+
+
 def farm_module():
     """addon.farm, which needs Dask (requirements/farm.txt)."""
     try:
@@ -954,6 +967,7 @@ def _run(argv) -> int:
             parser().print_usage(sys.stderr)
             return 2
         use_models_dirs(args.models_dir)
+        check_farm_options(args)
         return args.run(args)
     except CliError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)

@@ -165,3 +165,11 @@ def test_ctrl_c_swallowed_inside_a_render_keeps_nothing(tmp_path, monkeypatch):
         with pytest.raises(KeyboardInterrupt):
             bc.render_still(scene, tmp_path / "frame.png")
     assert list(tmp_path.iterdir()) == []  # neither the file nor the staging folder
+
+
+@pytest.mark.parametrize("option", [["--shadows", "off"], ["--reference", "full"], ["--fit"]])
+def test_options_the_farm_does_not_carry_are_refused_there(capfd, tmp_path, option):
+    line = one_line(capfd, 2, "compare", SMALL, *option, "--workers", "2",
+                    "--output", tmp_path / "c")
+    assert f"{option[0]} run in this process only" in line
+    assert not (tmp_path / "c").exists()
