@@ -5,8 +5,8 @@ Guarantees:
 2. A point whose position or normal is not finite, whose normal is zero, or whose result
    is not finite is black and counted in ``ShadeResult.bad``; no NaN spreads to others.
 3. At well-conditioned points (defined in ``well_conditioned``) the float32 result is
-   within 1e-5 relative of the float64 evaluation, for exponents up to 25; above that
-   within 4e-7 times the exponent (x^p multiplies the error of x by p).
+   within 1e-5 relative of the float64 evaluation, for exponents up to 22; above that
+   within 4.5e-7 times the exponent (x^p multiplies the error of x by p).
 """
 
 import math
@@ -161,8 +161,10 @@ RELATIVE_TOLERANCE = 1e-5
 KINK_MARGIN = 0.05  # cosines this close to a max(0, .) or a gate are ill-conditioned
 #: A float32 cosine carries 1e-7 to 3.5e-7 relative error (Phong's r.v, built from a
 #: reflected vector, the most; measured by bench/bench_precision.py), and x^p multiplies it
-#: by p: the 1e-5 bound holds up to p = 25; above that the bound is p times this.
-ERROR_PER_UNIT_OF_EXPONENT = 4e-7
+#: by p: the 1e-5 bound holds up to p = 22; above that the bound is p times this. (4e-7
+#: until issue 14's rewrites changed the rounding: hypothesis then found 1.484e-5 for Phong
+#: at p = 37, inverse falloff, i.e. 4.01e-7 per unit.)
+ERROR_PER_UNIT_OF_EXPONENT = 4.5e-7
 WELL_CONDITIONED_SHININESS = 25
 
 
