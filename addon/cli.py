@@ -520,7 +520,7 @@ def _check_tokens(pattern: str) -> None:
 
 
 def _output_path(pattern: str, **tokens) -> Path:
-    _check_tokens(pattern)
+    """One output's path; ``pattern`` was checked once by ``_check_tokens``."""
     frame = tokens["frame"]
     text = re.sub(r"#+", lambda m: f"{frame:0{len(m.group())}d}", pattern)
     return Path(text.format(**tokens))

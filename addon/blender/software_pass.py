@@ -471,8 +471,7 @@ def _read(obj, evaluated, frequency):
 # --------------------------------------------------------------------------------------
 
 def _validate(obj):
-    if not isinstance(obj, bpy.types.Object):
-        raise Skip(f"not an object ({type(obj).__name__})")
+    """``obj`` is an Object (``scene.objects_from`` saw to that): can its mesh be written?"""
     if obj.type != "MESH":
         raise Skip(f"not a mesh ({obj.type.lower()} object)")
     mesh = obj.data
