@@ -34,6 +34,7 @@ import numpy as np
 
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
 from .core import interrupts
+from .core.frequencies import FLAT_NORMAL, RENDERED, SOFTWARE as SOFTWARE_FREQUENCIES
 from .core.console import captured_output
 
 PROG = "shading_models"
@@ -42,7 +43,7 @@ SAMPLES = REPO / "sample_blends"
 MAIN_SAMPLE = SAMPLES / "lookdev.blend"
 BENCH_SAMPLE = SAMPLES / "gouraud_highlight.blend"
 MAIN_OUTPUT = Path("out")
-RENDER_FREQUENCIES = ("flat", "gouraud", "phong")
+RENDER_FREQUENCIES = RENDERED
 ENGINES = ("software", "cycles", "eevee", "workbench")
 #: The reference's samples per pixel (blender.compare.REFERENCE_SAMPLES; that module needs
 #: bpy): about 17 s of Cycles for the lookdev sample here, so the main command takes ~20 s.
@@ -84,7 +85,7 @@ def _demo(args) -> int:
     positions, corner_verts, face_offsets, normals, lights, view = _demo_scene()
     rows = []
     for model in model_files.registry():
-        for frequency in ("flat", "gouraud"):
+        for frequency in SOFTWARE_FREQUENCIES:
             start = time.perf_counter()
             if frequency == "flat":
                 result = shade_flat(model, positions, corner_verts, face_offsets, lights, view)
@@ -544,7 +545,7 @@ def render_job(args) -> dict:
     and 'label'. A farm worker calls this for its one cell, the client for the whole job."""
     need_bpy(args.command)
     models = parse_models(args.models, default=["blinn_phong"])
-    valid = RENDER_FREQUENCIES + (("flat_normal",) if args.engine != "software" else ())
+    valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
     frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
     params = parse_params(args.param, models)
     _check_tokens(args.output)
@@ -635,7 +636,7 @@ def shade_file(args, path) -> dict:
     """The software pass on one file's meshes, then the file saved (over itself or to
     --output): the report of that file (as --json prints it, with 'summary' text)."""
     models = parse_models([args.model])
-    frequency = parse_frequencies([args.frequency], ("flat", "gouraud"))[0]
+    frequency = parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)[0]
     params = parse_params(args.param, models)
     scene, label = open_file(path)
     bpy = need_bpy("shade")

@@ -48,6 +48,7 @@ import numpy as np
 from . import cli
 from .core import compare as cmp
 from .core import models as model_files
+from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
 
 #: A task that raises (the worker's machinery, not the cell: a cell's own error is
 #: returned and not retried) runs this many more times.
@@ -371,7 +372,7 @@ def shade(args, files, say) -> list:
     import bpy
 
     models = cli.parse_models([args.model])  # bad usage is refused before any task
-    cli.parse_frequencies([args.frequency], ("flat", "gouraud"))
+    cli.parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)
     cli.parse_params(args.param, models)
     if files == [None]:
         if not bpy.data.filepath:

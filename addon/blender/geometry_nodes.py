@@ -41,7 +41,7 @@ import hashlib
 import bpy
 import numpy as np
 
-from ..core import ir, lighting
+from ..core import frequencies, ir, lighting
 from ..core.lighting import Light
 from ..core.models import Model
 from . import nodes
@@ -62,8 +62,8 @@ LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half
 #: Prelude inputs fixed by the light's kind: bound as constants, so the IR folds them.
 KIND_CONSTANTS = ("light_w", "light_is_spot", "light_is_area")
 
-ATTRIBUTES = {"flat": "sm_flat", "gouraud": "sm_gouraud"}
-FREQUENCY_LABELS = {"flat": "Flat", "gouraud": "Gouraud"}
+ATTRIBUTES = frequencies.ATTRIBUTES
+FREQUENCY_LABELS = frequencies.LABELS
 
 #: What the viewer is, for models that read V: (view_w, how the tree finds view_vector).
 VIEW_MODES = {"perspective": 1.0, "orthographic": 0.0, "fixed": 1.0}

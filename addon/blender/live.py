@@ -27,11 +27,12 @@ import time
 import bpy
 from bpy.app.handlers import persistent
 
+from ..core import frequencies
 from . import app_handlers, handlers, library, properties
 from .. import ADDON_PACKAGE
 
 THROTTLE = 0.1  # seconds between live passes
-SOFTWARE_ATTRIBUTES = {"sm_gouraud": "gouraud", "sm_flat": "flat"}
+SOFTWARE_ATTRIBUTES = {name: f for f, name in frequencies.ATTRIBUTES.items()}
 
 _state = {"pending": set(), "everything": False, "rendering": False, "timer": False,
           "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None}

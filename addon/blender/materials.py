@@ -32,16 +32,15 @@ import math
 
 import bpy
 
-from ..core import ir, looks, models as model_files
+from ..core import frequencies, ir, looks, models as model_files
 from ..core.models import Model
 from . import nodes, osl_shadows, scene as scene_io
 
-FREQUENCIES = ("phong", "flat_normal", "flat", "gouraud")
+FREQUENCIES = frequencies.ALL
 #: Who computes the flat and gouraud colours: a Geometry Nodes modifier (live, no Python)
 #: or the numpy pass (``software_pass.shade``, stored on the mesh).
 BACKENDS = ("geometry_nodes", "software")
-#: The software pass's color attributes shown by the flat and gouraud frequencies.
-ATTRIBUTES = {"flat": "sm_flat", "gouraud": "sm_gouraud"}
+ATTRIBUTES = frequencies.ATTRIBUTES
 
 GENERATED_PROP = "sm_generated"
 FREQUENCY_PROP = "sm_frequency"

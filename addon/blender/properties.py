@@ -11,18 +11,22 @@ import math
 
 import bpy
 
+from ..core import frequencies
 from . import library
 
-FREQUENCIES = (
-    ("gouraud", "Gouraud", "One color per vertex, interpolated (Gouraud 1971), computed live "
-                           "by a Geometry Nodes modifier"),
-    ("flat", "Flat", "One color per face, from its true normal at its centroid, computed live "
-                     "by a Geometry Nodes modifier"),
-    ("phong", "Per Pixel", "Node group: the model evaluated at every pixel with the smooth normal"),
-    ("flat_normal", "Per Pixel, Flat Normal",
-     "Node group: evaluated at every pixel with the face's true (flat) normal"),
-)
-SOFTWARE_FREQUENCIES = ("flat", "gouraud")
+_DESCRIPTIONS = {
+    frequencies.GOURAUD: "One color per vertex, interpolated (Gouraud 1971), computed live by a "
+                         "Geometry Nodes modifier",
+    frequencies.FLAT: "One color per face, from its true normal at its centroid, computed live "
+                      "by a Geometry Nodes modifier",
+    frequencies.PHONG: "Node group: the model evaluated at every pixel with the smooth normal",
+    frequencies.FLAT_NORMAL: "Node group: evaluated at every pixel with the face's true (flat) "
+                             "normal",
+}
+#: The panel's frequency choices (Blender enum items), Gouraud first.
+FREQUENCIES = tuple((f, frequencies.LABELS[f], _DESCRIPTIONS[f]) for f in
+                    (frequencies.GOURAUD, frequencies.FLAT, frequencies.PHONG, frequencies.FLAT_NORMAL))
+SOFTWARE_FREQUENCIES = frequencies.SOFTWARE
 
 _classes: list = []
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import time
 
 from ..core import models as model_files
+from ..core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
 from ..core import compare as cmp
 from . import colour as colour_io
 from . import compare as bc
@@ -82,7 +83,7 @@ def _blender(scene, objects, models, frequencies, frames, engine, path_for, suff
             scene.frame_set(frame)
             for model_id in models:
                 for frequency in frequencies:
-                    if frequency in ("flat", "gouraud"):
+                    if frequency in SOFTWARE_FREQUENCIES:
                         from ..api import shade
 
                         model = model_files.registry()[model_id]

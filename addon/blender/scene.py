@@ -7,7 +7,7 @@ import math
 
 import bpy
 
-from ..core import Light, View
+from ..core import Light, View, frequencies
 
 #: Blender light type -> core light kind. Area lights are a point at their centre.
 LIGHT_KINDS = {"POINT": "POINT", "SUN": "SUN", "SPOT": "SPOT", "AREA": "AREA"}
@@ -153,7 +153,7 @@ def usable_or_raise(objects) -> list:
 def shadow_support(scene, frequency: str):
     """(kind, text): the shadows a user gets from this add-on at ``frequency`` in the
     scene's render engine: kind is 'exact' or 'none' (the table in docs/shadows.md)."""
-    if frequency in ("flat", "gouraud"):
+    if frequency in frequencies.SOFTWARE:
         return "exact", "Shadows: exact (software pass, any engine)"
     cycles = getattr(scene, "cycles", None)
     if scene.render.engine == "CYCLES" and cycles is not None:

@@ -31,14 +31,14 @@ import numpy as np
 
 import bpy
 
-from ..core import geometry, lighting, models as model_files, shading
+from ..core import frequencies, geometry, lighting, models as model_files, shading
 from ..core import shadows as core_shadows
 from ..core.lighting import Light, View
 from . import occluders
 from . import handlers, mesh_io, scene as scene_io
 
-FREQUENCIES = ("flat", "gouraud")
-ATTRIBUTES = {"flat": "sm_flat", "gouraud": "sm_gouraud"}
+FREQUENCIES = frequencies.SOFTWARE
+ATTRIBUTES = frequencies.ATTRIBUTES
 
 #: Points per chunk of the core's evaluation. Measured at 1M points (bpy 5.0.1, this
 #: machine): Lambert 35.5 / 31.5 / 23.5 / 23.7 ms and Blinn-Phong with 4 lights 81.5 / 70.6

@@ -34,6 +34,7 @@ import numpy as np
 from .colour import STANDARD, ViewSettings, srgb_encode, to_display  # noqa: F401
 from .imageio import (atomic_write, exr_rgba, png_bytes, read_exr, read_png,  # noqa: F401
                       staged, write_exr, write_png, write_text)
+from . import frequencies
 from .lighting import Light, View
 from .shading import shade_points
 
@@ -47,7 +48,7 @@ LOBE_ANGLES = np.linspace(-89.0, 89.0, 179)
 PALETTE = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
            (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
 
-FREQUENCY_LABELS = {"flat": "flat", "gouraud": "gouraud", "phong": "per pixel"}
+FREQUENCY_LABELS = {f: label.lower() for f, label in frequencies.LABELS.items()}
 
 
 @contextlib.contextmanager

@@ -44,11 +44,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry, shadows
+from . import frequencies, geometry, shadows
 from .lighting import View
 
 #: Shading frequencies, with the names the add-on's preferences use ("phong" = per pixel).
-FREQUENCIES = ("flat", "gouraud", "phong")
+FREQUENCIES = frequencies.RENDERED
 _FREQUENCY_ALIASES = {"pixel": "phong", "per_pixel": "phong", "vertex": "gouraud", "face": "flat"}
 
 SENSOR_FITS = ("AUTO", "HORIZONTAL", "VERTICAL")
