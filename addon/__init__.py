@@ -1,21 +1,24 @@
 """Shading Models, the Blender add-on.
 
 ``addon.core`` is pure numpy and imports without Blender; bpy is imported only by the glue
-modules in ``addon.blender``, which ``register()`` loads in the order of ``GLUE_MODULES``
-and ``unregister()`` removes in reverse.
+modules in ``addon.blender``, which ``register()`` loads (imported there, not here, so that
+``import addon`` and the command line work without Blender) in the order of
+``glue_modules()`` and ``unregister()`` removes in reverse. See docs/architecture.md.
 """
-
-import importlib
 
 #: The add-on's module name as Blender knows it (``bl_ext.<repo>.shading_models`` when
 #: installed as an extension); preferences are keyed by it.
 ADDON_PACKAGE = __package__.rpartition(".")[0] or __package__
 
-#: Glue modules under addon.blender, each with register() and unregister().
-GLUE_MODULES = ("preferences", "properties", "operators", "compare", "panels", "handlers", "live",
-                "cli")
-
 _registered = []
+
+
+def glue_modules() -> tuple:
+    """The glue modules, each with register() and unregister(), in registration order:
+    preferences and the settings first (the panels and operators read them)."""
+    from .blender import cli, handlers, live, operators, panels, preferences, properties
+
+    return (preferences, properties, operators, panels, handlers, live, cli)
 
 
 def register():
@@ -23,8 +26,7 @@ def register():
     "already registered"; if one module fails, what was registered is removed again."""
     unregister()
     try:
-        for name in GLUE_MODULES:
-            module = importlib.import_module(f"{__package__}.blender.{name}")
+        for module in glue_modules():
             module.register()
             _registered.append(module)
     except Exception:

@@ -46,7 +46,7 @@ def library_groups(models=None) -> list:
     for model in models or model_files.registry():
         group = nodes.ensure_group(model)
         groups.append((group, model.summary, model.id))
-        if materials.traced_terms(model):
+        if model.traced:
             groups.append((materials.ensure_traced_group(model),
                            f"{model.name}: weights of the traced rays", model.id))
     groups.append((materials.ensure_software_pass_group(),

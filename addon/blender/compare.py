@@ -37,7 +37,7 @@ from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
-from .materials import principled_look
+from .materials import ensure_nodes, material_look, principled_node
 from .properties import own_params
 from . import occluders
 from .saved import Saved
@@ -108,18 +108,6 @@ def pick_objects(scene, names=None):
     return [by_name[n] for n in names]
 
 
-#: Blender 5 materials always use nodes (``use_nodes`` is deprecated there).
-_NODES_ALWAYS = bpy.app.version >= (5, 0, 0)
-
-
-def _principled(material):
-    if material is None or material.node_tree is None:
-        return None
-    if not _NODES_ALWAYS and not material.use_nodes:
-        return None
-    return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
-
-
 def _first_material(obj):
     return next((s.material for s in obj.material_slots if s.material is not None), None)
 
@@ -129,11 +117,12 @@ def look_of(obj) -> dict:
     see the module docstring; 'own' holds the parameters the object's Own Settings set,
     per model (properties.own_params)."""
     material = _first_material(obj)
-    bsdf = _principled(material)
     own = {"own": own_params(obj)}  # an object's Own Settings win over its material's look
-    if bsdf is None:
-        return {**DEFAULT_LOOK, "material": material.name if material else None, **own}
-    return {**principled_look(bsdf), "material": material.name, **own}
+    # No material: the default look (the reference needs a whole Principled look), where
+    # Apply keeps the model's defaults. Parts a material's look leaves open (None) do too.
+    look = {**DEFAULT_LOOK, **{k: v for k, v in (material_look(material) or {}).items()
+                               if v is not None}}
+    return {**look, "material": material.name if material else None, **own}
 
 
 def cell_params(model, look: dict, extra: dict | None, fit: bool = False) -> dict:
@@ -240,9 +229,8 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None,
 
 def reference_material(look: dict, name: str):
     material = bpy.data.materials.new(name)
-    if not _NODES_ALWAYS:
-        material.use_nodes = True
-    bsdf = _principled(material)
+    ensure_nodes(material)
+    bsdf = principled_node(material)
     bsdf.inputs["Base Color"].default_value = (*look["base_color"], 1.0)
     bsdf.inputs["Roughness"].default_value = look["roughness"]
     bsdf.inputs["IOR"].default_value = look["ior"]
@@ -631,59 +619,3 @@ def pick_cheapest(per_object, max_error: float) -> list:
                     f"{worst_fast['rmse']:.5f})")
         picks.append({"object": obj, "model": model, "picked": pick, "reason": why})
     return picks
-
-
-# --------------------------------------------------------------------------- operator
-
-class OBJECT_OT_sm_compare(bpy.types.Operator):
-    """Render the selected meshes under every model at every frequency next to a Cycles
-    reference, and open the comparison sheet as an Image"""
-
-    bl_idname = "object.sm_compare"
-    bl_label = "Compare Looks"
-    bl_options = {"REGISTER"}
-
-    samples: bpy.props.IntProperty(name="Reference Samples", default=REFERENCE_SAMPLES, min=1,
-                                   max=4096)
-    heat_maps: bpy.props.BoolProperty(name="Difference Heat Maps", default=True)
-    output: bpy.props.StringProperty(
-        name="Output Folder", subtype="DIR_PATH", default="",
-        description="Where sheet.png, report.html and report.json go (default: sm_compare "
-                    "next to the .blend file, or in the temporary folder if it is unsaved)")
-
-    @classmethod
-    def poll(cls, context):
-        if context.scene is None or context.scene.camera is None:
-            cls.poll_message_set("The scene needs a camera")
-            return False
-        if not any(o.type == "MESH" for o in context.selected_objects):
-            cls.poll_message_set("Select one or more meshes")
-            return False
-        return True
-
-    def execute(self, context):
-        objects = [o for o in context.selected_objects if o.type == "MESH"]
-        if self.output:
-            folder = Path(bpy.path.abspath(self.output))
-        elif bpy.data.filepath:
-            folder = Path(bpy.path.abspath("//sm_compare"))
-        else:
-            folder = Path(tempfile.gettempdir()) / "sm_compare"
-        try:
-            every_model = [m.id for m in model_files.registry()]
-            result = compare(context.scene, objects, every_model, FREQUENCIES, folder,
-                             samples=self.samples, heat_maps=self.heat_maps,
-                             file_label=Path(bpy.data.filepath).name or "unsaved scene",
-                             report=lambda message: None)
-        except (ValueError, OSError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        image = open_sheet_image(result["files"]["sheet"], context)
-        self.report({"INFO"}, f"Comparison sheet: {result['files']['sheet']} (Image "
-                              f"{image.name!r}); report: {result['files']['html']}")
-        return {"FINISHED"}
-
-
-classes = (OBJECT_OT_sm_compare,)
-
-register, unregister = bpy.utils.register_classes_factory(classes)

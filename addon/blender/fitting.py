@@ -29,7 +29,8 @@ from ..core.console import captured_output
 from ..core import models as model_files
 from .camera import mesh_arrays
 from .colour import set_output_format
-from .compare import _principled, render_still
+from .compare import render_still
+from .materials import ensure_nodes, principled_node as principled_of
 from .saved import Saved
 
 #: Measured materials kept in memory (each a few hundred KB).
@@ -43,7 +44,6 @@ _cache: "OrderedDict[tuple, fitting.Samples]" = OrderedDict()
 _fits: dict = {}
 
 
-principled_of = _principled  # the material's first Principled BSDF node, or None
 
 
 def _plain(value):
@@ -106,8 +106,7 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
         sphere.visible_shadow = False
         material = bpy.data.materials.new("sm_fit_material")
         made.append((bpy.data.materials, material))
-        if bpy.app.version < (5, 0, 0):
-            material.use_nodes = True
+        ensure_nodes(material)
         bsdf = principled_of(material)
         _copy_settings(bsdf, settings)
         sphere.data.materials.append(material)

@@ -57,8 +57,13 @@ INTENSITY_PER_UNIT = {"POINT": 1 / (4 * math.pi), "SPOT": 1 / (4 * math.pi),
 SHARP_CONE_SLOPE = 1e30  # lighting.SHARP_CONE_SLOPE
 
 
-def _use_nodes(material):
-    if not material.use_nodes:
+#: Blender 5 materials always use nodes (``use_nodes`` is deprecated there).
+NODES_ALWAYS = bpy.app.version >= (5, 0, 0)
+
+
+def ensure_nodes(material) -> None:
+    """Give a material its node tree (Blender before 5.0 makes one when asked)."""
+    if not NODES_ALWAYS and not material.use_nodes:
         material.use_nodes = True
 
 
@@ -329,17 +334,16 @@ def ensure_software_pass_group():
     return group
 
 
-def traced_terms(model: Model) -> dict:
-    """The model's traced weights (``[formula.traced]``): key -> Expr, or {} (local models)."""
-    return dict(model.traced)
-
-
 # --------------------------------------------------------------------------------------
 # Starting parameters from the user's material
 # --------------------------------------------------------------------------------------
 
-def _principled(material):
-    if material is None or not material.use_nodes or material.node_tree is None:
+def principled_node(material):
+    """The material's first Principled BSDF node, or None (no material, no node tree, or
+    before Blender 5 a material with Use Nodes off, which renders its viewport colour)."""
+    if material is None or material.node_tree is None:
+        return None
+    if not NODES_ALWAYS and not material.use_nodes:
         return None
     return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
 
@@ -359,20 +363,26 @@ def principled_look(bsdf) -> dict:
     return look
 
 
-def params_from_material(model: Model, material) -> dict:
-    """Parameters of ``model`` taken from ``material`` (see module doc): its Principled
-    BSDF's look, or for a material without one its viewport color and roughness, through
-    the one mapping ``core.looks.params_from_look``."""
-    bsdf = _principled(material)
+def material_look(material) -> dict | None:
+    """A material's look (``core.looks``): its Principled BSDF's, or for a material without
+    one its viewport colour and roughness (IOR and specular then stay the model's); None
+    when there is no material. Apply, the comparison sheet and the fit all read it here."""
+    bsdf = principled_node(material)
     if bsdf is not None:
-        look = principled_look(bsdf)
-    elif material is not None:
-        look = {"base_color": tuple(material.diffuse_color)[:3],
-                "roughness": float(material.roughness), "ior": None, "specular": None,
-                "specular_tint": None}
-    else:
-        return {}
-    return looks.params_from_look(model, look)
+        return principled_look(bsdf)
+    if material is None:
+        return None
+    return {"base_color": tuple(material.diffuse_color)[:3],
+            "roughness": float(material.roughness), "ior": None, "specular": None,
+            "specular_tint": None}
+
+
+def params_from_material(model: Model, material) -> dict:
+    """Parameters of ``model`` taken from ``material`` (its look, see ``material_look``)
+    through the one mapping ``core.looks.params_from_look``; {} (the model's defaults)
+    without a material."""
+    look = material_look(material)
+    return {} if look is None else looks.params_from_look(model, look)
 
 
 # --------------------------------------------------------------------------------------
@@ -406,7 +416,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
     """A new material showing ``model`` at ``frequency`` under ``light_objects``; the
     lights named in ``shadowed`` get an OSL shadow node (``osl_shadows``)."""
     material = bpy.data.materials.new(name)
-    _use_nodes(material)
+    ensure_nodes(material)
     tree = material.node_tree
     tree.nodes.clear()
     output = tree.nodes.new("ShaderNodeOutputMaterial")
@@ -475,7 +485,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
     emission.inputs["Strength"].default_value = 1.0
     tree.links.new(add.outputs[0], emission.inputs["Color"])
     surface = emission.outputs[0]
-    traced = traced_terms(model)
+    traced = model.traced
     if traced:
         weights = _traced_node(tree, model, param_nodes, geometry, normal, (300, 500))
         surface = _add_traced(tree, weights, normal, surface, traced)
@@ -496,7 +506,7 @@ def ensure_traced_group(model: Model):
         return group
     if group is None:
         group = bpy.data.node_groups.new(f"SM {model.name} Traced", "ShaderNodeTree")
-    outputs = traced_terms(model)
+    outputs = model.traced
     formula = model.traced_terms
     wanted = [("OUTPUT", key, nodes._SOCKET_TYPES[expr.type]) for key, expr in outputs.items()]
     used = ir.inputs_of(list(outputs.values()))

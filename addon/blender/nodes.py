@@ -107,14 +107,6 @@ class GroupPlan:
     inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
 
 
-def _text_lines(model: Model) -> list[str]:
-    try:
-        with open(model.path, encoding="utf-8") as handle:
-            return handle.read().splitlines()
-    except OSError:
-        return []
-
-
 def _label(name: str, line: str, expr: ir.Expr) -> str:
     text = line.strip() if line.strip().startswith(name) else f"{name} = {expr!r}"
     return text if len(text) <= 63 else text[:60] + "..."
@@ -124,7 +116,7 @@ def plan(model: Model) -> GroupPlan:
     """The expressions and terms of ``model``'s group."""
     prelude = lighting.prelude()
     prelude_lines = lighting.PRELUDE_TEXT.splitlines()
-    model_lines = _text_lines(model)
+    model_lines = model.text.splitlines()
     named = []  # (name, expr, label)
     for name, expr in prelude.names.items():
         line = prelude_lines[prelude.lines[name] - 1] if prelude.lines.get(name) else ""
@@ -145,10 +137,9 @@ def plan(model: Model) -> GroupPlan:
 def model_version(model: Model) -> str:
     """A short hash of everything the group is built from."""
     digest = hashlib.sha256()
-    try:
-        with open(model.path, "rb") as handle:
-            digest.update(handle.read())
-    except OSError:
+    if model.text:
+        digest.update(model.text.encode())
+    else:  # a Model made in code, not from a file
         digest.update(repr((model.id, model.inputs, model.radiance, model.ambient)).encode())
     for part in (str(EMITTER_VERSION), lighting.PRELUDE_TEXT):
         digest.update(part.encode())

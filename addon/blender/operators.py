@@ -7,12 +7,19 @@ other objects, reports through ``self.report`` and is undoable (``{'REGISTER', '
     object.sm_bake          the software pass only, into color attributes (Esc cancels)
     object.sm_ab_toggle     switch the selection between the scene's models A and B (F5)
     object.sm_match_material  fit the model to the active object's material (Cycles-measured)
+    wm.sm_write_asset_library  every model's group into an asset library (Preferences)
+    object.sm_compare       the selection under every model and frequency next to a Cycles
+                            reference: the comparison sheet, opened as an Image
 """
 
 
+import tempfile
+from pathlib import Path
+
 import bpy
 
-from . import library, properties
+from ..core.frequencies import RENDERED
+from . import compare, library, properties
 
 ERROR_LIMIT = 3  # error lines shown in the status bar; the rest go to the console
 AB_TOGGLE_KEY = "F5"
@@ -309,8 +316,86 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class OBJECT_OT_sm_compare(bpy.types.Operator):
+    """Render the selected meshes under every model at every frequency next to a Cycles
+    reference, and open the comparison sheet as an Image"""
+
+    bl_idname = "object.sm_compare"
+    bl_label = "Compare Looks"
+    bl_options = {"REGISTER", "UNDO"}  # the sheet's Image is added to the file
+
+    samples: bpy.props.IntProperty(name="Reference Samples", default=compare.REFERENCE_SAMPLES, min=1,
+                                   max=4096)
+    heat_maps: bpy.props.BoolProperty(name="Difference Heat Maps", default=True)
+    output: bpy.props.StringProperty(
+        name="Output Folder", subtype="DIR_PATH", default="",
+        description="Where sheet.png, report.html and report.json go (default: sm_compare "
+                    "next to the .blend file, or in the temporary folder if it is unsaved)")
+
+    @classmethod
+    def poll(cls, context):
+        if context.scene is None or context.scene.camera is None:
+            cls.poll_message_set("The scene needs a camera")
+            return False
+        if not any(o.type == "MESH" for o in context.selected_objects):
+            cls.poll_message_set("Select one or more meshes")
+            return False
+        return True
+
+    def execute(self, context):
+        objects = [o for o in context.selected_objects if o.type == "MESH"]
+        if self.output:
+            folder = Path(bpy.path.abspath(self.output))
+        elif bpy.data.filepath:
+            folder = Path(bpy.path.abspath("//sm_compare"))
+        else:
+            folder = Path(tempfile.gettempdir()) / "sm_compare"
+        try:
+            every_model = [m.id for m in library.registry()]
+            result = compare.compare(context.scene, objects, every_model, RENDERED, folder,
+                                     samples=self.samples, heat_maps=self.heat_maps,
+                                     file_label=Path(bpy.data.filepath).name or "unsaved scene",
+                                     report=lambda message: None)
+        except (ValueError, OSError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        image = compare.open_sheet_image(result["files"]["sheet"], context)
+        self.report({"INFO"}, f"Comparison sheet: {result['files']['sheet']} (Image "
+                              f"{image.name!r}); report: {result['files']['html']}")
+        return {"FINISHED"}
+
+
+class WM_OT_sm_write_asset_library(bpy.types.Operator):
+    """Write every model's node group to an asset library .blend and add its folder to the
+    asset libraries, so the groups can be dragged in from the Asset Browser (they work
+    without the add-on)"""
+
+    bl_idname = "wm.sm_write_asset_library"
+    bl_label = "Write Asset Library"
+    bl_options = {"REGISTER", "UNDO"}
+
+    directory: bpy.props.StringProperty(
+        name="Folder", subtype="DIR_PATH", default="",
+        description="Where shading_models.blend goes (default: Blender's user datafiles, "
+                    "shading_models/assets)")
+
+    def execute(self, context):
+        from . import assets
+
+        folder = Path(bpy.path.abspath(self.directory)) if self.directory else None
+        try:
+            path = assets.write_library(folder / assets.FILE_NAME if folder else None)
+            library = assets.register_library(path.parent)
+        except (OSError, RuntimeError) as exc:
+            self.report({"ERROR"}, f"Could not write the asset library: {exc}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Asset library {library.name!r}: {path}")
+        return {"FINISHED"}
+
+
 classes = (OBJECT_OT_sm_apply_model, OBJECT_OT_sm_match_material, OBJECT_OT_sm_revert,
-           OBJECT_OT_sm_bake, OBJECT_OT_sm_ab_toggle, SCENE_OT_sm_enable_osl)
+           OBJECT_OT_sm_bake, OBJECT_OT_sm_ab_toggle, SCENE_OT_sm_enable_osl,
+           OBJECT_OT_sm_compare, WM_OT_sm_write_asset_library)
 _keymaps = []
 
 

@@ -54,6 +54,7 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "live_by_default")
         layout.prop(self, "live_vertex_limit")
         layout.prop(self, "user_models_folder")
+        layout.operator("wm.sm_write_asset_library", icon="ASSET_MANAGER")
         from . import library
 
         errors = library.registry().errors

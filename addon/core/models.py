@@ -75,6 +75,9 @@ class Model:
     #: ior, filter; the node backend wires them into Cycles' BSDFs, the numpy pass ignores them.
     traced: dict = field(default_factory=dict)
     traced_terms: ir.Formula | None = None  # the named terms those expressions use
+    #: The file's text as parsed: the node groups label their terms with its lines and
+    #: version themselves by its hash, without reading the file again.
+    text: str = field(default="", repr=False, compare=False)
     _used: dict = field(default_factory=dict, repr=False, compare=False)
 
     def resolve(self, params: dict | None = None) -> dict:
@@ -280,7 +283,8 @@ def parse_model(text: str, path="<model>") -> Model:
     return Model(id=data["id"], name=data["name"], inputs=inputs, radiance=radiance,
                  ambient=ambient, terms=terms, path=str(path), year=data.get("year"),
                  summary=str(data.get("summary", "")), source=str(data.get("source", "")),
-                 notes=str(data.get("notes", "")), traced=traced, traced_terms=traced_terms)
+                 notes=str(data.get("notes", "")), traced=traced, traced_terms=traced_terms,
+                 text=text)
 
 
 def _parse_traced(path, text: str, formula: dict, input_exprs: dict, enums: dict):

@@ -181,25 +181,21 @@ def test_pick_cheapest_says_why():
     assert none["picked"] is None and "phong at level 0" in none["reason"]
 
 
-def test_compare_looks_operator_opens_the_sheet_as_an_image(tmp_path):
+def test_compare_looks_operator_opens_the_sheet_as_an_image(tmp_path, registered):
     scene = open_sample("flat_vs_smooth", (40, 30))
-    bc.register()
-    try:
-        for obj in scene.objects:
-            obj.select_set(obj.type == "MESH")
-        bpy.context.view_layer.objects.active = scene.objects["Smooth"]
-        assert bpy.ops.object.sm_compare.poll()
-        result = bpy.ops.object.sm_compare(samples=1, output=str(tmp_path))
-        assert result == {"FINISHED"}
-        assert sorted(p.name for p in tmp_path.iterdir()) == ["explorer.html", "report.html",
-                                                             "report.json", "sheet.png"]
-        image = next(i for i in bpy.data.images if i.filepath == str(tmp_path / "sheet.png"))
-        assert image.size[0] > 40 * 4
-        for obj in scene.objects:
-            obj.select_set(False)
-        assert not bpy.ops.object.sm_compare.poll()
-    finally:
-        bc.unregister()
+    for obj in scene.objects:
+        obj.select_set(obj.type == "MESH")
+    bpy.context.view_layer.objects.active = scene.objects["Smooth"]
+    assert bpy.ops.object.sm_compare.poll()
+    result = bpy.ops.object.sm_compare(samples=1, output=str(tmp_path))
+    assert result == {"FINISHED"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["explorer.html", "report.html",
+                                                         "report.json", "sheet.png"]
+    image = next(i for i in bpy.data.images if i.filepath == str(tmp_path / "sheet.png"))
+    assert image.size[0] > 40 * 4
+    for obj in scene.objects:
+        obj.select_set(False)
+    assert not bpy.ops.object.sm_compare.poll()
 
 
 # ------------------------------------------------------------------ the report in a browser

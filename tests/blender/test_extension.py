@@ -100,8 +100,20 @@ def test_register_twice_and_unregister_after_failed_register(monkeypatch):
     addon.unregister()
     assert not SM_AddonPreferences.is_registered
 
-    monkeypatch.setattr(addon, "GLUE_MODULES", (*addon.GLUE_MODULES, "no_such_module"))
-    with pytest.raises(ImportError):
+    class Failing:  # a glue module whose register() raises, after the others registered
+        __name__ = "failing"
+
+        @staticmethod
+        def register():
+            raise RuntimeError("this module cannot register")
+
+        @staticmethod
+        def unregister():
+            pass
+
+    modules = addon.glue_modules()
+    monkeypatch.setattr(addon, "glue_modules", lambda: (*modules, Failing))
+    with pytest.raises(RuntimeError, match="cannot register"):
         addon.register()
     assert not SM_AddonPreferences.is_registered  # the partial register was undone
     addon.unregister()

@@ -894,3 +894,20 @@ def test_traced_table_is_parsed_and_checked():
         parse_model(source.replace('ior = "ior"', 'ior = "reflectivity"'))
     with pytest.raises(ModelError, match="unknown name"):
         parse_model(source.replace('reflection = "reflectivity"', 'reflection = "L"'))
+
+
+def test_write_asset_library_operator_writes_and_registers_the_library(tmp_path, registered):
+    from addon.blender import assets
+
+    libraries = bpy.context.preferences.filepaths.asset_libraries
+    before = len(libraries)
+    try:
+        assert bpy.ops.wm.sm_write_asset_library(directory=str(tmp_path)) == {"FINISHED"}
+        assert (tmp_path / assets.FILE_NAME).is_file()
+        assert [lib.name for lib in libraries if Path(lib.path) == tmp_path] == [assets.LIBRARY_NAME]
+        # again: the file is rewritten, the library is not added twice
+        assert bpy.ops.wm.sm_write_asset_library(directory=str(tmp_path)) == {"FINISHED"}
+        assert len(libraries) == before + 1
+    finally:
+        while len(libraries) > before:
+            bpy.ops.preferences.asset_library_remove(index=len(libraries) - 1)
