@@ -28,11 +28,12 @@ Color, Specular IOR Level, Specular Tint, hardness from Roughness). Explicit ``p
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import bpy
 
-from ..core import frequencies, ir, looks, models as model_files
+from ..core import frequencies, ir, lighting, looks, models as model_files
 from ..core.models import Model
 from . import nodes, osl_shadows, scene as scene_io
 
@@ -51,10 +52,6 @@ LIGHT_KIND = "light"
 SOFTWARE_KIND = "software_pass"
 TRACED_KIND = "traced"
 
-#: Radiant intensity per watt, by light type (see core.lighting): I = P/(4 pi), P/pi, S.
-INTENSITY_PER_UNIT = {"POINT": 1 / (4 * math.pi), "SPOT": 1 / (4 * math.pi),
-                      "AREA": 1 / math.pi, "SUN": 1.0}
-SHARP_CONE_SLOPE = 1e30  # lighting.SHARP_CONE_SLOPE
 
 
 #: Blender 5 materials always use nodes (``use_nodes`` is deprecated there).
@@ -186,6 +183,39 @@ def _light_transform_geometry_nodes(tree, light_obj):
     return info.outputs["Location"], axis.outputs[0]
 
 
+LIGHT_SETTINGS_KIND = "light_settings"
+
+
+def ensure_light_settings_group(tree_type="ShaderNodeTree"):
+    """``SM Light Settings`` (``SM GN Light Settings`` for Geometry Nodes): a light's
+    power, colour and cone as the prelude's inputs, emitted from
+    ``lighting.LIGHT_SETTINGS_TEXT`` by the models' emitter; one group per node system,
+    shared by every light rig."""
+    version = f"{nodes.EMITTER_VERSION}:{hashlib.sha256(lighting.LIGHT_SETTINGS_TEXT.encode()).hexdigest()[:16]}"
+    group = nodes.find_group("lighting", LIGHT_SETTINGS_KIND, tree_type)
+    if group is not None and group.get(nodes.VERSION_PROP) == version:
+        return group
+    if group is None or group.library is not None:
+        prefix = "SM GN" if tree_type == "GeometryNodeTree" else "SM"
+        group = bpy.data.node_groups.new(f"{prefix} Light Settings", tree_type)
+    formula = lighting.light_settings()
+    outputs = {name: formula.names[name] for name in lighting.LIGHT_SETTINGS_OUTPUTS}
+    lines = lighting.LIGHT_SETTINGS_TEXT.splitlines()
+    terms = [(name, expr, (lines[formula.lines[name] - 1].strip() if formula.lines.get(name)
+                           else name)[:63]) for name, expr in formula.names.items()]
+    plan = nodes.GroupPlan(outputs, terms, dict(lighting.LIGHT_SETTINGS_INPUTS))
+    wanted = [("OUTPUT", name, nodes._SOCKET_TYPES[expr.type]) for name, expr in outputs.items()]
+    wanted += [("INPUT", name, nodes._SOCKET_TYPES[t])
+               for name, t in lighting.LIGHT_SETTINGS_INPUTS.items()]
+    nodes._sync_interface(group, wanted)
+    group.nodes.clear()
+    nodes.TreeEmitter(group, plan).emit()
+    group[nodes.ID_PROP] = "lighting"
+    group[nodes.KIND_PROP] = LIGHT_SETTINGS_KIND
+    group[nodes.VERSION_PROP] = version
+    return group
+
+
 #: Light rigs per node system: (tree type, name prefix, transform builder).
 RIG_TREES = {"ShaderNodeTree": ("SM Light", _light_transform),
              "GeometryNodeTree": ("SM GN Light", _light_transform_geometry_nodes)}
@@ -233,56 +263,40 @@ def ensure_light_rig(light_obj, rebuild=True, tree_type="ShaderNodeTree"):
         out.inputs["light_w"].default_value = 1.0
     group.interface.items_tree["light_w"].default_value = out.inputs["light_w"].default_value
 
-    frame_color = tree.nodes.new("NodeFrame")
-    frame_color.label = "light_color = intensity x color"
-    energy = _driven_value(tree, "energy", (0, -600), ("SINGLE_PROP", data, "energy"))
-    color = [_driven_value(tree, f"color_{c}", (0, -700 - 80 * i), ("SINGLE_PROP", data, f"color[{i}]"))
-             for i, c in enumerate("rgb")]
-    rgb = tree.nodes.new("ShaderNodeCombineXYZ")
-    rgb.location = (200, -700)
-    for i in range(3):
-        tree.links.new(color[i].outputs[0], rgb.inputs[i])
-    intensity = _math(tree, "MULTIPLY", energy.outputs[0], INTENSITY_PER_UNIT[kind],
-                      (200, -600), f"intensity ({'W/m^2' if kind == 'SUN' else 'W/sr'})")
-    scaled = tree.nodes.new("ShaderNodeVectorMath")
-    scaled.operation = "SCALE"
-    scaled.location = (400, -650)
-    tree.links.new(rgb.outputs[0], scaled.inputs[0])
-    tree.links.new(intensity, scaled.inputs[3])
-    tree.links.new(scaled.outputs[0], out.inputs["light_color"])
-    for node in (energy, *color, rgb, intensity.node, scaled):
-        node.parent = frame_color
-
     out.inputs["light_is_spot"].default_value = 1.0 if kind == "SPOT" else 0.0
     out.inputs["light_is_area"].default_value = 1.0 if kind == "AREA" else 0.0
     group.interface.items_tree["light_is_spot"].default_value = out.inputs["light_is_spot"].default_value
     group.interface.items_tree["light_is_area"].default_value = out.inputs["light_is_area"].default_value
+
+    # Power, colour and cone: lighting.LIGHT_SETTINGS_TEXT emitted as a group, fed by
+    # drivers on the light's settings (the numpy pass folds the same formula).
+    frame_settings = tree.nodes.new("NodeFrame")
+    frame_settings.label = f"{light_obj.name}: power, colour and cone (lighting.LIGHT_SETTINGS)"
+    settings = tree.nodes.new("GeometryNodeGroup" if tree_type == "GeometryNodeTree"
+                              else "ShaderNodeGroup")
+    settings.node_tree = ensure_light_settings_group(tree_type)
+    settings.location = (500, -700)
+    settings.inputs["intensity_per_unit"].default_value = lighting.INTENSITY_PER_UNIT[kind]
+    energy = _driven_value(tree, "energy", (0, -600), ("SINGLE_PROP", data, "energy"))
+    color = [_driven_value(tree, f"color_{c}", (0, -700 - 80 * i), ("SINGLE_PROP", data, f"color[{i}]"))
+             for i, c in enumerate("rgb")]
+    rgb = tree.nodes.new("ShaderNodeCombineXYZ")
+    rgb.location = (250, -700)
+    for i in range(3):
+        tree.links.new(color[i].outputs[0], rgb.inputs[i])
+    tree.links.new(energy.outputs[0], settings.inputs["energy"])
+    tree.links.new(rgb.outputs[0], settings.inputs["color"])
+    tree.links.new(settings.outputs["light_color"], out.inputs["light_color"])
+    driven = [energy, *color, rgb]
     if kind == "SPOT":
-        frame_cone = tree.nodes.new("NodeFrame")
-        frame_cone.label = "spot cone: cos(size/2), edge slope 1/((1 - cos) blend)"
-        size = _driven_value(tree, "spot_size", (0, -1000), ("SINGLE_PROP", data, "spot_size"))
-        blend = _driven_value(tree, "spot_blend", (0, -1100), ("SINGLE_PROP", data, "spot_blend"))
-        half = _math(tree, "MULTIPLY", size.outputs[0], 0.5, (200, -1000))
-        cos_half = _math(tree, "COSINE", half, None, (350, -1000), "cos half angle")
-        one_minus = _math(tree, "SUBTRACT", 1.0, cos_half, (500, -1000))
-        width = _math(tree, "MULTIPLY", one_minus, blend.outputs[0], (650, -1050), "blend width")
-        slope = _math(tree, "DIVIDE", 1.0, width, (800, -1050))
-        sharp = _math(tree, "GREATER_THAN", width, 0.0, (800, -1200))
-        pick = tree.nodes.new("ShaderNodeMix")
-        pick.data_type = "FLOAT"
-        pick.clamp_factor = False
-        pick.location = (950, -1100)
-        pick.label = "a sharp edge: a finite slope"
-        factor, a, b = (nodes._by_id(pick.inputs, i) for i in ("Factor_Float", "A_Float", "B_Float"))
-        tree.links.new(sharp, factor)
-        a.default_value = SHARP_CONE_SLOPE
-        tree.links.new(slope, b)
-        tree.links.new(cos_half, out.inputs["spot_cos_half_angle"])
-        tree.links.new(nodes._by_id(pick.outputs, "Result_Float"), out.inputs["spot_smooth"])
-        for node in (size, blend, half.node, cos_half.node, one_minus.node, width.node,
-                     slope.node, sharp.node, pick):
-            node.parent = frame_cone
-        out.location = (1150, -300)
+        for k, name in enumerate(("spot_size", "spot_blend")):
+            value = _driven_value(tree, name, (250, -1000 - 80 * k), ("SINGLE_PROP", data, name))
+            tree.links.new(value.outputs[0], settings.inputs[name])
+            driven.append(value)
+        for name in ("spot_cos_half_angle", "spot_smooth"):
+            tree.links.new(settings.outputs[name], out.inputs[name])
+    for node in (*driven, settings):
+        node.parent = frame_settings
     return group
 
 

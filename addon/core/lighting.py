@@ -74,7 +74,38 @@ FALLOFFS = ("inverse_square", "inverse", "none", "opengl", "bi_inverse_linear",
 #: An infinitely sharp cone edge (blend 0) as a finite slope, so no 0 * inf appears.
 SHARP_CONE_SLOPE = 1e30
 
+#: Radiant intensity per watt by light kind (irradiance per unit of Strength for a sun):
+#: I = P / (4 pi), P / pi, S (see the module docstring).
+INTENSITY_PER_UNIT = {"POINT": 1 / (4 * math.pi), "SPOT": 1 / (4 * math.pi),
+                      "AREA": 1 / math.pi, "SUN": 1.0}
+
+#: A Blender light's settings as the prelude's per-light inputs, for every backend:
+#: ``light_bindings`` folds it with the light's values, and the node rigs emit it fed by
+#: drivers on the light (so a light edited in Blender is followed without Python).
+#: ``max(width, ...)`` keeps the unused branch's division finite for blend 0.
+LIGHT_SETTINGS_TEXT = f'''
+light_color = color * (energy * intensity_per_unit)
+spot_cos_half_angle = cos(clamp(spot_size, 0, pi) / 2)
+blend_width = (1 - spot_cos_half_angle) * clamp(spot_blend, 0, 1)
+spot_smooth = 1 / max(blend_width, 1e-30) if blend_width > 0 else {SHARP_CONE_SLOPE!r}
+'''
+#: The settings the formula reads (fed by drivers in the rigs), and what it gives.
+LIGHT_SETTINGS_INPUTS = {"energy": ir.SCALAR, "color": ir.COLOR, "intensity_per_unit": ir.SCALAR,
+                         "spot_size": ir.SCALAR, "spot_blend": ir.SCALAR}
+LIGHT_SETTINGS_OUTPUTS = ("light_color", "spot_cos_half_angle", "spot_smooth")
+
 _prelude: ir.Formula | None = None
+_light_settings: ir.Formula | None = None
+
+
+def light_settings() -> ir.Formula:
+    """LIGHT_SETTINGS_TEXT parsed (once)."""
+    global _light_settings
+    if _light_settings is None:
+        scope = {name: ir.inp(name, t) for name, t in LIGHT_SETTINGS_INPUTS.items()}
+        _light_settings = ir.FormulaParser(scope, {}, source="lighting.LIGHT_SETTINGS").parse(
+            LIGHT_SETTINGS_TEXT)
+    return _light_settings
 
 
 def prelude() -> ir.Formula:
@@ -138,11 +169,7 @@ class Light:
     @property
     def intensity(self) -> float:
         """Radiant intensity in W/sr (irradiance for a sun)."""
-        if self.kind == "SUN":
-            return float(self.power)
-        if self.kind == "AREA":
-            return float(self.power) / math.pi
-        return float(self.power) / (4.0 * math.pi)
+        return float(self.power) * INTENSITY_PER_UNIT[self.kind]
 
     @property
     def contributes(self) -> bool:
@@ -178,13 +205,16 @@ def light_bindings(light: Light) -> dict:
         vector, w = tuple(-c for c in axis), 0.0
     else:
         vector, w = tuple(float(c) for c in light.position), 1.0
-    cos_half = math.cos(min(max(light.spot_size, 0.0), math.pi) / 2.0)
-    blend_width = (1.0 - cos_half) * min(max(light.spot_blend, 0.0), 1.0)
+    settings = {"energy": ir.const(light.power),
+                "color": ir.const(tuple(light.color)[:3], ir.COLOR),
+                "intensity_per_unit": ir.const(INTENSITY_PER_UNIT[light.kind]),
+                "spot_size": ir.const(light.spot_size), "spot_blend": ir.const(light.spot_blend)}
+    names = light_settings().names
+    folded = ir.replace_inputs([names[n] for n in LIGHT_SETTINGS_OUTPUTS], settings)
+    light_color, cos_half, smooth = (e.value for e in folded)
     return {
-        "light_vector": vector, "light_w": w,
-        "light_color": tuple(float(c) * light.intensity for c in light.color),
-        "spot_direction": axis, "spot_cos_half_angle": cos_half,
-        "spot_smooth": 1.0 / blend_width if blend_width > 0 else SHARP_CONE_SLOPE,
+        "light_vector": vector, "light_w": w, "light_color": light_color,
+        "spot_direction": axis, "spot_cos_half_angle": cos_half, "spot_smooth": smooth,
         "light_is_spot": 1.0 if light.kind == "SPOT" else 0.0,
         "light_is_area": 1.0 if light.kind == "AREA" else 0.0,
     }
