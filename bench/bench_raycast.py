@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from addon.core import Light, View, bundled, primitives, shade_points  # noqa: E402
 from addon.core.raycast import LEAF_SIZE, LightBins, RayCaster, triangulate  # noqa: E402
-from addon.core.shadows import visibility  # noqa: E402
+from addon.core.shadows import VisibilityCache, visibility  # noqa: E402
 
 LIGHT = Light("POINT", 1000.0, position=(1.0, 2.0, 6.0), name="light")
 
@@ -77,6 +77,8 @@ def main(argv=None) -> int:
     parser.add_argument("--points", type=int, default=1_000_000)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--moved-points", type=int, default=250_000,
+                        help="points of the one-light-moved case")
     parser.add_argument("--json")
     args = parser.parse_args(argv)
 
@@ -143,6 +145,29 @@ def main(argv=None) -> int:
     print(f"  Lambert Gouraud {plain:.3f} s; with shadows {with_shadows:.3f} s "
           f"({t['rays']} rays): shadows add {t['shadows_add_s']:.3f} s (target <= 1.5 s: "
           f"{'met' if t['shadows_add_s'] <= 1.5 else 'NOT met'})")
+    # Four casting lights, one moves: traced again without the cache, and with it.
+    few = points[:args.moved_points]
+    few_normals = normals[:len(few)]
+    lights = [Light("POINT", 1000.0, position=(x, y, 6.0), name=f"l{i}")
+              for i, (x, y) in enumerate([(0.5, 0.5), (-0.5, 0.5), (0.5, -0.5), (-0.5, -0.5)])]
+    cache = VisibilityCache()
+    visibility(caster, model, few, few_normals, lights, view, unit_normals=True, cache=cache)
+    step = [0]
+
+    def moved(use_cache):
+        step[0] += 1  # a new position each call, so the moved light never hits the cache
+        now = [Light("POINT", 1000.0, position=(0.5 + 1e-3 * step[0], 0.5, 6.0), name="l0"),
+               *lights[1:]]
+        return visibility(caster, model, few, few_normals, now, view, unit_normals=True,
+                          cache=cache if use_cache else None)
+
+    all_again, _ = best(lambda: moved(False), args.repeat)
+    one_again, _ = best(lambda: moved(True), args.repeat)
+    out["moved_light"] = {"points": len(few), "lights": 4, "all_traced_s": all_again,
+                          "moved_traced_s": one_again, "ratio": all_again / one_again}
+    print(f"\n4 lights, one moved, {len(few)} points: all traced again {all_again:.3f} s, "
+          f"only the moved one (VisibilityCache) {one_again:.3f} s: "
+          f"{all_again / one_again:.2f}x")
     print(json.dumps(out))
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))

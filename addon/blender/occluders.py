@@ -23,16 +23,21 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.raycast import RayCaster, triangulate
+from ..core.shadows import VisibilityCache
 from . import handlers, mesh_io
 
 #: Object types whose evaluated geometry is a mesh (curves, text and surfaces cast too).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
 _state = {"key": None, "caster": None, "version": 0}
+#: Each light's shadow-ray visibility of the last passes (core.shadows.VisibilityCache):
+#: a light that moved is traced again, the others are not. Emptied with the caster.
+visibility_cache = VisibilityCache()
 
 
 def clear_cache():
     _state.update(key=None, caster=None)
+    visibility_cache.clear()
 
 
 def casts_shadow(obj, parent=None) -> bool:
@@ -101,6 +106,7 @@ def scene_caster(depsgraph):
     key = (handlers.epoch(), tuple(part for _, _, part in instances))
     if key != _state["key"] or _state["caster"] is None:
         vertices, triangles = _gather(depsgraph, instances)
+        visibility_cache.clear()  # its entries belong to the old caster
         _state.update(key=key, caster=RayCaster(vertices, triangles),
                       version=_state["version"] + 1)
     return _state["caster"], _state["version"]

@@ -67,6 +67,9 @@ LIGHT_BINS_SIZE_PERCENTILE = 3
 #: wide; for a sun in scene units) before its cells are listed: more than the rounding of
 #: the projections, so a ray's cell always lists the triangle it hits.
 BIN_PAD = 1e-5
+#: A triangle counts as inside one cube face's pyramid when each corner's major coordinate
+#: exceeds the next by this fraction (far above float64 rounding of the comparison).
+FACE_MARGIN = 1e-6
 
 #: (ray, triangle) pairs tested at once by the light bins' query.
 PAIR_BATCH = 1 << 21
@@ -392,8 +395,7 @@ class LightBins:
             self.position = np.asarray(position, np.float64)
             relative = corners - self.position
             width = 2.0  # a cube face spans [-1, 1] in both directions
-            rects = [self._cube_face_rects(relative, face, slots, caster.min_distance)
-                     for face in range(6)]
+            rects = self._point_light_rects(relative, slots, caster.min_distance)
         # cells about the size of a typical triangle as the light sees it, so that a ray
         # meets a few triangles per layer of geometry in its direction
         sizes = np.concatenate([(r[2] - r[1]).max(axis=1) for r in rects])
@@ -412,6 +414,27 @@ class LightBins:
         self._index(rects, cells)
 
     # -- building ------------------------------------------------------------------------
+    def _point_light_rects(self, relative, slots, near) -> list:
+        """The rects of every cube face. A shadow ray's segment lies in the pyramid of its
+        own direction (the cube face ``ray_cells`` picks), so a triangle strictly inside one
+        face's pyramid (every corner's major axis the same, by a margin against rounding,
+        and in front of ``near``) can only be hit by that face's rays: it is projected on
+        that face alone, and only the triangles that straddle faces on all six. The lists
+        are the same as projecting every triangle on every face (whose other projections
+        fall outside the face), at about a sixth of the work."""
+        size = np.abs(relative)  # (t, 3 corners, 3 axes)
+        axis = size.argmax(axis=2)
+        major = np.take_along_axis(relative, axis[..., None], 2)[..., 0]
+        face = 2 * axis + (major < 0)
+        second = np.sort(size, axis=2)[..., 1]
+        clear = (np.abs(major) > second * (1.0 + FACE_MARGIN)) & (np.abs(major) > near)
+        single = (face == face[:, :1]).all(axis=1) & clear.all(axis=1)
+        rects = []
+        for f in range(6):
+            pick = ~single | (face[:, 0] == f)
+            rects.append(self._cube_face_rects(relative[pick], f, slots[pick], near))
+        return rects
+
     def _cube_face_rects(self, relative, face, slots, near):
         """(face ids, lo (m, 2), hi (m, 2), slots) of the triangles seen on one cube face:
         each triangle clipped to depth >= near along the face's axis, then projected."""
@@ -459,7 +482,8 @@ class LightBins:
         cell = (faces[entry] * side + u) * side + v
         order = np.argsort(cell, kind="stable")
         self.triangles = slots[entry[order]]
-        self.starts = np.searchsorted(cell[order], np.arange(int(np.prod(self.shape)) + 1))
+        self.starts = np.zeros(int(np.prod(self.shape)) + 1, np.int64)
+        np.cumsum(np.bincount(cell, minlength=len(self.starts) - 1), out=self.starts[1:])
         self.entries = len(self.triangles)
 
     # -- querying ------------------------------------------------------------------------

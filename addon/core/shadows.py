@@ -13,9 +13,16 @@ get a ray (a surface facing away, a point outside a spot's cone: see
 ``shading.light_term_nonzero``).
 
 Shapes: points, normals (n, 3) float32; visibility values (n,) float32 of 0 and 1.
+
+A ``VisibilityCache`` keeps each light's visibility between calls: when one light moves,
+only that light's rays are traced again (the others' points, normals, model, parameters,
+view and casters are checked unchanged first, by content).
 """
 
 from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
 
 import numpy as np
 
@@ -43,26 +50,101 @@ def light_visibility(caster: RayCaster, points, light: Light, rows=None) -> np.n
     return out
 
 
+class VisibilityCache:
+    """Visibility arrays of earlier calls, least recently used first out, at most
+    ``max_bytes`` of them. A hit needs the same caster object, the same light, and points,
+    normals, model, parameters and view equal to the earlier call's (the arrays are
+    compared by a digest of their bytes: about 1 ms per 100k points, against about 0.3 s
+    of shadow rays for them)."""
+
+    def __init__(self, max_bytes: int = 256 << 20):
+        self.max_bytes = max_bytes
+        self._entries: OrderedDict = OrderedDict()  # key -> (caster, visibility)
+        self._bytes = 0
+        self.hits = self.misses = 0
+
+    def get(self, key, caster):
+        entry = self._entries.get(key)
+        if entry is None or entry[0] is not caster:
+            self.misses += 1
+            return None
+        self._entries.move_to_end(key)
+        self.hits += 1
+        return entry[1]
+
+    def put(self, key, caster, values: np.ndarray) -> None:
+        if values.nbytes > self.max_bytes:
+            return
+        old = self._entries.pop(key, None)
+        if old is not None:
+            self._bytes -= old[1].nbytes
+        self._entries[key] = (caster, values)
+        self._bytes += values.nbytes
+        while self._bytes > self.max_bytes:
+            _, (_, dropped) = self._entries.popitem(last=False)
+            self._bytes -= dropped.nbytes
+
+    def clear(self) -> None:
+        self._entries.clear()
+        self._bytes = 0
+
+
+def _digest(*arrays) -> bytes:
+    digest = hashlib.blake2b(digest_size=16)
+    for array in arrays:
+        if array is None:
+            digest.update(b"none")
+            continue
+        array = np.ascontiguousarray(array)
+        digest.update(f"{array.dtype}{array.shape}".encode())
+        digest.update(memoryview(array).cast("B"))
+    return digest.digest()
+
+
+def _params_key(params) -> tuple:
+    return tuple(sorted((name, repr(value)) for name, value in (params or {}).items()))
+
+
 def visibility(caster: RayCaster | None, model, points, normals, lights, view: View = View(),
                params: dict | None = None, *, unit_normals: bool = False,
-               stats: dict | None = None, view_directions=None) -> dict:
+               stats: dict | None = None, view_directions=None,
+               cache: VisibilityCache | None = None) -> dict:
     """{index into lights: (n,) float32 visibility} for every light that casts shadows
     and contributes, for ``shading.shade_points(visibility=...)``. No caster (or no
-    triangles): {} (nothing can block anything).
+    triangles): {} (nothing can block anything). cache: reuse (and keep) each light's
+    visibility, so only lights that changed are traced again (see VisibilityCache).
 
-    stats, if given, gets 'rays' (shadow rays traced) and 'points' (points x casting lights).
+    stats, if given, gets 'rays' (shadow rays traced), 'points' (points x casting lights)
+    and 'reused' (points x lights taken from the cache).
     """
     out = {}
     if caster is None or caster.count == 0:
         return out
+    common = None
     for index, light in enumerate(lights):
         if not light.casts_shadow or not light.contributes:
             continue
+        key = None
+        if cache is not None:
+            if common is None:  # what every light's visibility depends on besides the light
+                common = (_digest(points, normals, view_directions), model.id, model.radiance,
+                          _params_key(params), view, unit_normals)
+            key = (common, light)
+            found = cache.get(key, caster)
+            if found is not None:
+                out[index] = found
+                if stats is not None:
+                    stats["reused"] = stats.get("reused", 0) + len(points)
+                    stats["points"] = stats.get("points", 0) + len(points)
+                continue
         needed = shading.light_term_nonzero(model, points, normals, light, view, params,
                                             unit_normals=unit_normals,
                                             view_directions=view_directions)
         rows = np.flatnonzero(needed)
         out[index] = light_visibility(caster, points, light, rows)
+        if key is not None:
+            out[index].flags.writeable = False  # shared with the cache
+            cache.put(key, caster, out[index])
         if stats is not None:
             stats["rays"] = stats.get("rays", 0) + len(rows)
             stats["points"] = stats.get("points", 0) + len(points)

@@ -10,7 +10,7 @@ import pytest
 
 from addon.core import Light, View, bundled, primitives, shade_points
 from addon.core.raycast import RayCaster, triangulate
-from addon.core.shadows import visibility
+from addon.core.shadows import VisibilityCache, visibility
 from addon.core.shading import light_term_nonzero
 
 from .test_raycast import brute_force
@@ -108,6 +108,55 @@ def test_rays_only_where_the_term_is_not_zero(scene):
     stats = {}
     visibility(scene["caster"], model, points, normals, [light], VIEW, stats=stats)
     assert stats == {"rays": int(facing.sum()), "points": len(points)}
+
+
+def test_a_moved_light_is_traced_again_and_the_others_are_reused(scene):
+    """With a cache, a second call where one of three lights moved traces that light's
+    rays only, and gives what a call without the cache gives, bit for bit."""
+    model, caster = bundled()["blinn_phong"], scene["caster"]
+    points = scene["vertices"]
+    normals = np.tile(np.float32([0, 0, 1]), (len(points), 1))
+    lights = list(LIGHTS.values())
+    cache = VisibilityCache()
+    first_stats, again_stats, moved_stats = {}, {}, {}
+    first = visibility(caster, model, points, normals, lights, VIEW, cache=cache,
+                       stats=first_stats)
+    again = visibility(caster, model, points, normals, lights, VIEW, cache=cache,
+                       stats=again_stats)
+    assert again_stats == {"reused": 3 * len(points), "points": 3 * len(points)}
+    assert all(np.array_equal(first[i], again[i]) for i in first)
+    moved = [lights[0], Light("SUN", 3.0, direction=(0.3, -0.15, -1.0), name="sun"), lights[2]]
+    got = visibility(caster, model, points, normals, moved, VIEW, cache=cache,
+                     stats=moved_stats)
+    fresh_stats = {}
+    fresh = visibility(caster, model, points, normals, moved, VIEW, stats=fresh_stats)
+    assert moved_stats["reused"] == 2 * len(points)
+    solo_stats = {}  # the moved light traced alone
+    visibility(caster, model, points, normals, [moved[1]], VIEW, stats=solo_stats)
+    assert moved_stats["rays"] == solo_stats["rays"] > 0
+    assert moved_stats["rays"] < fresh_stats["rays"]
+    assert sorted(got) == sorted(fresh) and all(np.array_equal(got[i], fresh[i]) for i in got)
+    assert not np.array_equal(got[1], first[1])  # the sun's shadow did move
+
+
+def test_the_cache_checks_points_parameters_and_casters_and_keeps_to_its_budget(scene):
+    model, caster = bundled()["blinn_phong"], scene["caster"]
+    points = scene["vertices"].copy()
+    normals = np.tile(np.float32([0, 0, 1]), (len(points), 1))
+    light = [LIGHTS["point"]]
+    cache = VisibilityCache()
+    visibility(caster, model, points, normals, light, VIEW, cache=cache)
+    for changed in ({"points": points + np.float32([0, 0, 0.5])},
+                    {"params": {"shininess": 5.0}},
+                    {"caster": RayCaster(scene["all_vertices"], scene["triangles"])}):
+        stats = {}
+        args = {"points": points, "params": None, "caster": caster, **changed}
+        visibility(args["caster"], model, args["points"], normals, light, VIEW, args["params"],
+                   cache=cache, stats=stats)
+        assert "reused" not in stats and stats["rays"] > 0, changed
+    small = VisibilityCache(max_bytes=points.shape[0] * 4 * 2)  # two lights' arrays
+    visibility(caster, model, points, normals, list(LIGHTS.values()), VIEW, cache=small)
+    assert small._bytes <= small.max_bytes and len(small._entries) == 2
 
 
 def test_torus_shadows_itself():
