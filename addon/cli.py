@@ -379,7 +379,7 @@ def _check_view_transform(args, scene) -> None:
 
 
 def _print_json(report) -> None:
-    from .core.compare import report_json
+    from .core.report import report_json
 
     print(report_json(report))
 
@@ -654,7 +654,7 @@ def shade_file(args, path) -> dict:
     errors = list(getattr(result, "errors", []))
     if errors:
         raise CliError(errors[0], 1)
-    from .core.compare import staged
+    from .core.imageio import staged
 
     interrupts.check()
     try:
@@ -693,7 +693,9 @@ def _bench(args) -> int:
                  f"subdividing {faces} faces {deepest} times")
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
     from .blender import compare as bc
-    from .core import compare as cmp
+    from .core.imageio import write_png, write_text
+    from .core.plots import error_time_plot
+    from .core.report import report_json
 
     report = bc.time_vs_error(scene, objects, models, frequencies, levels,
                               reference_level=args.reference_level, repeats=args.repeats,
@@ -707,15 +709,15 @@ def _bench(args) -> int:
     for model in models:
         series = {f: [(r["seconds"], r["rmse"], r["level"]) for r in report["rows"]
                       if r["model"] == model and r["frequency"] == f] for f in frequencies}
-        plots[model] = cmp.error_time_plot(series, f"{model}: RMSE AGAINST TIME, LEVELS "
-                                                   f"{levels[0]}-{levels[-1]}")
+        plots[model] = error_time_plot(series, f"{model}: RMSE AGAINST TIME, LEVELS "
+                                               f"{levels[0]}-{levels[-1]}")
     sheet = np.concatenate(list(plots.values()), axis=0)
     files = {"plot": str(out / "time_vs_error.png"), "json": str(out / "time_vs_error.json"),
              "table": str(out / "time_vs_error.md")}
     report["files"] = files
-    cmp.write_png(files["plot"], sheet)
-    cmp.write_text(files["table"], markdown_table(report))
-    cmp.write_text(files["json"], cmp.report_json(report))
+    write_png(files["plot"], sheet)
+    write_text(files["table"], markdown_table(report))
+    write_text(files["json"], report_json(report))
     if args.json:
         _print_json(report)
     else:
@@ -727,7 +729,8 @@ def _bench(args) -> int:
 
 
 def markdown_table(report) -> str:
-    from .core.compare import FREQUENCY_LABELS, pareto_front
+    from .core.plots import pareto_front
+    from .core.report import FREQUENCY_LABELS
 
     lines = ["| model | frequency | level | faces | time (ms) | RMSE | max | Pareto |",
              "|---|---|---|---|---|---|---|---|"]

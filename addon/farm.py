@@ -46,7 +46,8 @@ import distributed
 import numpy as np
 
 from . import cli
-from .core import compare as cmp
+from .core.console import stdout_to_stderr
+from .core.imageio import exr_rgba, read_exr, write_exr
 from .core import models as model_files
 from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
 
@@ -74,7 +75,7 @@ def run_task(task: dict) -> dict:
     'task_seconds', 'blender' (version) and 'worker' (host:pid); a cell's error is
     returned as {'error': message}."""
     _inject_fault(task["name"])
-    with _BLENDER, cmp.stdout_to_stderr():  # stdout is the client's (--json) on --workers
+    with _BLENDER, stdout_to_stderr():  # stdout is the client's (--json) on --workers
         start, bpy = time.perf_counter(), None
         try:
             _wheel_first()
@@ -142,10 +143,10 @@ def _compare_task(task) -> dict:
         raise ValueError("none of the chosen objects has geometry to render")
     if task["kind"] == "reference":
         rgb, alpha, seconds = bc.render_reference(data, args.samples)
-        cmp.write_exr(task["part"], np.dstack([rgb, alpha]))
+        write_exr(task["part"], np.dstack([rgb, alpha]))
         return {"seconds": seconds}
     cell = bc.software_render(data, models[0], frequencies[0], params)
-    cmp.write_exr(task["part"], np.dstack([cell.image, cell.covered.astype(np.float32)]))
+    write_exr(task["part"], np.dstack([cell.image, cell.covered.astype(np.float32)]))
     return {"seconds": cell.seconds, "bad": cell.bad}
 
 
@@ -337,7 +338,7 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
     reference_error = results[0].get("error")
     cam = data.camera
     if reference_error is None:
-        reference, alpha = cmp.exr_rgba(cmp.read_exr(tasks[0]["part"]))
+        reference, alpha = exr_rgba(read_exr(tasks[0]["part"]))
     else:
         reference = np.zeros((cam.resolution_y, cam.resolution_x, 3), np.float32)
         alpha = np.zeros(reference.shape[:2], np.float32)
@@ -348,7 +349,7 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
         if result.get("error"):
             cells[task["key"]] = bc.failed_entry(model, frequency, result["error"])
             continue
-        image, covered = cmp.exr_rgba(cmp.read_exr(task["part"]))
+        image, covered = exr_rgba(read_exr(task["part"]))
         cell = bc.Cell(image, covered > 0.5, None, result["seconds"], result["bad"])
         cells[task["key"]] = bc.cell_entry(model, frequency, cell, reference, ref_covered)
     start = time.perf_counter()

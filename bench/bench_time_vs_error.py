@@ -62,7 +62,7 @@ def _cpus():
 
 def summarize(report) -> None:
     from addon.cli import markdown_table, pick_line
-    from addon.core.compare import pareto_front
+    from addon.core.plots import pareto_front
 
     print(markdown_table(report))
     machine = report.get("machine", {})
@@ -111,7 +111,7 @@ def plot_with_matplotlib(report_path: Path) -> Path:
             for t, e, level in pts:
                 ax.annotate(str(level), (t, e), fontsize=7, xytext=(3, 3),
                             textcoords="offset points")
-        from addon.core.compare import pareto_front
+        from addon.core.plots import pareto_front
 
         front = [rows[i] for i in pareto_front([(r["seconds"], r["rmse"]) for r in rows])]
         ax.plot([r["seconds"] * 1e3 for r in front], [max(r["rmse"], 1e-7) for r in front],

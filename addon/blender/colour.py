@@ -30,7 +30,7 @@ import bpy
 import numpy as np
 
 from ..core import colour
-from ..core.compare import stdout_to_stderr
+from ..core.console import stdout_to_stderr
 from ..core.imageio import staged
 from .saved import Saved
 

@@ -1,6 +1,7 @@
 """Blender glue for comparing looks: collect a scene's objects, lights and camera; render
 cells with the software rasterizer; render the reference with Cycles; measure run time
-against error over tessellation levels. The pure parts are in ``core.compare``.
+against error over tessellation levels. The pure parts are in ``core.metrics``, ``core.lobes``,
+``core.plots``, ``core.sheet`` and ``core.report``.
 
 The look of an object is its first material's Principled BSDF (Base Color, Roughness, IOR;
 defaults 0.8 grey, 0.5, 1.45 when it has none). Every model's parameters are derived from
@@ -26,7 +27,13 @@ import bpy
 import numpy as np
 
 from ..core import models as model_files
-from ..core import compare as cmp
+from ..core.console import stdout_to_stderr
+from ..core.imageio import staged, write_png, write_text
+from ..core.lobes import LOBE_ANGLES, lobe_curves
+from ..core.metrics import error_metrics, heat_map
+from ..core.plots import polar_plot_image, polar_svg
+from ..core.report import report_html, report_json
+from ..core.sheet import compose_sheet
 from ..core import interrupts
 from ..core import looks
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
@@ -74,12 +81,12 @@ def engine_id(engine: str) -> str:
 
 def render_still(scene, path) -> None:
     """Render the scene's current frame with its engine and write ``path`` atomically."""
-    with cmp.staged(path) as inner:
+    with staged(path) as inner:
         saved = Saved()
         try:
             saved.set(scene.render, "filepath", str(inner))
             saved.set(scene.render, "use_file_extension", False)
-            with cmp.stdout_to_stderr():
+            with stdout_to_stderr():
                 bpy.ops.render.render(write_still=True, scene=scene.name)
             interrupts.check()  # a Ctrl+C inside the render ended it early: keep nothing
         finally:
@@ -377,7 +384,7 @@ def cell_entry(model_id: str, frequency: str, cell: Cell, reference, ref_covered
     over the pixels covered in both; 'image', 'mask' and 'covered' are kept for the sheet
     and the EXR files."""
     mask = cell.covered & ref_covered
-    metrics = cmp.error_metrics(cell.image, reference, mask)
+    metrics = error_metrics(cell.image, reference, mask)
     return {"model": model_id, "frequency": frequency, "seconds": cell.seconds,
             "bad": cell.bad, **metrics, "image": cell.image, "mask": mask,
             "covered": cell.covered}
@@ -415,12 +422,12 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
     finite = [c["rmse"] for c in rendered.values() if math.isfinite(c["rmse"])]
     heat_scale = 4.0 * max(finite) if finite and max(finite) > 0 else 1.0
     if heat_maps:
-        heat = {k: cmp.heat_map(c["image"], reference, c["mask"], heat_scale)
+        heat = {k: heat_map(c["image"], reference, c["mask"], heat_scale)
                 for k, c in rendered.items()}
     first_look = data.looks[0]
     lobe_models = {m.id: (m, cell_params(m, first_look, params, fit)) for m in models}
-    curves = cmp.lobe_curves(lobe_models, incidence)
-    polar = cmp.polar_plot_image(curves, incidence, min(cam.resolution_x, 360))
+    curves = lobe_curves(lobe_models, incidence)
+    polar = polar_plot_image(curves, incidence, min(cam.resolution_x, 360))
     title = f"SHADING MODELS: {file_label or 'scene'}"
     report(f"display: {view.label()} (Blender's colour management)")
     shown = colour_io.display({"reference": reference,
@@ -428,10 +435,10 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
     reference_label = (f"REFERENCE: CYCLES {samples} SPP, {reference_kind.upper()}",
                        f"{ref_seconds:.2f} S, PRINCIPLED BSDF" if reference_error is None
                        else f"FAILED: {reference_error}")
-    sheet = cmp.compose_sheet(cells, reference, models=[m.id for m in models],
-                              frequencies=list(frequencies), title=title,
-                              reference_label=reference_label, polar=polar, heat_maps=heat,
-                              view=view, displayed=shown, heat_scale=heat_scale)
+    sheet = compose_sheet(cells, reference, models=[m.id for m in models],
+                          frequencies=list(frequencies), title=title,
+                          reference_label=reference_label, polar=polar, heat_maps=heat,
+                          view=view, displayed=shown, heat_scale=heat_scale)
     result = {
         "scene": {"file": file_label, "objects": data.names,
                   "lights": [l.name for l in data.lights],
@@ -454,7 +461,7 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
         "cells": [{k: v for k, v in c.items() if k not in ("image", "mask", "covered")}
                   for c in cells.values()],
         "lobes": {"incidence_degrees": incidence, "object": data.names[0],
-                  "angles_degrees": [float(a) for a in cmp.LOBE_ANGLES],
+                  "angles_degrees": [float(a) for a in LOBE_ANGLES],
                   "values": {k: [float(x) for x in v] for k, (_, v) in curves.items()}},
         "heat_map_scale": heat_scale if heat_maps else None,
         "notes": [
@@ -482,10 +489,10 @@ def assemble(data: SceneData, models, frequencies, cells: dict, reference, alpha
     if linear_exr:
         files["cells"] = write_cells(out_dir / "cells", scene, rendered,
                                      None if reference_error else reference, alpha, shown)
-    cmp.write_png(files["sheet"], sheet)
+    write_png(files["sheet"], sheet)
     write_explorer(out_dir, models, report)
-    cmp.write_text(files["html"], cmp.report_html(result, images, cmp.polar_svg(curves, incidence)))
-    cmp.write_text(files["json"], cmp.report_json(result))
+    write_text(files["html"], report_html(result, images, polar_svg(curves, incidence)))
+    write_text(files["json"], report_json(result))
     return result
 
 
@@ -503,7 +510,7 @@ def write_cells(folder, scene, cells, reference, alpha, shown) -> dict:
     for name, (rgb, a) in linear.items():
         exr, png = folder / f"{name}.exr", folder / f"{name}.png"
         colour_io.write_exr(exr, rgb, a, scene)
-        cmp.write_png(png, shown[keys[name]])
+        write_png(png, shown[keys[name]])
         written[name] = [str(exr), str(png)]
     return written
 
@@ -577,7 +584,7 @@ def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(
                                                                      params)
                     best = min(best, seconds)
                 both = covered & ref_covered
-                metrics = cmp.error_metrics(image, ref_image, both)
+                metrics = error_metrics(image, ref_image, both)
                 rows.append({"model": model.id, "frequency": frequency, "level": level,
                              "faces": faces, "seconds": best, **metrics})
                 for k, name in enumerate(data.names):
@@ -591,7 +598,7 @@ def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(
                     per_object.append({"object": name, "model": model.id,
                                        "frequency": frequency, "level": level,
                                        "faces": data.meshes[k].face_count, "seconds": t0,
-                                       **cmp.error_metrics(image, ref_image, mask)})
+                                       **error_metrics(image, ref_image, mask)})
                 report(f"level {level} ({faces} faces) {model.id} {frequency}: "
                        f"{best * 1e3:.2f} ms, RMSE {metrics['rmse']:.5f}")
     return {"scene": {"objects": [o.name for o in objects],

@@ -17,7 +17,7 @@ import time
 
 from ..core import models as model_files
 from ..core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
-from ..core import compare as cmp
+from ..core.imageio import write_png
 from . import colour as colour_io
 from . import compare as bc
 
@@ -45,7 +45,7 @@ def _software(scene, objects, models, frequencies, frames, path_for, suffix, par
                 if suffix == ".exr":
                     colour_io.write_exr(path, image, covered, scene)
                 else:
-                    cmp.write_png(path, colour_io.display({"x": image}, scene, view)["x"])
+                    write_png(path, colour_io.display({"x": image}, scene, view)["x"])
                 rows.append({"model": model_id, "frequency": frequency, "frame": frame,
                              "path": str(path), "seconds": seconds, "bad": bad,
                              "view": shown_as})

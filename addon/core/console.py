@@ -1,5 +1,7 @@
 """What Blender prints to the process's stdout and stderr ("Read blend:", "Saved:", its own
-error lines), held back so that a command says one clear line of its own."""
+error lines): held back so that a command says one clear line of its own
+(``captured_output``), or sent to stderr so that stdout carries only a report
+(``stdout_to_stderr``)."""
 
 from __future__ import annotations
 
@@ -50,3 +52,25 @@ def captured_output():
                 os.close(fd)
             sink.seek(0)
             captured.text = sink.read().decode("utf-8", "replace")
+
+
+@contextlib.contextmanager
+def stdout_to_stderr():
+    """Send what is written to file descriptor 1 (Blender's own "Read blend" and "Saved"
+    lines) to stderr for the duration, so stdout carries only the report (``--json``)."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError, AttributeError):
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        try:
+            sys.stdout.flush()
+        except (OSError, ValueError):
+            pass
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -29,8 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from . import brdf, geometry, primitives
-from .compare import LOBE_ANGLES, LUMINANCE, PALETTE, write_text
+from .imageio import write_text
 from .js_backend import JS_RUNTIME, JsBackendError, emit, input_layout
+from .lobes import LOBE_ANGLES, LUMINANCE
+from .plots import PALETTE
 
 #: The sphere tessellations the page offers (segments; rings are half as many).
 SPHERE_SEGMENTS = (4, 6, 8, 12, 16, 24, 32, 48, 64)

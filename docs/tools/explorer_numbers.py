@@ -22,7 +22,10 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from addon.core import brdf, bundled  # noqa: E402
-from addon.core import compare as cmp  # noqa: E402
+from addon.core.imageio import write_png, write_text  # noqa: E402
+from addon.core.lobes import lobe_curves  # noqa: E402
+from addon.core.plots import curve_plot, polar_plot_image  # noqa: E402
+from addon.core.report import report_json  # noqa: E402
 
 DOCS = ROOT / "docs"
 NUMBERS = DOCS / "explorer.json"
@@ -75,8 +78,8 @@ def albedo_sheet(rows) -> np.ndarray:
     for model in dict.fromkeys(r["model"] for r in rows):
         series = {r["variant"].upper(): (r["thetas"], r["albedo"]) for r in rows
                   if r["model"] == model}
-        panels.append(cmp.curve_plot(series, f"{model.upper()}: ALBEDO AGAINST INCIDENCE",
-                                     "ANGLE OF INCIDENCE (DEG)", (0.0, 90.0)))
+        panels.append(curve_plot(series, f"{model.upper()}: ALBEDO AGAINST INCIDENCE",
+                                 "ANGLE OF INCIDENCE (DEG)", (0.0, 90.0)))
     height = max(p.shape[0] for p in panels)
     panels = [np.pad(p, ((0, height - p.shape[0]), (0, 0), (0, 0)), constant_values=255)
               for p in panels]
@@ -111,10 +114,10 @@ def main(argv=None) -> int:
     sweep = blinn_sweep()
     numbers = {"nodes": list(brdf.ALBEDO_NODES), "thetas": [float(t) for t in brdf.ALBEDO_ANGLES],
                "rows": rows, "blinn_phong_normalized": sweep}
-    cmp.write_text(NUMBERS, cmp.report_json(numbers) + "\n")
-    cmp.write_png(DOCS / "images" / "explorer_albedo.png", albedo_sheet(rows))
-    curves = cmp.lobe_curves({m.id.upper(): (m, {}) for m in registry}, 45.0)
-    cmp.write_png(DOCS / "images" / "explorer_lobes.png", cmp.polar_plot_image(curves, 45.0, 420))
+    write_text(NUMBERS, report_json(numbers) + "\n")
+    write_png(DOCS / "images" / "explorer_albedo.png", albedo_sheet(rows))
+    curves = lobe_curves({m.id.upper(): (m, {}) for m in registry}, 45.0)
+    write_png(DOCS / "images" / "explorer_lobes.png", polar_plot_image(curves, 45.0, 420))
     text = PAGE.read_text()
     block = (f"<!-- numbers -->\n{table(rows)}\n\nThe normalized Blinn-Phong lobe alone "
              f"(`normalize_specular = true`, `specular` 1, `diffuse` 0) over its exponent, "
@@ -125,7 +128,7 @@ def main(argv=None) -> int:
     if count != 1:
         print(f"{PAGE}: no <!-- numbers --> ... <!-- /numbers --> block", file=sys.stderr)
         return 1
-    cmp.write_text(PAGE, text)
+    write_text(PAGE, text)
     print(table(rows))
     print()
     print(sweep_table(sweep))

@@ -16,7 +16,8 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from addon.core import bundled  # noqa: E402
-from addon.core import compare as cmp  # noqa: E402
+from addon.core.colour import to_display  # noqa: E402
+from addon.core.imageio import exr_rgba, read_exr, read_png  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 SAMPLES = REPO / "sample_blends"
@@ -64,7 +65,7 @@ def test_main_command_writes_the_comparison_sheet_of_lookdev(tmp_path):
         assert cell["seconds"] > 0 and cell["pixels"] > 10000
         assert 0 < cell["rmse"] <= cell["max"] and math.isfinite(cell["max"])
     assert report["reference"]["engine"] == "CYCLES" and report["reference"]["samples"] >= 16
-    sheet = cmp.read_png(out / "sheet.png")
+    sheet = read_png(out / "sheet.png")
     assert sheet.shape[0] > 240 * len(ALL_MODELS) and sheet.shape[1] > 320 * 4
     assert "[1/" in result.stderr  # progress on stderr
 
@@ -149,12 +150,12 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
     assert len(rows) == 8 and {r["view"] for r in rows} == {"linear"}
     names = files_in(tmp_path / "frames")
     assert len(names) == 16 and "blinn_phong_gouraud_02.exr" in names  # nothing else left
-    rgb, alpha = cmp.exr_rgba(cmp.read_exr(tmp_path / "frames" / "blinn_phong_gouraud_01.exr"))
+    rgb, alpha = exr_rgba(read_exr(tmp_path / "frames" / "blinn_phong_gouraud_01.exr"))
     assert rgb.shape == (60, 80, 3) and rgb.dtype == np.float32
     assert rgb.max() > 1.0  # linear: the highlight is not clipped
     assert 0.05 < alpha.mean() < 0.9
-    shown = cmp.read_png(tmp_path / "frames" / "blinn_phong_gouraud_01.png")
-    assert np.abs(shown.astype(int) - cmp.to_display(rgb).astype(int)).max() <= 1
+    shown = read_png(tmp_path / "frames" / "blinn_phong_gouraud_01.png")
+    assert np.abs(shown.astype(int) - to_display(rgb).astype(int)).max() <= 1
     raw = run(*args[:2], "--output", tmp_path / "raw.png", "--view-transform", "Raw",
               "--resolution", "80x60")
     assert raw.returncode == 0, raw.stderr
@@ -166,9 +167,9 @@ def test_render_software_exr_is_linear_and_png_is_standard(tmp_path):
               "--resolution", "80x60", "--json")
     assert one.returncode == 0 and agx.returncode == 0, one.stderr + agx.stderr
     assert json.loads(agx.stdout)["renders"][0]["view"] == "AgX, sRGB display"
-    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "one.exr"))
+    rgb, _ = exr_rgba(read_exr(tmp_path / "one.exr"))
     expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
-    assert np.abs(cmp.read_png(tmp_path / "agx.png").astype(int) - expected).max() <= 1
+    assert np.abs(read_png(tmp_path / "agx.png").astype(int) - expected).max() <= 1
 
 
 def test_render_software_shadows_on_and_off(tmp_path):
@@ -181,7 +182,7 @@ def test_render_software_shadows_on_and_off(tmp_path):
                      "--output", tmp_path / f"{choice}_{{model}}_{{frequency}}_#.exr")
         assert result.returncode == 0, result.stderr
         (path,) = tmp_path.glob(f"{choice}_*.exr")
-        images[choice], _ = cmp.exr_rgba(cmp.read_exr(path))
+        images[choice], _ = exr_rgba(read_exr(path))
     off, on = images["off"], images["on"]
     assert np.all(on <= off)
     assert np.count_nonzero(on.max(axis=2) < off.max(axis=2) - 1e-3) > 50
@@ -198,10 +199,10 @@ def test_render_cycles_exr_linear_png_standard(tmp_path):
     assert exr.returncode == 0 and png.returncode == 0, exr.stderr + png.stderr
     assert files_in(tmp_path) == ["c_gouraud.exr", "c_gouraud.png", "c_phong.exr", "c_phong.png"]
     for frequency in ("phong", "gouraud"):
-        rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / f"c_{frequency}.exr"))
+        rgb, _ = exr_rgba(read_exr(tmp_path / f"c_{frequency}.exr"))
         assert rgb.shape == (48, 64, 3) and rgb.max() > 0
-        shown = cmp.read_png(tmp_path / f"c_{frequency}.png")[..., :3]
-        assert np.abs(shown.astype(int) - cmp.to_display(rgb).astype(int)).max() <= 2
+        shown = read_png(tmp_path / f"c_{frequency}.png")[..., :3]
+        assert np.abs(shown.astype(int) - to_display(rgb).astype(int)).max() <= 2
     # --view-transform on a Blender engine: its PNG is the same render through AgX (up to
     # Blender's dither of written renders, 2 levels) and the file keeps its own settings.
     from addon.core import colour
@@ -209,18 +210,18 @@ def test_render_cycles_exr_linear_png_standard(tmp_path):
     agx = run(*args[:7], "phong", *args[8:], "--view-transform", "AgX", "--output",
               tmp_path / "agx.png")
     assert agx.returncode == 0, agx.stderr
-    rgb, _ = cmp.exr_rgba(cmp.read_exr(tmp_path / "c_phong.exr"))
+    rgb, _ = exr_rgba(read_exr(tmp_path / "c_phong.exr"))
     expected = colour.to_display(rgb, colour.ViewSettings("AgX"), colour.blender_config())
-    shown = cmp.read_png(tmp_path / "agx.png")[..., :3].astype(int)
+    shown = read_png(tmp_path / "agx.png")[..., :3].astype(int)
     assert np.abs(shown - expected).max() <= 2
-    assert np.abs(shown - cmp.read_png(tmp_path / "c_phong.png")[..., :3]).max() > 20
+    assert np.abs(shown - read_png(tmp_path / "c_phong.png")[..., :3]).max() > 20
 
 
 def test_render_workbench(tmp_path):
     result = run("render", SAMPLES / "flat_vs_smooth.blend", "--engine", "workbench",
                  "--resolution", "48x36", "--output", tmp_path / "w.png")
     assert result.returncode == 0, result.stderr
-    assert cmp.read_png(tmp_path / "w.png").shape[:2] == (36, 48)
+    assert read_png(tmp_path / "w.png").shape[:2] == (36, 48)
 
 
 def test_eevee_id_is_the_right_one_for_this_blender():

@@ -12,7 +12,7 @@ bpy = pytest.importorskip("bpy")
 from addon.blender import colour as bcol  # noqa: E402
 from addon.blender import compare as bc  # noqa: E402
 from addon.core import colour  # noqa: E402
-from addon.core import compare as cmp  # noqa: E402
+from addon.core.imageio import exr_rgba, read_exr  # noqa: E402
 from addon.core.colour import ViewSettings  # noqa: E402
 
 from .test_compare import open_sample  # noqa: E402
@@ -59,7 +59,7 @@ def renders(tmp_path_factory):
         finally:
             saved.restore()
         pngs.append(read_oiio(folder / f"view{k}.png")[..., :3].astype(int))
-    linear, alpha = cmp.exr_rgba(cmp.read_exr(folder / "linear.exr"))
+    linear, alpha = exr_rgba(read_exr(folder / "linear.exr"))
     # Blender's reader (what the reference is read with) and ours agree bit for bit.
     by_blender = bcol.read_image(folder / "linear.exr")
     assert np.array_equal(by_blender[..., :3], linear)
@@ -115,7 +115,7 @@ def test_exr_we_write_is_read_back_by_blender_bit_for_bit(tmp_path):
     assert np.array_equal(back[..., :3], rgb) and np.array_equal(back[..., 3], alpha)
     # A second and a third reader agree: OpenImageIO and the core's own decoder.
     assert np.array_equal(read_oiio(path)[..., :3], rgb)
-    ours, ours_alpha = cmp.exr_rgba(cmp.read_exr(path))
+    ours, ours_alpha = exr_rgba(read_exr(path))
     assert np.array_equal(ours, rgb) and np.array_equal(ours_alpha, alpha)
 
 

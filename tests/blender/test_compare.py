@@ -14,7 +14,8 @@ bpy = pytest.importorskip("bpy")
 
 from addon.blender import compare as bc  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
-from addon.core import compare as cmp  # noqa: E402
+from addon.core.imageio import read_png  # noqa: E402
+from addon.core.sheet import SHEET_HEAD, SHEET_PAD  # noqa: E402
 from addon.core.raster import render  # noqa: E402
 from tests import browser  # noqa: E402
 
@@ -73,17 +74,17 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
     names = sorted(p.name for p in (tmp_path / "cells").iterdir())
     assert names == ["lambert_flat.exr", "lambert_flat.png", "lambert_phong.exr",
                      "lambert_phong.png", "reference.exr", "reference.png"]
-    sheet = cmp.read_png(tmp_path / "sheet.png")
+    sheet = read_png(tmp_path / "sheet.png")
     agx = colour.ViewSettings("AgX")
     for name in ("lambert_flat", "reference"):
         linear = bcol.read_image(tmp_path / "cells" / f"{name}.exr")
-        shown = cmp.read_png(tmp_path / "cells" / f"{name}.png")
+        shown = read_png(tmp_path / "cells" / f"{name}.png")
         assert np.array_equal(shown, bcol.display({"x": linear}, scene, agx)["x"])
         core = colour.to_display(linear, agx, bcol.config_path())
         assert np.abs(core.astype(int) - shown.astype(int)).max() <= 1
         assert set(np.unique(linear[..., 3])) <= {0.0, 1.0} or name == "reference"
-    head, pad = cmp.SHEET_HEAD, cmp.SHEET_PAD  # the first cell's corner on the sheet
-    cell = cmp.read_png(tmp_path / "cells" / "lambert_flat.png")
+    head, pad = SHEET_HEAD, SHEET_PAD  # the first cell's corner on the sheet
+    cell = read_png(tmp_path / "cells" / "lambert_flat.png")
     assert np.array_equal(sheet[head:head + 30, pad:pad + 40], cell)
     html = (tmp_path / "report.html").read_text()
     assert 'id="colour"' in html and "AgX" in html and "difference" in html
@@ -94,7 +95,7 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
     assert standard["view"]["view_transform"] == "Standard"
     assert [(c["rmse"], c["max"]) for c in standard["cells"]] == \
         [(c["rmse"], c["max"]) for c in report["cells"]]
-    other = cmp.read_png(tmp_path / "standard" / "sheet.png")
+    other = read_png(tmp_path / "standard" / "sheet.png")
     assert other.shape == sheet.shape and np.abs(other.astype(int) - sheet).max() > 30
 
 
@@ -239,7 +240,7 @@ def test_report_sorts_by_error_in_chromium(small_report):
 def test_report_screenshot_in_chromium(small_report, tmp_path):
     shot = tmp_path / "report.png"
     assert browser.screenshot(f"file://{small_report / 'report.html'}", shot, (1200, 1400)) == []
-    pixels = cmp.read_png(shot)[..., :3]
+    pixels = read_png(shot)[..., :3]
     assert pixels.shape[:2] == (1400, 1200)
     # The page is drawn: the dark background, light text, and the coloured cell images.
     colors = {tuple(c) for c in pixels[::7, ::7].reshape(-1, 3)}

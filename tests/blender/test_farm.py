@@ -21,7 +21,8 @@ bpy = pytest.importorskip("bpy")
 distributed = pytest.importorskip("distributed")
 
 from addon import farm  # noqa: E402
-from addon.core import compare as cmp  # noqa: E402
+from addon.core.imageio import read_exr, read_png  # noqa: E402
+from addon.core.sheet import FAILED_CELL  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 SAMPLE = REPO / "sample_blends" / "lookdev.blend"
@@ -118,7 +119,7 @@ def test_jobs_on_the_cluster_equal_the_local_run(cluster, local, tmp_path):
     assert cycles.returncode == 0, cycles.stderr
     assert listing(tmp_path / "cycles") == listing(local / "cycles")
     for name in listing(local / "cycles"):
-        ours, theirs = (cmp.read_exr(p / "cycles" / name) for p in (tmp_path, local))
+        ours, theirs = (read_exr(p / "cycles" / name) for p in (tmp_path, local))
         assert ours.keys() == theirs.keys()
         assert all((ours[c] == theirs[c]).all() for c in ours), name
 
@@ -136,7 +137,7 @@ def test_jobs_on_the_cluster_equal_the_local_run(cluster, local, tmp_path):
     assert images_of(tmp_path / "compare" / "report.html") == \
         images_of(local / "compare" / "report.html")
     assert ours["farm"]["tasks"] == 5 and ours["farm"]["failures"] == []
-    sheet, local_sheet = (cmp.read_png(p / "compare" / "sheet.png") for p in (tmp_path, local))
+    sheet, local_sheet = (read_png(p / "compare" / "sheet.png") for p in (tmp_path, local))
     assert sheet.shape == local_sheet.shape
 
 
@@ -188,8 +189,8 @@ def test_a_cell_that_always_fails_is_reported_and_the_rest_completes(cluster, lo
         if key != ("lambert", "phong"):
             assert "error" not in cell and cell["rmse"] == local_cells[key]["rmse"]
     assert "FAILED: RuntimeError" in (tmp_path / "report.html").read_text()
-    sheet = cmp.read_png(tmp_path / "sheet.png")
-    assert (sheet[..., :3] == cmp.FAILED_CELL).all(-1).sum() > 1000  # the FAILED square
+    sheet = read_png(tmp_path / "sheet.png")
+    assert (sheet[..., :3] == FAILED_CELL).all(-1).sum() > 1000  # the FAILED square
 
 
 def test_ctrl_c_on_the_client_leaves_only_complete_files(local, tmp_path):
@@ -212,7 +213,7 @@ def test_ctrl_c_on_the_client_leaves_only_complete_files(local, tmp_path):
     assert 0 < len(names) < 72, names
     assert all(n.endswith(".png") and not n.startswith(".") for n in names), names
     for name in names:  # every file there is whole, and what the local run wrote
-        assert cmp.read_png(out / name).shape == (90, 120, 3)
+        assert read_png(out / name).shape == (90, 120, 3)
         if (local / "render" / name).exists():
             assert (out / name).read_bytes() == (local / "render" / name).read_bytes(), name
 

@@ -17,7 +17,7 @@ bpy = pytest.importorskip("bpy")
 from addon.blender.camera import camera_from_object, meshes_from_scene  # noqa: E402
 from addon.blender.scene import light_from_object  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
-from addon.core.compare import read_exr  # noqa: E402
+from addon.core.imageio import read_exr  # noqa: E402
 from addon.core.raster import render  # noqa: E402
 
 #: The agreement the rasterizer must reach with Cycles at pixel centres away from silhouettes.

@@ -15,7 +15,7 @@ from addon.blender import osl_shadows
 from addon.blender.camera import camera_from_object, meshes_from_scene
 from addon.blender.scene import scene_lights
 from addon.core import bundled
-from addon.core.compare import read_exr
+from addon.core.imageio import read_exr
 from addon.core.raster import render
 from addon.core.shadows import caster_of
 

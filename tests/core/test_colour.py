@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from addon.core import colour
-from addon.core import compare as cmp
+from addon.core.metrics import error_metrics
+from addon.core.sheet import SHEET_HEAD, SHEET_PAD, compose_sheet
 from addon.core.colour import ViewSettings
 
 CONFIG = colour.blender_config()
@@ -95,11 +96,11 @@ def test_view_label_says_what_is_not_default():
 def test_sheet_shows_the_images_it_is_given():
     ref = np.full((6, 8, 3), 0.2, np.float32)
     cells = {("lambert", "phong"): {"model": "lambert", "frequency": "phong", "image": ref,
-                                    "seconds": 0.01, **cmp.error_metrics(ref, ref)}}
+                                    "seconds": 0.01, **error_metrics(ref, ref)}}
     tile = np.full((6, 8, 3), 77, np.uint8)
-    sheet = cmp.compose_sheet(cells, ref, models=["lambert"], frequencies=["phong"], title="T",
-                              reference_label="R", displayed={("lambert", "phong"): tile})
-    head, pad = cmp.SHEET_HEAD, cmp.SHEET_PAD
+    sheet = compose_sheet(cells, ref, models=["lambert"], frequencies=["phong"], title="T",
+                          reference_label="R", displayed={("lambert", "phong"): tile})
+    head, pad = SHEET_HEAD, SHEET_PAD
     assert np.array_equal(sheet[head:head + 6, pad:pad + 8], tile)
     assert np.array_equal(sheet[head:head + 6, 2 * pad + 8:2 * pad + 16],
                           colour.to_display(ref))  # the reference, made here

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from addon.core import brdf, bundled, js_backend, program
-from addon.core import compare as cmp
+from addon.core.colour import to_display
+from addon.core.imageio import read_png
 from addon.core.explorer import PAGE_ALBEDO_NODES, explorer_html
 from tests import browser
 
@@ -308,7 +309,7 @@ def test_the_per_pixel_sphere_shows_the_models_radiance(loaded):
     expected = brdf.evaluate(bundled()["phong"], {**params, "ambient": tuple(params["ambient"]),
                                                   "diffuse": tuple(params["diffuse"])},
                              normals, [light], [[0, 0, 1]], [[SPHERE_E] * 3], with_ambient=True)
-    want = cmp.to_display(expected[None])[0].astype(int)
+    want = to_display(expected[None])[0].astype(int)
     got = pixels[inside].astype(int)
     assert np.abs(got - want).max() <= 1  # rounding of the last 8-bit step
     assert np.mean(got == want) > 0.99
@@ -335,7 +336,7 @@ def shot(page_path, hash_, tmp_path, name):
     dom, console = browser.capture(f"{page_path.as_uri()}#{hash_}", path, WINDOW)
     assert console == []
     start = dom.index('<pre id="sm-rects">') + len('<pre id="sm-rects">')
-    return (cmp.read_png(path)[..., :3].astype(int),
+    return (read_png(path)[..., :3].astype(int),
             json.loads(dom[start:dom.index("</pre>", start)]))
 
 
