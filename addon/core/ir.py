@@ -5,11 +5,9 @@ sides use arithmetic, comparisons, ``a if cond else b`` and a whitelist of funct
 Python's ``ast`` parses the text; :class:`FormulaParser` checks every name and type and
 builds :class:`Expr` nodes.
 
-Every operation has the semantics of the Blender node it maps onto (see ``OPERATIONS``),
-so the numpy backend (``core.program``) and the shader-node backend cannot disagree:
-division by zero gives 0 (Math > Divide), the normalize of a zero vector is the zero
-vector (Vector Math > Normalize), ``sqrt`` and ``log`` of non-positive numbers give 0,
-``acos`` clamps its argument to [-1, 1] and ``fmod(a, 0)`` is 0 (Math > Modulo).
+The operations, their types and what each computes (the semantics of the Blender node it
+maps onto, so the numpy backend and the shader-node backend cannot disagree) are
+``core.operations``; folding a constant node computes it there too.
 
 Types: ``scalar`` (one float), ``vector`` (xyz) and ``color`` (linear RGB). Vectors and
 colors never mix; a scalar broadcasts over either.
@@ -25,8 +23,8 @@ import math
 import weakref
 from dataclasses import dataclass
 
-SCALAR, VECTOR, COLOR = "scalar", "vector", "color"
-TYPES = (SCALAR, VECTOR, COLOR)
+from .operations import COLOR, SCALAR, TYPES, VECTOR  # the IR's types too: ir.SCALAR, ...
+from .operations import OPERATIONS, SCALAR_OPERATIONS, Components, walk
 
 
 #: Limits on formula text, checked on the syntax tree before any IR is built, so a hostile
@@ -44,58 +42,6 @@ class FormulaError(ValueError):
         self.line = line
         where = source + (f":{line}" if line is not None else "")
         super().__init__(f"{where}: {message}" if where else message)
-
-
-# --------------------------------------------------------------------------------------
-# Operations. `arity`, and how Blender spells them (used by the node backend).
-# Component-wise ops work on scalars, vectors and colors alike.
-# --------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Operation:
-    name: str
-    arity: int
-    componentwise: bool  # applies per component of vectors/colors
-    blender: str  # the Blender node and operation this maps onto
-
-
-OPERATIONS = {op.name: op for op in (
-    Operation("add", 2, True, "Math/Vector Math ADD"),
-    Operation("sub", 2, True, "Math/Vector Math SUBTRACT"),
-    Operation("mul", 2, True, "Math/Vector Math MULTIPLY (SCALE for vector*scalar)"),
-    Operation("div", 2, True, "Math/Vector Math DIVIDE (x/0 = 0)"),
-    Operation("neg", 1, True, "Math MULTIPLY by -1 / Vector Math SCALE by -1"),
-    Operation("max", 2, True, "Math/Vector Math MAXIMUM"),
-    Operation("min", 2, True, "Math/Vector Math MINIMUM"),
-    Operation("abs", 1, True, "Math/Vector Math ABSOLUTE"),
-    Operation("pow", 2, False, "Math POWER (negative base with fractional exponent = 0)"),
-    Operation("sqrt", 1, False, "Math SQRT (sqrt of x<=0 = 0)"),
-    Operation("exp", 1, False, "Math EXPONENT"),
-    Operation("log", 1, False, "Math LOGARITHM base e (log of x<=0 = 0)"),
-    Operation("gt", 2, False, "Math GREATER_THAN"),
-    Operation("lt", 2, False, "Math LESS_THAN"),
-    Operation("eq", 2, False, "Math COMPARE (epsilon 0)"),
-    Operation("select", 3, True, "Mix (factor = condition): cond != 0 ? a : b"),
-    Operation("dot", 2, False, "Vector Math DOT_PRODUCT"),
-    Operation("cross", 2, False, "Vector Math CROSS_PRODUCT"),
-    Operation("length", 1, False, "Vector Math LENGTH"),
-    Operation("normalize", 1, False, "Vector Math NORMALIZE (zero vector stays zero)"),
-    Operation("reflect", 2, False, "Vector Math REFLECT (normal need not be unit)"),
-    Operation("combine", 3, False, "Combine XYZ / Combine Color"),
-    # Scalar only. Exact semantics (a JavaScript or GLSL backend must match them):
-    Operation("floor", 1, False, "Math FLOOR: the largest integer <= x (C floorf)"),
-    Operation("fmod", 2, False, "Math MODULO: C fmodf(a, b), the remainder with the sign "
-                                "of a (truncated, not floored); fmod(a, 0) = 0"),
-    Operation("acos", 1, False, "Math ARCCOSINE: acos of x clamped to [-1, 1] "
-                                "(acos(x >= 1) = 0, acos(x <= -1) = pi), radians"),
-    Operation("sin", 1, False, "Math SINE: sin(x), x in radians"),
-    Operation("cos", 1, False, "Math COSINE: cos(x), x in radians"),
-    Operation("tan", 1, False, "Math TANGENT: tan(x), x in radians, unguarded (huge near pi/2)"),
-)}
-
-#: The operations that take and give one scalar each argument (no vector form).
-SCALAR_OPERATIONS = ("pow", "sqrt", "exp", "log", "gt", "lt", "eq",
-                     "floor", "fmod", "acos", "sin", "cos", "tan")
 
 
 class Expr:
@@ -137,23 +83,6 @@ def const(value, type_: str = SCALAR) -> Expr:
 
 def inp(name: str, type_: str) -> Expr:
     return Expr("input", type_, (), name)
-
-
-def walk(roots) -> list[Expr]:
-    """All nodes reachable from ``roots``, children before parents (a topological order)."""
-    order, seen = [], set()
-    stack = [(r, False) for r in reversed(list(roots))]
-    while stack:
-        node, expanded = stack.pop()
-        if id(node) in seen:
-            continue
-        if expanded:
-            seen.add(id(node))
-            order.append(node)
-        else:
-            stack.append((node, True))
-            stack.extend((a, False) for a in reversed(node.args) if id(a) not in seen)
-    return order
 
 
 def replace_inputs(exprs, mapping: dict) -> list:
@@ -290,10 +219,9 @@ def _identity(op: str, type_: str, args: tuple):
 
 
 def _fold(node: Expr) -> Expr:
-    """Evaluate an all-constant node with the numpy backend's own scalar semantics."""
-    from .program import Lowering  # the one implementation of every operation
-
-    values = Lowering().lower(node)
+    """Evaluate an all-constant node with the numpy backend's own semantics."""
+    values = Components().apply(node.op, [(a.value,) if a.type == SCALAR else a.value
+                                          for a in node.args])
     if node.type == SCALAR:
         return const(values[0])
     return const(values, node.type)

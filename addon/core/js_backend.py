@@ -4,7 +4,7 @@ The IR is lowered by ``program.Lowering``, the numpy backend's own (so vectors, 
 normalize, reflect, cross, folding and sharing are defined once), with *every* input
 varying: the model's parameters too, since the explorer's sliders change them. Each
 interned scalar node of that lowering becomes one ``const`` statement, from the table
-``JS_OPERATIONS`` whose entries have the numpy backend's edge semantics (``program._RUN``):
+``JS_OPERATIONS`` whose entries have the numpy backend's edge semantics (``operations.KERNELS``):
 
     div        x / 0 = 0 (so normalize(0) = 0: 1 / sqrt(0) = 0)
     sqrt, log  of x <= 0 = 0 (NaN stays NaN, as numpy's maximum and log give)
@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 from . import ir
-from .program import Lowering, Node, Var, _reachable
+from .program import Lowering, Node, Var, reachable
 
 #: Scalar operation -> JavaScript expression; {0}, {1}, {2} are the operands (names or
 #: literals, never expressions, so each is evaluated once).
@@ -101,7 +101,7 @@ def emit(outputs, parameters: dict[str, str], directions: dict[str, str]) -> dic
                                                                   **directions}.items()}
     lowering = Lowering(varying=varying)
     components = [c for expr in outputs for c in lowering.lower(expr)]
-    nodes = _reachable(components)
+    nodes = reachable(components)
     slot = {key: k for k, key in enumerate(input_layout(parameters))}
     direction_slot = {key: k for k, key in enumerate(input_layout(directions))}
 

@@ -12,70 +12,13 @@ reused buffer (``out=``), so temporaries stay in cache instead of streaming thro
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import ir
 from .numerics import MAX_INTEGER_POWER, NEGLIGIBLE_EXPONENT
-
-_POW_FRACTIONAL_NEGATIVE_BASE = 0.0  # Blender's safe_powf
-
-
-# --------------------------------------------------------------------------------------
-# Scalar semantics: one definition used for folding (Python floats) and running (arrays)
-# --------------------------------------------------------------------------------------
-
-def _scalar_value(op: str, *a: float) -> float:
-    """``op`` on plain floats, with the Blender-node semantics documented in ``ir``."""
-    with np.errstate(all="ignore"):
-        x = np.float64
-        if op == "add":
-            return float(x(a[0]) + a[1])
-        if op == "sub":
-            return float(x(a[0]) - a[1])
-        if op == "mul":
-            return float(x(a[0]) * a[1])
-        if op == "div":
-            return float(x(a[0]) / a[1]) if a[1] != 0 else 0.0
-        if op == "neg":
-            return -a[0]
-        if op == "max":
-            return float(np.maximum(a[0], a[1]))
-        if op == "min":
-            return float(np.minimum(a[0], a[1]))
-        if op == "abs":
-            return abs(a[0])
-        if op == "sqrt":
-            return math.sqrt(a[0]) if a[0] > 0 else 0.0
-        if op == "exp":
-            return float(np.exp(x(a[0])))
-        if op == "log":
-            return math.log(a[0]) if a[0] > 0 else 0.0
-        if op == "pow":
-            base, exponent = a
-            if base < 0 and exponent != int(exponent):
-                return _POW_FRACTIONAL_NEGATIVE_BASE
-            return float(np.power(x(base), exponent))
-        if op == "gt":
-            return 1.0 if a[0] > a[1] else 0.0
-        if op == "lt":
-            return 1.0 if a[0] < a[1] else 0.0
-        if op == "eq":
-            return 1.0 if a[0] == a[1] else 0.0
-        if op == "select":
-            return a[1] if a[0] != 0 else a[2]
-        if op == "floor":
-            return float(math.floor(a[0])) if math.isfinite(a[0]) else a[0]
-        if op == "fmod":
-            return float(np.fmod(x(a[0]), a[1])) if a[1] != 0 else 0.0
-        if op == "acos":
-            return math.acos(min(max(a[0], -1.0), 1.0)) if a[0] == a[0] else a[0]
-        if op in ("sin", "cos", "tan"):
-            return float(getattr(np, op)(x(a[0])))
-    raise KeyError(op)
+from .operations import KERNELS, SCALAR, UFUNCS, Components, scalar_value, walk
 
 
 class Node:
@@ -126,8 +69,10 @@ REWRITE_SETS = (frozenset({"gather", "reciprocals", "clamp"}),
                 frozenset({"gather", "reciprocals"}), frozenset({"gather"}), frozenset())
 
 
-class Lowering:
-    """Lower typed expressions to scalar components, folding and sharing as it goes.
+class Lowering(Components):
+    """Lower typed expressions to scalar components, folding and sharing as it goes: each
+    operation in terms of scalar ones is ``operations.Components``; here a scalar operation
+    on a non-constant builds a :class:`Node`.
 
     bindings: input name -> float (scalar) or 3 floats (vector/color): these become constants.
     varying: input name -> number of components; these become :class:`Var` nodes.
@@ -155,7 +100,7 @@ class Lowering:
     # -- scalar construction with folding ------------------------------------------------
     def op(self, op: str, *args):
         if all(isinstance(a, float) for a in args):
-            return _scalar_value(op, *args)
+            return scalar_value(op, *args)
         simplified = self._simplify(op, args)
         if simplified is not None:
             return simplified
@@ -279,78 +224,50 @@ class Lowering:
         return None
 
     # -- typed IR -> components ----------------------------------------------------------
-    def lower(self, expr: ir.Expr) -> tuple:
-        """Components of ``expr``: 1 for a scalar, 3 for a vector or color."""
-        for node in ir.walk([expr]):
+    def lower(self, expr) -> tuple:
+        """Components of ``expr`` (an ``ir.Expr``): 1 for a scalar, 3 for a vector or color."""
+        for node in walk([expr]):
             if id(node) not in self._memo:
                 self._memo[id(node)] = self._lower_node(node)
                 self._keep.append(node)
         return self._memo[id(expr)]
 
-    def _lower_node(self, node: ir.Expr) -> tuple:
+    def _lower_node(self, node) -> tuple:
         if node.op == "const":
-            return (node.value,) if node.type == ir.SCALAR else tuple(node.value)
+            return (node.value,) if node.type == SCALAR else tuple(node.value)
         if node.op == "input":
             return self._input(node)
-        args = [self._memo[id(a)] for a in node.args]
-        op, o = node.op, self.op
-        if ir.OPERATIONS[op].componentwise:
-            width = max(len(a) for a in args)
-            wide = [a * width if len(a) == 1 else a for a in args]
-            return tuple(o(op, *(a[i] for a in wide)) for i in range(width))
-        if op in ir.SCALAR_OPERATIONS:
-            return (o(op, *(a[0] for a in args)),)
-        if op == "dot":
-            return (self._dot(*args),)
-        if op == "length":
-            return (o("sqrt", self._dot(args[0], args[0])),)
-        if op == "normalize":
-            return self._normalize(args[0])
-        if op == "cross":
-            (ax, ay, az), (bx, by, bz) = args
-            return (o("sub", o("mul", ay, bz), o("mul", az, by)),
-                    o("sub", o("mul", az, bx), o("mul", ax, bz)),
-                    o("sub", o("mul", ax, by), o("mul", ay, bx)))
-        if op == "reflect":
-            incident, normal = args[0], self._normalize(args[1])
-            twice = o("mul", 2.0, self._dot(incident, normal))
-            return tuple(o("sub", i, o("mul", twice, n)) for i, n in zip(incident, normal))
-        if op == "combine":
-            return tuple(a[0] for a in args)
-        raise KeyError(op)  # pragma: no cover
+        return self.apply(node.op, [self._memo[id(a)] for a in node.args])
 
-    def _input(self, node: ir.Expr) -> tuple:
+    def _input(self, node) -> tuple:
         name = node.value
         if name in self.bindings:
             value = self.bindings[name]
-            if node.type == ir.SCALAR:
+            if node.type == SCALAR:
                 return (float(value),)
             return tuple(float(v) for v in value)
         if name in self.varying:
             return self._vars[name]
         raise KeyError(f"no value bound for input '{name}'")
 
-    def _dot(self, a, b):
+    def dot(self, a, b):
         """a . b; a scalar factor common to all of a vector's components (the 1/|v| of a
         normalize, the 1/r of a light direction) is taken out: (s x) . y = s (x . y), so
         dot(N, normalize(v)) costs the dot and one multiply, not three more."""
-        o = self.op
         scale = 1.0
         for side in ((0, 1) if "dot" in self.rewrites else ()):
             factor, rest = _common_factor((a, b)[side])
             if factor is not None:
-                scale = o("mul", scale, factor)
+                scale = self.op("mul", scale, factor)
                 a, b = (rest, b) if side == 0 else (a, rest)
-        return o("mul", scale, o("add", o("add", o("mul", a[0], b[0]), o("mul", a[1], b[1])),
-                                 o("mul", a[2], b[2])))
+        return self.op("mul", scale, super().dot(a, b))
 
-    def _normalize(self, v):
+    def normalize(self, v):
         """normalize(v); normalizing a result of normalize returns it unchanged."""
         key = _components_key(v)
         unit = self._normalized.get(key)
         if unit is None:
-            inverse_length = self.op("div", 1.0, self.op("sqrt", self._dot(v, v)))
-            unit = tuple(self.op("mul", c, inverse_length) for c in v)
+            unit = super().normalize(v)
             self._normalized[key] = self._normalized[_components_key(unit)] = unit
         return unit
 
@@ -427,7 +344,7 @@ class Program:
 
     @classmethod
     def compile(cls, components) -> "Program":
-        nodes = _reachable(components)
+        nodes = reachable(components)
         last_use: dict[int, int] = {}
         for index, node in enumerate(nodes):
             for a in node.args:
@@ -528,11 +445,11 @@ class Program:
         steps = []
         for index, (op, args, target) in enumerate(self.steps):
             values = tuple(map(get, args))
-            ufunc = np.sqrt if index in self.plain_sqrt else _UFUNCS.get(op)
+            ufunc = np.sqrt if index in self.plain_sqrt else UFUNCS.get(op)
             if ufunc is not None:
                 steps.append((ufunc, values, {"out": views[target]}))
             else:
-                steps.append((_RUN[op], (views[target], mask, *values), {}))
+                steps.append((KERNELS[op], (views[target], mask, *values), {}))
         return steps, [get(s) for s in self.outputs]
 
 
@@ -598,103 +515,11 @@ def _never_negative(value, depth: int = 0) -> bool:
     return False
 
 
-def _reachable(components) -> list[Node]:
-    order, seen = [], set()
-    stack = [(c, False) for c in reversed(components) if isinstance(c, Node)]
-    while stack:
-        node, expanded = stack.pop()
-        if id(node) in seen:
-            continue
-        if expanded:
-            seen.add(id(node))
-            order.append(node)
-            continue
-        stack.append((node, True))
-        if not isinstance(node, Var):
-            stack.extend((a, False) for a in reversed(node.args)
-                         if isinstance(a, Node) and id(a) not in seen)
-    return order
+def _operands(node) -> tuple:
+    """The Nodes ``node`` reads (a Var reads none: its args name its input)."""
+    return () if isinstance(node, Var) else tuple(a for a in node.args if isinstance(a, Node))
 
 
-# Each operation may write into the buffer of one of its arguments (the allocator reuses
-# buffers at their last use), so masks are taken before the output is written.
-
-def _safe_divide(out, mask, a, b):
-    np.equal(b, 0, out=mask)
-    np.divide(a, b, out=out)
-    if mask.any():  # rare: skip the masked copy when no divisor is zero
-        np.copyto(out, 0, where=mask)
-
-
-def _safe_sqrt(out, mask, a):
-    np.maximum(a, 0, out=out)
-    np.sqrt(out, out=out)
-
-
-def _safe_log(out, mask, a):
-    np.less_equal(a, 0, out=mask)
-    np.log(a, out=out)
-    np.copyto(out, 0, where=mask)
-
-
-def _power(out, mask, a, b):
-    if isinstance(b, np.generic):
-        fractional = b != int(b)
-        if fractional:
-            np.less(a, 0, out=mask)
-    else:
-        fractional = True
-        np.logical_and(np.less(a, 0), b != np.floor(b), out=mask)
-    np.power(a, b, out=out)
-    if fractional:
-        np.copyto(out, _POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
-
-
-def _safe_fmod(out, mask, a, b):
-    np.equal(b, 0, out=mask)
-    np.fmod(a, b, out=out)
-    if mask.any():
-        np.copyto(out, 0, where=mask)
-
-
-def _safe_acos(out, mask, a):
-    np.clip(a, -1, 1, out=out)
-    np.arccos(out, out=out)
-
-
-def _select(out, mask, c, a, b):
-    if out is a:  # keep a where c != 0, take b elsewhere
-        np.equal(c, 0, out=mask)
-        np.copyto(out, b, where=mask)
-    else:
-        np.not_equal(c, 0, out=mask)
-        out[...] = b
-        np.copyto(out, a, where=mask)
-
-
-#: Operations that are one numpy ufunc, called as ufunc(*args, out=buffer).
-_UFUNCS = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "neg": np.negative,
-           "max": np.maximum, "min": np.minimum, "abs": np.absolute, "gt": np.greater,
-           "lt": np.less, "eq": np.equal, "floor": np.floor, "sin": np.sin, "cos": np.cos,
-           "tan": np.tan}
-
-_RUN = {
-    "add": lambda out, m, a, b: np.add(a, b, out=out),
-    "sub": lambda out, m, a, b: np.subtract(a, b, out=out),
-    "mul": lambda out, m, a, b: np.multiply(a, b, out=out),
-    "div": _safe_divide,
-    "neg": lambda out, m, a: np.negative(a, out=out),
-    "max": lambda out, m, a, b: np.maximum(a, b, out=out),
-    "min": lambda out, m, a, b: np.minimum(a, b, out=out),
-    "abs": lambda out, m, a: np.absolute(a, out=out),
-    "sqrt": _safe_sqrt,
-    "exp": lambda out, m, a: np.exp(a, out=out),
-    "log": _safe_log,
-    "pow": _power,
-    "gt": lambda out, m, a, b: np.greater(a, b, out=out),
-    "lt": lambda out, m, a, b: np.less(a, b, out=out),
-    "eq": lambda out, m, a, b: np.equal(a, b, out=out),
-    "select": _select,
-    "fmod": _safe_fmod,
-    "acos": _safe_acos,
-}
+def reachable(components) -> list[Node]:
+    """The Nodes the components read, each after those it reads (the order of the steps)."""
+    return walk([c for c in components if isinstance(c, Node)], _operands)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from addon.core import brdf, bundled, js_backend, program
+from addon.core import brdf, bundled, js_backend, operations, program
 from addon.core.colour import to_display
 from addon.core.imageio import read_png
 from addon.core.explorer import PAGE_ALBEDO_NODES, explorer_html
@@ -21,7 +21,7 @@ from tests import browser
 
 REPO = Path(__file__).resolve().parents[2]
 #: Every scalar operation the numpy backend runs (a ufunc, or a function with a mask).
-NUMPY_OPERATIONS = set(program._RUN) | set(program._UFUNCS)
+NUMPY_OPERATIONS = set(operations.KERNELS) | set(operations.UFUNCS)
 SAMPLES_PER_MODEL = 1000
 PARAMETER_SETS = 50  # x 20 directions each: one numpy program per parameter set
 RELATIVE = 1e-9
@@ -31,7 +31,7 @@ RELATIVE = 1e-9
 
 def test_every_numpy_operation_has_javascript():
     """The table covers every scalar operation the numpy backend runs: an operation added
-    to program.py without its JavaScript fails here, not as a NaN in the page."""
+    to operations.py without its JavaScript fails here, not as a NaN in the page."""
     assert NUMPY_OPERATIONS == set(js_backend.JS_OPERATIONS)
 
 

@@ -289,3 +289,18 @@ def test_make_simplifies_what_a_constant_operand_switches_off():
     light = ir.replace_inputs([ir.make("mul", ir.inp("light_is_spot", ir.SCALAR), v)],
                               {"light_is_spot": zero})[0]
     assert light.is_const and light.value == (0.0, 0.0, 0.0)
+
+
+def test_the_ir_and_the_numpy_backend_do_not_import_each_other():
+    """Both read the operations and their semantics from core.operations."""
+    import ast
+    from pathlib import Path
+
+    from addon.core import program
+
+    for module, other in ((ir, "program"), (program, "ir")):
+        tree = ast.parse(Path(module.__file__).read_text())
+        names = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        names |= {a.name for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))
+                  for a in n.names}
+        assert other not in names and f"addon.core.{other}" not in names, module.__name__
