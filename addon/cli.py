@@ -21,6 +21,7 @@ into place, so a failure leaves nothing half-written.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -539,10 +540,10 @@ def _check_pattern(pattern, models, frequencies, frames, engine):
     return suffix
 
 
-def render_job(args) -> dict:
-    """Validate a render job and open its scene (nothing is rendered): what render_jobs
-    needs, as keyword arguments, with 'scene', 'objects', 'models', 'frequencies', 'frames'
-    and 'label'. A farm worker calls this for its one cell, the client for the whole job."""
+def render_job(args):
+    """Check a render job and open its scene (nothing is rendered): the job as
+    ``addon.blender.render.RenderJob``. A farm worker calls this for its one cell, the
+    client for the whole job."""
     need_bpy(args.command)
     models = parse_models(args.models, default=["blinn_phong"])
     valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
@@ -552,6 +553,8 @@ def render_job(args) -> dict:
     scene, label = open_file(args.file)
     frames = parse_frames(args.frames) or [scene.frame_current]
     objects, camera = _scene_parts(args, scene)
+    from .blender.render import RenderJob
+
     width, height = _resolution_of(scene)
     check_memory(budget.render_bytes(width, height), args, f"a {width}x{height} render")
     outputs = len(models) * len(frequencies) * len(frames)
@@ -561,30 +564,29 @@ def render_job(args) -> dict:
     _check_view_transform(args, scene)
     suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
     say = progress if not args.quiet else (lambda message: None)
+    job = RenderJob(scene=scene, objects=objects, models=models, frequencies=frequencies,
+                    frames=frames, engine=args.engine,
+                    path_for=functools.partial(_output_path, args.output), suffix=suffix,
+                    samples=args.samples, params=params, camera=camera,
+                    view_transform=args.view_transform,
+                    shadows=SHADOW_CHOICES[getattr(args, "shadows", "scene")], report=say,
+                    label=label)
     say(f"render: {outputs} file(s): {len(models)} model(s) x {len(frequencies)} "
         f"frequency(ies) x {len(frames)} frame(s), {width}x{height}, engine {args.engine}")
-    for folder in {_output_path(args.output, model=m, frequency=f, engine=args.engine,
-                                frame=t).parent for m in models for f in frequencies
-                   for t in frames}:
+    for folder in {job.path(m, f, t).parent for t, m, f in job.cells()}:
         writable_folder(folder if str(folder) else ".")
-    return {"scene": scene, "objects": objects, "models": models, "frequencies": frequencies,
-            "frames": frames, "engine": args.engine,
-            "path_for": lambda **t: _output_path(args.output, **t), "suffix": suffix,
-            "samples": args.samples, "params": params, "camera_object": camera,
-            "view_transform": args.view_transform, "report": say, "label": label,
-            "shadows": SHADOW_CHOICES[getattr(args, "shadows", "scene")]}
+    return job
 
 
 def _render(args) -> int:
     job = render_job(args)
-    label = job.pop("label")
     if on_farm(args):
         rows = farm_module().render(args, job)
     else:
         from .blender import render as br
 
-        rows = br.render_jobs(**job)
-    report = {"file": label, "engine": args.engine, "renders": rows}
+        rows = br.render_jobs(job)
+    report = {"file": job.label, "engine": job.engine, "renders": rows}
     if args.json:
         _print_json(report)
     else:

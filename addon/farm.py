@@ -121,11 +121,10 @@ def _use_models_dirs(folders) -> None:
 
 
 def _render_task(task) -> dict:
+    """One file: the job of the task's one cell, made as the client made the whole job."""
     from .blender import render as br
 
-    job = cli.render_job(task["args"])
-    job.pop("label")
-    return {"row": br.render_jobs(**job)[0]}
+    return {"row": br.render_jobs(cli.render_job(task["args"]))[0]}
 
 
 def _compare_task(task) -> dict:
@@ -296,15 +295,16 @@ def remove_temporaries(paths) -> None:
 # --------------------------------------------------------------------------- the commands
 
 def render(args, job) -> list:
-    """``render`` on the farm: the rows render_jobs returns, in its order (frame, model,
-    frequency); a file that failed is a row with 'error'."""
-    cells = [(t, m, f) for t in job["frames"] for m in job["models"] for f in job["frequencies"]]
+    """``render`` on the farm: a task per file of ``job`` (a ``blender.render.RenderJob``,
+    checked by the client), each the same job narrowed to its one cell on the worker; the
+    rows render_jobs returns, in its order (``job.cells()``); a file that failed is a row
+    with 'error'."""
+    cells = job.cells()
     tasks = [{"kind": "render", "name": f"{m} {f} frame {t}",
               "args": task_args(args, models=[m], frequencies=[f], frames=str(t), yes=True)}
              for t, m, f in cells]
-    paths = [job["path_for"](model=m, frequency=f, engine=job["engine"], frame=t)
-             for t, m, f in cells]
-    results = run_tasks(args, tasks, job["report"], paths)
+    paths = [job.path(m, f, t) for t, m, f in cells]
+    results = run_tasks(args, tasks, job.report, paths)
     rows = []
     for (frame, model, frequency), path, result in zip(cells, paths, results):
         row = result.get("row") or {"model": model, "frequency": frequency, "frame": frame,
