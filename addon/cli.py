@@ -16,6 +16,11 @@ command, option, model or frequency, a bad parameter value, a file that does not
 Every problem is one line on stderr; progress goes to stderr; ``--json`` prints a
 machine-readable report on stdout. Files are written under a temporary name and renamed
 into place, so a failure leaves nothing half-written.
+
+This module parses and checks the input and dispatches; the work in Blender is in
+``addon.blender`` (``files``, ``job_scene``, ``render``, ``shade_job``, ``compare``,
+``fitting``), imported inside the commands that need it, so ``models``, ``explore`` and
+``demo`` run without bpy.
 """
 
 from __future__ import annotations
@@ -36,7 +41,6 @@ import numpy as np
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
 from .core import interrupts
 from .core.frequencies import FLAT_NORMAL, RENDERED, SOFTWARE as SOFTWARE_FREQUENCIES
-from .core.console import captured_output
 
 PROG = "shading_models"
 REPO = Path(__file__).resolve().parents[1]
@@ -304,7 +308,7 @@ def writable_folder(path) -> Path:
     return path
 
 
-# --------------------------------------------------------------------------- Blender side
+# --------------------------------------------------------------------------- the file and its scene
 
 def need_bpy(what: str):
     try:
@@ -320,63 +324,46 @@ def need_bpy(what: str):
 def open_file(path, default=None):
     """Open the .blend ``path``; with none given, keep the file Blender has open (blender -b
     FILE -c ...) or open ``default``. Returns (scene, label)."""
-    bpy = need_bpy("this command")
-    if path is None and bpy.data.filepath and default is not None:
-        return bpy.context.scene, Path(bpy.data.filepath).name
-    if path is None:
-        if default is None:
-            if bpy.data.filepath:
-                return bpy.context.scene, Path(bpy.data.filepath).name
-            raise CliError("give a .blend file (or run as blender -b FILE -c "
-                           f"{PROG} ...)")
-        path = default
-    path = Path(path)
+    need_bpy("this command")
+    from .blender import files
+
+    current = files.current_path()
+    if path is None and current is not None:
+        return files.current_scene(), current.name
+    if path is None and default is None:
+        raise CliError(f"give a .blend file (or run as blender -b FILE -c {PROG} ...)")
+    path = Path(path if path is not None else default)
     if path.is_dir():
         raise CliError(f"{path} is a folder: give a .blend file")
     if not path.is_file():
         raise CliError(f"no such file: {path}")
     try:
-        with interrupts.deferred(), captured_output():  # Blender's "Read blend:" lines
-            bpy.ops.wm.open_mainfile(filepath=str(path.resolve()), load_ui=False)
-    except RuntimeError as exc:
-        reason = str(exc).strip().splitlines()
-        reason = reason[-1] if reason else "not a .blend file Blender can read"
-        raise CliError(f"cannot open {path}: {reason.removeprefix('Error: ')}", 1) from None
-    return bpy.context.scene, path.name
+        return files.open_file(path), path.name
+    except files.Failed as exc:
+        raise CliError(str(exc), 1) from None
 
 
-def _scene_parts(args, scene):
-    from .blender import compare as bc
+def scene_parts(args, scene):
+    """(objects, camera) of the job's --objects and --camera in ``scene``; --resolution, when
+    given, becomes the scene's (addon.blender.job_scene)."""
+    resolution = parse_resolution(getattr(args, "resolution", None))
+    from .blender import job_scene
 
     try:
-        objects = bc.pick_objects(scene, _split(args.objects))
+        return job_scene.scene_parts(scene, _split(args.objects), getattr(args, "camera", None),
+                                     resolution)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    camera = None
-    if getattr(args, "camera", None):
-        camera = scene.objects.get(args.camera)
-        if camera is None or camera.type != "CAMERA":
-            cameras = sorted(o.name for o in scene.objects if o.type == "CAMERA")
-            raise CliError(f"no camera named {args.camera!r} (cameras: "
-                           f"{', '.join(cameras) or 'none'})")
-    elif scene.camera is None:
-        raise CliError("the scene has no camera: give --camera NAME")
-    resolution = parse_resolution(getattr(args, "resolution", None))
-    if resolution:
-        scene.render.resolution_x, scene.render.resolution_y = resolution
-        scene.render.resolution_percentage = 100
-    return objects, camera
 
 
-def _check_view_transform(args, scene) -> None:
+def check_view_transform(args, scene) -> None:
     """--view-transform must be one of this Blender's for the scene's display (exit 2)."""
-    if getattr(args, "view_transform", None):
-        from .blender import colour
+    from .blender import job_scene
 
-        try:
-            colour.view_settings(scene, args.view_transform)
-        except ValueError as exc:
-            raise CliError(f"--view-transform: {exc}") from None
+    try:
+        job_scene.check_view_transform(scene, getattr(args, "view_transform", None))
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
 
 
 def _print_json(report) -> None:
@@ -402,25 +389,20 @@ def _explore(args) -> int:
 
 # --------------------------------------------------------------------------- compare
 
-def _resolution_of(scene) -> tuple:
-    percent = scene.render.resolution_percentage / 100
-    return (max(1, int(scene.render.resolution_x * percent)),
-            max(1, int(scene.render.resolution_y * percent)))
-
-
 def _compare(args) -> int:
     need_bpy(args.command)
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
     scene, label = open_file(args.file, MAIN_SAMPLE if args.file is None else None)
-    objects, camera = _scene_parts(args, scene)
-    width, height = _resolution_of(scene)
+    objects, camera = scene_parts(args, scene)
+    from .blender import compare as bc, job_scene
+
+    width, height = job_scene.resolution(scene)
     check_memory(budget.render_bytes(width, height, cells=len(models) * len(frequencies) + 1),
                  args, f"a {width}x{height} comparison of {len(models) * len(frequencies)} cells")
-    _check_view_transform(args, scene)
+    check_view_transform(args, scene)
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
-    from .blender import compare as bc
 
     start = time.perf_counter()
     say = progress if not args.quiet else (lambda m: None)
@@ -552,16 +534,17 @@ def render_job(args):
     _check_tokens(args.output)
     scene, label = open_file(args.file)
     frames = parse_frames(args.frames) or [scene.frame_current]
-    objects, camera = _scene_parts(args, scene)
+    objects, camera = scene_parts(args, scene)
+    from .blender import job_scene
     from .blender.render import RenderJob
 
-    width, height = _resolution_of(scene)
+    width, height = job_scene.resolution(scene)
     check_memory(budget.render_bytes(width, height), args, f"a {width}x{height} render")
     outputs = len(models) * len(frequencies) * len(frames)
     if outputs > MAX_OUTPUTS and not args.yes:
         raise CliError(f"this job would write {outputs} files (models x frequencies x "
                        f"frames); more than {MAX_OUTPUTS} needs --yes")
-    _check_view_transform(args, scene)
+    check_view_transform(args, scene)
     suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
     say = progress if not args.quiet else (lambda message: None)
     job = RenderJob(scene=scene, objects=objects, models=models, frequencies=frequencies,
@@ -641,33 +624,24 @@ def shade_file(args, path) -> dict:
     frequency = parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)[0]
     params = parse_params(args.param, models)
     scene, label = open_file(path)
-    bpy = need_bpy("shade")
-    target = Path(args.output) if args.output else Path(bpy.data.filepath)
+    from .blender import files
+
+    target = Path(args.output) if args.output else files.current_path()
     if target.suffix != ".blend":
         raise CliError(f"--output {str(target)!r}: the file name must end in .blend")
     writable_folder(target.parent)
-    objects, _ = _scene_parts(args, scene)
+    objects, _ = scene_parts(args, scene)
     try:
-        from .api import shade
+        from .blender import shade_job
     except ImportError as exc:
         raise CliError(f"the software pass is not available: {exc}", 1) from None
-    result = shade(objects, models[0], frequency, params=params, scene=scene,
-                   shadows=SHADOW_CHOICES[args.shadows])
-    errors = list(getattr(result, "errors", []))
-    if errors:
-        raise CliError(errors[0], 1)
-    from .core.compare import staged
-
-    interrupts.check()
     try:
-        with staged(target) as inner, interrupts.deferred(), captured_output():  # Blender's "Saved:" line
-            bpy.ops.wm.save_as_mainfile(filepath=str(inner), copy=True, compress=True)
-    except (OSError, RuntimeError) as exc:
-        raise CliError(f"cannot save {target}: {exc}", 1) from None
-    entries = [{"object": o.name, "status": o.status, "reason": getattr(o, "reason", ""),
-                "seconds": o.seconds, "bad": o.bad} for o in getattr(result, "objects", [])]
+        result = shade_job.shade_and_save(scene, objects, models[0], frequency, target,
+                                          params=params, shadows=SHADOW_CHOICES[args.shadows])
+    except files.Failed as exc:
+        raise CliError(str(exc), 1) from None
     report = {"file": label, "saved": str(target), "model": models[0],
-              "frequency": frequency, "objects": entries,
+              "frequency": frequency, "objects": shade_job.report_of(result),
               "warnings": list(getattr(result, "warnings", []))}
     if not args.json:
         report["summary"] = str(result)
@@ -687,15 +661,16 @@ def _bench(args) -> int:
     if args.max_error is not None and not (args.max_error > 0 and math.isfinite(args.max_error)):
         raise CliError(f"--max-error {args.max_error}: must be a positive finite number")
     scene, label = open_file(args.file, BENCH_SAMPLE if args.file is None else None)
-    objects, camera = _scene_parts(args, scene)
+    objects, camera = scene_parts(args, scene)
+    from .blender import compare as bc, job_scene
+    from .core import compare as cmp
+
     deepest = max(levels[-1] + 1 if args.reference_level is None else args.reference_level,
                   levels[-1])
-    faces = sum(len(o.data.polygons) for o in objects if o.type == "MESH")
+    faces = job_scene.face_count(objects)
     check_memory(budget.subdivision_bytes(faces, deepest), args,
                  f"subdividing {faces} faces {deepest} times")
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
-    from .blender import compare as bc
-    from .core import compare as cmp
 
     report = bc.time_vs_error(scene, objects, models, frequencies, levels,
                               reference_level=args.reference_level, repeats=args.repeats,

@@ -135,7 +135,7 @@ def _compare_task(task) -> dict:
     frequencies = cli.parse_frequencies(args.frequencies)
     params = cli.parse_params(args.param, [m.id for m in models])
     scene, _ = cli.open_file(args.file)
-    objects, camera = cli._scene_parts(args, scene)
+    objects, camera = cli.scene_parts(args, scene)
     data = bc.SceneData(scene, objects, camera)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
@@ -206,15 +206,16 @@ def local_cluster(workers: int):
 def task_args(args, **changes) -> argparse.Namespace:
     """The command's options for a task: paths absolute (a worker's folder is not the
     client's; on a farm every machine sees the files at the same paths), no farm, quiet."""
-    import bpy
+    from .blender import files
 
     task = argparse.Namespace(**vars(args))
     task.scheduler = task.workers = None
     task.quiet, task.json = True, False
     task.run = None
     task.models_dir = [str(Path(d).expanduser().resolve()) for d in args.models_dir]
-    if bpy.data.filepath:
-        task.file = str(Path(bpy.data.filepath).resolve())
+    current = files.current_path()
+    if current is not None:
+        task.file = str(current.resolve())
     if getattr(args, "output", None):
         task.output = str(Path(args.output).absolute())
     for name, value in changes.items():
