@@ -17,7 +17,7 @@ BLENDERS := 5.0 4.2
 farm: $(addsuffix /installed,$(addprefix .venv-bpy,$(BLENDERS)))
 
 demo: .venv-bpy5.0/installed
-	.venv-bpy5.0/bin/python -m addon
+	.venv-bpy5.0/bin/python -m addon demo
 
 test: $(addprefix test-,$(BLENDERS))
 

@@ -2,6 +2,7 @@
 ``blender -b [FILE] -c shading_models ...``.
 
     (no arguments)   the comparison sheet of sample_blends/lookdev.blend into out/
+    demo             the same (what ``make demo`` runs)
     compare          the comparison sheet: software cells next to a Cycles reference
     render           headless renders: models x frequencies x frames, any engine
     shade            the software pass on a file's meshes, then save the file
@@ -9,7 +10,7 @@
     bench            --time-vs-error: time and error over frequencies and tessellation
     models           the models and their parameters
     explore          the model explorer: one self-contained HTML page (no Blender needed)
-    demo             the software pass on a built-in scene (no Blender needed)
+    shade-sphere     the software pass on a built-in UV sphere, timed (no Blender needed)
 
 Exit codes: 0 done, 1 failed (a render or a write went wrong), 2 bad usage (an unknown
 command, option, model or frequency, a bad parameter value, a file that does not exist).
@@ -20,7 +21,7 @@ into place, so a failure leaves nothing half-written.
 This module parses and checks the input and dispatches; the work in Blender is in
 ``addon.blender`` (``files``, ``job_scene``, ``render``, ``shade_job``, ``compare``,
 ``fitting``), imported inside the commands that need it, so ``models``, ``explore`` and
-``demo`` run without bpy.
+``shade-sphere`` run without bpy.
 """
 
 from __future__ import annotations
@@ -71,9 +72,9 @@ def progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-# --------------------------------------------------------------------------- demo, models
+# --------------------------------------------------------------------------- shade-sphere, models
 
-def _demo_scene():
+def _sphere_scene():
     """The built-in scene: a UV sphere lit by a key point light, a sun and a spot."""
     positions, corner_verts, face_offsets, normals = primitives.uv_sphere(64, 32)
     lights = [
@@ -86,8 +87,8 @@ def _demo_scene():
     return positions, corner_verts, face_offsets, normals, lights, view
 
 
-def _demo(args) -> int:
-    positions, corner_verts, face_offsets, normals, lights, view = _demo_scene()
+def _shade_sphere(args) -> int:
+    positions, corner_verts, face_offsets, normals, lights, view = _sphere_scene()
     rows = []
     for model in model_files.registry():
         for frequency in SOFTWARE_FREQUENCIES:
@@ -436,8 +437,9 @@ def _compare(args) -> int:
     return 1 if failed else 0
 
 
-def _main_command() -> int:
-    """No arguments: the comparison sheet of the look-development sample into out/."""
+def _main_command(_args=None) -> int:
+    """No arguments, or ``demo``: the comparison sheet of the look-development sample into
+    out/."""
     args = parser().parse_args(["compare", "--output", str(MAIN_OUTPUT)])
     need_bpy("the main command (the comparison sheet of sample_blends/lookdev.blend)")
     return _compare(args)
@@ -899,9 +901,14 @@ def parser() -> argparse.ArgumentParser:
     explore.add_argument("--json", action="store_true", help="print a machine-readable report")
     explore.set_defaults(run=_explore)
 
-    demo = sub.add_parser("demo", help="the software pass on the built-in scene (no Blender)")
-    demo.add_argument("--json", action="store_true", help="print a machine-readable report")
-    demo.set_defaults(run=_demo)
+    sphere = sub.add_parser("shade-sphere", help="the software pass of every model on a "
+                                                 "built-in UV sphere, timed (no Blender)")
+    sphere.add_argument("--json", action="store_true", help="print a machine-readable report")
+    sphere.set_defaults(run=_shade_sphere)
+
+    demo = sub.add_parser("demo", help="what make demo runs: the comparison sheet of "
+                                       "sample_blends/lookdev.blend into out/ (as no command)")
+    demo.set_defaults(run=_main_command)
     return top
 
 

@@ -1,5 +1,5 @@
 """Small meshes built in numpy, in Blender's layout (see ``geometry``): for tests, the
-demo and benchmarks when no Blender scene is at hand."""
+CLI's shade-sphere and benchmarks when no Blender scene is at hand."""
 
 from __future__ import annotations
 

@@ -329,8 +329,8 @@ def test_unknown_object_and_camera(tmp_path):
                        tmp_path / "a.png"), 2, "no camera named 'Nope'", "Camera")
 
 
-def test_models_and_demo_still_work():
+def test_models_and_shade_sphere_still_work():
     models = run("models", "--json")
     assert models.returncode == 0 and "cook_torrance" in json.loads(models.stdout)
-    demo = run("demo", "--json")
-    assert demo.returncode == 0 and json.loads(demo.stdout)["results"]
+    sphere = run("shade-sphere", "--json")
+    assert sphere.returncode == 0 and json.loads(sphere.stdout)["results"]

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -14,16 +16,16 @@ def run(*args, **kw):
                           timeout=120, **kw)
 
 
-def test_demo_runs_the_software_pass_on_the_built_in_scene():
-    result = run("-m", "addon", "demo")
+def test_shade_sphere_runs_the_software_pass_on_the_built_in_scene():
+    result = run("-m", "addon", "shade-sphere")
     assert result.returncode == 0, result.stderr
     for model in ("lambert", "phong", "blinn_phong", "cook_torrance"):
         assert f"{model} " in result.stdout
     assert "UV sphere with 1986 vertices" in result.stdout
 
 
-def test_demo_json_report():
-    result = run("-m", "addon", "demo", "--json")
+def test_shade_sphere_json_report():
+    result = run("-m", "addon", "shade-sphere", "--json")
     report = json.loads(result.stdout)
     assert {r["frequency"] for r in report["results"]} == {"flat", "gouraud"}
     assert all(r["bad"] == 0 and r["max_radiance"] > 0 for r in report["results"])
@@ -35,17 +37,21 @@ def test_models_lists_parameters():
     assert models["cook_torrance"]["inputs"]["normalization"]["default"] == "original_1982"
 
 
-def test_main_command_without_bpy_says_it_needs_blender(tmp_path):
-    """With no arguments the main command renders the comparison sheet of the lookdev sample
-    (tests/blender/test_cli.py runs it); without the bpy module it says so in one line."""
+@pytest.mark.parametrize("argv", [[], ["demo"]])
+def test_main_command_without_bpy_says_it_needs_blender(tmp_path, argv):
+    """With no arguments, or ``demo`` (what ``make demo`` runs), the main command renders the
+    comparison sheet of the lookdev sample (tests/blender/test_cli.py runs it); without the
+    bpy module it says so in one line."""
     code = ("import sys; sys.modules['bpy'] = None\n"
             "from addon.cli import main\n"
-            "sys.exit(main([]))")
-    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(REPO)})
+            "sys.exit(main(sys.argv[1:]))")
+    result = subprocess.run([sys.executable, "-c", code, *argv], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=120,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "needs Blender's bpy module" in lines[0], result.stderr
+    assert "the main command (the comparison sheet of sample_blends/lookdev.blend)" in lines[0]
     assert list(tmp_path.iterdir()) == []  # nothing written, not even out/
 
 
