@@ -309,7 +309,7 @@ def writable_folder(path) -> Path:
     return path
 
 
-# --------------------------------------------------------------------------- the file and its scene
+# --------------------------------------------------------------------------- file and scene
 
 def need_bpy(what: str):
     try:

@@ -41,7 +41,7 @@ class RenderJob:
     frequencies: tuple           # flat, gouraud, phong (and flat_normal for Blender's engines)
     frames: tuple                # frame numbers
     engine: str                  # software, cycles, eevee or workbench
-    path_for: Callable[..., Path]  # the output naming: (model=, frequency=, engine=, frame=) -> path
+    path_for: Callable[..., Path]  # the output naming: (model=, frequency=, engine=, frame=)
     suffix: str                  # ".png" or ".exr", the pattern's
     samples: int | None = None   # Cycles / EEVEE samples per pixel (None: the scene's)
     params: Mapping = field(default_factory=dict)  # {parameter: value} over each look
@@ -51,7 +51,7 @@ class RenderJob:
     report: Callable[[str], None] = bc.progress  # one progress line per file
     label: str = ""              # the file's name, for the command's report
 
-    def __post_init__(self):  # frozen all the way down: sequences as tuples, params read-only
+    def __post_init__(self):  # the job's own lists cannot change either: tuples, read-only params
         for name in ("objects", "models", "frequencies", "frames"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "params", MappingProxyType(dict(self.params or {})))
