@@ -223,6 +223,30 @@ def test_render_workbench(tmp_path):
     assert cmp.read_png(tmp_path / "w.png").shape[:2] == (36, 48)
 
 
+def test_render_job_is_made_once_and_frozen(tmp_path):
+    """cli.render_job checks the input and binds the job (what the run in one process and
+    every farm task render): its files in render order, named by the pattern, unchangeable."""
+    from dataclasses import FrozenInstanceError
+
+    from addon import cli
+
+    args = cli.parser().parse_args([
+        "render", str(SAMPLES / "gouraud_highlight.blend"), "--models", "lambert,phong",
+        "--frequencies", "flat,phong", "--frames", "1-2", "--quiet",
+        "--output", str(tmp_path / "{model}_{frequency}_#.png")])
+    job = cli.render_job(args)
+    assert job.cells() == [(t, m, f) for t in (1, 2) for m in ("lambert", "phong")
+                           for f in ("flat", "phong")]
+    assert job.path("phong", "flat", 2) == tmp_path / "phong_flat_2.png"
+    assert job.suffix == ".png" and job.label == "gouraud_highlight.blend"
+    assert [o.name for o in job.objects] == ["LowPolySphere"]
+    with pytest.raises(FrozenInstanceError):
+        job.engine = "cycles"
+    with pytest.raises(TypeError):
+        job.params["shininess"] = 1.0
+    assert list(tmp_path.iterdir()) == []  # made, nothing rendered
+
+
 def test_eevee_id_is_the_right_one_for_this_blender():
     from addon.blender.compare import engine_id
 
