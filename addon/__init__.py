@@ -16,9 +16,10 @@ _registered = []
 def glue_modules() -> tuple:
     """The glue modules, each with register() and unregister(), in registration order:
     preferences and the settings first (the panels and operators read them)."""
-    from .blender import cli, handlers, live, operators, panels, preferences, properties
+    from . import command
+    from .blender import handlers, live, operators, panels, preferences, properties
 
-    return (preferences, properties, operators, panels, handlers, live, cli)
+    return (preferences, properties, operators, panels, handlers, live, command)
 
 
 def register():

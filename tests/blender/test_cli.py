@@ -124,7 +124,7 @@ def test_compare_direct_reference_measures_the_model_and_whitted_traces(tmp_path
 def test_blender_command_compares_the_open_file(tmp_path, registered):
     """``blender -b FILE -c shading_models compare ...``: the registered command runs the same
     entry on the file Blender has open."""
-    from addon.blender import cli as blender_cli
+    from addon import command as blender_cli
 
     assert blender_cli._handle is not None
     bpy.ops.wm.open_mainfile(filepath=str(SAMPLES / "gouraud_highlight.blend"), load_ui=False)

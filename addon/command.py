@@ -1,8 +1,11 @@
-"""``blender -b [FILE] -c shading_models ...``: the same argparse entry as ``python -m addon``."""
+"""``blender -b [FILE] -c shading_models ...``: the same argparse entry as ``python -m addon``.
+
+It joins Blender (its command registry) and the command line, so it sits beside ``cli`` in
+the outer layer: the glue in ``addon.blender`` never imports the command line."""
 
 import bpy
 
-from .. import cli
+from . import cli
 
 COMMAND = "shading_models"
 _handle = None
