@@ -12,6 +12,7 @@ cannot hide an edge."""
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import pytest
@@ -21,6 +22,9 @@ OUTER = {"api", "cli", "farm", "command", "__init__", "__main__"}
 #: Modules outside the add-on that only the Blender glue (and the outer layer) may use.
 BLENDER_ONLY = {"bpy", "mathutils", "bmesh", "gpu", "bl_math", "idprop", "bpy_extras"}
 FARM_ONLY = {"distributed", "dask"}
+#: What the core may import besides the standard library and itself (the colour libraries
+#: are optional: the core works without them).
+CORE_THIRD_PARTY = {"numpy", "PyOpenColorIO", "OpenImageIO"}
 
 
 def _layer(path: Path) -> str:
@@ -75,6 +79,9 @@ def test_imports_point_inwards(path):
         forbidden = {n for n in names if n.split(".")[0] in BLENDER_ONLY | FARM_ONLY
                      or _add_on_layer(n) in ("blender", "outer")}
         assert not forbidden, f"the core imports {sorted(forbidden)}"
+        outside = {n.split(".")[0] for n in names} - set(sys.stdlib_module_names) \
+            - CORE_THIRD_PARTY - {"addon"}
+        assert not outside, f"the core imports {sorted(outside)} (not numpy or the stdlib)"
     elif layer == "blender":
         forbidden = {n for n in names if n.split(".")[0] in FARM_ONLY
                      or _add_on_layer(n) == "outer"}
