@@ -39,12 +39,14 @@ from __future__ import annotations
 import hashlib
 
 import bpy
+import mathutils
 import numpy as np
 
 from ..core import frequencies, ir, lighting
 from ..core.lighting import Light
 from ..core.models import Model
-from . import nodes
+from ..core.numerics import DEGENERATE_FACE_RELATIVE_AREA, SELF_HIT_RELATIVE_DISTANCE
+from . import nodes, occluders
 
 SHARED_KIND = "gn_shared"
 LIGHT_GROUP_KIND = "gn_light"
@@ -54,7 +56,7 @@ ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour att
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
-GN_EMITTER_VERSION = 1
+GN_EMITTER_VERSION = 2
 
 #: Prelude inputs that the light rig gives per light (renamed per light in the IR).
 LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
@@ -67,6 +69,9 @@ FREQUENCY_LABELS = frequencies.LABELS
 
 #: What the viewer is, for models that read V: (view_w, how the tree finds view_vector).
 VIEW_MODES = {"perspective": 1.0, "orthographic": 0.0, "fixed": 1.0}
+
+
+_IDENTITY = mathutils.Matrix.Identity(4)
 
 
 def light_input(name: str, index: int) -> str:
@@ -420,24 +425,323 @@ def _normal_source(tree, domain: str):
     return switch.outputs[0]
 
 
+# --------------------------------------------------------------------------------------
+# Shadows: one Raycast per casting light per caster, the numpy pass's rule
+# --------------------------------------------------------------------------------------
+
+#: A sun's shadow ray length in world units (numpy: unbounded): far beyond any scene.
+SUN_RAY_LENGTH = 1e30
+
+
+def _math(tree, operation, a, b, location, label="", frame=None):
+    """A Math node on sockets or numbers."""
+    node = _node(tree, "ShaderNodeMath", location, label, operation=operation)
+    for socket, value in zip(node.inputs, (a, b)):
+        if value is None:
+            continue
+        if isinstance(value, (int, float)):
+            socket.default_value = value
+        else:
+            _link(tree, value, socket)
+    node.parent = frame
+    return node.outputs[0]
+
+
+def _vector(tree, operation, a, b, location, label="", frame=None, output=0):
+    node = _node(tree, "ShaderNodeVectorMath", location, label, operation=operation)
+    _link(tree, a, node.inputs[0])
+    if b is not None:
+        if isinstance(b, (int, float)):
+            node.inputs["Scale"].default_value = b
+        else:
+            _link(tree, b, node.inputs[3] if operation == "SCALE" else node.inputs[1])
+    node.parent = frame
+    return node.outputs[output]
+
+
+class _Caster:
+    """One shadow caster in the tree: its geometry in its own object space (the BVH
+    Blender keeps between evaluations: Object Info *Original*; transforming the geometry
+    into this object's space made Blender rebuild it on every evaluation, 400 against
+    180 ms at 1M rays and 260k triangles here) and the columns of the matrices that take
+    world-space rays into that space and its normals out."""
+
+    def __init__(self, tree, geometry, transform, location, frame):
+        x, y = location
+        invert = _node(tree, "FunctionNodeInvertMatrix", (x, y))
+        transpose = _node(tree, "FunctionNodeTransposeMatrix", (x + 150, y))
+        _link(tree, transform, invert.inputs[0])
+        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
+        for node in (invert, transpose):
+            node.parent = frame
+        self.geometry = geometry
+        self.to_local = _columns(tree, invert.outputs["Matrix"], (x + 300, y), frame)
+        self.normal_out = _columns(tree, transpose.outputs[0], (x + 300, y - 500), frame, 3)
+        self.world = _columns(tree, transform, (x + 300, y - 900), frame)
+
+
+def _scene_scale(tree, casters, location, frame):
+    """max(1, the largest absolute world coordinate of the casters' points): the ray
+    caster's ``scale``, so the self-hit distance is the numpy pass's."""
+    x, y = location
+    largest = 1.0
+    for number, caster in enumerate(casters):
+        py = y - 250 * number
+        position = _node(tree, "GeometryNodeInputPosition", (x, py))
+        position.parent = frame
+        world = _times(tree, caster.world, position.outputs[0], True, (x + 150, py),
+                       "world position", frame)
+        absolute = _vector(tree, "ABSOLUTE", world, None, (x + 700, py), frame=frame)
+        split = _node(tree, "ShaderNodeSeparateXYZ", (x + 850, py))
+        split.parent = frame
+        _link(tree, absolute, split.inputs[0])
+        most = _math(tree, "MAXIMUM", split.outputs[0], split.outputs[1], (x + 1000, py),
+                     frame=frame)
+        most = _math(tree, "MAXIMUM", most, split.outputs[2], (x + 1150, py), frame=frame)
+        statistic = _node(tree, "GeometryNodeAttributeStatistic", (x + 1300, py),
+                          domain="POINT", data_type="FLOAT")
+        statistic.parent = frame
+        _link(tree, caster.geometry, statistic.inputs["Geometry"])
+        _link(tree, most, statistic.inputs["Attribute"])
+        largest = _math(tree, "MAXIMUM", statistic.outputs["Max"], largest,
+                        (x + 1500, py), frame=frame)
+    return largest
+
+
+#: Raycasts per shadow ray and caster: Blender's Raycast gives the closest hit only, so
+#: where it is one the self-hit rule rejects (a face next to the point, met at a grazing
+#: angle near a terminator: measured on a torus), the next cast goes on from there.
+SHADOW_RAY_CASTS = 2
+
+
+def _caster_blocks(tree, caster, start, direction, reach, min_distance, location, frame):
+    """1 where ``caster`` blocks the ray from ``start`` (world, ``min_distance`` past the
+    point) along the unit ``direction`` for ``reach`` (world), 0 elsewhere. The ray is
+    taken into the caster's space (the hit or miss of a segment is kept by an affine map);
+    a hit counts only where the point is farther than ``min_distance`` from the hit
+    triangle's plane: (distance from the point) |d . n_world| with
+    d . n_world = (caster's d) . n / |n_world|."""
+    x, y = location
+    source = _times(tree, caster.to_local, start, True, (x, y), "ray start (caster)", frame)
+    along = _times(tree, caster.to_local, direction, False, (x, y - 350),
+                   "ray direction (caster)", frame)
+    stretch = _vector(tree, "LENGTH", along, None, (x + 600, y - 350), frame=frame,
+                      output="Value")  # caster units per world unit along the ray
+    begin, remaining, going, blocked = min_distance, reach, None, None
+    for number in range(SHADOW_RAY_CASTS):
+        cx, cy = x + 900 + 1600 * number, y
+        length = _math(tree, "MULTIPLY", stretch, remaining, (cx - 150, cy - 150),
+                       frame=frame)
+        if going is not None:  # only where the previous hit did not count
+            length = _math(tree, "MULTIPLY", length, going, (cx - 150, cy - 250), frame=frame)
+        cast = _node(tree, "GeometryNodeRaycast", (cx, cy), "shadow ray")
+        cast.parent = frame
+        _link(tree, caster.geometry, cast.inputs["Target Geometry"])
+        _link(tree, source, cast.inputs["Source Position"])
+        _link(tree, along, cast.inputs["Ray Direction"])
+        _link(tree, length, cast.inputs["Ray Length"])
+        t = _math(tree, "DIVIDE", cast.outputs["Hit Distance"], stretch, (cx + 200, cy),
+                  frame=frame)
+        from_point = _math(tree, "ADD", t, begin, (cx + 350, cy), frame=frame)
+        dot = _node(tree, "ShaderNodeVectorMath", (cx + 200, cy - 150),
+                    operation="DOT_PRODUCT")
+        dot.parent = frame
+        _link(tree, along, dot.inputs[0])
+        _link(tree, cast.outputs["Hit Normal"], dot.inputs[1])
+        cosine = _math(tree, "ABSOLUTE", dot.outputs["Value"], None, (cx + 350, cy - 150),
+                       frame=frame)
+        height = _math(tree, "MULTIPLY", from_point, cosine, (cx + 500, cy), frame=frame)
+        normal = _times(tree, caster.normal_out, cast.outputs["Hit Normal"], False,
+                        (cx + 200, cy - 300), "hit normal (world)", frame)
+        scale = _vector(tree, "LENGTH", normal, None, (cx + 800, cy - 300), frame=frame,
+                        output="Value")
+        near = _math(tree, "MULTIPLY", scale, min_distance, (cx + 950, cy - 300),
+                     frame=frame)
+        beyond = _math(tree, "GREATER_THAN", height, near, (cx + 1100, cy),
+                       "beyond the self-hit distance", frame)
+        counts = _math(tree, "MULTIPLY", cast.outputs["Is Hit"], beyond, (cx + 1250, cy),
+                       frame=frame)
+        blocked = counts if blocked is None else _math(tree, "MAXIMUM", blocked, counts,
+                                                       (cx + 1400, cy), frame=frame)
+        if number + 1 == SHADOW_RAY_CASTS:
+            break
+        going = _math(tree, "SUBTRACT", cast.outputs["Is Hit"], counts, (cx + 1250, cy - 150),
+                      "hit rejected: go on", frame)
+        step = _vector(tree, "SCALE", along, min_distance, (cx + 200, cy - 500), frame=frame)
+        source = _vector(tree, "ADD", cast.outputs["Hit Position"], step, (cx + 350, cy - 500),
+                         frame=frame)
+        begin = _math(tree, "ADD", from_point, min_distance, (cx + 500, cy - 500), frame=frame)
+        end = _math(tree, "ADD", reach, min_distance, (cx + 500, cy - 600), frame=frame)
+        remaining = _math(tree, "MAXIMUM", _math(tree, "SUBTRACT", end, begin,
+                                                 (cx + 650, cy - 600), frame=frame),
+                          0.0, (cx + 800, cy - 600), frame=frame)
+    return blocked
+
+
+def _visibility(tree, casters, light_vector, kind, world_p, min_distance, location, frame):
+    """1 where no caster is hit between the point and the light (its centre, or towards
+    the sun), 0 where one is: the numpy pass's rule (``core.raycast``). The ray starts
+    ``min_distance`` along itself from the point and stops as far before the light (so
+    the point's own faces are never hit); a hit counts only where the point is farther
+    than ``min_distance`` from the hit triangle's plane (coplanar faces, grazing light).
+    Blender's Raycast gives the closest hit only: a rejected grazing hit hides what lies
+    beyond it on that ray (docs/geometry-nodes.md)."""
+    x, y = location
+    if kind == "SUN":
+        direction = light_vector  # the unit vector towards the sun
+        reach = SUN_RAY_LENGTH
+    else:
+        offset = _vector(tree, "SUBTRACT", light_vector, world_p, (x, y), frame=frame)
+        distance = _vector(tree, "LENGTH", offset, None, (x + 150, y - 60), frame=frame,
+                           output="Value")
+        direction = _vector(tree, "NORMALIZE", offset, None, (x + 150, y), frame=frame)
+        reach = _math(tree, "MULTIPLY_ADD", min_distance, -2.0, (x + 300, y - 60),
+                      frame=frame)
+        _link(tree, distance, reach.node.inputs[2])
+    step = _vector(tree, "SCALE", direction, min_distance, (x + 300, y), frame=frame)
+    start = _vector(tree, "ADD", world_p, step, (x + 450, y), "shadow ray start",
+                    frame=frame)
+    blocked = None
+    for number, caster in enumerate(casters):
+        hit = _caster_blocks(tree, caster, start, direction, reach, min_distance,
+                             (x + 600, y - 1400 * number), frame)
+        blocked = hit if blocked is None else _math(tree, "MAXIMUM", blocked, hit,
+                                                    (x + 2700, y - 1400 * number), frame=frame)
+    visible = _math(tree, "SUBTRACT", 1.0, blocked, (x + 2900, y), "visible", frame)
+    return visible
+
+
+class Shadows:
+    """What a modifier's shadows are built for: which lights cast (``casting``, one bool
+    per light), whether the shaded object blocks light (``self_casts``: its own evaluated
+    geometry, the modifier's input) and the other objects that do (``occluders``: (object,
+    through its caster proxy), by name). ``left_out``: (name, why) of casters the tree
+    cannot see."""
+
+    def __init__(self, casting=(), self_casts=False, occluders=(), left_out=()):
+        self.casting = tuple(casting)
+        self.self_casts = self_casts
+        self.occluders = tuple(occluders)
+        self.left_out = tuple(left_out)
+
+    @property
+    def any(self) -> bool:
+        return any(self.casting) and (self.self_casts or bool(self.occluders))
+
+    def key(self) -> str:
+        if not self.any:
+            return ""
+        flags = "".join("1" if c else "0" for c in self.casting)
+        names = ",".join(o.name + ("*" if proxy else "") for o, proxy in self.occluders)
+        return f"|shadows {flags} self {int(self.self_casts)} {names}"
+
+
+def shadow_setup(obj, light_objects, shadows, depsgraph, shaded=frozenset()) -> Shadows:
+    """The ``Shadows`` of ``obj`` under ``light_objects`` for the ``shadows`` choice (None:
+    each light's Cast Shadow, True: all, False: none), with the numpy pass's casters
+    (``occluders.casts_shadow``: the evaluated scene's objects visible to shadow rays and
+    not hidden for render).
+
+    A mesh with no modifier but ours is seen through its caster proxy (``caster_proxy``):
+    an Object Info node of an object that shows this modifier would read the geometry
+    this modifier makes, and two such objects casting on each other are a dependency
+    cycle (Blender then gives one of them no geometry at all: measured). Left out:
+    instances (an Object Info node sees objects), and meshes that show (or, ``shaded``,
+    are getting) live colours and have other modifiers too (a proxy would not have
+    them)."""
+    casting = [bool(o.data.use_shadow if shadows is None else shadows) for o in light_objects]
+    if not any(casting):
+        return Shadows(casting)
+    self_casts, found, left_out = False, {}, []
+    for instance in depsgraph.object_instances:
+        evaluated = instance.object
+        if evaluated.type not in occluders.GEOMETRY_TYPES:
+            continue
+        parent = instance.parent if instance.is_instance else None
+        if not occluders.casts_shadow(evaluated, parent):
+            continue
+        original = evaluated.original
+        if instance.is_instance:
+            left_out.append((original.name, "an instance"))
+            continue
+        if original == obj.original:
+            self_casts = True
+            continue
+        if original.type != "MESH":
+            found[original.name] = (original, False)
+            continue
+        others = [m for m in original.modifiers if not is_our_modifier(m)]
+        if not others:
+            found[original.name] = (original, True)
+        elif our_modifiers(original) or original.name in shaded:
+            left_out.append((original.name, "live colours and other modifiers"))
+        else:
+            found[original.name] = (original, False)
+    return Shadows(casting, self_casts, [found[n] for n in sorted(found)],
+                   sorted(set(left_out)))
+
+
+CASTER_PROP = "sm_caster_of"  # on a caster proxy: the name of the object it stands for
+
+
+def caster_proxy(obj):
+    """The object that casts ``obj``'s shadows into modifier trees: it shares ``obj``'s
+    mesh and follows its world matrix (a child with identity transforms), and is in no
+    collection (so nothing renders it and the numpy pass does not see it; the trees'
+    Object Info nodes keep it in the file). It depends on the mesh and on ``obj``'s
+    transform, never on ``obj``'s modifiers: no cycle."""
+    for other in bpy.data.objects:
+        if other.get(CASTER_PROP) is not None and other.parent == obj \
+                and other.library is None:
+            proxy = other
+            break
+    else:
+        proxy = bpy.data.objects.new(f"SM caster {obj.name}"[:63], obj.data)
+        proxy.parent = obj
+        proxy.hide_render = True
+        proxy.hide_select = True
+    proxy[CASTER_PROP] = obj.name
+    if proxy.data != obj.data:
+        proxy.data = obj.data
+    if proxy.matrix_parent_inverse != _IDENTITY or proxy.matrix_basis != _IDENTITY:
+        proxy.matrix_parent_inverse = _IDENTITY
+        proxy.matrix_basis = _IDENTITY
+    return proxy
+
+
+def remove_unused_casters() -> int:
+    """Remove the caster proxies no modifier tree reads any more."""
+    unused = [o for o in bpy.data.objects
+              if o.get(CASTER_PROP) is not None and o.users == 0 and o.library is None]
+    for proxy in unused:
+        bpy.data.objects.remove(proxy)
+    return len(unused)
+
 def modifier_key(model: Model, frequency: str, domain: str, light_objects, view_mode: str,
-                 camera_position=(0.0, 0.0, 10.0)) -> str:
-    """What a modifier tree is built for: a tree of another key is another tree."""
+                 camera_position=(0.0, 0.0, 10.0), shadows: Shadows | None = None) -> str:
+    """What a modifier tree is built for: a tree of another key is another tree (the
+    shadows part names the casting lights and the casters: toggling a light's Cast Shadow
+    or an object's shadow visibility, adding or removing a caster changes it)."""
     uses_view = reads_view(model)
     return (f"{model.id}|{frequency}|{domain}|{_lights_key(light_objects)}|"
-            f"{view_mode if uses_view else '-'}|{tuple(camera_position) if uses_view else ''}")
+            f"{view_mode if uses_view else '-'}|{tuple(camera_position) if uses_view else ''}"
+            f"{shadows.key() if shadows is not None else ''}")
 
 
 def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_objects,
-                         view_mode: str, camera_position=(0.0, 0.0, 10.0)):
-    """The modifier's tree: world-space geometry, rigs, the shading group, the store."""
+                         view_mode: str, camera_position=(0.0, 0.0, 10.0),
+                         shadows: Shadows | None = None):
+    """The modifier's tree: world-space geometry, rigs, the shading group, shadow rays,
+    the store."""
     from . import materials
 
     light_objects = list(light_objects)
     kinds = [lighting_kind(o) for o in light_objects]
     uses_view = reads_view(model)
     view_w = VIEW_MODES[view_mode] if uses_view else 1.0
-    key = modifier_key(model, frequency, domain, light_objects, view_mode, camera_position)
+    shadows = shadows if shadows is not None and shadows.any else None
+    key = modifier_key(model, frequency, domain, light_objects, view_mode, camera_position,
+                       shadows)
 
     def build(tree):
         wanted = [("OUTPUT", "Geometry", "NodeSocketGeometry"),
@@ -511,6 +815,25 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
         feed(shared, {})
         shared_out = {s.name: s for s in shared.outputs}
         total = shared_out["Ambient"]
+        if shadows is not None:
+            shadow_frame = _node(tree, "NodeFrame", (0, 0), "shadows: one Raycast per light "
+                                 "per caster, the numpy pass's self-hit rule")
+            casters = []
+            if shadows.self_casts:  # its own evaluated geometry: no Object Info of itself
+                casters.append(_Caster(tree, group_in.outputs["Geometry"],
+                                       info.outputs["Transform"], (-1500, -2000), shadow_frame))
+            for number, (occluder, proxy) in enumerate(shadows.occluders):
+                other = _node(tree, "GeometryNodeObjectInfo", (-1700, -2600 - 600 * number),
+                              occluder.name, transform_space="ORIGINAL")
+                other.inputs["Object"].default_value = caster_proxy(occluder) if proxy \
+                    else occluder
+                other.parent = shadow_frame
+                casters.append(_Caster(tree, other.outputs["Geometry"],
+                                       other.outputs["Transform"],
+                                       (-1500, -2600 - 600 * number), shadow_frame))
+            scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
+            min_distance = _math(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
+                                 (-100, -1500), "self-hit distance", shadow_frame)
         for index, light in enumerate(light_objects):
             y = -250 - 300 * index
             rig = _node(tree, "GeometryNodeGroup", (-500, y), light.name)
@@ -528,6 +851,12 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
             if len(instances) > 1:
                 radiance = _falloff_switch(tree, group_in.outputs["falloff"], model,
                                            instances, (-50, y))
+            if shadows is not None and shadows.casting[index]:
+                visible = _visibility(tree, casters, rig.outputs["light_vector"],
+                                      kinds[index], world_p, min_distance,
+                                      (100, -2000 - 1500 * index), shadow_frame)
+                radiance = _vector(tree, "SCALE", radiance, visible, (-50, y - 100),
+                                   f"{light.name} x visibility")
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
                         operation="ADD")
             _link(tree, total, add.inputs[0])
@@ -537,7 +866,8 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                       operation="MAXIMUM")
         _link(tree, total, clamp.inputs[0])
         clamp.inputs[1].default_value = (0.0, 0.0, 0.0)
-        color = clamp.outputs[0]
+        color = _black_where_bad(tree, clamp.outputs[0], position.outputs[0], normal,
+                                 group_in.outputs["Geometry"], frequency, (300, 0))
         if frequency == "flat":
             on_faces = _node(tree, "GeometryNodeFieldOnDomain", (150, 0),
                              "per face: centroid, true normal", domain="FACE",
@@ -556,6 +886,72 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
     names = ", ".join(o.name for o in light_objects) or "no lights"
     name = f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]} ({names})"[:63]
     return _ensure(MODIFIER_KIND, key, name, model, build)
+
+
+def _black_where_bad(tree, color, position, normal, geometry, frequency, location):
+    """``color``, black where the numpy pass makes a point black (``shading.shade_points``):
+    a zero normal, a non-finite position, normal or colour (x . 0 is NaN exactly for
+    those), and for flat a degenerate face: ``geometry.degenerate_faces``'s bound, twice
+    the face's area times its normal's largest component (Newell's |n|_max) at most
+    DEGENERATE_FACE_RELATIVE_AREA times the mesh's squared extent (the numpy pass tests
+    the face's own extent: a superset, see docs/geometry-nodes.md)."""
+    x, y = location
+    frame = _node(tree, "NodeFrame", (x, y), "black where the numpy pass is: zero normal, "
+                                             "non-finite, degenerate face")
+    made = []
+
+    def vector(operation, a, b, dy):
+        node = _node(tree, "ShaderNodeVectorMath", (x, y - dy), operation=operation)
+        _link(tree, a, node.inputs[0])
+        if isinstance(b, tuple):
+            node.inputs[1].default_value = b
+        elif b is not None:
+            _link(tree, b, node.inputs[1])
+        made.append(node)
+        return node.outputs[1 if operation in ("DOT_PRODUCT", "LENGTH") else 0]
+
+    def math(operation, a, b, dy):
+        out = _math(tree, operation, a, b, (x + 200, y - dy), frame=frame)
+        return out
+
+    zero = (0.0, 0.0, 0.0)
+    nan_if_bad = math("ADD", math("ADD", vector("DOT_PRODUCT", color, zero, 0),
+                                  vector("DOT_PRODUCT", position, zero, 60), 0),
+                      vector("DOT_PRODUCT", normal, zero, 120), 60)
+    good = math("COMPARE", nan_if_bad, 0.0, 120)  # NaN compares false
+    good.node.inputs[2].default_value = 0.0
+    magnitude = vector("DOT_PRODUCT", vector("ABSOLUTE", normal, None, 180), (1.0, 1.0, 1.0),
+                       240)
+    good = math("MULTIPLY", good, math("GREATER_THAN", magnitude, 0.0, 180), 240)
+    if frequency == "flat":
+        area = _node(tree, "GeometryNodeInputMeshFaceArea", (x, y - 300))
+        box = _node(tree, "GeometryNodeBoundBox", (x, y - 400))
+        made += [area, box]
+        _link(tree, geometry, box.inputs["Geometry"])
+        extent = _node(tree, "ShaderNodeSeparateXYZ", (x, y - 500))
+        made.append(extent)
+        _link(tree, vector("SUBTRACT", box.outputs["Max"], box.outputs["Min"], 450),
+              extent.inputs[0])
+        size = math("MAXIMUM", math("MAXIMUM", extent.outputs[0], extent.outputs[1], 450),
+                    extent.outputs[2], 500)
+        bound = math("MULTIPLY", math("MULTIPLY", size, size, 550),
+                     DEGENERATE_FACE_RELATIVE_AREA, 600)
+        bound = math("MAXIMUM", bound, 0.0, 620)  # a NaN extent (NaN corners) gives 0
+        largest = _node(tree, "ShaderNodeSeparateXYZ", (x, y - 650))
+        made.append(largest)
+        _link(tree, vector("ABSOLUTE", normal, None, 650), largest.inputs[0])
+        component = math("MAXIMUM", math("MAXIMUM", largest.outputs[0], largest.outputs[1],
+                                         650), largest.outputs[2], 700)
+        newell = math("MULTIPLY", math("MULTIPLY", area.outputs[0], 2.0, 750), component, 800)
+        good = math("MULTIPLY", good, math("GREATER_THAN", newell, bound, 850), 850)
+    for node in made:
+        node.parent = frame
+    switch = _node(tree, "GeometryNodeSwitch", (x + 400, y), "black where bad",
+                   input_type="VECTOR")
+    _link(tree, good, switch.inputs["Switch"])
+    switch.inputs["False"].default_value = zero
+    _link(tree, color, switch.inputs["True"])
+    return switch.outputs[0]
 
 
 def _falloff_switch(tree, falloff, model, instances, location):
@@ -682,24 +1078,49 @@ def _domain(obj, frequency: str) -> str:
     return "FACE" if frequency == "flat" else gouraud_domain(obj)
 
 
-def is_current(obj, model: Model, frequency: str, light_objects, scene) -> bool:
+def shaded_names(scene, also=()) -> frozenset:
+    """Names of the scene's objects that show (or, ``also``, are getting) our modifier:
+    the casters a modifier tree leaves out (``shadow_setup``)."""
+    return frozenset([o.name for o in scene.objects if o.type == "MESH" and our_modifiers(o)]
+                     + [o.name for o in also])
+
+
+def _shadows(obj, light_objects, shadows, scene, shaded) -> Shadows:
+    if not any(o.data.use_shadow if shadows is None else shadows for o in light_objects):
+        return Shadows()  # no depsgraph needed
+    if shaded is None:
+        shaded = shaded_names(scene)
+    depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
+        else scene.view_layers[0].depsgraph
+    return shadow_setup(obj, light_objects, shadows, depsgraph, shaded)
+
+
+def is_current(obj, model: Model, frequency: str, light_objects, scene, shadows=None,
+               shaded=None) -> bool:
     """True when ``obj``'s modifier tree is the one ``apply_to_object`` would use now (same
-    model version, frequency, normal domain, lights and their kinds, camera kind)."""
+    model version, frequency, normal domain, lights and their kinds, camera kind, casting
+    lights and shadow casters)."""
     found = our_modifiers(obj)
     if len(found) != 1 or found[0] != obj.modifiers[-1]:
         return False
     tree = found[0].node_group
+    setup = _shadows(obj, light_objects, shadows, scene, shaded)
     key = modifier_key(model, frequency, _domain(obj, frequency), light_objects,
-                       *view_mode(scene))
+                       *view_mode(scene), setup if setup.any else None)
     return tree.get(KEY_PROP) == key and tree.get(nodes.VERSION_PROP) == _version(model, key)
 
 
 def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_objects,
-                    scene):
-    """Give ``obj`` our modifier (reusing one it has), last in its stack."""
+                    scene, shadows=None, shaded=None):
+    """Give ``obj`` our modifier (reusing one it has), last in its stack. shadows: the
+    choice (None follows each light's Cast Shadow); shaded: ``shaded_names`` (the objects
+    left out as casters; default: those with our modifier now). Returns the modifier
+    and its ``Shadows``."""
     domain = _domain(obj, frequency)
     mode, position = view_mode(scene)
-    tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position)
+    setup = _shadows(obj, light_objects, shadows, scene, shaded)
+    tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position,
+                                setup)
     existing = our_modifiers(obj)
     modifier = existing[0] if existing else obj.modifiers.new(modifier_name(model, frequency),
                                                               "NODES")
@@ -713,7 +1134,7 @@ def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_obj
     index = list(obj.modifiers).index(modifier)
     if index != len(obj.modifiers) - 1:
         obj.modifiers.move(index, len(obj.modifiers) - 1)
-    return modifier
+    return modifier, setup
 
 
 def _show_in_viewport(mesh, name: str) -> None:

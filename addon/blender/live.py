@@ -156,7 +156,8 @@ def _refresh_geometry_nodes(scene, pending, everything) -> dict:
     total = {"inputs": 0, "rebuilt": 0}
     targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
     for model, frequency, params, objs in _settings_groups(targets, scene):
-        done = materials.refresh_live(objs, model, frequency, params, scene=scene)
+        done = materials.refresh_live(objs, model, frequency, params, scene=scene,
+                                      shadows=properties.shadows_choice(scene))
         for key in total:
             total[key] += done[key]
     return total

@@ -710,7 +710,8 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
     shadow node, True every light, False none (the classic formula alone).
     backend (flat and gouraud only): "geometry_nodes" computes the colours live in a
     Geometry Nodes modifier (``geometry_nodes``; mesh objects only, the parameters of the
-    object's first slot; no shadows yet: a warning says so when a light would cast one);
+    object's first slot; shadows as the numpy pass, apart from the casters a warning
+    names: instances, and other objects showing live colours);
     "software" shows what the numpy pass (``shade``) stored.
     Returns a report: {'materials': names made, 'lights': light names used,
     'shadowed': lights with a shadow node, 'warnings': [...], 'skipped': [(object name,
@@ -735,9 +736,9 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                if (light.data.use_shadow if shadows is None else shadows)]
     shadowed = frozenset(casting) if frequency not in ATTRIBUTES else frozenset()
     warnings = [osl_shadows.warning(scene)] if shadowed and osl_shadows.warning(scene) else []
-    if live and casting:
-        warnings.append("live flat and Gouraud colours (Geometry Nodes) have no shadows yet: "
-                        f"{', '.join(casting)} cast none there (Bake Software Pass has them)")
+    shaded = geometry_nodes.shaded_names(
+        scene, [o for o in objects if o.type == "MESH"]) if live and casting else frozenset()
+    left_out = {}  # caster -> why the live colours cannot see it (geometry_nodes.Shadows)
     osl_shadows.failures.clear()
     for light in lights:  # once per call; every material below shares these rigs
         ensure_light_rig(light, rebuild=True,
@@ -779,9 +780,14 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             slot.material = generated
         if live:
             first, _ = _original_of(obj.material_slots[0].material)
-            geometry_nodes.apply_to_object(
+            _, setup = geometry_nodes.apply_to_object(
                 obj, model, frequency, starts[first.name_full if first is not None else None],
-                lights, scene)
+                lights, scene, shadows, shaded)
+            for name, why in setup.left_out:
+                left_out.setdefault(f"{name} ({why})", []).append(obj.name)
+    for caster, receivers in left_out.items():
+        warnings.append(f"live flat and Gouraud colours: {caster} casts no shadow on "
+                        f"{', '.join(receivers)} there (Bake Software Pass has it)")
     _remove_unused(replaced)
     if osl_shadows.failures:
         warnings.append(osl_shadows.NO_SOCKETS.format(", ".join(sorted(set(osl_shadows.failures)))))
@@ -791,11 +797,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
 
 
 def refresh_live(objects, model, frequency: str, params: dict | None = None,
-                 scene=None) -> dict:
+                 scene=None, shadows=None) -> dict:
     """Live mode for objects showing our Geometry Nodes modifier: a parameter change sets
     the modifier's inputs; a changed model, frequency, normal domain, set of lights that
-    contribute, light type or camera kind applies again (rebuilding only the trees that
-    changed). Returns {'inputs': objects whose inputs were set, 'rebuilt': re-applied}."""
+    contribute, light type, camera kind, casting lights (``shadows``, as ``apply``) or
+    shadow casters applies again (rebuilding only the trees that changed). Returns {'inputs': objects whose inputs were set, 'rebuilt': re-applied}."""
     from . import geometry_nodes
 
     objects = scene_io.usable_or_raise(objects)
@@ -806,7 +812,8 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
     stale, fresh = [], []
     for obj in objects:
         current = _is_generated(obj.material_slots[0].material) if obj.material_slots else False
-        if current and geometry_nodes.is_current(obj, model, frequency, lights, scene):
+        if current and geometry_nodes.is_current(obj, model, frequency, lights, scene,
+                                                  shadows):
             first, _ = _original_of(obj.material_slots[0].material)
             geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model,
                                       starts[first.name_full if first is not None else None])
@@ -814,7 +821,7 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
         else:
             stale.append(obj)
     if stale:
-        apply(stale, model, frequency, params, scene=scene)
+        apply(stale, model, frequency, params, scene=scene, shadows=shadows)
     return {"inputs": len(fresh), "rebuilt": len(stale)}
 
 
@@ -862,6 +869,9 @@ def _remove_unused(names) -> None:
                   if g.get(nodes.ID_PROP) is not None and g.users == 0 and g.library is None]
         for group in unused:
             bpy.data.node_groups.remove(group)
+    from . import geometry_nodes
+
+    geometry_nodes.remove_unused_casters()  # the shadow casters those groups read
 
 
 def generated_materials():

@@ -259,14 +259,15 @@ def test_a_parameter_changes_the_modifier_inputs_and_a_model_change_rebuilds_onl
 
 
 def test_objects_share_one_tree_with_their_own_inputs():
+    """Without shadows: with them each object's casters are the others (another tree)."""
     sphere = sheared_sphere()
     four_lights()
     other = sphere.copy()
     other.data = sphere.data.copy()
     other.location.x += 3
     bpy.context.scene.collection.objects.link(other)
-    sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.1)})
-    sm.apply([other], "lambert", "gouraud", {"diffuse": (0.1, 0.1, 0.9)})
+    sm.apply([sphere], "lambert", "gouraud", {"diffuse": (0.9, 0.1, 0.1)}, shadows=False)
+    sm.apply([other], "lambert", "gouraud", {"diffuse": (0.1, 0.1, 0.9)}, shadows=False)
     trees = {gn.our_modifiers(o)[0].node_group.as_pointer() for o in (sphere, other)}
     assert len(trees) == 1
     a, b = evaluated_colors(sphere, "gouraud"), evaluated_colors(other, "gouraud")
@@ -393,3 +394,187 @@ def test_a_saved_file_recomputes_in_a_fresh_blender_without_the_extension(tmp_pa
     got = np.load(out)
     assert not np.allclose(got, before)  # it did recompute
     assert_agrees(got, expected)
+
+
+# --------------------------------------------------------------------------------------
+# Shadows: a Raycast per casting light and caster, as the numpy pass's shadow rays
+# --------------------------------------------------------------------------------------
+
+#: Points allowed to differ because their shadow ray passes exactly along a shadow's
+#: edge (Blender's triangles and ray test against the numpy caster's): none measured.
+SHADOW_BOUNDARY_POINTS = 0
+
+
+def shadow_scene():
+    """A ground grid, a smooth torus above it (it shadows itself and the grid) and a cube
+    under a sheared parent between the lights and the grid; the four lights."""
+    for obj in list(bpy.data.objects):
+        if obj.type != "CAMERA":
+            bpy.data.objects.remove(obj)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=24, y_subdivisions=24, size=7)
+    grid = bpy.context.object
+    bpy.ops.mesh.primitive_torus_add(major_segments=32, minor_segments=12,
+                                     location=(1.0, -0.8, 0.9), rotation=(0.6, 0.2, 0.3))
+    torus = bpy.context.object
+    torus.data.shade_smooth()
+    bpy.ops.mesh.primitive_cube_add(size=0.8, location=(-0.6, 0.5, 1.4))
+    cube = bpy.context.object
+    parent = bpy.data.objects.new("parent", None)
+    bpy.context.scene.collection.objects.link(parent)
+    parent.scale, parent.rotation_euler = (1.5, 0.7, 1.0), (0.0, 0.0, 0.6)
+    cube.parent, cube.rotation_euler = parent, (0.3, 0.0, 0.4)
+    for obj in (grid, torus, cube):
+        obj.data.materials.clear()
+    lights = four_lights()
+    bpy.context.view_layer.update()
+    return grid, torus, cube, lights
+
+
+def shaded(obj, model, frequency, shadows) -> np.ndarray:
+    """The numpy pass's colours (``api.shade``) with the ``shadows`` choice."""
+    report = sm.shade([obj], model, frequency, shadows=shadows)
+    assert report.ok and report.done, str(report)
+    colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
+    obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
+    return colors
+
+
+def assert_shadows_agree(got, expected):
+    """As ``assert_agrees``, with the points whose shadow differs counted and bounded."""
+    assert got.shape == expected.shape
+    scale = np.maximum(expected, FLOOR)
+    wrong = (np.abs(got - expected) > RELATIVE_TOLERANCE * scale).any(axis=1)
+    assert wrong.sum() <= SHADOW_BOUNDARY_POINTS, (wrong.sum(), np.flatnonzero(wrong)[:10])
+    right = ~wrong
+    assert np.array_equal(got[right][expected[right] == 0], expected[right][expected[right] == 0])
+
+
+def shadow_rays(obj) -> int:
+    tree = gn.our_modifiers(obj)[0].node_group
+    return sum(n.bl_idname == "GeometryNodeRaycast" for n in tree.nodes)
+
+
+@pytest.mark.parametrize("frequency", ["gouraud", "flat"])
+@pytest.mark.parametrize("shadows", [True, None])
+def test_shadows_agree_with_the_numpy_pass(frequency, shadows):
+    """The grid gets the cube's and the torus's shadows, the torus its own and the cube's;
+    both show live colours (each sees the other through its caster proxy). With
+    shadows=None the spot's Cast Shadow is off: it casts nothing, in both."""
+    grid, torus, cube, (point, sun, spot, area) = shadow_scene()
+    if shadows is None:
+        spot.data.use_shadow = False
+    model = "blinn_phong"
+    expected = {o.name: shaded(o, model, frequency, shadows) for o in (grid, torus)}
+    unshadowed = {o.name: shaded(o, model, frequency, False) for o in (grid, torus)}
+    report = sm.apply([grid, torus], model, frequency, shadows=shadows)
+    assert not report["warnings"], report["warnings"]
+    for obj in (grid, torus):
+        changed = (expected[obj.name] != unshadowed[obj.name]).any(axis=1)
+        assert changed.sum() > len(changed) // 20  # the shadows are there to compare
+        assert_shadows_agree(evaluated_colors(obj, frequency), expected[obj.name])
+        # itself and the two others (the cube's and the other's proxies), per casting light
+        assert shadow_rays(obj) == gn.SHADOW_RAY_CASTS * 3 * (4 if shadows else 3)
+    assert {o.name for o in bpy.data.objects if o.get(gn.CASTER_PROP)} == {
+        "SM caster Grid", "SM caster Torus", "SM caster Cube"}
+    assert not [o for o in bpy.context.scene.objects if o.get(gn.CASTER_PROP)]
+
+
+def test_no_shadows_is_the_unshadowed_pass_and_a_light_without_cast_shadow_casts_none():
+    grid, torus, cube, (point, sun, spot, area) = shadow_scene()
+    expected = shaded(grid, "lambert", "gouraud", False)
+    sm.apply([grid], "lambert", "gouraud", shadows=False)
+    assert shadow_rays(grid) == 0
+    assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
+    for light in (point, sun, spot, area):
+        light.data.use_shadow = False
+    sm.apply([grid], "lambert", "gouraud")  # shadows=None: no light casts
+    assert shadow_rays(grid) == 0
+    assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
+
+
+def test_shadows_follow_a_moved_occluder_and_a_changed_caster_is_a_rebuild():
+    grid, torus, cube, (point, sun, spot, area) = shadow_scene()
+    sm.apply([grid], "lambert", "flat", shadows=True)
+    before = evaluated_colors(grid, "flat")
+    cube.parent.location.x += 0.7  # moved through its parent: no Python runs
+    bpy.context.view_layer.update()
+    got = evaluated_colors(grid, "flat")
+    assert not np.array_equal(got, before)
+    assert_shadows_agree(got, shaded(grid, "lambert", "flat", True))
+    lights = [point, sun, spot, area]
+    scene = bpy.context.scene
+    assert gn.is_current(grid, bundled()["lambert"], "flat", lights, scene, True)
+    for change, undo in ((lambda: setattr(torus, "visible_shadow", False),
+                          lambda: setattr(torus, "visible_shadow", True)),
+                         (lambda: setattr(point.data, "use_shadow", False),
+                          lambda: setattr(point.data, "use_shadow", True)),
+                         (lambda: bpy.data.objects.remove(cube), None)):
+        change()
+        bpy.context.view_layer.update()
+        assert not gn.is_current(grid, bundled()["lambert"], "flat", lights, scene, None)
+        done = materials.refresh_live([grid], "lambert", "flat", scene=scene)
+        assert done["rebuilt"] == 1
+        assert_shadows_agree(evaluated_colors(grid, "flat"),
+                             shaded(grid, "lambert", "flat", None))
+        if undo is not None:
+            undo()
+    sm.revert([grid])
+    assert not [o for o in bpy.data.objects if o.get(gn.CASTER_PROP)]
+
+
+def test_degenerate_and_non_finite_faces_are_black_as_in_the_numpy_pass():
+    for obj in list(bpy.data.objects):
+        if obj.type == "MESH":
+            bpy.data.objects.remove(obj)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=6, y_subdivisions=6, size=2,
+                                    rotation=(0.3, 0.2, 0.0))
+    grid = bpy.context.object
+    face = grid.data.polygons[7]
+    corners = list(face.vertices)
+    for v in corners[1:3]:  # three corners in one place: zero area
+        grid.data.vertices[v].co = grid.data.vertices[corners[0]].co
+    grid.data.update()
+    four_lights()
+    for step in ("zero area", "a NaN vertex"):
+        if step == "a NaN vertex":
+            grid.data.vertices[3].co = (float("nan"), 0.0, 0.0)
+            grid.data.update()
+        for frequency in ("flat", "gouraud"):
+            expected = shaded(grid, "lambert", frequency, None)
+            sm.apply([grid], "lambert", frequency)
+            got = evaluated_colors(grid, frequency)
+            black = ~expected.any(axis=1)
+            assert black.any() or frequency == "gouraud" and step == "zero area"
+            assert np.array_equal(~got.any(axis=1), black), step
+            assert_shadows_agree(got, expected)
+
+
+FRESH_SHADOWS = OPEN_WITHOUT_EXTENSION + textwrap.dedent("""
+    bpy.data.objects["parent"].location.x += 0.7   # a farm job moving the occluder
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    data = bpy.data.objects["Grid"].evaluated_get(depsgraph).data.attributes["sm_flat"].data
+    colors = np.empty(len(data) * 4, np.float32)
+    data.foreach_get("color", colors)
+    np.save(out, colors.reshape(-1, 4)[:, :3])
+""")
+
+
+@pytest.mark.slow
+def test_shadows_in_a_fresh_blender_without_the_extension_follow_a_moved_occluder(tmp_path):
+    grid, torus, cube, _ = shadow_scene()
+    sm.apply([grid, torus], "lambert", "flat", shadows=True)
+    before = evaluated_colors(grid, "flat")
+    blend = tmp_path / "farm.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    script = tmp_path / "fresh.py"
+    script.write_text(FRESH_SHADOWS)
+    out = tmp_path / "colors.npy"
+    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
+                            capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "cycle" not in result.stdout + result.stderr
+    bpy.data.objects["parent"].location.x += 0.7
+    bpy.context.view_layer.update()
+    got = np.load(out)
+    assert not np.array_equal(got, before)  # it did recompute
+    assert_shadows_agree(got, shaded(bpy.data.objects["Grid"], "lambert", "flat", True))
