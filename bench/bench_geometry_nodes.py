@@ -1,7 +1,8 @@
 """Benchmark the Geometry Nodes backend against the numpy pass and its floor, after a light moves.
 
     .venv-bpy5.0/bin/python bench/bench_geometry_nodes.py [--sizes 10000 100000 1000000]
-        [--repeat 5] [--objects 2000] [--object-vertices 500] [--json out.json]
+        [--repeat 5] [--objects 2000] [--object-vertices 500]
+        [--shadow-sizes 100000 1000000] [--occluder-triangles 50000] [--json out.json]
 
 Side by side in one run, for a smooth UV sphere of each size (the software pass benchmark's
 mesh), Lambert with 1 point light and Blinn-Phong with 4, Gouraud:
@@ -16,7 +17,13 @@ mesh), Lambert with 1 point light and Blinn-Phong with 4, Gouraud:
              means one core); the machine's cores are printed too
 and a scene of --objects spheres of --object-vertices vertices each (Lambert, 1 light): one
 depsgraph update after moving the light (every modifier recomputes) plus reading every
-object's attribute back, against the numpy pass over all objects.
+object's attribute back, against the numpy pass over all objects. These run with
+shadows=False in both backends (the classic formula: what the tables measured before
+shadows).
+Shadows (--shadow-sizes): a flat grid of about that many vertices (Gouraud, Lambert, one
+point light) under a UV sphere of --occluder-triangles triangles, shadows=True: move the
+light, then the GN update and read-back against ``software_pass.shade`` (its light bins
+are rebuilt for the moved light, as in live mode); also the GN update without shadows.
 Times are the minimum of --repeat runs (the machine is shared). Prints a table, then JSON.
 """
 
@@ -97,14 +104,14 @@ def run_size(vertices, model, lights, repeat):
 
     def numpy_pass():
         nudge(light)
-        report = software_pass.shade(obj, model, "gouraud", use_cache=False)
+        report = software_pass.shade(obj, model, "gouraud", use_cache=False, shadows=False)
         assert report.ok and report.done, str(report)
 
     numpy_seconds, _ = timed(numpy_pass, repeat, "numpy")
     mesh.attributes.remove(mesh.attributes["sm_gouraud"])
 
     t = time.perf_counter()
-    api.apply(obj, model, "gouraud")
+    api.apply(obj, model, "gouraud", shadows=False)
     view_layer.update()
     build = time.perf_counter() - t
     colors = np.empty(n * 4, np.float32)
@@ -138,12 +145,13 @@ def run_objects(count, vertices, repeat):
 
     def numpy_pass():
         nudge(light)
-        report = software_pass.shade(objects, "lambert", "gouraud", use_cache=False)
+        report = software_pass.shade(objects, "lambert", "gouraud", use_cache=False,
+                                     shadows=False)
         assert report.ok and len(report.done) == count
 
     numpy_seconds, _ = timed(numpy_pass, max(1, repeat // 2))
     t = time.perf_counter()
-    api.apply(objects, "lambert", "gouraud")
+    api.apply(objects, "lambert", "gouraud", shadows=False)
     view_layer.update()
     build = time.perf_counter() - t
     buffers = [np.empty(len(o.data.vertices) * 4, np.float32) for o in objects]
@@ -165,6 +173,77 @@ def run_objects(count, vertices, repeat):
             "numpy_ms": numpy_seconds * 1e3, "gn_update_ms": update_seconds * 1e3,
             "gn_update_and_read_ms": read_seconds * 1e3, "gn_threads": threads,
             "first_apply_s": build}
+
+
+def run_shadows(vertices, occluder_triangles, repeat):
+    """The grid under a sphere, one point light, Lambert, Gouraud, shadows on (module doc)."""
+    CPU.clear()  # (run_size's rows report every label CPU holds)
+    software_bench.reset(1)
+    light = bpy.data.objects["light0"]
+    light.location = (0.3, 0.2, 3.0)
+    side = max(2, int(round(np.sqrt(vertices))))
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=side, y_subdivisions=side, size=4.0)
+    grid = bpy.context.object
+    grid.data.shade_smooth()
+    occluder = software_bench.sphere(occluder_triangles // 2)
+    occluder.scale, occluder.location = (0.5, 0.5, 0.5), (0.0, 0.0, 1.0)
+    view_layer = bpy.context.view_layer
+    view_layer.update()
+    n = len(grid.data.vertices)
+    triangles = sum(len(p.vertices) - 2 for p in occluder.data.polygons)
+
+    def numpy_pass():
+        nudge(light)
+        report = software_pass.shade(grid, "lambert", "gouraud", use_cache=False,
+                                     shadows=True)
+        assert report.ok and report.done, str(report)
+
+    numpy_seconds, _ = timed(numpy_pass, repeat, "numpy shadows")
+    numpy_colors = np.empty(n * 4, np.float32)
+    grid.data.attributes["sm_gouraud"].data.foreach_get("color", numpy_colors)
+    grid.data.attributes.remove(grid.data.attributes["sm_gouraud"])
+    colors = np.empty(n * 4, np.float32)
+
+    def gn_update():
+        nudge(light)
+        view_layer.update()
+        evaluated_attribute(grid, colors)
+
+    results = {}
+    for shadows in (False, True):
+        t = time.perf_counter()
+        api.apply(grid, "lambert", "gouraud", shadows=shadows)
+        view_layer.update()
+        results[f"first_apply_s{'_shadows' if shadows else ''}"] = time.perf_counter() - t
+        seconds, threads = timed(gn_update, repeat, f"gn{' shadows' if shadows else ''}")
+        results[f"gn{'_shadows' if shadows else ''}_ms"] = seconds * 1e3
+        results[f"gn{'_shadows' if shadows else ''}_threads"] = threads
+    # the same light position in both: the last GN run against one more numpy pass
+    numpy_pass()
+    grid.data.attributes["sm_gouraud"].data.foreach_get("color", numpy_colors)
+    evaluated_attribute(grid, colors)
+    shadowed = float(np.mean(numpy_colors.reshape(-1, 4)[:, 0] == 0))
+    agree = float(np.max(np.abs(colors - numpy_colors)))
+    cpu = dict(CPU)
+    CPU.clear()
+    return {"vertices": n, "occluder_triangles": triangles, "numpy_shadows_ms":
+            numpy_seconds * 1e3, **results,
+            **{f"{k.replace(' ', '_')}_cpu_ms": cpu[k] * 1e3
+               for k in ("numpy shadows", "gn", "gn shadows")},
+            "black_fraction": shadowed, "max_abs_difference": agree}
+
+
+def shadow_table(rows):
+    lines = [f"{'vertices':>9} {'occluder tris':>13} {'numpy ms (CPU)':>16} "
+             f"{'GN ms (CPU)':>16} {'GN no shadows ms':>16} {'GN threads':>10} "
+             f"{'black':>6} {'max |diff|':>10}"]
+    for r in rows:
+        lines.append(f"{r['vertices']:>9} {r['occluder_triangles']:>13} "
+                     f"{r['numpy_shadows_ms']:>8.1f} ({r['numpy_shadows_cpu_ms']:>6.1f}) "
+                     f"{r['gn_shadows_ms']:>8.1f} ({r['gn_shadows_cpu_ms']:>6.1f}) "
+                     f"{r['gn_ms']:>16.1f} {r['gn_shadows_threads']:>10.2f} "
+                     f"{r['black_fraction']:>6.2f} {r['max_abs_difference']:>10.2g}")
+    return "\n".join(lines)
 
 
 def table(rows, scene_row):
@@ -200,8 +279,12 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--objects", type=int, default=2000, help="0 skips the scene")
     parser.add_argument("--object-vertices", type=int, default=500)
+    parser.add_argument("--shadow-sizes", type=int, nargs="*", default=[100_000, 1_000_000])
+    parser.add_argument("--occluder-triangles", type=int, default=50_000)
     parser.add_argument("--json", help="also write the JSON here")
     args = parser.parse_args(argv)
+    shadow_rows = [run_shadows(size, args.occluder_triangles, args.repeat)
+                   for size in args.shadow_sizes]
     rows = [run_size(size, model, lights, args.repeat)
             for size in args.sizes for model, lights in CASES]
     scene_row = run_objects(args.objects, args.object_vertices, args.repeat) \
@@ -210,8 +293,11 @@ def main(argv=None):
     print(f"Blender {bpy.app.version_string}, Python {platform.python_version()}, "
           f"{cores} cores, render threads {bpy.context.scene.render.threads}")
     print(table(rows, scene_row))
+    if shadow_rows:
+        print("Shadows: a grid under a sphere, Lambert, 1 point light moved, Gouraud:")
+        print(shadow_table(shadow_rows))
     result = {"blender": bpy.app.version_string, "cores": cores, "rows": rows,
-              "scene": scene_row}
+              "scene": scene_row, "shadows": shadow_rows}
     print(json.dumps(result))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1))

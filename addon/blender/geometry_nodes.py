@@ -459,25 +459,126 @@ def _vector(tree, operation, a, b, location, label="", frame=None, output=0):
     return node.outputs[output]
 
 
-class _Caster:
-    """One shadow caster in the tree: its geometry in its own object space (the BVH
-    Blender keeps between evaluations: Object Info *Original*; transforming the geometry
-    into this object's space made Blender rebuild it on every evaluation, 400 against
-    180 ms at 1M rays and 260k triangles here) and the columns of the matrices that take
-    world-space rays into that space and its normals out."""
+#: At most this many other objects get a Raycast of their own (per light); the smaller
+#: ones beyond are joined into one geometry, whose BVH Blender builds anew on every
+#: evaluation (1.4 s against 146 ms at 1M rays, issue 12) but whose node count stays
+#: bounded (a Raycast per object would grow each tree with the scene).
+SEPARATE_CASTERS = 8
 
-    def __init__(self, tree, geometry, transform, location, frame):
-        x, y = location
-        invert = _node(tree, "FunctionNodeInvertMatrix", (x, y))
-        transpose = _node(tree, "FunctionNodeTransposeMatrix", (x + 150, y))
-        _link(tree, transform, invert.inputs[0])
-        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
-        for node in (invert, transpose):
-            node.parent = frame
+
+def _split_casters(found):
+    """(separate, joined): the SEPARATE_CASTERS casters with the most faces, the rest."""
+    if len(found) <= SEPARATE_CASTERS:
+        return list(found), []
+    size = {o.name: len(o.data.polygons) if o.type == "MESH" else 0 for o, _ in found}
+    ranked = sorted(found, key=lambda entry: (-size[entry[0].name], entry[0].name))
+    return ranked[:SEPARATE_CASTERS], ranked[SEPARATE_CASTERS:]
+
+
+def _object_info(tree, occluder, proxy, space, location, frame):
+    node = _node(tree, "GeometryNodeObjectInfo", location, occluder.name,
+                 transform_space=space)
+    node.inputs["Object"].default_value = caster_proxy(occluder) if proxy else occluder
+    node.parent = frame
+    return node
+
+
+class _Caster:
+    """One shadow caster in the modifier's tree: its geometry in its own object space (the
+    BVH Blender keeps between evaluations: Object Info *Original*; transforming the
+    geometry into this object's space made Blender rebuild it on every evaluation, 400
+    against 180 ms at 1M rays and 260k triangles here) and its world matrix."""
+
+    def __init__(self, geometry, transform):
         self.geometry = geometry
-        self.to_local = _columns(tree, invert.outputs["Matrix"], (x + 300, y), frame)
-        self.normal_out = _columns(tree, transpose.outputs[0], (x + 300, y - 500), frame, 3)
-        self.world = _columns(tree, transform, (x + 300, y - 900), frame)
+        self.transform = transform
+
+
+SHADOW_RAY_KIND = "gn_shadow_ray"
+CASTER_SIZE_KIND = "gn_caster_size"
+
+
+def _ensure_static(kind: str, name: str, sockets, build):
+    """A group that depends on nothing but this emitter (one per file): the shadow ray
+    and caster size groups, instanced per caster (a tree's node count, and so Blender's
+    per-link cost, stays small: the same maths inline took a minute to build for four
+    lights and three casters)."""
+    version = f"{GN_EMITTER_VERSION}:{kind}"
+    group = _find(kind, kind)
+    if group is not None and group.get(nodes.VERSION_PROP) == version:
+        return group
+    if group is None:
+        group = bpy.data.node_groups.new(name, TREE)
+    nodes._sync_interface(group, sockets)
+    group.nodes.clear()
+    build(group, _node(group, "NodeGroupInput", (-800, 0)).outputs,
+          _node(group, "NodeGroupOutput", (3600, 0)).inputs)
+    group[nodes.ID_PROP] = kind
+    group[nodes.KIND_PROP] = kind
+    group[KEY_PROP] = kind
+    group[nodes.VERSION_PROP] = version
+    return group
+
+
+def ensure_caster_size_group():
+    """``SM GN caster size``: the largest absolute world coordinate of a geometry's points
+    (Geometry, Transform -> Size)."""
+
+    def build(tree, given, out):
+        world = _times(tree, _columns(tree, given["Transform"], (-600, 0), None),
+                       _node(tree, "GeometryNodeInputPosition", (-300, 300)).outputs[0],
+                       True, (0, 0), "world position", None)
+        absolute = _vector(tree, "ABSOLUTE", world, None, (600, 0))
+        split = _node(tree, "ShaderNodeSeparateXYZ", (750, 0))
+        _link(tree, absolute, split.inputs[0])
+        most = _math(tree, "MAXIMUM", split.outputs[0], split.outputs[1], (900, 0))
+        most = _math(tree, "MAXIMUM", most, split.outputs[2], (1050, 0))
+        statistic = _node(tree, "GeometryNodeAttributeStatistic", (1200, 0),
+                          domain="POINT", data_type="FLOAT")
+        _link(tree, given["Geometry"], statistic.inputs["Geometry"])
+        _link(tree, most, statistic.inputs["Attribute"])
+        _link(tree, statistic.outputs["Max"], out["Size"])
+
+    return _ensure_static(CASTER_SIZE_KIND, "SM GN caster size",
+                          [("OUTPUT", "Size", "NodeSocketFloat"),
+                           ("INPUT", "Geometry", "NodeSocketGeometry"),
+                           ("INPUT", "Transform", "NodeSocketMatrix")], build)
+
+
+def ensure_shadow_ray_group():
+    """``SM GN shadow ray``: 1 where a caster (Geometry in its own space, Transform its
+    world matrix) blocks the ray from Start along the unit Direction for Reach (world
+    units), with the self-hit rule of Min Distance; 0 elsewhere (``_caster_blocks``)."""
+
+    def build(tree, given, out):
+        invert = _node(tree, "FunctionNodeInvertMatrix", (-600, -600))
+        transpose = _node(tree, "FunctionNodeTransposeMatrix", (-450, -600))
+        _link(tree, given["Transform"], invert.inputs[0])
+        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
+        to_local = _columns(tree, invert.outputs["Matrix"], (-300, -600), None)
+        normal_out = _columns(tree, transpose.outputs[0], (-300, -1100), None, 3)
+        _link(tree, _caster_blocks(tree, given["Geometry"], to_local, normal_out,
+                                   given["Start"], given["Direction"], given["Reach"],
+                                   given["Min Distance"], (0, 0), None), out["Blocked"])
+
+    return _ensure_static(SHADOW_RAY_KIND, "SM GN shadow ray",
+                          [("OUTPUT", "Blocked", "NodeSocketFloat"),
+                           ("INPUT", "Geometry", "NodeSocketGeometry"),
+                           ("INPUT", "Transform", "NodeSocketMatrix"),
+                           ("INPUT", "Start", "NodeSocketVector"),
+                           ("INPUT", "Direction", "NodeSocketVector"),
+                           ("INPUT", "Reach", "NodeSocketFloat"),
+                           ("INPUT", "Min Distance", "NodeSocketFloat")], build)
+
+
+def _group_node(tree, group, location, label, frame, **links):
+    node = _node(tree, "GeometryNodeGroup", location, label)
+    node.node_tree = group
+    node.parent = frame
+    for name, source in links.items():
+        _link(tree, source, node.inputs[name.replace("_", " ").title()
+                                         if name != "min_distance" else "Min Distance"])
+    return node
 
 
 def _scene_scale(tree, casters, location, frame):
@@ -486,25 +587,11 @@ def _scene_scale(tree, casters, location, frame):
     x, y = location
     largest = 1.0
     for number, caster in enumerate(casters):
-        py = y - 250 * number
-        position = _node(tree, "GeometryNodeInputPosition", (x, py))
-        position.parent = frame
-        world = _times(tree, caster.world, position.outputs[0], True, (x + 150, py),
-                       "world position", frame)
-        absolute = _vector(tree, "ABSOLUTE", world, None, (x + 700, py), frame=frame)
-        split = _node(tree, "ShaderNodeSeparateXYZ", (x + 850, py))
-        split.parent = frame
-        _link(tree, absolute, split.inputs[0])
-        most = _math(tree, "MAXIMUM", split.outputs[0], split.outputs[1], (x + 1000, py),
-                     frame=frame)
-        most = _math(tree, "MAXIMUM", most, split.outputs[2], (x + 1150, py), frame=frame)
-        statistic = _node(tree, "GeometryNodeAttributeStatistic", (x + 1300, py),
-                          domain="POINT", data_type="FLOAT")
-        statistic.parent = frame
-        _link(tree, caster.geometry, statistic.inputs["Geometry"])
-        _link(tree, most, statistic.inputs["Attribute"])
-        largest = _math(tree, "MAXIMUM", statistic.outputs["Max"], largest,
-                        (x + 1500, py), frame=frame)
+        size = _group_node(tree, ensure_caster_size_group(), (x, y - 200 * number),
+                           "caster size", frame, geometry=caster.geometry,
+                           transform=caster.transform)
+        largest = _math(tree, "MAXIMUM", size.outputs[0], largest, (x + 200, y - 200 * number),
+                        frame=frame)
     return largest
 
 
@@ -514,7 +601,8 @@ def _scene_scale(tree, casters, location, frame):
 SHADOW_RAY_CASTS = 2
 
 
-def _caster_blocks(tree, caster, start, direction, reach, min_distance, location, frame):
+def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach,
+                   min_distance, location, frame):
     """1 where ``caster`` blocks the ray from ``start`` (world, ``min_distance`` past the
     point) along the unit ``direction`` for ``reach`` (world), 0 elsewhere. The ray is
     taken into the caster's space (the hit or miss of a segment is kept by an affine map);
@@ -522,8 +610,8 @@ def _caster_blocks(tree, caster, start, direction, reach, min_distance, location
     triangle's plane: (distance from the point) |d . n_world| with
     d . n_world = (caster's d) . n / |n_world|."""
     x, y = location
-    source = _times(tree, caster.to_local, start, True, (x, y), "ray start (caster)", frame)
-    along = _times(tree, caster.to_local, direction, False, (x, y - 350),
+    source = _times(tree, to_local, start, True, (x, y), "ray start (caster)", frame)
+    along = _times(tree, to_local, direction, False, (x, y - 350),
                    "ray direction (caster)", frame)
     stretch = _vector(tree, "LENGTH", along, None, (x + 600, y - 350), frame=frame,
                       output="Value")  # caster units per world unit along the ray
@@ -536,7 +624,7 @@ def _caster_blocks(tree, caster, start, direction, reach, min_distance, location
             length = _math(tree, "MULTIPLY", length, going, (cx - 150, cy - 250), frame=frame)
         cast = _node(tree, "GeometryNodeRaycast", (cx, cy), "shadow ray")
         cast.parent = frame
-        _link(tree, caster.geometry, cast.inputs["Target Geometry"])
+        _link(tree, geometry, cast.inputs["Target Geometry"])
         _link(tree, source, cast.inputs["Source Position"])
         _link(tree, along, cast.inputs["Ray Direction"])
         _link(tree, length, cast.inputs["Ray Length"])
@@ -551,7 +639,7 @@ def _caster_blocks(tree, caster, start, direction, reach, min_distance, location
         cosine = _math(tree, "ABSOLUTE", dot.outputs["Value"], None, (cx + 350, cy - 150),
                        frame=frame)
         height = _math(tree, "MULTIPLY", from_point, cosine, (cx + 500, cy), frame=frame)
-        normal = _times(tree, caster.normal_out, cast.outputs["Hit Normal"], False,
+        normal = _times(tree, normal_out, cast.outputs["Hit Normal"], False,
                         (cx + 200, cy - 300), "hit normal (world)", frame)
         scale = _vector(tree, "LENGTH", normal, None, (cx + 800, cy - 300), frame=frame,
                         output="Value")
@@ -603,11 +691,18 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
                     frame=frame)
     blocked = None
     for number, caster in enumerate(casters):
-        hit = _caster_blocks(tree, caster, start, direction, reach, min_distance,
-                             (x + 600, y - 1400 * number), frame)
+        ray = _group_node(tree, ensure_shadow_ray_group(), (x + 600, y - 200 * number),
+                          "shadow ray", frame, geometry=caster.geometry,
+                          transform=caster.transform, start=start, direction=direction,
+                          min_distance=min_distance)
+        if isinstance(reach, float):
+            ray.inputs["Reach"].default_value = reach
+        else:
+            _link(tree, reach, ray.inputs["Reach"])
+        hit = ray.outputs[0]
         blocked = hit if blocked is None else _math(tree, "MAXIMUM", blocked, hit,
-                                                    (x + 2700, y - 1400 * number), frame=frame)
-    visible = _math(tree, "SUBTRACT", 1.0, blocked, (x + 2900, y), "visible", frame)
+                                                    (x + 800, y - 200 * number), frame=frame)
+    visible = _math(tree, "SUBTRACT", 1.0, blocked, (x + 1000, y), "visible", frame)
     return visible
 
 
@@ -636,23 +731,35 @@ class Shadows:
         return f"|shadows {flags} self {int(self.self_casts)} {names}"
 
 
-def shadow_setup(obj, light_objects, shadows, depsgraph, shaded=frozenset()) -> Shadows:
-    """The ``Shadows`` of ``obj`` under ``light_objects`` for the ``shadows`` choice (None:
-    each light's Cast Shadow, True: all, False: none), with the numpy pass's casters
-    (``occluders.casts_shadow``: the evaluated scene's objects visible to shadow rays and
-    not hidden for render).
+class Casters:
+    """The scene's shadow casters as modifier trees see them (``scene_casters``):
+    ``found`` {name: (object, through its caster proxy)}, ``left_out`` [(name, why)]
+    (those still cast on themselves, through their own geometry)."""
+
+    def __init__(self, found=None, left_out=()):
+        self.found = found or {}
+        self.left_out = tuple(left_out)
+
+    def casts(self, name: str) -> bool:
+        return name in self.found or any(n == name for n, _ in self.left_out)
+
+
+def scene_casters(scene, shaded=None) -> Casters:
+    """The numpy pass's casters (``occluders.casts_shadow``: the evaluated scene's objects
+    visible to shadow rays and not hidden for render), once per call of ``apply``.
 
     A mesh with no modifier but ours is seen through its caster proxy (``caster_proxy``):
     an Object Info node of an object that shows this modifier would read the geometry
     this modifier makes, and two such objects casting on each other are a dependency
     cycle (Blender then gives one of them no geometry at all: measured). Left out:
-    instances (an Object Info node sees objects), and meshes that show (or, ``shaded``,
-    are getting) live colours and have other modifiers too (a proxy would not have
-    them)."""
-    casting = [bool(o.data.use_shadow if shadows is None else shadows) for o in light_objects]
-    if not any(casting):
-        return Shadows(casting)
-    self_casts, found, left_out = False, {}, []
+    instances (an Object Info node sees objects), and meshes that show (or, in ``shaded``,
+    ``shaded_names``, are getting) live colours and have other modifiers too (a proxy
+    would not have them)."""
+    if shaded is None:
+        shaded = shaded_names(scene)
+    depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
+        else scene.view_layers[0].depsgraph
+    found, left_out = {}, []
     for instance in depsgraph.object_instances:
         evaluated = instance.object
         if evaluated.type not in occluders.GEOMETRY_TYPES:
@@ -663,22 +770,29 @@ def shadow_setup(obj, light_objects, shadows, depsgraph, shaded=frozenset()) -> 
         original = evaluated.original
         if instance.is_instance:
             left_out.append((original.name, "an instance"))
-            continue
-        if original == obj.original:
-            self_casts = True
-            continue
-        if original.type != "MESH":
+        elif original.type != "MESH":
             found[original.name] = (original, False)
-            continue
-        others = [m for m in original.modifiers if not is_our_modifier(m)]
-        if not others:
+        elif not [m for m in original.modifiers if not is_our_modifier(m)]:
             found[original.name] = (original, True)
         elif our_modifiers(original) or original.name in shaded:
             left_out.append((original.name, "live colours and other modifiers"))
         else:
             found[original.name] = (original, False)
-    return Shadows(casting, self_casts, [found[n] for n in sorted(found)],
-                   sorted(set(left_out)))
+    return Casters(found, sorted(set(left_out)))
+
+
+def shadow_setup(obj, light_objects, shadows, casters: Casters) -> Shadows:
+    """The ``Shadows`` of ``obj`` under ``light_objects`` for the ``shadows`` choice (None:
+    each light's Cast Shadow, True: all, False: none) among ``casters``: itself through
+    its own geometry (an Object Info node of itself would be a cycle), the others as
+    ``scene_casters`` found them."""
+    casting = [bool(o.data.use_shadow if shadows is None else shadows) for o in light_objects]
+    if not any(casting):
+        return Shadows(casting)
+    self_casts = casters.casts(obj.name)
+    others = [casters.found[n] for n in sorted(casters.found) if n != obj.name]
+    return Shadows(casting, self_casts, others,
+                   [(n, why) for n, why in casters.left_out if n != obj.name])
 
 
 CASTER_PROP = "sm_caster_of"  # on a caster proxy: the name of the object it stands for
@@ -820,17 +934,22 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                                  "per caster, the numpy pass's self-hit rule")
             casters = []
             if shadows.self_casts:  # its own evaluated geometry: no Object Info of itself
-                casters.append(_Caster(tree, group_in.outputs["Geometry"],
-                                       info.outputs["Transform"], (-1500, -2000), shadow_frame))
-            for number, (occluder, proxy) in enumerate(shadows.occluders):
-                other = _node(tree, "GeometryNodeObjectInfo", (-1700, -2600 - 600 * number),
-                              occluder.name, transform_space="ORIGINAL")
-                other.inputs["Object"].default_value = caster_proxy(occluder) if proxy \
-                    else occluder
-                other.parent = shadow_frame
-                casters.append(_Caster(tree, other.outputs["Geometry"],
-                                       other.outputs["Transform"],
-                                       (-1500, -2600 - 600 * number), shadow_frame))
+                casters.append(_Caster(group_in.outputs["Geometry"], info.outputs["Transform"]))
+            separate, joined = _split_casters(shadows.occluders)
+            for number, (occluder, proxy) in enumerate(separate):
+                other = _object_info(tree, occluder, proxy, "ORIGINAL",
+                                     (-1700, -2600 - 600 * number), shadow_frame)
+                casters.append(_Caster(other.outputs["Geometry"], other.outputs["Transform"]))
+            if joined:  # in this object's space (Relative), so its transform is this one's
+                join = _node(tree, "GeometryNodeJoinGeometry", (-1500, -2600 - 600 * len(
+                    separate)), f"{len(joined)} small casters, joined")
+                join.parent = shadow_frame
+                for number, (occluder, proxy) in enumerate(joined):
+                    other = _object_info(tree, occluder, proxy, "RELATIVE",
+                                         (-1700, -2600 - 600 * len(separate) - 200 * number),
+                                         shadow_frame)
+                    _link(tree, other.outputs["Geometry"], join.inputs[0])
+                casters.append(_Caster(join.outputs[0], info.outputs["Transform"]))
             scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
             min_distance = _math(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                  (-100, -1500), "self-hit distance", shadow_frame)
@@ -1079,24 +1198,21 @@ def _domain(obj, frequency: str) -> str:
 
 
 def shaded_names(scene, also=()) -> frozenset:
-    """Names of the scene's objects that show (or, ``also``, are getting) our modifier:
-    the casters a modifier tree leaves out (``shadow_setup``)."""
+    """Names of the scene's objects that show (or, ``also``, are getting) our modifier
+    (see ``scene_casters``)."""
     return frozenset([o.name for o in scene.objects if o.type == "MESH" and our_modifiers(o)]
                      + [o.name for o in also])
 
 
-def _shadows(obj, light_objects, shadows, scene, shaded) -> Shadows:
+def _shadows(obj, light_objects, shadows, scene, casters) -> Shadows:
     if not any(o.data.use_shadow if shadows is None else shadows for o in light_objects):
         return Shadows()  # no depsgraph needed
-    if shaded is None:
-        shaded = shaded_names(scene)
-    depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
-        else scene.view_layers[0].depsgraph
-    return shadow_setup(obj, light_objects, shadows, depsgraph, shaded)
+    return shadow_setup(obj, light_objects, shadows,
+                        casters if casters is not None else scene_casters(scene))
 
 
 def is_current(obj, model: Model, frequency: str, light_objects, scene, shadows=None,
-               shaded=None) -> bool:
+               casters: Casters | None = None) -> bool:
     """True when ``obj``'s modifier tree is the one ``apply_to_object`` would use now (same
     model version, frequency, normal domain, lights and their kinds, camera kind, casting
     lights and shadow casters)."""
@@ -1104,21 +1220,21 @@ def is_current(obj, model: Model, frequency: str, light_objects, scene, shadows=
     if len(found) != 1 or found[0] != obj.modifiers[-1]:
         return False
     tree = found[0].node_group
-    setup = _shadows(obj, light_objects, shadows, scene, shaded)
+    setup = _shadows(obj, light_objects, shadows, scene, casters)
     key = modifier_key(model, frequency, _domain(obj, frequency), light_objects,
                        *view_mode(scene), setup if setup.any else None)
     return tree.get(KEY_PROP) == key and tree.get(nodes.VERSION_PROP) == _version(model, key)
 
 
 def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_objects,
-                    scene, shadows=None, shaded=None):
+                    scene, shadows=None, casters: Casters | None = None):
     """Give ``obj`` our modifier (reusing one it has), last in its stack. shadows: the
-    choice (None follows each light's Cast Shadow); shaded: ``shaded_names`` (the objects
-    left out as casters; default: those with our modifier now). Returns the modifier
-    and its ``Shadows``."""
+    choice (None follows each light's Cast Shadow); casters: ``scene_casters`` (found
+    here when not given; a caller doing many objects finds them once). Returns the
+    modifier and its ``Shadows``."""
     domain = _domain(obj, frequency)
     mode, position = view_mode(scene)
-    setup = _shadows(obj, light_objects, shadows, scene, shaded)
+    setup = _shadows(obj, light_objects, shadows, scene, casters)
     tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position,
                                 setup)
     existing = our_modifiers(obj)

@@ -736,8 +736,8 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                if (light.data.use_shadow if shadows is None else shadows)]
     shadowed = frozenset(casting) if frequency not in ATTRIBUTES else frozenset()
     warnings = [osl_shadows.warning(scene)] if shadowed and osl_shadows.warning(scene) else []
-    shaded = geometry_nodes.shaded_names(
-        scene, [o for o in objects if o.type == "MESH"]) if live and casting else frozenset()
+    casters = geometry_nodes.scene_casters(scene, geometry_nodes.shaded_names(
+        scene, [o for o in objects if o.type == "MESH"])) if live and casting else None
     left_out = {}  # caster -> why the live colours cannot see it (geometry_nodes.Shadows)
     osl_shadows.failures.clear()
     for light in lights:  # once per call; every material below shares these rigs
@@ -782,7 +782,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             first, _ = _original_of(obj.material_slots[0].material)
             _, setup = geometry_nodes.apply_to_object(
                 obj, model, frequency, starts[first.name_full if first is not None else None],
-                lights, scene, shadows, shaded)
+                lights, scene, shadows, casters)
             for name, why in setup.left_out:
                 left_out.setdefault(f"{name} ({why})", []).append(obj.name)
     for caster, receivers in left_out.items():
@@ -809,11 +809,13 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
     scene = scene or bpy.context.scene
     starts = _validated_starts(objects, model, params)
     lights = _lit_objects(scene)
+    casters = geometry_nodes.scene_casters(scene) if any(
+        light.data.use_shadow if shadows is None else shadows for light in lights) else None
     stale, fresh = [], []
     for obj in objects:
         current = _is_generated(obj.material_slots[0].material) if obj.material_slots else False
         if current and geometry_nodes.is_current(obj, model, frequency, lights, scene,
-                                                  shadows):
+                                                  shadows, casters):
             first, _ = _original_of(obj.material_slots[0].material)
             geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model,
                                       starts[first.name_full if first is not None else None])

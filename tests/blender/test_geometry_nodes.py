@@ -450,8 +450,10 @@ def assert_shadows_agree(got, expected):
 
 
 def shadow_rays(obj) -> int:
+    """The shadow ray groups in ``obj``'s modifier tree: one per casting light and caster."""
     tree = gn.our_modifiers(obj)[0].node_group
-    return sum(n.bl_idname == "GeometryNodeRaycast" for n in tree.nodes)
+    return sum(n.bl_idname == "GeometryNodeGroup"
+               and n.node_tree.get(nodes.KIND_PROP) == gn.SHADOW_RAY_KIND for n in tree.nodes)
 
 
 @pytest.mark.parametrize("frequency", ["gouraud", "flat"])
@@ -473,7 +475,7 @@ def test_shadows_agree_with_the_numpy_pass(frequency, shadows):
         assert changed.sum() > len(changed) // 20  # the shadows are there to compare
         assert_shadows_agree(evaluated_colors(obj, frequency), expected[obj.name])
         # itself and the two others (the cube's and the other's proxies), per casting light
-        assert shadow_rays(obj) == gn.SHADOW_RAY_CASTS * 3 * (4 if shadows else 3)
+        assert shadow_rays(obj) == 3 * (4 if shadows else 3)
     assert {o.name for o in bpy.data.objects if o.get(gn.CASTER_PROP)} == {
         "SM caster Grid", "SM caster Torus", "SM caster Cube"}
     assert not [o for o in bpy.context.scene.objects if o.get(gn.CASTER_PROP)]
@@ -520,6 +522,30 @@ def test_shadows_follow_a_moved_occluder_and_a_changed_caster_is_a_rebuild():
             undo()
     sm.revert([grid])
     assert not [o for o in bpy.data.objects if o.get(gn.CASTER_PROP)]
+
+
+def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
+    grid, torus, cube, _ = shadow_scene()
+    for number in range(3):
+        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.3, location=(-2 + number, 1.5, 1.2))
+    monkeypatch.setattr(gn, "SEPARATE_CASTERS", 2)
+    expected = shaded(grid, "lambert", "gouraud", True)
+    sm.apply([grid], "lambert", "gouraud", shadows=True)
+    tree = gn.our_modifiers(grid)[0].node_group
+    (join,) = [n for n in tree.nodes if n.bl_idname == "GeometryNodeJoinGeometry"]
+    assert len(join.inputs[0].links) == 3  # five others: the two largest on their own
+    assert shadow_rays(grid) == 4 * 4  # itself, two, the joined three; four lights
+    assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
+
+
+def test_a_live_caster_with_other_modifiers_is_left_out_and_said_so():
+    grid, torus, cube, _ = shadow_scene()
+    cube.modifiers.new("Bevel", "BEVEL")
+    report = sm.apply([grid, cube], "lambert", "gouraud", shadows=True)
+    assert report["warnings"] == ["live flat and Gouraud colours: Cube (live colours and "
+                                  "other modifiers) casts no shadow on Grid there (Bake "
+                                  "Software Pass has it)"]
+    assert shadow_rays(grid) == 2 * 4 and shadow_rays(cube) == 3 * 4  # cube: itself too
 
 
 def test_degenerate_and_non_finite_faces_are_black_as_in_the_numpy_pass():
