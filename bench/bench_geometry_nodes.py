@@ -275,7 +275,7 @@ def table(rows, scene_row):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[10_000, 100_000, 1_000_000])
+    parser.add_argument("--sizes", type=int, nargs="*", default=[10_000, 100_000, 1_000_000])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--objects", type=int, default=2000, help="0 skips the scene")
     parser.add_argument("--object-vertices", type=int, default=500)

@@ -27,11 +27,19 @@ it). The material that shows the attribute is the software pass's
     inverse transpose, as the numpy pass: not renormalized, the formulas normalize), the viewer from the Active Camera node where the model reads V,
     the rigs, the shading groups, their sum, Store Named Attribute; for a rigid transform
     a Switch shades in object space instead (lights and viewer brought in).
+``SM GN shadow ray``, ``SM GN caster size`` (one each per file)
+    shadows: per casting light and caster, the numpy pass's shadow ray (``core.raycast``'s
+    self-hit rule, ``SELF_HIT_RELATIVE_DISTANCE``) as Raycast nodes against the caster's
+    own geometry (Blender 5.0 keeps its BVH between evaluations), and the casters' size
+    that rule scales with. The casters are the shaded mesh itself (the modifier's input)
+    and the scene's other casters (``scene_casters``; a mesh with no other modifier through its
+    ``caster_proxy``, against dependency cycles). Degenerate and non-finite points are
+    black as in the numpy pass (``_black_where_bad``).
 
 Lights that cannot contribute when the modifier is built (hidden, no power, black) build
 no nodes; a light added, deleted or retyped is picked up when the model is applied again
 (live mode does that, see ``live``). Shared trees: objects with the same model, frequency,
-normal domain and lights share one modifier tree and its shading groups.
+normal domain, lights and shadow casters share one modifier tree and its shading groups.
 """
 
 from __future__ import annotations
@@ -448,6 +456,7 @@ def _math(tree, operation, a, b, location, label="", frame=None):
 
 
 def _vector(tree, operation, a, b, location, label="", frame=None, output=0):
+    """A Vector Math node on ``a`` and ``b`` (a socket, a Scale number, or None)."""
     node = _node(tree, "ShaderNodeVectorMath", location, label, operation=operation)
     _link(tree, a, node.inputs[0])
     if b is not None:

@@ -801,7 +801,8 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
     """Live mode for objects showing our Geometry Nodes modifier: a parameter change sets
     the modifier's inputs; a changed model, frequency, normal domain, set of lights that
     contribute, light type, camera kind, casting lights (``shadows``, as ``apply``) or
-    shadow casters applies again (rebuilding only the trees that changed). Returns {'inputs': objects whose inputs were set, 'rebuilt': re-applied}."""
+    shadow casters applies again (rebuilding only the trees that changed). Returns
+    {'inputs': objects whose inputs were set, 'rebuilt': re-applied}."""
     from . import geometry_nodes
 
     objects = scene_io.usable_or_raise(objects)
