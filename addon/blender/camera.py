@@ -1,7 +1,8 @@
 """A Blender scene's camera and meshes -> the software rasterizer's Camera and Mesh.
 
-Everything is read in bulk (``foreach_get``), never vertex by vertex, from the evaluated
-depsgraph, so modifiers, geometry-nodes instances and drivers are what the rasterizer sees.
+Meshes are read by ``mesh_io`` (in bulk, from the fastest sources) from the evaluated
+depsgraph, so modifiers, geometry-nodes instances and drivers are what the rasterizer sees,
+and go to world space through the core's ``transform.Transform``.
 """
 
 from __future__ import annotations
@@ -9,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.raster import Camera, Mesh
+from ..core.transform import Transform
+from . import mesh_io
 
 #: Object types whose evaluated geometry can be read as a mesh.
 MESH_LIKE = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -47,61 +50,6 @@ def camera_from_object(obj, scene) -> Camera:
                   pixel_aspect_y=float(render.pixel_aspect_y))
 
 
-def _read(collection, name, count, width, dtype) -> np.ndarray:
-    buf = np.empty(count * width, dtype)
-    if count:
-        collection.foreach_get(name, buf)
-    return buf.reshape(count, width) if width > 1 else buf
-
-
-def mesh_arrays(mesh):
-    """(positions (v, 3) float32, corner_verts (c,) int32, face_offsets (f + 1,) int32,
-    corner_normals (c, 3) float32 or None, vertex_normals (v, 3) float32 or None): a Blender
-    mesh in its own (object) space. Smooth meshes give vertex normals, anything with flat
-    faces or custom normals gives corner normals."""
-    v, c, f = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
-    positions = _read(mesh.attributes["position"].data, "vector", v, 3, np.float32)
-    corner_verts = _read(mesh.loops, "vertex_index", c, 1, np.int32)
-    face_offsets = np.append(_read(mesh.polygons, "loop_start", f, 1, np.int32), c).astype(np.int32)
-    domain = getattr(mesh, "normals_domain", "CORNER")
-    if domain == "POINT":
-        return positions, corner_verts, face_offsets, None, \
-            _read(mesh.vertex_normals, "vector", v, 3, np.float32)
-    if domain == "FACE":
-        face_normals = _read(mesh.polygon_normals, "vector", f, 3, np.float32)
-        return positions, corner_verts, face_offsets, \
-            np.repeat(face_normals, np.diff(face_offsets), axis=0), None
-    return positions, corner_verts, face_offsets, \
-        _read(mesh.corner_normals, "vector", c, 3, np.float32), None
-
-
-def _to_world(matrix, positions, corner_verts, face_offsets, corner_normals, vertex_normals):
-    linear = matrix[:3, :3]
-    world = positions.astype(np.float64) @ linear.T + matrix[:3, 3]
-    normal_matrix = np.linalg.inv(linear).T if np.linalg.det(linear) != 0 else linear
-
-    def transform_normals(normals):
-        if normals is None:
-            return None
-        out = normals.astype(np.float64) @ normal_matrix.T
-        length = np.linalg.norm(out, axis=1, keepdims=True)
-        return np.divide(out, length, out=np.zeros_like(out), where=length > 0)
-
-    corner_normals, vertex_normals = transform_normals(corner_normals), \
-        transform_normals(vertex_normals)
-    if np.linalg.det(linear) < 0:
-        # A mirroring transform turns counter-clockwise faces clockwise; reverse each face's
-        # corners so its front stays its front (as Blender and Cycles treat it).
-        sizes = np.diff(face_offsets)
-        start = np.repeat(face_offsets[:-1], sizes)
-        end = np.repeat(face_offsets[1:], sizes)
-        order = start + end - 1 - np.arange(len(corner_verts))
-        corner_verts = corner_verts[order]
-        if corner_normals is not None:
-            corner_normals = corner_normals[order]
-    return world, corner_verts, face_offsets, corner_normals, vertex_normals
-
-
 def meshes_from_scene(scene, depsgraph, view_layer=None) -> list:
     """Every renderable mesh-like object instance of ``scene`` as a world-space Mesh.
 
@@ -117,17 +65,17 @@ def meshes_from_scene(scene, depsgraph, view_layer=None) -> list:
             continue
         matrix = _matrix(instance.matrix_world)
         if obj.type == "MESH":
-            arrays = mesh_arrays(obj.data)
+            arrays = mesh_io.read_mesh(obj.data)
         else:
             temporary = obj.to_mesh()
             try:
-                arrays = mesh_arrays(temporary)
+                arrays = mesh_io.read_mesh(temporary)
             finally:
                 obj.to_mesh_clear()
         if len(arrays[2]) < 2:
             continue
-        world, corner_verts, face_offsets, corner_normals, vertex_normals = _to_world(matrix,
-                                                                                    *arrays)
+        world, corner_verts, face_offsets, corner_normals, vertex_normals = \
+            Transform(matrix).mesh(*arrays)
         meshes.append(Mesh(world, corner_verts, face_offsets, vertex_normals=vertex_normals,
                            corner_normals=corner_normals, name=obj.name))
     return meshes

@@ -27,7 +27,7 @@ import numpy as np
 from ..core import fitting, imageio
 from ..core.console import captured_output
 from ..core import models as model_files
-from .camera import mesh_arrays
+from . import mesh_io
 from .colour import set_output_format
 from .compare import _principled, render_still
 from .saved import Saved
@@ -159,7 +159,7 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
                 images.append(np.asarray(rgb, np.float64))
                 coverage.append(alpha > COVERED_ALPHA if alpha is not None
                                 else np.ones(rgb.shape[:2], bool))
-        vertex_normals = mesh_arrays(sphere.data)[4]
+        vertex_normals = mesh_io.read_vertex_normals(sphere.data)
         return np.stack(images), np.stack(coverage), vertex_normals
     finally:
         bpy.data.scenes.remove(scene)

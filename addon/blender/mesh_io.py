@@ -107,6 +107,24 @@ def normals_domain(mesh) -> str:
     return mesh.normals_domain
 
 
+def read_mesh(mesh):
+    """A whole mesh in its own (object) space, for the rasterizer: (positions (v, 3)
+    float32, corner_verts (c,) int32, face_offsets (f + 1,) int32, corner_normals (c, 3)
+    float32 or None, vertex_normals (v, 3) float32 or None). Smooth meshes (normals domain
+    POINT) give vertex normals, flat faces their face normal on every corner, anything else
+    (sharp edges, custom normals) corner normals."""
+    positions = read_positions(mesh)
+    corner_verts = read_corner_verts(mesh)
+    face_offsets = read_face_offsets(mesh)
+    domain = normals_domain(mesh)
+    if domain == "POINT":
+        return positions, corner_verts, face_offsets, None, read_vertex_normals(mesh)
+    if domain == "FACE":
+        corner_normals = np.repeat(read_face_normals(mesh), np.diff(face_offsets), axis=0)
+        return positions, corner_verts, face_offsets, corner_normals, None
+    return positions, corner_verts, face_offsets, read_corner_normals(mesh), None
+
+
 def rgba(colors: np.ndarray) -> np.ndarray:
     """(n, 4) float32 with alpha 1 from (n, 3) colors (a (n, 4) array is passed through)."""
     if colors.ndim == 2 and colors.shape[1] == 4 and colors.dtype == np.float32 \

@@ -137,19 +137,38 @@ def degenerate_faces(positions, corner_verts, face_offsets, areas) -> np.ndarray
 
 
 def face_centroids(positions, corner_verts, face_offsets, dtype=None) -> np.ndarray:
-    """(f, 3): the mean of each face's corner positions (the vertex centroid).
+    """(f, 3): the mean of each face's corner positions (the vertex centroid), summed in
+    float64, then divided by the corner count and rounded to ``dtype``.
 
     For triangles this is the area centroid; for other faces it differs slightly, which is
-    the documented choice (OpenGL would use one provoking vertex instead).
+    the documented choice (OpenGL would use one provoking vertex instead). Faces are taken
+    by size (a UV sphere has triangles and quads), each size as k gathers of (faces, 3): no
+    (corners, 3) temporary; a mesh of many face sizes takes one reduction instead.
     """
     positions, corner_verts, face_offsets = _check(positions, corner_verts, face_offsets)
     dtype = np.dtype(dtype or positions.dtype)
     if corner_verts.size == 0:
         return np.zeros((0, 3), dtype)
+    sizes = np.diff(face_offsets)
+    kinds = np.unique(sizes)
     with np.errstate(all="ignore"):
-        p = positions[corner_verts].astype(np.float64)
-        sums = np.add.reduceat(p, face_offsets[:-1], axis=0)
-        return (sums / np.diff(face_offsets)[:, None]).astype(dtype)
+        if len(kinds) > 8:
+            p = positions[corner_verts].astype(np.float64)
+            sums = np.add.reduceat(p, face_offsets[:-1], axis=0)
+            return (sums / sizes[:, None]).astype(dtype)
+        out = np.empty((len(sizes), 3), dtype)
+        starts = face_offsets[:-1]
+        for k in kinds.tolist():
+            faces = np.flatnonzero(sizes == k) if len(kinds) > 1 else slice(None)
+            first = starts[faces]
+            # in reduceat's order (corners 1..k-1, then corner 0): both paths agree bit for
+            # bit; np.take gathers rows faster than fancy indexing
+            total = np.take(positions, corner_verts[first + 1], axis=0).astype(np.float64)
+            for j in range(2, k):
+                total += np.take(positions, corner_verts[first + j], axis=0)
+            total += np.take(positions, corner_verts[first], axis=0)
+            out[faces] = total / k
+        return out
 
 
 def vertex_normals(positions, corner_verts, face_offsets, dtype=None):
