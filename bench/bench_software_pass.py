@@ -414,6 +414,7 @@ def operations_table():
     """Operations per point of every bundled model's program (unit normals, the pass's
     zero-normal check included)."""
     from addon.core import Light, View, bundled, shading
+    from addon.core.looks import Look
 
     lights = [Light("POINT", 1000.0, position=p, name=f"l{i}")
               for i, p in enumerate(LIGHT_POSITIONS)]
@@ -421,7 +422,7 @@ def operations_table():
     counts = {}
     for model in bundled():
         counts[model.id] = [len(shading._cached_program(
-            model, model.resolve(None), tuple(lights[:n]), view, with_normal_length=True,
+            Look(model), tuple(lights[:n]), view, with_normal_length=True,
             unit_normals=True).steps) for n in (1, 4)]
     lines = ["operations per point (unit normals): model, 1 light, 4 lights"]
     lines += [f"  {name:14s} {one:5d} {four:5d}" for name, (one, four) in counts.items()]

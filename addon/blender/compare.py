@@ -29,6 +29,7 @@ from ..core import models as model_files
 from ..core import compare as cmp
 from ..core import interrupts
 from ..core import looks
+from ..core.looks import Look
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
 from ..core.explorer import write_explorer
 from ..core import shadows as core_shadows
@@ -216,6 +217,7 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None,
     cam = data.camera
     h, w = cam.resolution_y, cam.resolution_x
     params = [cell_params(model, look, extra_params, fit) for look in data.looks]
+    bound = [Look(model, p) for p in params]  # each object's, bound once for its renders
     start = time.perf_counter()
     image = np.zeros((h, w, 3), np.float32)
     depth = np.full((h, w), np.inf, np.float32)
@@ -223,10 +225,10 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None,
     bad = 0
     traced = None
     if model.traced and frequency == "phong":  # Whitted, Hall: their rays, in this scene
-        traced = TracedScene(data.meshes, model, data.lights, params,
+        traced = TracedScene(data.meshes, model, data.lights, bound,
                              world=world_color(data.scene), shadow_caster=data.caster)
     for k, mesh in enumerate(data.meshes):
-        frame = render([mesh], cam, model, data.lights, params[k], frequency, buffers=True,
+        frame = render([mesh], cam, bound[k], data.lights, None, frequency, buffers=True,
                        shadow_caster=data.caster, traced=traced)
         nearer = frame.coverage & (frame.depth < depth)
         image[nearer] = frame.image[nearer]

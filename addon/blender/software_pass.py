@@ -6,10 +6,12 @@ camera, store the result as color attributes, and skip what has not changed.
 Per object:
   1. validate (a mesh object, with faces, its mesh data writable, a usable transform);
   2. the evaluated mesh (modifiers applied) is read in bulk (``mesh_io``);
-  3. positions, normals and centroids go to world space (``matrix_world``; normals with the
-     inverse transpose, which keeps them outward under negative scale too);
-  4. the core shades the points (``core.shading``), per point only with the lights that
-     can reach it (a spot light is dropped for points outside its cone);
+  3. positions, normals and centroids go to world space (``core.transform``, from
+     ``matrix_world``; normals with the inverse transpose, which keeps them outward under
+     negative scale too);
+  4. the core shades the points (``core.shading``) with the pass's look (the model and its
+     parameters, validated once), per point only with the lights that can reach it (the
+     core leaves a spot light out at points outside its cone);
   5. colors are written as FLOAT_COLOR attributes on the original mesh:
        sm_gouraud  POINT domain, or CORNER where the mesh has split normals
        sm_flat     CORNER domain, one color per face
@@ -23,7 +25,6 @@ not recomputed. Nothing here raises for bad input: every problem is a line in th
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -31,9 +32,10 @@ import numpy as np
 
 import bpy
 
-from ..core import frequencies, geometry, lighting, models as model_files, shading
+from ..core import frequencies, geometry, models as model_files, shading
 from ..core import shadows as core_shadows
-from ..core.lighting import Light, View
+from ..core.looks import Look
+from ..core.transform import Transform
 from . import occluders
 from . import handlers, mesh_io, scene as scene_io
 
@@ -192,88 +194,14 @@ def clear_cache():
 # Geometry in world space
 # --------------------------------------------------------------------------------------
 
-_IDENTITY3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-
-
-class _Transform:
-    """matrix_world for the pass: points with the matrix, normals with its inverse
-    transpose. The 3x3 work is done by ``mathutils`` (about 1 us an object; numpy's
-    ``linalg`` took 30-150 us for the same), the per-point work by numpy."""
-
-    def __init__(self, matrix):
-        linear = matrix.to_3x3()
-        det = linear.determinant()
-        if not math.isfinite(det) or abs(det) < 1e-30:
-            raise Skip("its transform has zero scale on some axis (nothing to shade)")
-        self.negative = det < 0
-        #: True when only the translation differs from the identity: normals pass as they are
-        self.pure_translation = tuple(map(tuple, linear)) == _IDENTITY3
-        translation = matrix.to_translation()
-        self.identity = self.pure_translation and not any(translation)
-        # A rotation (or the identity) keeps Blender's unit normals unit, so the model's
-        # normalize(N) can be skipped (Blender's face, vertex and corner normals are unit).
-        gram = linear.transposed() @ linear
-        self.keeps_unit_normals = all(abs(gram[i][j] - (i == j)) <= 1e-6
-                                      for i in range(3) for j in range(3))
-        # n_world = inverse(linear)^T n  ->  rows: n_world = n @ inverse(linear)
-        self.normal_matrix = np.array(linear.inverted(), np.float32)
-        self.point_matrix = np.array(linear.transposed(), np.float32)
-        self.offset = np.array(translation, np.float32)
-
-    def points(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """World positions of (n, 3) ``p`` into (3, n) ``rows``."""
-        return _affine_rows(p, None if self.pure_translation else self.point_matrix,
-                            None if self.identity else self.offset, rows)
-
-    def normals(self, n: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """World normals of (n, 3) ``n`` into (3, n) ``rows``. Not renormalized: every
-        model normalizes its normal first (or the normals are unit and stay so, see
-        ``keeps_unit_normals``)."""
-        return _affine_rows(n, None if self.pure_translation else self.normal_matrix, None,
-                            rows)
-
-
-#: Rows per block of the world-space transform. One BLAS product of 1M rows was 2-3x
-#: slower than blocks of 16k (its threads, and the (n, 3) result leaving the cache).
-TRANSFORM_CHUNK = 16384
-
-
-def _affine_rows(p, matrix, offset, rows):
-    """rows = (p @ matrix + offset)^T: (n, 3) float32 in, (3, n) float32 rows out;
-    ``matrix`` (3, 3) or ``offset`` (3,) may be None. Block by block: a BLAS product into a
-    small buffer, then one transposing copy (or add) into the rows while it is in cache."""
-    n = len(p)
-    block = np.empty((min(n, TRANSFORM_CHUNK), 3), np.float32) if matrix is not None else None
-    for start in range(0, n, TRANSFORM_CHUNK):
-        stop = min(start + TRANSFORM_CHUNK, n)
-        source = p[start:stop]
-        if matrix is not None:
-            source = np.matmul(source, matrix, out=block[:stop - start])
-        if offset is None:
-            np.copyto(rows[:, start:stop], source.T)
-        else:
-            np.add(source.T, offset[:, None], out=rows[:, start:stop])
-    return rows
-
-
-def _centroids(positions, corner_verts, face_offsets) -> np.ndarray:
-    """(f, 3) float32 vertex centroids. Faces are taken by size (a UV sphere has triangles
-    and quads), each size as k gathers of (faces, 3): no (corners, 3) temporary."""
-    sizes = np.diff(face_offsets)
-    starts = face_offsets[:-1]
-    out = np.empty((len(sizes), 3), np.float32)
-    kinds = np.unique(sizes) if len(sizes) else sizes
-    if len(kinds) > 8:  # many n-gon sizes: one reduction over all corners instead
-        return geometry.face_centroids(positions, corner_verts, face_offsets, np.float32)
-    for k in kinds:
-        faces = np.flatnonzero(sizes == k) if len(kinds) > 1 else slice(None)
-        first = starts[faces]
-        total = positions[corner_verts[first]]
-        for j in range(1, int(k)):
-            total += positions[corner_verts[first + j]]
-        total *= np.float32(1.0 / int(k))
-        out[faces] = total
-    return out
+def _world_transform(matrix) -> Transform:
+    """The core's Transform of ``matrix_world``; its 3x3 inverse and determinant come from
+    ``mathutils`` (under 1 us an object; numpy's ``linalg`` took 10-30 us for the same)."""
+    linear = matrix.to_3x3()
+    world = Transform(matrix, inverse=linear.inverted_safe(), determinant=linear.determinant())
+    if world.degenerate:
+        raise Skip("its transform has zero scale on some axis (nothing to shade)")
+    return world
 
 
 def _corner_colors(face_rgba, face_offsets) -> np.ndarray:
@@ -294,101 +222,42 @@ def _rgba_buffer(n) -> np.ndarray:
 # Lights per point
 # --------------------------------------------------------------------------------------
 
-_scales_with_light: dict[tuple, bool] = {}
-
-
-def _radiance_vanishes_without_light(model, resolved) -> bool:
-    """True when a light of zero color contributes exactly zero (it does for every bundled
-    model: radiance is a multiple of E). Checked once per model and parameters by folding."""
-    key = (model.radiance, shading._frozen(resolved))  # the Expr itself: no id() reuse
-    if key not in _scales_with_light:
-        probe = Light("POINT", 1.0, position=(0.0, 0.0, 1.0))
-        values = {**model.bindings(resolved), **lighting.view_bindings(View()),
-                  **lighting.light_bindings(probe), "light_color": (0.0, 0.0, 0.0)}
-        from ..core.program import Lowering
-
-        components = Lowering(varying=shading.VARYING).lower(
-            shading.substitute(model.radiance, values))
-        _scales_with_light[key] = all(isinstance(c, float) and c == 0.0 for c in components)
-    return _scales_with_light[key]
-
-
-def _inside_cone(positions: np.ndarray, light: Light) -> np.ndarray:
-    """(n,) bool: points strictly inside the spot's cone (outside it, Blender's spot and the
-    core's prelude give exactly zero)."""
-    axis = np.asarray(light.direction, np.float64)
-    axis = (axis / np.linalg.norm(axis)).astype(np.float32)
-    d = positions - np.asarray(light.position, np.float32)
-    along = d @ axis
-    cos_half = math.cos(min(max(light.spot_size, 0.0), math.pi) / 2.0)
-    squared = np.einsum("ij,ij->i", d, d)
-    inside = along > 0
-    inside &= along * along > np.float32(cos_half * cos_half) * squared
-    return inside
-
-
-def _shade_points(model, positions, normals, lights, view, params, resolved, offsets,
-                  unit_normals=False, rows=False, caster=None):
+def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=False,
+                  rows=False, caster=None):
     """Shade a batch of objects' points: the one place the pass calls the core.
 
     positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
-    one after the other; offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1]. Each spot light
-    is dropped for the points outside its cone. Returns (rgba (n, 4) float32, bad (k,) int:
-    points made black per object, notes: per object a list of
-    (light, reason) for the spots it was dropped at, operations (k,) int: per point of
-    the largest program that shaded some of the object's points). With a caster, each
-    casting light's term is multiplied by its shadow rays' visibility (``_visibility``).
+    one after the other; offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1].
+    The core leaves each spot light out at the points outside its cone (``cull_spots``).
+    Returns (rgba (n, 4) float32, bad (k,) int: points made black per object, notes: per
+    object a list of (light, reason) for the spots it was dropped at, operations (k,) int:
+    per point of the largest program that shaded some of the object's points). With a
+    caster, each casting light's term is multiplied by its shadow rays' visibility
+    (``_visibility``).
     """
     n, k = int(offsets[-1]), len(offsets) - 1
-    options = {"chunk": PASS_CHUNK, "unit_normals": unit_normals, "rows": rows}
-    visibility = _visibility(caster, model, positions, normals, lights, view, params,
-                             unit_normals, rows)
+    visibility = _visibility(caster, look, positions, normals, lights, view, unit_normals,
+                             rows)
     rgba = _rgba_buffer(n)
-    bad = np.zeros(k, np.int64)
-    operations = np.zeros(k, np.int64)
-    notes = [[] for _ in range(k)]
+    result = shading.shade_points(look, positions, normals, lights, view, chunk=PASS_CHUNK,
+                                  out=rgba, unit_normals=unit_normals, rows=rows,
+                                  visibility=visibility, cull_spots=True)
 
-    def per_object(rows):
+    def per_object(points):
         """(k,) how many of these (sorted) rows fall in each object."""
-        return np.bincount(np.searchsorted(offsets, rows, side="right") - 1, minlength=k)
+        return np.bincount(np.searchsorted(offsets, points, side="right") - 1, minlength=k)
 
-    def run(subset, rows=None):  # rows: the point indices to shade with ``subset``
-        options["visibility"] = {new: visibility[lights.index(light)] if rows is None
-                                 else visibility[lights.index(light)][rows]
-                                 for new, light in enumerate(subset)
-                                 if lights.index(light) in visibility}
-        if rows is None:
-            result = shading.shade_points(model, positions, normals, subset, view, params,
-                                          out=rgba, **options)
-            bad_rows = result.bad_rows
-        else:
-            taken = (positions[:, rows], normals[:, rows]) if options["rows"] \
-                else (positions[rows], normals[rows])
-            result = shading.shade_points(model, *taken, subset, view, params, **options)
-            rgba[rows, :3] = result.colors
-            bad_rows = rows[result.bad_rows]
-        if len(bad_rows):
-            bad[:] += per_object(bad_rows)
-        used = slice(None) if rows is None else per_object(rows) > 0
-        operations[used] = np.maximum(operations[used], result.operations)
-
-    spots = [i for i, light in enumerate(lights) if light.kind == "SPOT"]
-    if not spots or len(spots) > 16 or not _radiance_vanishes_without_light(model, resolved):
-        run(lights)
-        return rgba, bad, notes, operations
-    code = np.zeros(n, np.uint32)
-    for bit, index in enumerate(spots):
-        inside = _inside_cone(positions.T if rows else positions, lights[index])
-        outside = per_object(np.flatnonzero(~inside))
-        for j in np.flatnonzero(outside):
-            notes[j].append((lights[index].name, f"outside its cone at {outside[j]} of "
+    bad = per_object(result.bad_rows) if len(result.bad_rows) else np.zeros(k, np.int64)
+    operations = np.zeros(k, np.int64)
+    for points, count in result.groups:
+        used = slice(None) if points is None else per_object(points) > 0
+        operations[used] = np.maximum(operations[used], count)
+    notes = [[] for _ in range(k)]
+    for index, outside in result.outside.items():
+        missed = per_object(np.flatnonzero(outside))
+        for j in np.flatnonzero(missed):
+            notes[j].append((lights[index].name, f"outside its cone at {missed[j]} of "
                                                  f"{offsets[j + 1] - offsets[j]} points"))
-        code |= inside.astype(np.uint32) << np.uint32(bit)
-    values = np.unique(code)
-    for value in values:
-        subset = [light for i, light in enumerate(lights)
-                  if i not in spots or value >> spots.index(i) & 1]
-        run(subset, None if len(values) == 1 else np.flatnonzero(code == value))
     return rgba, bad, notes, operations
 
 
@@ -490,7 +359,7 @@ class _Job:
 
     obj: object
     report: ObjectReport
-    transform: _Transform
+    transform: Transform
     data: dict
     count: int  # points to shade
     seconds: float  # spent on it so far
@@ -504,7 +373,7 @@ def _prepare(obj, model, frequency, depsgraph) -> _Job:
     started = time.perf_counter()
     report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
                           attribute=ATTRIBUTES[frequency])
-    transform = _Transform(obj.matrix_world)
+    transform = _world_transform(obj.matrix_world)
     evaluated_object = obj.evaluated_get(depsgraph)
     t = time.perf_counter()
     evaluated = evaluated_object.to_mesh()
@@ -538,7 +407,8 @@ def _local(job, frequency):
     """The job's points and normals in object space, (count, 3) float32 each."""
     data = job.data
     if frequency == "flat":
-        return (_centroids(data["positions"], data["corner_verts"], data["face_offsets"]),
+        return (geometry.face_centroids(data["positions"], data["corner_verts"],
+                                        data["face_offsets"], np.float32),
                 data["face_normals"])
     if data["domain"] == "POINT":
         return data["positions"], data["vertex_normals"]
@@ -557,27 +427,25 @@ def _batch(jobs, frequency):
     normals = np.empty_like(points)
     for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
         local_points, local_normals = _local(job, frequency)
-        job.transform.points(local_points, points[:, start:stop])
-        job.transform.normals(local_normals, normals[:, start:stop])
+        job.transform.points(local_points, points[:, start:stop], rows=True)
+        job.transform.normals(local_normals, normals[:, start:stop], rows=True)
     return points, normals, offsets, True
 
 
-def _visibility(caster, model, positions, normals, lights, view, params, unit_normals, rows):
+def _visibility(caster, look, positions, normals, lights, view, unit_normals, rows):
     """{light index: (n,) float32} of a batch's points (``core.shadows``); {} without a
     caster. The rows (3, n) layout is read through a transposed view."""
     if caster is None:
         return {}
     if rows:
         positions, normals = positions.T, normals.T
-    return core_shadows.visibility(caster, model, positions, normals, lights, view, params,
+    return core_shadows.visibility(caster, look, positions, normals, lights, view,
                                    unit_normals=unit_normals)
 
 
-def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view,
-                caster=None):
+def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None):
     """Shade the prepared objects in as few core calls as possible: one batch per kind of
-    normals (unit or not), since every object of a pass shares the model, parameters,
-    lights and view. Fills each job's colors and report; the shade and transform times of
+    normals (unit or not), since every object of a pass shares the look, lights and view. Fills each job's colors and report; the shade and transform times of
     a batch are shared out by points."""
     groups: dict[bool, list] = {}
     for job in jobs:
@@ -588,8 +456,8 @@ def _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, v
         transformed = time.perf_counter() - t
         t = time.perf_counter()
         rgba, bad, notes, operations = _shade_points(
-            model, points, normals, lights, view, params, resolved, offsets,
-            unit_normals=unit_normals, rows=rows, caster=caster)
+            look, points, normals, lights, view, offsets, unit_normals=unit_normals,
+            rows=rows, caster=caster)
         shaded = time.perf_counter() - t
         total = max(int(offsets[-1]), 1)
         for j, job in enumerate(group):
@@ -647,10 +515,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         report.errors.append(f"frequency must be one of {', '.join(FREQUENCIES)}; got "
                              f"{frequency!r} (per-pixel shading is done by the node group, "
                              f"not the software pass)")
-    resolved = None
+    look = None
     if not report.errors:
         try:
-            resolved = model.resolve(params)
+            look = Look(model, params)  # validated here, once for the whole pass
         except (TypeError, ValueError) as exc:
             report.errors.append(str(exc))
     if scene_io.check_shadows(shadows):
@@ -686,10 +554,9 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
         report.warnings.append(camera_note)
 
     # -- per object: validate, skip the unchanged, read the rest ------------------------
-    # the formula's Exprs themselves (interned, kept alive here), not id(model), which a
-    # reloaded model could reuse; parameter values are floats, bools, strings, 3-tuples
-    scene_key = _scene_key((model.id, model.radiance, model.ambient, frequency,
-                            tuple(resolved.items()), tuple(lights), tuple(light_notes), view,
+    # the look compares the formula's Exprs themselves (interned, kept alive by it), not
+    # id(model), which a reloaded model could reuse
+    scene_key = _scene_key((look, frequency, tuple(lights), tuple(light_notes), view,
                             caster_version))
     epoch = handlers.epoch()
     jobs = []
@@ -727,8 +594,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
 
     # -- shade them together, write each ------------------------------------------------
     try:
-        _shade_jobs(jobs, model, frequency, params, resolved, lights, light_notes, view,
-                    caster)
+        _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
             _fail(job, exc)

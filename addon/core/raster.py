@@ -46,6 +46,7 @@ import numpy as np
 
 from . import frequencies, geometry, shadows
 from .lighting import View
+from .looks import bind
 
 #: Shading frequencies, with the names the add-on's preferences use ("phong" = per pixel).
 FREQUENCIES = frequencies.RENDERED
@@ -659,8 +660,9 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
     frequency : 'flat' (one color per face, ``shade_flat``), 'gouraud' (a color per vertex
         or per corner, ``shade_gouraud`` / ``shade_corners``, interpolated perspective-
         correctly) or 'phong' (alias 'pixel': the model evaluated at every covered pixel).
-    model, lights, params : as for ``shade_points``; the view is the camera's. ``model``
-        may be None only when every mesh brings the colors its frequency needs.
+    model, lights, params : as for ``shade_points`` (``model`` a Look, or a model with its
+        ``params``, bound once here); the view is the camera's. ``model`` may be None only
+        when every mesh brings the colors its frequency needs.
     shadow_caster : a ``raycast.RayCaster`` of the scene's shadow casters (e.g.
         ``shadows.caster_of(meshes)``): every light with ``casts_shadow`` is blocked per
         pixel, face or vertex (as the frequency shades) where the caster is in the way.
@@ -679,17 +681,22 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
     needed = surface.count > 0 or buffers
     bad = 0
 
+    bound = []
+
     def need_model():
+        """The look, bound (and validated) once, when a mesh first needs shading."""
         if model is None:
             raise ValueError("render needs a model to shade meshes that bring no colors")
-        return model
+        if not bound:
+            bound.append(bind(model, params))
+        return bound[0]
 
     normals = None
     if frequency == "phong" and surface.count:
         normals = _pixel_normals(surface, meshes)
         positions = surface.positions().astype(np.float32)
         result = shadows.shade(shadow_caster, need_model(), positions,
-                               normals.astype(np.float32), lights, view, params)
+                               normals.astype(np.float32), lights, view)
         colors, bad = result.colors, result.bad
         if traced is not None and traced.active:
             colors = colors + _traced_terms(traced, surface, meshes, camera, positions,
@@ -705,7 +712,7 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
                 centroids = geometry.face_centroids(mesh.positions, mesh.corner_verts,
                                                     mesh.face_offsets, np.float32)
                 per_face.append(shadows.shade(shadow_caster, need_model(), centroids,
-                                              face_normals, lights, view, params).colors)
+                                              face_normals, lights, view).colors)
         per_face = np.concatenate(per_face) if per_face else np.zeros((0, 3), np.float32)
         colors = per_face[surface.face]
     elif frequency == "gouraud" and needed:
@@ -718,15 +725,14 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
             elif mesh.corner_normals is not None:
                 corner_positions = np.asarray(mesh.positions)[mesh.corner_verts]
                 per_corner.append(shadows.shade(shadow_caster, need_model(), corner_positions,
-                                                mesh.corner_normals, lights, view,
-                                                params).colors)
+                                                mesh.corner_normals, lights, view).colors)
             elif len(mesh.corner_verts):
                 vertex_normals = mesh.vertex_normals
                 if vertex_normals is None:
                     vertex_normals, _ = geometry.vertex_normals(
                         mesh.positions, mesh.corner_verts, mesh.face_offsets)
                 per_vertex = shadows.shade(shadow_caster, need_model(), mesh.positions,
-                                           vertex_normals, lights, view, params).colors
+                                           vertex_normals, lights, view).colors
                 per_corner.append(per_vertex[mesh.corner_verts])
         per_corner = np.concatenate(per_corner) if per_corner else np.zeros((0, 3), np.float32)
         colors = np.maximum(surface.interpolate(per_corner), 0)

@@ -5,7 +5,9 @@ float64 on request through ``dtype``):
     positions (n|v, 3) float, normals (n|v, 3) float, corner_normals (c, 3) float,
     corner_verts (c,) int, face_offsets (f + 1,) int  ->  ShadeResult.colors (n|v|c|f, 3)
 
-Every model's formula is specialised for the given parameters, lights and view (constants
+The model and its parameters come bound as a :class:`~.looks.Look` (validated once, where
+it is made); the public entry points also take a model and a ``params`` dict and bind them
+there. Every model's formula is specialised for the look, lights and view (constants
 folded, zero terms dropped), compiled once into a :class:`~.program.Program` and run over
 all points in chunks. Output colors are linear radiance, always finite and >= 0: a point
 with a non-finite position or normal, a zero normal, or a non-finite result is black and
@@ -19,9 +21,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+import math
+
 from . import geometry, ir, lighting
 from .lighting import Light, View
-from .models import Model
+from .looks import Look, bind
 from .numerics import DEFAULT_CHUNK
 from .program import Lowering, Program, compile_shortest
 
@@ -34,7 +38,10 @@ class ShadeResult:
     """colors: (n, 3) linear radiance. bad: how many points were made black (see module doc).
     lights_used / lights_skipped: names of lights that took part or could not contribute.
     operations: array operations per point in the compiled program (what folding left).
-    bad_rows: (bad,) int64, the rows that were made black, in order.
+    bad_rows: (bad,) int64, the rows that were made black (in order within each group).
+    groups: ((m,) int64 rows, or None for all, operations) per program that shaded points.
+    outside: {index into lights: (n,) bool} the points outside each spot's cone, left out
+    of its light (``shade_points(cull_spots=True)``; else empty).
     """
 
     colors: np.ndarray
@@ -43,6 +50,8 @@ class ShadeResult:
     lights_skipped: list = field(default_factory=list)
     operations: int = 0
     bad_rows: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    groups: list = field(default_factory=list)
+    outside: dict = field(default_factory=dict)
 
 
 def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
@@ -58,53 +67,44 @@ def visibility_input(index: int) -> str:
     return f"visibility_{index}"
 
 
-def _shared_bindings(model: Model, resolved: dict, view: View | None) -> dict:
+def _shared_bindings(look: Look, view: View | None) -> dict:
     """view None: the view direction varies per point (the varying ``view_vector``, unit,
     towards the viewer, with view_w = 0), as for the hits of traced rays."""
     view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
-    return {**model.bindings(resolved), **view_values}
+    return {**look.bindings(), **view_values}
 
 
-def light_term_expression(model: Model, resolved: dict, light: Light, view: View) -> ir.Expr:
+def light_term_expression(look: Look, light: Light, view: View) -> ir.Expr:
     """One light's term of the shading (no ambient), as a color expression."""
-    return substitute(model.radiance, {**_shared_bindings(model, resolved, view),
-                                       **lighting.light_bindings(light)})
+    return substitute(look.model.radiance, {**_shared_bindings(look, view),
+                                            **lighting.light_bindings(light)})
 
 
-def radiance_expression(model: Model, resolved: dict, lights, view: View,
-                        shadowed=()) -> ir.Expr:
+def radiance_expression(look: Look, lights, view: View, shadowed=()) -> ir.Expr:
     """The whole shading of one point as one color expression: ambient + sum over lights.
 
     shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
     (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
     only place where shadows enter the shading; ambient is never multiplied.
     """
-    total = substitute(model.ambient, _shared_bindings(model, resolved, view))
+    total = substitute(look.model.ambient, _shared_bindings(look, view))
     for index, light in enumerate(lights):
-        term = light_term_expression(model, resolved, light, view)
+        term = light_term_expression(look, light, view)
         if index in shadowed:
             term = ir.make("mul", term, ir.inp(visibility_input(index), ir.SCALAR))
         total = ir.make("add", total, term)
     return total
 
 
-_programs: "OrderedDict[tuple, tuple[Model, Program]]" = OrderedDict()
+_programs: "OrderedDict[tuple, tuple[object, Program]]" = OrderedDict()
 
 
-def _frozen(value):
-    if isinstance(value, dict):
-        return tuple(sorted((k, _frozen(v)) for k, v in value.items()))
-    if isinstance(value, (list, tuple)):
-        return tuple(_frozen(v) for v in value)
-    return value
+def compile_program(look: Look, lights, view: View) -> Program:
+    """The specialised program for this look, lights and view (cached)."""
+    return _cached_program(look, tuple(lights), view, with_normal_length=False)
 
 
-def compile_program(model: Model, resolved: dict, lights, view: View) -> Program:
-    """The specialised program for these parameters, lights and view (cached)."""
-    return _cached_program(model, resolved, tuple(lights), view, with_normal_length=False)
-
-
-def _cached_program(model, resolved, lights, view, *, with_normal_length,
+def _cached_program(look: Look, lights, view, *, with_normal_length,
                     unit_normals=False, shadowed=(), term_of=None) -> Program:
     """compile_program, optionally with one more output: the normal's squared length
     (already computed by normalize, so it costs no operation), which is how shade_points
@@ -112,16 +112,15 @@ def _cached_program(model, resolved, lights, view, *, with_normal_length,
     radiance_expression. term_of: a light index: the program of that light's term alone.
     view None: the view direction is the varying ``view_vector``."""
     shadowed = tuple(sorted(shadowed))
-    key = (model.id, model.path, _frozen(resolved), lights, view, with_normal_length,
-           unit_normals, shadowed, term_of)
+    key = (look, lights, view, with_normal_length, unit_normals, shadowed, term_of)
     cached = _programs.get(key)
-    if cached is not None and cached[0] is model:  # not a reloaded model of the same id
+    if cached is not None and cached[0] is look.model:  # not a reloaded model of the same id
         _programs.move_to_end(key)
         return cached[1]
     if term_of is None:
-        expression = radiance_expression(model, resolved, lights, view, shadowed)
+        expression = radiance_expression(look, lights, view, shadowed)
     else:
-        expression = light_term_expression(model, resolved, lights[term_of], view)
+        expression = light_term_expression(look, lights[term_of], view)
     varying = {**VARYING, **{visibility_input(i): 1 for i in shadowed},
                **({"view_vector": 3} if view is None else {})}
 
@@ -135,7 +134,7 @@ def _cached_program(model, resolved, lights, view, *, with_normal_length,
         return components
 
     program = compile_shortest(lower)
-    _programs[key] = (model, program)
+    _programs[key] = (look.model, program)
     if len(_programs) > _PROGRAM_CACHE_SIZE:
         _programs.popitem(last=False)
     return program
@@ -168,17 +167,19 @@ def _varying_inputs(positions, normals, view, view_directions, dtype, rows=False
     return inputs, view
 
 
-def light_term_nonzero(model: Model, positions, normals, light: Light, view: View = View(),
+def light_term_nonzero(look, positions, normals, light: Light, view: View = View(),
                        params: dict | None = None, *, dtype=np.float32,
                        chunk: int = DEFAULT_CHUNK, unit_normals: bool = False,
                        view_directions=None) -> np.ndarray:
     """(n,) bool: the points ((n, 3) arrays) where ``light``'s term is not exactly 0 (or
     not finite). Only these points need a shadow ray: where the term is 0 (a surface facing
-    away from the light, outside a spot's cone) a visibility factor changes nothing."""
+    away from the light, outside a spot's cone) a visibility factor changes nothing.
+    look: a Look, or a model with its ``params`` (as for ``shade_points``)."""
+    look = bind(look, params)
     inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype)
     count = len(inputs["P"])
-    program = _cached_program(model, model.resolve(params), (light,), view,
-                              with_normal_length=False, unit_normals=unit_normals, term_of=0)
+    program = _cached_program(look, (light,), view, with_normal_length=False,
+                              unit_normals=unit_normals, term_of=0)
     needed = np.empty(count, bool)
 
     def store(start, stop, values):
@@ -191,12 +192,16 @@ def light_term_nonzero(model: Model, positions, normals, light: Light, view: Vie
     return needed
 
 
-def shade_points(model: Model, positions, normals, lights=(), view: View = View(),
+def shade_points(look, positions, normals, lights=(), view: View = View(),
                  params: dict | None = None, *, dtype=np.float32,
                  chunk: int = DEFAULT_CHUNK, out: np.ndarray | None = None,
                  unit_normals: bool = False, rows: bool = False,
-                 visibility: dict | None = None, view_directions=None) -> ShadeResult:
+                 visibility: dict | None = None, view_directions=None,
+                 cull_spots: bool = False) -> ShadeResult:
     """Shade n points with their normals: (n, 3), (n, 3) -> colors (n, 3) of ``dtype``.
+
+    look: a :class:`~.looks.Look`, or a model with its ``params`` ({name: value}, the rest
+    defaults; validated here: ValueError). With a look, ``params`` stays None.
 
     rows: positions and normals are given as (3, n) instead, one contiguous row per
     component (how the Blender pass assembles a batch of objects: it costs no more than
@@ -214,13 +219,24 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
 
     view_directions: optionally (n, 3) (rows: (3, n)) unit vectors from each point towards
     its viewer, instead of ``view`` (the hits of traced rays are each seen from the ray).
+
+    cull_spots: each spot light is left out at the points outside its cone, where its term
+    is exactly 0 (``spot_groups``): the points are shaded in groups, each with only the
+    lights that can reach it (fewer operations); ``outside`` and ``groups`` of the result
+    say where. Not with view_directions.
     """
+    look = bind(look, params)
+    if cull_spots and view_directions is None:
+        groups, outside = spot_groups(look, positions, lights, rows=rows)
+        if groups is not None:
+            return _shade_groups(look, positions, normals, lights, view, groups, outside,
+                                 dtype=dtype, chunk=chunk, out=out, unit_normals=unit_normals,
+                                 rows=rows, visibility=visibility)
     inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype, rows)
     positions, normals = inputs["P"], inputs["normal"]
     count = positions.shape[1] if rows else len(positions)
     if normals.shape != positions.shape:
         raise ValueError(f"{count} positions but {normals.shape[rows]} normals")
-    resolved = model.resolve(params)
     used = [light for light in lights if light.contributes]
     skipped = [light.name for light in lights if not light.contributes]
     shadowed = []
@@ -234,7 +250,7 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
         new_index = sum(1 for light in lights[:index] if light.contributes)
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
-    program = _cached_program(model, resolved, tuple(used), view, with_normal_length=True,
+    program = _cached_program(look, tuple(used), view, with_normal_length=True,
                               unit_normals=unit_normals, shadowed=shadowed)
     if out is None:
         colors = np.empty((count, 3), dtype)
@@ -270,17 +286,116 @@ def shade_points(model: Model, positions, normals, lights=(), view: View = View(
 
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
+    operations = len(program.steps)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
-                       len(program.steps), bad)
+                       operations, bad, groups=[(None, operations)])
 
 
-def shade_gouraud(model: Model, positions, vertex_normals, lights=(), view: View = View(),
+# -- spot lights, point by point -------------------------------------------------------
+
+#: Up to this many spots are culled point by point (2^k groups at most).
+MAX_CULLED_SPOTS = 16
+
+_vanishes_without_light: dict = {}
+
+
+def radiance_vanishes_without_light(look: Look) -> bool:
+    """True when a light of zero color contributes exactly zero (it does for every bundled
+    model: radiance is a multiple of E), so a light can be left out where it gives no
+    light. Checked once per look by folding."""
+    found = _vanishes_without_light.get(look)
+    if found is None:
+        probe = Light("POINT", 1.0, position=(0.0, 0.0, 1.0))
+        values = {**look.bindings(), **lighting.view_bindings(View()),
+                  **lighting.light_bindings(probe), "light_color": (0.0, 0.0, 0.0)}
+        components = Lowering(varying=VARYING).lower(substitute(look.model.radiance, values))
+        found = _vanishes_without_light[look] = all(isinstance(c, float) and c == 0.0
+                                                    for c in components)
+    return found
+
+
+def inside_cone(positions, light: Light) -> np.ndarray:
+    """(n,) bool: the (n, 3) float32 points strictly inside the spot's cone (outside it,
+    Blender's spot and the core's prelude give exactly zero)."""
+    axis = np.asarray(light.direction, np.float64)
+    axis = (axis / np.linalg.norm(axis)).astype(np.float32)
+    d = positions - np.asarray(light.position, np.float32)
+    along = d @ axis
+    cos_half = math.cos(min(max(light.spot_size, 0.0), math.pi) / 2.0)
+    squared = np.einsum("ij,ij->i", d, d)
+    inside = along > 0
+    inside &= along * along > np.float32(cos_half * cos_half) * squared
+    return inside
+
+
+def spot_groups(look: Look, positions, lights, *, rows: bool = False):
+    """Which lights can reach which points: (groups, outside), groups a list of ((m,)
+    int64 rows or None for every point, [indices into lights]) that covers every point
+    once, outside {spot index: (n,) bool}; (None, {}) when nothing is culled (no spot,
+    more than MAX_CULLED_SPOTS, or a model whose radiance does not vanish without light).
+    positions: (n, 3) float32, or (3, n) with ``rows``."""
+    spots = [i for i, light in enumerate(lights) if light.kind == "SPOT"]
+    if not spots or len(spots) > MAX_CULLED_SPOTS or not radiance_vanishes_without_light(look):
+        return None, {}
+    points = np.asarray(positions, np.float32)
+    points = points.T if rows else points
+    code = np.zeros(len(points), np.uint32)
+    outside = {}
+    for bit, index in enumerate(spots):
+        inside = inside_cone(points, lights[index])
+        outside[index] = ~inside
+        code |= inside.astype(np.uint32) << np.uint32(bit)
+    values = np.unique(code)
+    groups = []
+    for value in values:
+        subset = [i for i in range(len(lights))
+                  if i not in spots or value >> spots.index(i) & 1]
+        groups.append((None if len(values) == 1 else np.flatnonzero(code == value), subset))
+    return groups, outside
+
+
+def _shade_groups(look, positions, normals, lights, view, groups, outside, *, dtype, chunk,
+                  out, unit_normals, rows, visibility) -> ShadeResult:
+    """shade_points group by group (``spot_groups``), into one (n, 3) result."""
+    positions, normals, visibility = np.asarray(positions), np.asarray(normals), visibility or {}
+    options = {"dtype": dtype, "chunk": chunk, "unit_normals": unit_normals, "rows": rows}
+    count = np.shape(positions)[1 if rows else 0]
+    colors = None
+    bad_rows, ran = [], []
+    for points, subset in groups:
+        chosen = [lights[i] for i in subset]
+        if points is None:
+            seen = {new: visibility[i] for new, i in enumerate(subset) if i in visibility}
+            result = shade_points(look, positions, normals, chosen, view, out=out,
+                                  visibility=seen, **options)
+            colors, bad = result.colors, result.bad_rows
+        else:
+            seen = {new: np.asarray(visibility[i])[points] for new, i in enumerate(subset)
+                    if i in visibility}
+            taken = ((positions[:, points], normals[:, points]) if rows
+                     else (positions[points], normals[points]))
+            result = shade_points(look, *taken, chosen, view, visibility=seen, **options)
+            if colors is None:
+                colors = out[:, :3] if out is not None else np.empty((count, 3), dtype)
+            colors[points] = result.colors
+            bad = points[result.bad_rows]
+        bad_rows.append(bad)
+        ran.append((points, result.operations))
+    bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
+    used = [light for light in lights if light.contributes]
+    return ShadeResult(colors, len(bad), [light.name for light in used],
+                       [light.name for light in lights if not light.contributes],
+                       max(ops for _, ops in ran), bad, groups=ran, outside=outside)
+
+
+def shade_gouraud(look, positions, vertex_normals, lights=(), view: View = View(),
                   params: dict | None = None, **options) -> ShadeResult:
     """Gouraud: one color per vertex, (v, 3), from the vertex normals."""
-    return shade_points(model, positions, vertex_normals, lights, view, params, **options)
+    return shade_points(bind(look, params), positions, vertex_normals, lights, view,
+                        **options)
 
 
-def shade_corners(model: Model, positions, corner_verts, corner_normals, lights=(),
+def shade_corners(look, positions, corner_verts, corner_normals, lights=(),
                   view: View = View(), params: dict | None = None, **options) -> ShadeResult:
     """Gouraud for meshes with split normals: one color per face corner, (c, 3).
 
@@ -289,35 +404,38 @@ def shade_corners(model: Model, positions, corner_verts, corner_normals, lights=
     """
     positions = np.asarray(positions)
     corner_positions = positions[np.asarray(corner_verts, dtype=np.int64)]
-    return shade_points(model, corner_positions, corner_normals, lights, view, params, **options)
+    return shade_points(bind(look, params), corner_positions, corner_normals, lights, view,
+                        **options)
 
 
-def shade_flat(model: Model, positions, corner_verts, face_offsets, lights=(),
+def shade_flat(look, positions, corner_verts, face_offsets, lights=(),
                view: View = View(), params: dict | None = None, *, dtype=np.float32,
                **options) -> ShadeResult:
     """Flat: one color per face, (f, 3), from its Newell normal at its vertex centroid."""
+    look = bind(look, params)
     normals, _ = geometry.face_normals(positions, corner_verts, face_offsets, dtype)
     centroids = geometry.face_centroids(positions, corner_verts, face_offsets, dtype)
-    return shade_points(model, centroids, normals, lights, view, params, dtype=dtype, **options)
+    return shade_points(look, centroids, normals, lights, view, dtype=dtype, **options)
 
 
-def evaluate_expressions(model: Model, exprs, positions, normals, view_directions,
+def evaluate_expressions(look, exprs, positions, normals, view_directions,
                          params: dict | None = None, *, dtype=np.float32) -> list:
     """Model expressions without lights (e.g. the weights of ``[formula.traced]``) at n
-    points seen along ``view_directions``: one (n, 1 or 3) array of ``dtype`` each."""
+    points seen along ``view_directions``: one (n, 1 or 3) array of ``dtype`` each.
+    look: a Look, or a model with its ``params``."""
+    look = bind(look, params)
     inputs, _ = _varying_inputs(positions, normals, None, view_directions, dtype)
-    resolved = model.resolve(params)
-    key = ("expressions", model.id, model.path, _frozen(resolved), tuple(exprs))
+    key = ("expressions", look, tuple(exprs))
     cached = _programs.get(key)
-    if cached is None or cached[0] is not model:
-        shared = _shared_bindings(model, resolved, None)
+    if cached is None or cached[0] is not look.model:
+        shared = _shared_bindings(look, None)
         lowering = Lowering(varying={**VARYING, "view_vector": 3})
         components, widths = [], []
         for expr in exprs:
             lowered = lowering.lower(substitute(expr, shared))
             components += lowered
             widths.append(len(lowered))
-        cached = _programs[key] = (model, (Program.compile(components), widths))
+        cached = _programs[key] = (look.model, (Program.compile(components), widths))
         if len(_programs) > _PROGRAM_CACHE_SIZE:
             _programs.popitem(last=False)
     program, widths = cached[1]

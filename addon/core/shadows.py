@@ -21,6 +21,7 @@ import numpy as np
 
 from . import shading
 from .lighting import Light, View
+from .looks import bind
 from .raycast import RayCaster, triangulate
 
 
@@ -43,22 +44,24 @@ def light_visibility(caster: RayCaster, points, light: Light, rows=None) -> np.n
     return out
 
 
-def visibility(caster: RayCaster | None, model, points, normals, lights, view: View = View(),
+def visibility(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
                params: dict | None = None, *, unit_normals: bool = False,
                stats: dict | None = None, view_directions=None) -> dict:
     """{index into lights: (n,) float32 visibility} for every light that casts shadows
     and contributes, for ``shading.shade_points(visibility=...)``. No caster (or no
     triangles): {} (nothing can block anything).
 
-    stats, if given, gets 'rays' (shadow rays traced) and 'points' (points x casting lights).
+    look: a Look, or a model with its ``params``. stats, if given, gets 'rays' (shadow
+    rays traced) and 'points' (points x casting lights).
     """
     out = {}
     if caster is None or caster.count == 0:
         return out
+    look = bind(look, params)
     for index, light in enumerate(lights):
         if not light.casts_shadow or not light.contributes:
             continue
-        needed = shading.light_term_nonzero(model, points, normals, light, view, params,
+        needed = shading.light_term_nonzero(look, points, normals, light, view,
                                             unit_normals=unit_normals,
                                             view_directions=view_directions)
         rows = np.flatnonzero(needed)
@@ -82,13 +85,14 @@ def caster_of(meshes) -> RayCaster:
     return RayCaster(np.concatenate(vertices), np.concatenate(triangles))
 
 
-def shade(caster: RayCaster | None, model, points, normals, lights, view: View = View(),
+def shade(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
           params: dict | None = None, **options):
     """``shading.shade_points`` with each casting light's shadow rays against ``caster``;
-    no caster: shade_points itself, bit for bit."""
-    vis = visibility(caster, model, np.asarray(points, np.float32),
-                     np.asarray(normals, np.float32), lights, view, params,
+    no caster: shade_points itself, bit for bit. look: a Look, or a model with ``params``."""
+    look = bind(look, params)
+    vis = visibility(caster, look, np.asarray(points, np.float32),
+                     np.asarray(normals, np.float32), lights, view,
                      unit_normals=options.get("unit_normals", False),
                      view_directions=options.get("view_directions"))
-    return shading.shade_points(model, points, normals, lights, view, params,
-                                visibility=vis, **options)
+    return shading.shade_points(look, points, normals, lights, view, visibility=vis,
+                                **options)

@@ -24,6 +24,7 @@ import numpy as np
 
 from . import shading, shadows
 from .lighting import View
+from .looks import Look
 from .raycast import RayCaster, triangulate
 
 #: Default number of traced bounces (Cycles' default Glossy bounces is 4; 2 is Whitted's
@@ -33,7 +34,8 @@ DEFAULT_DEPTH = 2
 
 class TracedScene:
     """Everything the traced rays see: the meshes (``raster.Mesh``, world space) with each
-    mesh's parameters, one model, the lights, the world color and the depth.
+    mesh's parameters, one model, the lights, the world color and the depth. params: per
+    mesh a dict (or None: the defaults) or a Look of ``model``, bound once here.
 
     shadow_caster: the RayCaster that shadows the hits (lights that ``casts_shadow``), e.g.
     ``scene.caster`` itself (every mesh casts); None: hits are shaded without shadows.
@@ -45,6 +47,7 @@ class TracedScene:
         self.model = model
         self.lights = list(lights)
         self.params = list(params) if params is not None else [None] * len(self.meshes)
+        self.looks = [p if isinstance(p, Look) else Look(model, p) for p in self.params]
         self.world = np.asarray(world, np.float32)
         self.depth = int(depth)
         corner_positions, corner_normals, triangles, owner = [], [], [], []
@@ -94,8 +97,8 @@ class TracedScene:
         view = np.asarray(view_directions, np.float32)
         entering = np.ones(n, bool) if entering is None else entering
         values = dict(zip(self._keys, shading.evaluate_expressions(
-            self.model, [self.model.traced[k] for k in self._keys], positions, normals,
-            view, self.params[mesh_index])))
+            self.looks[mesh_index], [self.model.traced[k] for k in self._keys], positions,
+            normals, view)))
         cos = np.einsum("ij,ij->i", normals, view)
         if "reflection" in values:
             weight = values["reflection"]
@@ -148,8 +151,8 @@ class TracedScene:
         owner = self._owner[tri]
         for k in np.unique(owner):
             rows = np.flatnonzero(owner == k)
-            result = shadows.shade(self.shadow_caster, self.model, point[rows], normal[rows],
-                                   self.lights, View(), self.params[k],
+            result = shadows.shade(self.shadow_caster, self.looks[k], point[rows],
+                                   normal[rows], self.lights, View(),
                                    view_directions=towards[rows])
             color = result.colors
             if depth > 0:

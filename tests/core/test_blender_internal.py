@@ -222,15 +222,13 @@ def test_lambert_with_no_specular_is_the_lambert_model():
 
 def test_zero_specular_intensity_computes_no_specular():
     """With the parameters bound, only the chosen shaders remain in the program."""
+    from addon.core.looks import Look
     from addon.core.shading import compile_program
 
     model = bundled()["blender_internal"]
-    lambert = compile_program(model, model.resolve({"specular_intensity": 0.0}), LIGHTS[:1],
-                              VIEW)
-    full = compile_program(model, model.resolve({"specular_shader": "blinn"}), LIGHTS[:1],
-                           VIEW)
-    plain = compile_program(bundled()["lambert"], bundled()["lambert"].resolve(), LIGHTS[:1],
-                            VIEW)
+    lambert = compile_program(Look(model, {"specular_intensity": 0.0}), LIGHTS[:1], VIEW)
+    full = compile_program(Look(model, {"specular_shader": "blinn"}), LIGHTS[:1], VIEW)
+    plain = compile_program(Look(bundled()["lambert"]), LIGHTS[:1], VIEW)
     assert len(lambert.steps) == len(plain.steps) < len(full.steps)
 
 

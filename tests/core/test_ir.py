@@ -10,6 +10,7 @@ import pytest
 from addon.core import Light, ModelError, View, bundled, load_models, parse_model, shade_points
 from addon.core import ir
 from addon.core.program import Lowering, Program
+from addon.core.looks import Look
 from addon.core.shading import compile_program
 
 X = ir.inp("x", ir.SCALAR)
@@ -106,9 +107,9 @@ class TestFolding:
         view = View(position=(0, -5, 1))
         blinn = bundled()["blinn_phong"]
         lambert = bundled()["lambert"]
-        dark = compile_program(blinn, blinn.resolve({"specular": (0, 0, 0)}), light, view)
-        plain = compile_program(lambert, lambert.resolve(), light, view)
-        full = compile_program(blinn, blinn.resolve(), light, view)
+        dark = compile_program(Look(blinn, {"specular": (0, 0, 0)}), light, view)
+        plain = compile_program(Look(lambert), light, view)
+        full = compile_program(Look(blinn), light, view)
         assert len(dark.steps) == len(plain.steps) < len(full.steps)
 
     def test_sun_and_orthographic_view_fold_to_constants(self):
@@ -117,7 +118,7 @@ class TestFolding:
         model = bundled()["blinn_phong"]
         sun = (Light("SUN", 2.0, direction=(0, 0, -1)),)
         ortho = View(direction=(0, 0, -1), orthographic=True)
-        program = compile_program(model, model.resolve(), sun, ortho)
+        program = compile_program(Look(model), sun, ortho)
         assert "sqrt" in [op for op, *_ in program.steps]  # normalize(N) is still there
         assert len(program.steps) < 25
         assert program.varying == ("normal",)  # P is not read at all

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from addon.core import Light, View, bundled, shading
+from addon.core.looks import Look
 from addon.core.program import REWRITE_SETS, REWRITES, Lowering, Program
 
 POSITIONS = [(4.0, 1.0, 6.0), (-4.0, 3.0, 2.0), (1.0, -5.0, 3.0), (0.0, 4.0, -4.0)]
@@ -38,7 +39,7 @@ OPERATIONS = {
 
 
 def _program(model, lights, view, unit):
-    return shading._cached_program(model, model.resolve(None), tuple(lights), view,
+    return shading._cached_program(Look(model), tuple(lights), view,
                                    with_normal_length=True, unit_normals=unit)
 
 
@@ -75,8 +76,7 @@ def test_rewrites_change_values_only_by_float32_rounding(model_id):
     rng = np.random.default_rng(14)
     positions = rng.uniform(-2, 2, (4096, 3)).astype(np.float32)
     normals = rng.normal(size=(4096, 3)).astype(np.float32)
-    params = model.resolve({})
-    expression = shading.radiance_expression(model, params, POINTS, PERSPECTIVE)
+    expression = shading.radiance_expression(Look(model), POINTS, PERSPECTIVE)
     results = [_run(list(Lowering(varying=shading.VARYING, rewrites=rewrites).lower(expression)),
                     positions, normals) for rewrites in (REWRITES, *REWRITE_SETS)]
     plain = results[-1].astype(np.float64)  # REWRITE_SETS ends with no rewrites
