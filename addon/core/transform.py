@@ -73,14 +73,17 @@ class Transform:
         self.negative = det < 0
         self.pure_translation = rows == _IDENTITY3
         self.identity = self.pure_translation and not any(self.translation.tolist())
-        columns = list(zip(*rows))
-        self.keeps_unit_normals = all(
-            abs(sum(x * y for x, y in zip(columns[i], columns[j])) - (i == j)) <= UNIT_TOLERANCE
-            for i in range(3) for j in range(i, 3))
+        # A^T A = I: the columns are unit and orthogonal (written out: 0.5 us, not 3)
+        (a, b, c), (d, e, f), (g, h, i) = rows
+        tol = UNIT_TOLERANCE
+        self.keeps_unit_normals = (
+            abs(a * a + d * d + g * g - 1) <= tol and abs(b * b + e * e + h * h - 1) <= tol
+            and abs(c * c + f * f + i * i - 1) <= tol and abs(a * b + d * e + g * h) <= tol
+            and abs(a * c + d * f + g * i) <= tol and abs(b * c + e * f + h * i) <= tol)
         # As rows: p' = p @ A^T + b and n' = n @ A^-1 (the transpose of A^-T n).
         self._point_matrix = self.linear.T
-        if inverse is not None:
-            self._normal_matrix = np.asarray(inverse, np.float64)
+        if inverse is not None:  # kept as given, rounded to a dtype once (_matrices)
+            self._normal_matrix = inverse
         elif det != 0:
             self._normal_matrix = np.linalg.inv(self.linear)
         else:
@@ -89,7 +92,6 @@ class Transform:
 
     def _matrices(self, dtype):
         """(point rows matrix, normal rows matrix, offset) rounded to ``dtype``, once."""
-        dtype = np.dtype(dtype)
         cast = self._cast.get(dtype)
         if cast is None:
             cast = self._cast[dtype] = (np.ascontiguousarray(self._point_matrix, dtype),
