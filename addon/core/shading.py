@@ -16,12 +16,11 @@ counted in ``ShadeResult.bad``.
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
-
-import math
 
 from . import geometry, ir, lighting
 from .lighting import Light, View
@@ -96,6 +95,7 @@ def radiance_expression(look: Look, lights, view: View, shadowed=()) -> ir.Expr:
     return total
 
 
+#: key -> (the Model the program was made for, the program)
 _programs: "OrderedDict[tuple, tuple[object, Program]]" = OrderedDict()
 
 
