@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from . import ir, lighting
+from .looks import Look
 from .models import Model
 from .program import Lowering, Program
 
@@ -81,7 +82,7 @@ def radiance_program(model: Model, params: dict | None = None, *,
                      with_ambient: bool = False) -> Program:
     """The numpy program of one light's radiance for these parameters: varying N, L, V
     (3 each) and E (3); outputs the 3 channels (with_ambient: plus the ambient term)."""
-    bindings = model.bindings(model.resolve(params))
+    bindings = Look(model, params).bindings()
     lowering = Lowering(bindings, {name: 3 for name in DIRECTION_INPUTS})
     radiance, ambient = directional(model)
     if with_ambient:
