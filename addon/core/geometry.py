@@ -162,12 +162,16 @@ def face_centroids(positions, corner_verts, face_offsets, dtype=None) -> np.ndar
             faces = np.flatnonzero(sizes == k) if len(kinds) > 1 else slice(None)
             first = starts[faces]
             # in reduceat's order (corners 1..k-1, then corner 0): both paths agree bit for
-            # bit; np.take gathers rows faster than fancy indexing
-            total = np.take(positions, corner_verts[first + 1], axis=0).astype(np.float64)
-            for j in range(2, k):
-                total += np.take(positions, corner_verts[first + j], axis=0)
-            total += np.take(positions, corner_verts[first], axis=0)
-            out[faces] = total / k
+            # bit; np.take gathers rows faster than fancy indexing, and the float64 sums
+            # are made in place (no float64 copy of each gather)
+            total = np.add(np.take(positions, corner_verts[first + 1], axis=0),
+                           np.take(positions, corner_verts[first + 2], axis=0),
+                           dtype=np.float64)
+            for j in range(3, k):
+                np.add(total, np.take(positions, corner_verts[first + j], axis=0), out=total)
+            np.add(total, np.take(positions, corner_verts[first], axis=0), out=total)
+            total /= k
+            out[faces] = total
         return out
 
 
