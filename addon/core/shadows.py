@@ -28,6 +28,7 @@ import numpy as np
 
 from . import shading
 from .lighting import Light, View
+from .looks import bind
 from .raycast import RayCaster, triangulate
 
 
@@ -101,11 +102,7 @@ def _digest(*arrays) -> bytes:
     return digest.digest()
 
 
-def _params_key(params) -> tuple:
-    return tuple(sorted((name, repr(value)) for name, value in (params or {}).items()))
-
-
-def visibility(caster: RayCaster | None, model, points, normals, lights, view: View = View(),
+def visibility(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
                params: dict | None = None, *, unit_normals: bool = False,
                stats: dict | None = None, view_directions=None,
                cache: VisibilityCache | None = None) -> dict:
@@ -114,12 +111,14 @@ def visibility(caster: RayCaster | None, model, points, normals, lights, view: V
     triangles): {} (nothing can block anything). cache: reuse (and keep) each light's
     visibility, so only lights that changed are traced again (see VisibilityCache).
 
-    stats, if given, gets 'rays' (shadow rays traced), 'points' (points x casting lights)
-    and 'reused' (points x lights taken from the cache).
+    look: a Look, or a model with its ``params``. stats, if given, gets 'rays' (shadow
+    rays traced), 'points' (points x casting lights) and 'reused' (points x lights taken
+    from the cache).
     """
     out = {}
     if caster is None or caster.count == 0:
         return out
+    look = bind(look, params)
     common = None
     for index, light in enumerate(lights):
         if not light.casts_shadow or not light.contributes:
@@ -127,8 +126,7 @@ def visibility(caster: RayCaster | None, model, points, normals, lights, view: V
         key = None
         if cache is not None:
             if common is None:  # what every light's visibility depends on besides the light
-                common = (_digest(points, normals, view_directions), model.id, model.radiance,
-                          _params_key(params), view, unit_normals)
+                common = (_digest(points, normals, view_directions), look, view, unit_normals)
             key = (common, light)
             found = cache.get(key, caster)
             if found is not None:
@@ -137,7 +135,7 @@ def visibility(caster: RayCaster | None, model, points, normals, lights, view: V
                     stats["reused"] = stats.get("reused", 0) + len(points)
                     stats["points"] = stats.get("points", 0) + len(points)
                 continue
-        needed = shading.light_term_nonzero(model, points, normals, light, view, params,
+        needed = shading.light_term_nonzero(look, points, normals, light, view,
                                             unit_normals=unit_normals,
                                             view_directions=view_directions)
         rows = np.flatnonzero(needed)
@@ -164,13 +162,14 @@ def caster_of(meshes) -> RayCaster:
     return RayCaster(np.concatenate(vertices), np.concatenate(triangles))
 
 
-def shade(caster: RayCaster | None, model, points, normals, lights, view: View = View(),
+def shade(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
           params: dict | None = None, **options):
     """``shading.shade_points`` with each casting light's shadow rays against ``caster``;
-    no caster: shade_points itself, bit for bit."""
-    vis = visibility(caster, model, np.asarray(points, np.float32),
-                     np.asarray(normals, np.float32), lights, view, params,
+    no caster: shade_points itself, bit for bit. look: a Look, or a model with ``params``."""
+    look = bind(look, params)
+    vis = visibility(caster, look, np.asarray(points, np.float32),
+                     np.asarray(normals, np.float32), lights, view,
                      unit_normals=options.get("unit_normals", False),
                      view_directions=options.get("view_directions"))
-    return shading.shade_points(model, points, normals, lights, view, params,
-                                visibility=vis, **options)
+    return shading.shade_points(look, points, normals, lights, view, visibility=vis,
+                                **options)

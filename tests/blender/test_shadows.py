@@ -167,3 +167,27 @@ def test_a_torus_shadows_itself():
     assert hidden.sum() > 10
     assert np.all(np.hypot(co[hidden, 0], co[hidden, 1]) < 1.2)
     assert np.all((got == classic) | (got == 0))
+
+
+def test_a_moved_light_traces_only_its_own_shadow_rays():
+    """Two casting lights; the second moves: the pass takes the first's visibility from
+    the cache (occluders.visibility_cache) and gives what a pass without caches gives."""
+    from addon.blender import occluders
+
+    plane, _, point = scene_with_sphere("point")
+    sun_data = bpy.data.lights.new("sm_sun_too", "SUN")
+    sun_data.energy = 3.0
+    sun = bpy.data.objects.new(sun_data.name, sun_data)
+    bpy.context.scene.collection.objects.link(sun)
+    sun.rotation_euler = (0.6, 0.3, 0.0)
+    shade(plane, "gouraud")
+    cache = occluders.visibility_cache
+    hits, misses = cache.hits, cache.misses
+    point.location.x += 0.5
+    bpy.context.view_layer.update()
+    got, _ = shade(plane, "gouraud")
+    assert (cache.hits - hits, cache.misses - misses) == (1, 1)  # the sun kept, the point new
+    report = software_pass.shade([plane], "lambert", "gouraud", use_cache=False)
+    assert report.ok and cache.hits - hits == 1  # use_cache=False traced everything again
+    assert np.array_equal(got, plane_colors(plane, "gouraud"))
+    assert (got[:, :3] == 0).all(axis=1).any()  # there is a shadow to get right
