@@ -12,6 +12,7 @@ Divide), the normalize of a zero vector is the zero vector (Vector Math > Normal
     Components                     each operation on tuples of components (1 for a scalar,
                                    3 for a vector or color) in terms of scalar operations
     UFUNCS, KERNELS                the scalar operations on numpy arrays, into a buffer
+    divide_nonnegative             KERNELS' div for a divisor that cannot be negative
     walk(roots, children)          a DAG's nodes, children before parents
 
 Types: ``scalar`` (one float), ``vector`` (xyz) and ``color`` (linear RGB).
@@ -198,6 +199,15 @@ def _safe_divide(out, mask, a, b):
     np.divide(a, b, out=out)
     if mask.any():  # rare: skip the masked copy when no divisor is zero
         np.copyto(out, 0, where=mask)
+
+
+def divide_nonnegative(out, mask, a, b):
+    """_safe_divide for a divisor known to be >= 0 or NaN (a length, a sum of squares): one
+    reduction (its minimum) says whether any is 0, instead of a mask and its test."""
+    if np.minimum.reduce(b) > 0:  # False for a NaN too: that chunk takes the masked path
+        np.divide(a, b, out=out)
+    else:
+        _safe_divide(out, mask, a, b)
 
 
 def _safe_sqrt(out, mask, a):

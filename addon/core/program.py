@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .numerics import MAX_INTEGER_POWER, NEGLIGIBLE_EXPONENT
-from .operations import KERNELS, SCALAR, UFUNCS, Components, scalar_value, walk
+from .operations import (KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative, scalar_value,
+                         walk)
 
 
 class Node:
@@ -53,19 +54,24 @@ def _is(value, number: float) -> bool:
 #:   gather       constants of a product gathered in front: c (d x) y -> (c d) (x y)
 #:   reciprocals  1/p 1/q -> 1/(p q), (z 1/p) 1/q -> z 1/(p q): one division
 #:   clamp        max(x s, 0) -> max(x, 0) s for s >= 0 (the factor meets the others)
+#:   numerator    c (x k/q) -> x (c k)/q: a constant product ends in a reciprocal's
+#:                numerator (the light's intensity and k_d on 1/r^2), and c1 x + c2 y ->
+#:                c1 (x + (c2/c1) y): the constants of a sum's terms meet after it
 #:   dot          (s x) . y -> s (x . y): the 1/|v| of a normalize leaves the components
-#: gather, reciprocals and clamp reorder products only (relative error stays ~1e-7). dot
+#: gather, reciprocals, clamp and numerator reorder products only (relative error stays
+#: ~1e-7 of the terms). dot
 #: reorders a sum: where it cancels (n.l near 0, at the terminator) the rounding differs
 #: from the node backend's, which sums the same terms in the formula's order: up to 2.3e-4
 #: relative at such pixels (the rewritten value being the closer to float64), beyond the
 #: 1e-4 the node tests allow. So dot is available but not used by default (see
 #: docs/software-pass.md, "The lowering").
-REWRITES = frozenset({"gather", "reciprocals", "clamp", "dot"})
+REWRITES = frozenset({"gather", "reciprocals", "clamp", "numerator", "dot"})
 
 #: The rewrite sets ``compile_shortest`` tries, best first (ties keep the earlier). Each
 #: helps most formulas, but a rewrite can cost sharing elsewhere (a node used twice, once
 #: rewritten), so the shortest program wins.
-REWRITE_SETS = (frozenset({"gather", "reciprocals", "clamp"}),
+REWRITE_SETS = (frozenset({"gather", "reciprocals", "clamp", "numerator"}),
+                frozenset({"gather", "reciprocals", "clamp"}),
                 frozenset({"gather", "reciprocals"}), frozenset({"gather"}), frozenset())
 
 
@@ -119,6 +125,16 @@ class Lowering(Components):
                 return b
             if _is(b, 0.0):
                 return a
+            if "numerator" in self.rewrites and _constant_factor(a) and _constant_factor(b) \
+                    and all(_never_negative(v) for v in (*a.args, *b.args)):
+                # c1 x + c2 y = c1 (x + (c2/c1) y): c2/c1 can meet y's reciprocal, c1 the
+                # factors the sum is multiplied by. Only for terms >= 0 (the lights' terms,
+                # diffuse + specular): a sum that cancels (a dot product, the spot cone's
+                # n.d - cos) would round differently from the node backend's, which the
+                # cone's slope then magnifies (2.2e-4 relative at a spot's blend, Cycles)
+                c1, c2 = a.args[0], b.args[0]
+                return self.op("mul", c1, self.op("add", a.args[1],
+                                                  self.op("mul", c2 / c1, b.args[1])))
         elif op == "sub":
             if _is(b, 0.0):
                 return a
@@ -185,18 +201,25 @@ class Lowering(Components):
         if isinstance(a, float):
             if _op_of(b) == "mul" and isinstance(b.args[0], float):  # c (d x) = (c d) x
                 return self.op("mul", a * b.args[0], b.args[1])
+            if "numerator" in self.rewrites:
+                if _constant_ratio(b):  # c (k/q) = (c k)/q
+                    return self.op("div", a * b.args[0], b.args[1])
+                if _op_of(b) == "mul":
+                    for x, y in (b.args, b.args[::-1]):
+                        if _constant_ratio(y):  # c (x k/q) = x (c k)/q
+                            return self.op("mul", x, self.op("div", a * y.args[0], y.args[1]))
             return self.op("mul", a, b) if swapped else None
         for x, y in (((a, b), (b, a)) if "gather" in self.rewrites else ()):
             if _op_of(x) == "mul" and isinstance(x.args[0], float):  # (c x) y = c (x y)
                 return self.op("mul", x.args[0], self.op("mul", x.args[1], y))
         if "reciprocals" not in self.rewrites:
             return None
-        if _is_reciprocal(a) and _is_reciprocal(b):  # 1/p 1/q = 1/(p q): one division
-            return self.op("div", 1.0, self.op("mul", a.args[1], b.args[1]))
+        if _constant_ratio(a) and _constant_ratio(b):  # k/p m/q = (k m)/(p q): one division
+            return self.op("div", a.args[0] * b.args[0], self.op("mul", a.args[1], b.args[1]))
         for x, y in ((a, b), (b, a)):
-            if _is_reciprocal(y) and _op_of(x) == "mul":  # (z 1/p) 1/q = z 1/(p q)
+            if _constant_ratio(y) and _op_of(x) == "mul":  # (z k/p) m/q = z (k m)/(p q)
                 for z, p in (x.args, x.args[::-1]):
-                    if _is_reciprocal(p):
+                    if _constant_ratio(p):
                         return self.op("mul", z, self.op("mul", p, y))
         return None
 
@@ -276,8 +299,14 @@ def _op_of(value) -> str | None:
     return value.op if isinstance(value, Node) else None
 
 
-def _is_reciprocal(value) -> bool:
-    return _op_of(value) == "div" and _is(value.args[0], 1.0)
+def _constant_ratio(value) -> bool:
+    """value is k/q for a constant k (a reciprocal when k is 1)."""
+    return _op_of(value) == "div" and isinstance(value.args[0], float)
+
+
+def _constant_factor(value) -> bool:
+    """value is c x for a non-zero constant c (gather puts constants first)."""
+    return _op_of(value) == "mul" and isinstance(value.args[0], float) and value.args[0] != 0
 
 
 def _common_factor(v):
@@ -341,6 +370,9 @@ class Program:
     #: indices of 'sqrt' steps whose argument cannot be negative (a sum of squares, ...):
     #: they skip the clamp at 0, which changes no result (NaN stays NaN either way)
     plain_sqrt: frozenset = frozenset()
+    #: indices of 'div' steps whose divisor cannot be negative: the cheaper zero test of
+    #: operations.divide_nonnegative (same results)
+    nonnegative_div: frozenset = frozenset()
 
     @classmethod
     def compile(cls, components) -> "Program":
@@ -379,6 +411,8 @@ class Program:
             slot_of[id(node)] = target
             if node.op == "sqrt" and _never_negative(node.args[0]):
                 program.plain_sqrt = program.plain_sqrt | {len(program.steps)}
+            if node.op == "div" and _never_negative(node.args[1]):
+                program.nonnegative_div = program.nonnegative_div | {len(program.steps)}
             program.steps.append((node.op, args, target))
         program.outputs = [slot(c) for c in components]
         program.varying = tuple(sorted(varying))
@@ -449,7 +483,8 @@ class Program:
             if ufunc is not None:
                 steps.append((ufunc, values, {"out": views[target]}))
             else:
-                steps.append((KERNELS[op], (views[target], mask, *values), {}))
+                kernel = divide_nonnegative if index in self.nonnegative_div else KERNELS[op]
+                steps.append((kernel, (views[target], mask, *values), {}))
         return steps, [get(s) for s in self.outputs]
 
 
@@ -498,7 +533,7 @@ def _workspace(program: Program, chunk: int, dtype, widths) -> _Workspace:
 
 def _never_negative(value, depth: int = 0) -> bool:
     """True when ``value`` is >= 0 or NaN for every input: x*x, sums and products of such
-    values, sqrt, abs, max with a non-negative, non-negative constants."""
+    values, sqrt, abs, exp, comparisons, max with a non-negative, non-negative constants."""
     if isinstance(value, float):
         return value >= 0
     if depth > 8 or isinstance(value, Var):
@@ -508,8 +543,10 @@ def _never_negative(value, depth: int = 0) -> bool:
         return True
     if op in ("add", "mul", "div"):
         return all(_never_negative(a, depth + 1) for a in args)
-    if op in ("sqrt", "abs"):
+    if op in ("sqrt", "abs", "exp", "gt", "lt", "eq"):  # comparisons give 0 or 1
         return True
+    if op == "select":
+        return all(_never_negative(a, depth + 1) for a in args[1:])
     if op == "max":
         return any(_never_negative(a, depth + 1) for a in args)
     return False

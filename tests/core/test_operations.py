@@ -5,7 +5,7 @@ the programs short change no value beyond float32 rounding."""
 import numpy as np
 import pytest
 
-from addon.core import Light, View, bundled, shading
+from addon.core import Light, View, bundled, ir, shading
 from addon.core.program import REWRITE_SETS, REWRITES, Lowering, Program
 
 POSITIONS = [(4.0, 1.0, 6.0), (-4.0, 3.0, 2.0), (1.0, -5.0, 3.0), (0.0, 4.0, -4.0)]
@@ -24,16 +24,19 @@ SCENES = {  # name -> (lights, view, unit normals)
 #: model -> operations per point in each scene of SCENES, in order (default parameters;
 #: with the squared normal length the pass reads to find zero normals: 2 mul + 2 add + 1
 #: mul). Before the rewrites of program.REWRITE_SETS: lambert 33 / 28 / 100 / 13. With
-#: the "dot" rewrite too (not used by default): lambert 26 / 24 / 84 / 12, blinn_phong
-#: 72 / 68 / 221 / 28.
+#: gather, reciprocals and clamp (before "numerator"): lambert 32 / 27 / 96 / 12, phong
+#: 76 / 71 / 233 / 31, blinn_phong 74 / 69 / 225 / 28, cook_torrance 130 / 125 / 431 / 55,
+#: whitted 75 / 70 / 229 / 29, hall 150 / 145 / 529 / 24, blender_internal 90 / 85 / 268 /
+#: 39. With the "dot" rewrite too (not used by default): lambert 25 / 23 / 80 / 12 (the
+#: others as below).
 OPERATIONS = {
-    "lambert": (32, 27, 96, 12),
-    "phong": (76, 71, 233, 31),
-    "blinn_phong": (74, 69, 225, 28),
+    "lambert": (31, 26, 92, 12),
+    "phong": (76, 71, 233, 30),
+    "blinn_phong": (72, 67, 217, 27),
     "cook_torrance": (130, 125, 431, 55),
-    "whitted": (75, 70, 229, 29),
+    "whitted": (73, 68, 221, 28),
     "hall": (150, 145, 529, 24),
-    "blender_internal": (90, 85, 268, 39),  # Lambert diffuse, CookTorr specular (2.79's default)
+    "blender_internal": (88, 83, 260, 38),  # Lambert diffuse, CookTorr specular (2.79's default)
 }
 
 
@@ -83,3 +86,18 @@ def test_rewrites_change_values_only_by_float32_rounding(model_id):
     scale = np.abs(plain).max()
     for rewritten in results[:-1]:
         np.testing.assert_allclose(rewritten, plain, rtol=2e-5, atol=2e-6 * scale)
+
+
+def test_a_division_by_a_never_negative_divisor_keeps_x_over_0_is_0():
+    """Such divisions take the cheaper zero test (program.nonnegative_div); a chunk with a
+    zero (or NaN) divisor still gives 0 (NaN) there, as Blender's Divide does."""
+    lowering = Lowering(varying={"P": 3})
+    p = lowering.lower(ir.inp("P", ir.VECTOR))
+    squared = lowering.op("add", lowering.op("mul", p[0], p[0]), lowering.op("mul", p[1], p[1]))
+    program = Program.compile([lowering.op("div", p[2], squared)])
+    assert program.nonnegative_div == {len(program.steps) - 1}
+    points = np.array([[1, 1, 4], [0, 0, 5], [2, 0, 8], [np.nan, 0, 1], [0, -0.0, 3]],
+                      np.float32)
+    for chunk in (1, 2, 5):  # chunks with and without a zero divisor
+        values = program.run({"P": points}, len(points), np.float32, chunk)[:, 0]
+        np.testing.assert_array_equal(values, [2, 0, 2, np.nan, 0])
