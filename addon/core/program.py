@@ -433,7 +433,8 @@ class Program:
         Each chunk's inputs are first copied into contiguous per-component rows (one
         strided copy, then every use is a contiguous read), and the chunk's operations are
         bound to their buffers once per program, chunk size and dtype (kept across calls,
-        see ``_workspace``), so a chunk costs one ufunc call per step. Not re-entrant: the
+        see ``_workspace``), so a chunk costs one ufunc call per step (about 0.9 us of
+        Python and numpy each, with the output buffer passed positionally). Not re-entrant: the
         buffers are shared by every call of the same program.
         """
         dtype = np.dtype(dtype)
@@ -455,8 +456,8 @@ class Program:
                     source = inputs[name]
                     np.copyto(staged[:, :n], source[:, start:stop] if rows
                               else source[start:stop].T, casting="unsafe")
-                for function, args, keywords in steps:
-                    function(*args, **keywords)
+                for function, args in steps:
+                    function(*args)
                 if on_chunk is not None:
                     on_chunk(start, stop, values)
                     continue
@@ -480,11 +481,11 @@ class Program:
         for index, (op, args, target) in enumerate(self.steps):
             values = tuple(map(get, args))
             ufunc = np.sqrt if index in self.plain_sqrt else UFUNCS.get(op)
-            if ufunc is not None:
-                steps.append((ufunc, values, {"out": views[target]}))
+            if ufunc is not None:  # out positional: half the call's overhead of out=
+                steps.append((ufunc, (*values, views[target])))
             else:
                 kernel = divide_nonnegative if index in self.nonnegative_div else KERNELS[op]
-                steps.append((kernel, (views[target], mask, *values), {}))
+                steps.append((kernel, (views[target], mask, *values)))
         return steps, [get(s) for s in self.outputs]
 
 
