@@ -494,12 +494,20 @@ class _Workspace:
     length (the full chunk and a few last, shorter ones)."""
 
     PLANS = 4
+    #: Elements between rows, on top of the chunk: rows 64 KB apart (16k float32 chunks,
+    #: and separately allocated arrays are page-aligned) put every step's operands at the
+    #: same address modulo 4 KB, and a step then runs up to 3.5x slower (an add of two rows
+    #: into a third, 16k float32: 7.2 us, against 2.1 us with rows 128 bytes further apart)
+    PAD = 32
 
     def __init__(self, program: Program, chunk: int, dtype, widths):
         self.dtype = dtype
-        self.buffers = np.empty((program.buffers, chunk), dtype)
-        self.staging = {name: np.empty((width, chunk), dtype)
-                        for name, width in zip(program.varying, widths)}
+        # one block for the buffers and the staged inputs, so every row is PAD apart
+        block = np.empty((program.buffers + sum(widths), chunk + self.PAD), dtype)
+        self.buffers = block[:program.buffers, :chunk]
+        self.staging, row = {}, program.buffers
+        for name, width in zip(program.varying, widths):
+            self.staging[name], row = block[row:row + width, :chunk], row + width
         self.masks = np.empty(chunk, bool)
         self.plans: "OrderedDict[int, tuple]" = OrderedDict()
 
