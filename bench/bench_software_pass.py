@@ -58,6 +58,10 @@ from addon.core.primitives import uv_sphere  # noqa: E402
 from tests.blender.bake_util import configure_direct_bake  # noqa: E402
 
 LIGHT_POSITIONS = [(4.0, 1.0, 6.0), (-4.0, 3.0, 2.0), (1.0, -5.0, 3.0), (0.0, 4.0, -4.0)]
+#: The pass's speed is measured without shadow rays (the scene's lights cast by default
+#: since shadows landed; bench/bench_raycast.py measures the rays): the issue's targets are
+#: the classic pass against its floor.
+SHADOWS = False
 
 
 def best(function, repeat):
@@ -180,7 +184,7 @@ def bake_agreement(obj, light_obj):
     seconds = time.perf_counter() - t
     baked = read_colors(obj.data, "cycles_bake")
     software_pass.shade(obj, "lambert", "gouraud", params={"diffuse": (1.0, 1.0, 1.0)},
-                        use_cache=False)
+                        use_cache=False, shadows=SHADOWS)
     ours = read_colors(obj.data, "sm_gouraud")
     positions = mesh_io.read_positions(obj.data)
     normals = mesh_io.read_vertex_normals(obj.data)
@@ -230,10 +234,11 @@ def run_size(vertices, args):
             row["floor_flat"] = best(lambda: floor_flat(mesh), args.repeat)
         for frequency in ("gouraud", "flat"):
             name = f"{model}_{frequency}"
-            software_pass.shade(obj, model, frequency, use_cache=False)  # compile, warm up
+            # compile, warm up
+            software_pass.shade(obj, model, frequency, use_cache=False, shadows=SHADOWS)
             reports = []
             row[name] = best(lambda: reports.append(software_pass.shade(
-                obj, model, frequency, use_cache=False)), args.repeat)
+                obj, model, frequency, use_cache=False, shadows=SHADOWS)), args.repeat)
             entry = reports[-1].objects[0]
             row[f"{name}_steps"] = {k: round(v * 1e3, 3) for k, v in
                                     {**reports[-1].timings, **entry.timings}.items()}
@@ -242,13 +247,14 @@ def run_size(vertices, args):
             row[f"{name}_ratio"] = row[name] / floor
             if frequency == "gouraud":
                 row[f"{name}_ratio_reused"] = row[name] / row["floor_gouraud_reused"]
-            software_pass.shade(obj, model, frequency)  # fills the cache
-            row[f"{name}_cached"] = best(lambda: software_pass.shade(obj, model, frequency),
+            software_pass.shade(obj, model, frequency, shadows=SHADOWS)  # fills the cache
+            row[f"{name}_cached"] = best(lambda: software_pass.shade(obj, model, frequency,
+                                                                     shadows=SHADOWS),
                                          args.repeat)
             row[f"{name}_cache_speedup"] = row[name] / row[f"{name}_cached"]
         if model == "blinn_phong":
             tracemalloc.start()
-            software_pass.shade(obj, model, "gouraud", use_cache=False)
+            software_pass.shade(obj, model, "gouraud", use_cache=False, shadows=SHADOWS)
             row["peak_extra_mib"] = tracemalloc.get_traced_memory()[1] / 2 ** 20
             tracemalloc.stop()
         if model == "lambert":
@@ -345,7 +351,8 @@ def run_scene(count, vertices, args):
         reset(lights)
         objects = scene_objects(count, vertices, np.random.default_rng(14))
         row["vertices"] = len(objects[0].data.vertices)
-        software_pass.shade(objects, model, "gouraud", use_cache=False)  # compile, warm up
+        # compile, warm up
+        software_pass.shade(objects, model, "gouraud", use_cache=False, shadows=SHADOWS)
         buffers = [(np.empty(len(o.data.vertices) * 3, np.float32),
                     np.empty(len(o.data.vertices) * 3, np.float32),
                     np.ones(len(o.data.vertices) * 4, np.float32),
@@ -360,14 +367,15 @@ def run_scene(count, vertices, args):
             "floor": lambda: floor_scene(objects),
             "b2b": back_to_back,
             "pass": lambda: reports.append(software_pass.shade(objects, model, "gouraud",
-                                                               use_cache=False)),
-            "cached": lambda: software_pass.shade(objects, model, "gouraud"),
+                                                               use_cache=False, shadows=SHADOWS)),
+            "cached": lambda: software_pass.shade(objects, model, "gouraud", shadows=SHADOWS),
         }
         times = {name: [] for name in cases}
         for _ in range(args.repeat):  # interleaved: the machine's load hits every case
             for name, function in cases.items():
                 if name == "cached":
-                    software_pass.shade(objects, model, "gouraud")  # fills the cache
+                    # fills the cache
+                    software_pass.shade(objects, model, "gouraud", shadows=SHADOWS)
                 t = time.perf_counter()
                 function()
                 times[name].append(time.perf_counter() - t)
