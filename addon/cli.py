@@ -41,7 +41,8 @@ import numpy as np
 
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
 from .core import interrupts
-from .core.frequencies import FLAT_NORMAL, RENDERED, SOFTWARE as SOFTWARE_FREQUENCIES
+from .core.frequencies import ALIASES as FREQUENCY_ALIASES, FLAT_NORMAL, RENDERED
+from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
 
 PROG = "shading_models"
 REPO = Path(__file__).resolve().parents[1]
@@ -150,26 +151,24 @@ def parse_models(values, default=None) -> list:
     names = _split(values) or list(default or [m.id for m in registry])
     if names == ["all"]:
         names = [m.id for m in registry]
-    unknown = [n for n in names if n not in registry]
-    if unknown:
-        raise CliError(f"unknown model {', '.join(map(repr, unknown))} "
-                       f"(valid models: {', '.join(m.id for m in registry)})")
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-        raise CliError(f"--models: {', '.join(map(repr, twice))} given more than once")
-    return names
+    return _known_once(names, [m.id for m in registry], "model", "--models")
 
 
 def parse_frequencies(values, valid=RENDER_FREQUENCIES, default=RENDER_FREQUENCIES) -> list:
-    aliases = {"pixel": "phong", "per_pixel": "phong", "vertex": "gouraud", "face": "flat"}
-    names = [aliases.get(n, n) for n in _split(values)] or list(default)
+    names = [FREQUENCY_ALIASES.get(n, n) for n in _split(values)] or list(default)
+    return _known_once(names, valid, "frequency", "--frequencies")
+
+
+def _known_once(names, valid, kind: str, option: str) -> list:
+    """``names`` if each is one of ``valid`` and none is given twice; else a CliError."""
     unknown = [n for n in names if n not in valid]
     if unknown:
-        raise CliError(f"unknown frequency {', '.join(map(repr, unknown))} "
-                       f"(valid frequencies: {', '.join(valid)})")
+        plural = "frequencies" if kind == "frequency" else f"{kind}s"
+        raise CliError(f"unknown {kind} {', '.join(map(repr, unknown))} "
+                       f"(valid {plural}: {', '.join(valid)})")
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
-        raise CliError(f"--frequencies: {', '.join(map(repr, twice))} given more than once")
+        raise CliError(f"{option}: {', '.join(map(repr, twice))} given more than once")
     return names
 
 

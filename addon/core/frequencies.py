@@ -19,6 +19,9 @@ RENDERED = (FLAT, GOURAUD, PHONG)
 #: Everything a material can show.
 ALL = (PHONG, FLAT_NORMAL, FLAT, GOURAUD)
 
+#: Other names a user may type for a frequency (the command line, the rasterizer).
+ALIASES = {"pixel": PHONG, "per_pixel": PHONG, "vertex": GOURAUD, "face": FLAT}
+
 #: The colour attribute holding each software frequency's colours.
 ATTRIBUTES = {FLAT: "sm_flat", GOURAUD: "sm_gouraud"}
 #: What a user reads for each frequency.

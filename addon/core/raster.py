@@ -50,7 +50,6 @@ from .looks import bind
 
 #: Shading frequencies, with the names the add-on's preferences use ("phong" = per pixel).
 FREQUENCIES = frequencies.RENDERED
-_FREQUENCY_ALIASES = {"pixel": "phong", "per_pixel": "phong", "vertex": "gouraud", "face": "flat"}
 
 SENSOR_FITS = ("AUTO", "HORIZONTAL", "VERTICAL")
 
@@ -621,7 +620,7 @@ class Frame:
 
 
 def _frequency(frequency: str) -> str:
-    name = _FREQUENCY_ALIASES.get(frequency, frequency)
+    name = frequencies.ALIASES.get(frequency, frequency)
     if name not in FREQUENCIES:
         raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
     return name
