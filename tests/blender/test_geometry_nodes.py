@@ -87,9 +87,10 @@ def evaluated_colors(obj, frequency) -> np.ndarray:
     return attribute(obj.evaluated_get(depsgraph).data, gn.ATTRIBUTES[frequency])
 
 
-def numpy_colors(obj, model, frequency, params=None) -> np.ndarray:
-    """The numpy pass's colours, per element of the GN attribute's domain (flat: per face)."""
-    report = sm.shade([obj], model, frequency, params=params)
+def numpy_colors(obj, model, frequency, params=None, shadows=None) -> np.ndarray:
+    """The numpy pass's colours (``api.shade``, with the ``shadows`` choice), per element of
+    the GN attribute's domain (flat: per face); the attribute is removed again."""
+    report = sm.shade([obj], model, frequency, params=params, shadows=shadows)
     assert report.ok and report.done, str(report)
     colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
     obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
@@ -430,15 +431,6 @@ def shadow_scene():
     return grid, torus, cube, lights
 
 
-def shaded(obj, model, frequency, shadows) -> np.ndarray:
-    """The numpy pass's colours (``api.shade``) with the ``shadows`` choice."""
-    report = sm.shade([obj], model, frequency, shadows=shadows)
-    assert report.ok and report.done, str(report)
-    colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
-    obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
-    return colors
-
-
 def assert_shadows_agree(got, expected):
     """As ``assert_agrees``, with the points whose shadow differs counted and bounded."""
     assert got.shape == expected.shape
@@ -466,8 +458,8 @@ def test_shadows_agree_with_the_numpy_pass(frequency, shadows):
     if shadows is None:
         spot.data.use_shadow = False
     model = "blinn_phong"
-    expected = {o.name: shaded(o, model, frequency, shadows) for o in (grid, torus)}
-    unshadowed = {o.name: shaded(o, model, frequency, False) for o in (grid, torus)}
+    expected = {o.name: numpy_colors(o, model, frequency, shadows=shadows) for o in (grid, torus)}
+    unshadowed = {o.name: numpy_colors(o, model, frequency, shadows=False) for o in (grid, torus)}
     report = sm.apply([grid, torus], model, frequency, shadows=shadows)
     assert not report["warnings"], report["warnings"]
     for obj in (grid, torus):
@@ -483,7 +475,7 @@ def test_shadows_agree_with_the_numpy_pass(frequency, shadows):
 
 def test_no_shadows_is_the_unshadowed_pass_and_a_light_without_cast_shadow_casts_none():
     grid, torus, cube, (point, sun, spot, area) = shadow_scene()
-    expected = shaded(grid, "lambert", "gouraud", False)
+    expected = numpy_colors(grid, "lambert", "gouraud", shadows=False)
     sm.apply([grid], "lambert", "gouraud", shadows=False)
     assert shadow_rays(grid) == 0
     assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
@@ -502,7 +494,7 @@ def test_shadows_follow_a_moved_occluder_and_a_changed_caster_is_a_rebuild():
     bpy.context.view_layer.update()
     got = evaluated_colors(grid, "flat")
     assert not np.array_equal(got, before)
-    assert_shadows_agree(got, shaded(grid, "lambert", "flat", True))
+    assert_shadows_agree(got, numpy_colors(grid, "lambert", "flat", shadows=True))
     lights = [point, sun, spot, area]
     scene = bpy.context.scene
     assert gn.is_current(grid, bundled()["lambert"], "flat", lights, scene, True)
@@ -517,7 +509,7 @@ def test_shadows_follow_a_moved_occluder_and_a_changed_caster_is_a_rebuild():
         done = materials.refresh_live([grid], "lambert", "flat", scene=scene)
         assert done["rebuilt"] == 1
         assert_shadows_agree(evaluated_colors(grid, "flat"),
-                             shaded(grid, "lambert", "flat", None))
+                             numpy_colors(grid, "lambert", "flat", shadows=None))
         if undo is not None:
             undo()
     sm.revert([grid])
@@ -529,7 +521,7 @@ def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
     for number in range(3):
         bpy.ops.mesh.primitive_ico_sphere_add(radius=0.3, location=(-2 + number, 1.5, 1.2))
     monkeypatch.setattr(gn, "SEPARATE_CASTERS", 2)
-    expected = shaded(grid, "lambert", "gouraud", True)
+    expected = numpy_colors(grid, "lambert", "gouraud", shadows=True)
     sm.apply([grid], "lambert", "gouraud", shadows=True)
     tree = gn.our_modifiers(grid)[0].node_group
     (join,) = [n for n in tree.nodes if n.bl_idname == "GeometryNodeJoinGeometry"]
@@ -566,7 +558,7 @@ def test_degenerate_and_non_finite_faces_are_black_as_in_the_numpy_pass():
             grid.data.vertices[3].co = (float("nan"), 0.0, 0.0)
             grid.data.update()
         for frequency in ("flat", "gouraud"):
-            expected = shaded(grid, "lambert", frequency, None)
+            expected = numpy_colors(grid, "lambert", frequency, shadows=None)
             sm.apply([grid], "lambert", frequency)
             got = evaluated_colors(grid, frequency)
             black = ~expected.any(axis=1)
@@ -603,4 +595,5 @@ def test_shadows_in_a_fresh_blender_without_the_extension_follow_a_moved_occlude
     bpy.context.view_layer.update()
     got = np.load(out)
     assert not np.array_equal(got, before)  # it did recompute
-    assert_shadows_agree(got, shaded(bpy.data.objects["Grid"], "lambert", "flat", True))
+    expected = numpy_colors(bpy.data.objects["Grid"], "lambert", "flat", shadows=True)
+    assert_shadows_agree(got, expected)
