@@ -1,4 +1,4 @@
-"""Opening and saving .blend files for the command line's jobs (``addon.cli`` checks the
+"""Opening and saving .blend files for the command line's jobs (the command line checks the
 paths and turns ``Failed`` into its one-line message, exit 1)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The scene parts of a command line job (render, compare, shade, bench): the objects, the
 camera, the resolution and the view transform, checked against the open scene. Bad input
-is a ValueError whose message is the line for the user (``addon.cli`` exits 2)."""
+is a ValueError whose message is the line for the user (the command line exits 2)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Headless batch renders for the CLI's ``render``: models x frequencies x frames with the
 software rasterizer or one of Blender's engines (Cycles, EEVEE, Workbench).
 
-A ``RenderJob`` binds what one ``render`` command renders; ``addon.cli.render_job`` checks
+A ``RenderJob`` binds what one ``render`` command renders; the caller checks
 the input and makes it, for the run in one process and for each task on a farm alike.
 
 Every file is written by Blender (``addon/blender/colour.py``): EXR as linear 32-bit float
@@ -33,7 +33,7 @@ from . import software_pass
 @dataclass(frozen=True)
 class RenderJob:
     """One ``render`` command: a file per (frame, model, frequency), in the order of
-    ``cells()``. Made once, after its input is checked (``addon.cli.render_job``)."""
+    ``cells()``. Made once, after its input is checked (by the command line's parser)."""
 
     scene: Any                   # the bpy Scene, opened
     objects: tuple               # its mesh objects that are rendered

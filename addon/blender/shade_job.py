@@ -1,5 +1,5 @@
 """The command line's ``shade`` of one file: the software pass on the open file's meshes,
-then the file saved (``addon.cli.shade_file`` checks the input and opens the file)."""
+then the file saved (the caller has checked the input and opened the file)."""
 
 from __future__ import annotations
 

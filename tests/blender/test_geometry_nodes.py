@@ -364,15 +364,27 @@ def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
     assert not materials.generated_materials()
 
 
-FRESH = OPEN_WITHOUT_EXTENSION + textwrap.dedent("""
-    bpy.data.objects["point"].location.x -= 2.0   # a farm job moving a light
-    bpy.data.lights["spot"].energy = 40.0         # and changing another's power
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    data = bpy.data.objects["Sphere"].evaluated_get(depsgraph).data.attributes["sm_gouraud"].data
-    colors = np.empty(len(data) * 4, np.float32)
-    data.foreach_get("color", colors)
-    np.save(out, colors.reshape(-1, 4)[:, :3])
-""")
+def colors_in_a_fresh_blender(tmp_path, edits: str, obj_name: str, attribute: str):
+    """Save this file, open it in a new Blender without the extension (scripts off), make
+    ``edits`` there (Python lines, as a farm job would) and return ``obj_name``'s evaluated
+    ``attribute`` colours (rgb); the run's output must not mention a dependency cycle."""
+    blend = tmp_path / "farm.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    script = tmp_path / "fresh.py"
+    script.write_text(OPEN_WITHOUT_EXTENSION + textwrap.dedent(edits) + textwrap.dedent(f"""
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        mesh = bpy.data.objects[{obj_name!r}].evaluated_get(depsgraph).data
+        data = mesh.attributes[{attribute!r}].data
+        colors = np.empty(len(data) * 4, np.float32)
+        data.foreach_get("color", colors)
+        np.save(out, colors.reshape(-1, 4)[:, :3])
+    """))
+    out = tmp_path / "colors.npy"
+    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
+                            capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "cycle" not in result.stdout + result.stderr
+    return np.load(out)
 
 
 @pytest.mark.slow
@@ -381,18 +393,13 @@ def test_a_saved_file_recomputes_in_a_fresh_blender_without_the_extension(tmp_pa
     four_lights()
     sm.apply([sphere], "blinn_phong", "gouraud")
     before = evaluated_colors(sphere, "gouraud")
-    blend = tmp_path / "farm.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    script = tmp_path / "fresh.py"
-    script.write_text(FRESH)
-    out = tmp_path / "colors.npy"
-    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
-                            capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
-    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    got = colors_in_a_fresh_blender(tmp_path, """
+        bpy.data.objects["point"].location.x -= 2.0   # a farm job moving a light
+        bpy.data.lights["spot"].energy = 40.0         # and changing another's power
+    """, "Sphere", "sm_gouraud")
     bpy.data.objects["point"].location.x -= 2.0
     bpy.data.lights["spot"].energy = 40.0
     expected = numpy_colors(sphere, "blinn_phong", "gouraud")
-    got = np.load(out)
     assert not np.allclose(got, before)  # it did recompute
     assert_agrees(got, expected)
 
@@ -567,33 +574,16 @@ def test_degenerate_and_non_finite_faces_are_black_as_in_the_numpy_pass():
             assert_shadows_agree(got, expected)
 
 
-FRESH_SHADOWS = OPEN_WITHOUT_EXTENSION + textwrap.dedent("""
-    bpy.data.objects["parent"].location.x += 0.7   # a farm job moving the occluder
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    data = bpy.data.objects["Grid"].evaluated_get(depsgraph).data.attributes["sm_flat"].data
-    colors = np.empty(len(data) * 4, np.float32)
-    data.foreach_get("color", colors)
-    np.save(out, colors.reshape(-1, 4)[:, :3])
-""")
-
-
 @pytest.mark.slow
 def test_shadows_in_a_fresh_blender_without_the_extension_follow_a_moved_occluder(tmp_path):
     grid, torus, cube, _ = shadow_scene()
     sm.apply([grid, torus], "lambert", "flat", shadows=True)
     before = evaluated_colors(grid, "flat")
-    blend = tmp_path / "farm.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    script = tmp_path / "fresh.py"
-    script.write_text(FRESH_SHADOWS)
-    out = tmp_path / "colors.npy"
-    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
-                            capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
-    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
-    assert "cycle" not in result.stdout + result.stderr
+    got = colors_in_a_fresh_blender(tmp_path, """
+        bpy.data.objects["parent"].location.x += 0.7   # a farm job moving the occluder
+    """, "Grid", "sm_flat")
     bpy.data.objects["parent"].location.x += 0.7
     bpy.context.view_layer.update()
-    got = np.load(out)
     assert not np.array_equal(got, before)  # it did recompute
     expected = numpy_colors(bpy.data.objects["Grid"], "lambert", "flat", shadows=True)
     assert_shadows_agree(got, expected)
