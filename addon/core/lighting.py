@@ -198,13 +198,26 @@ def view_bindings(view: View) -> dict:
     return {"view_vector": tuple(float(c) for c in view.position), "view_w": 1.0}
 
 
-def light_bindings(light: Light) -> dict:
-    """The prelude's per-light inputs (the falloff is the model's: its falloff inputs)."""
+#: The prelude's inputs that place a light or the viewer in space (the rest describe it):
+#: the numpy pass keeps them as run-time uniforms, so a moved light or a light brought into
+#: an object's own space runs the same compiled program.
+LIGHT_PLACEMENT = ("light_vector", "spot_direction")
+VIEW_PLACEMENT = ("view_vector",)
+
+
+def light_placement(light: Light) -> dict:
+    """The light's LIGHT_PLACEMENT inputs: its position (towards the light for a sun) and
+    its unit axis."""
     axis = _unit(light.direction)
     if light.kind == "SUN":
-        vector, w = tuple(-c for c in axis), 0.0
-    else:
-        vector, w = tuple(float(c) for c in light.position), 1.0
+        return {"light_vector": tuple(-c for c in axis), "spot_direction": axis}
+    return {"light_vector": tuple(float(c) for c in light.position), "spot_direction": axis}
+
+
+def light_bindings(light: Light) -> dict:
+    """The prelude's per-light inputs (the falloff is the model's: its falloff inputs)."""
+    placement = light_placement(light)
+    w = 0.0 if light.kind == "SUN" else 1.0
     settings = {"energy": ir.const(light.power),
                 "color": ir.const(tuple(light.color)[:3], ir.COLOR),
                 "intensity_per_unit": ir.const(INTENSITY_PER_UNIT[light.kind]),
@@ -213,8 +226,8 @@ def light_bindings(light: Light) -> dict:
     folded = ir.replace_inputs([names[n] for n in LIGHT_SETTINGS_OUTPUTS], settings)
     light_color, cos_half, smooth = (e.value for e in folded)
     return {
-        "light_vector": vector, "light_w": w, "light_color": light_color,
-        "spot_direction": axis, "spot_cos_half_angle": cos_half, "spot_smooth": smooth,
+        **placement, "light_w": w, "light_color": light_color,
+        "spot_cos_half_angle": cos_half, "spot_smooth": smooth,
         "light_is_spot": 1.0 if light.kind == "SPOT" else 0.0,
         "light_is_area": 1.0 if light.kind == "AREA" else 0.0,
     }

@@ -23,12 +23,14 @@ from .operations import (KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative
 
 
 class Node:
-    """A scalar operation on arrays. Interned per Lowering, so identity means equality."""
+    """A scalar operation on arrays. Interned per Lowering, so identity means equality.
+    fixed: the same at every point (it reads only constants and :class:`Uniform` values)."""
 
-    __slots__ = ("op", "args")
+    __slots__ = ("op", "args", "fixed")
 
     def __init__(self, op: str, args: tuple):
         self.op, self.args = op, args
+        self.fixed = all(map(_fixed, args))
 
     def __repr__(self) -> str:
         return f"{self.op}{self.args!r}"
@@ -40,7 +42,26 @@ class Var(Node):
     __slots__ = ()
 
     def __init__(self, name: str, component: int):
-        super().__init__("var", (name, component))
+        self.op, self.args, self.fixed = "var", (name, component), False
+
+
+class Uniform(Var):
+    """A value the same at every point but known only when the program runs (a light's
+    position, a spot's axis, the viewer): ``name`` and ``component`` as for Var. Lowering
+    treats it as unknown, so one program serves every placement of the lights and camera
+    (a moved light, or the lights brought into an object's own space) without compiling
+    again; the operations that read only uniforms and constants run once per ``run``, in
+    float64 as folding would have done them, not per point."""
+
+    __slots__ = ()
+
+    def __init__(self, name: str, component: int):
+        self.op, self.args, self.fixed = "uniform", (name, component), True
+
+
+def _fixed(value) -> bool:
+    """A constant, or a Node the same at every point."""
+    return isinstance(value, float) or value.fixed
 
 
 Scalar = "float | Node"
@@ -82,11 +103,14 @@ class Lowering(Components):
 
     bindings: input name -> float (scalar) or 3 floats (vector/color): these become constants.
     varying: input name -> number of components; these become :class:`Var` nodes.
+    uniform: input name -> number of components, or per component None or a float: these
+        become :class:`Uniform` nodes (the floats constants: a placement's exact zeros,
+        which fold as before).
     Any other input is an error (it names what is missing).
     """
 
     def __init__(self, bindings: dict | None = None, varying: dict[str, int] | None = None,
-                 unit: tuple = (), rewrites=None):
+                 unit: tuple = (), rewrites=None, uniform: dict[str, int] | None = None):
         """unit: names of varying vectors known to be unit length already (Blender's
         normals): normalizing them is the identity, so it costs nothing.
         rewrites: which of the algebraic rewrites of ``REWRITES`` to apply (default: the
@@ -100,6 +124,11 @@ class Lowering(Components):
         self._normalized: dict[tuple, tuple] = {}
         self._vars = {name: tuple(Var(name, i) for i in range(count))
                       for name, count in self.varying.items()}
+        for name, components in (uniform or {}).items():
+            if isinstance(components, int):
+                components = (None,) * components
+            self._vars[name] = tuple(Uniform(name, i) if c is None else float(c)
+                                     for i, c in enumerate(components))
         for name in unit:
             self._normalized[_components_key(self._vars[name])] = self._vars[name]
 
@@ -163,6 +192,10 @@ class Lowering(Components):
                 return a
             if isinstance(b, float):
                 return self.op("mul", a, 1.0 / b)
+            if b.fixed and not _fixed(a):
+                # by a uniform: its reciprocal once per run (0 for 0, as the division's
+                # x / 0 = 0 for every finite x), then a product that gathers
+                return self.op("mul", a, self.op("div", 1.0, b))
             if _op_of(a) == "div":  # (x / y) / b = x / (y b): one division
                 return self.op("div", a.args[0], self.op("mul", a.args[1], b))
         elif op == "neg":
@@ -195,13 +228,13 @@ class Lowering(Components):
         few operations as possible before they meet the color channels. Constants come
         first (c * x, never x * c); a reciprocal stays a factor 1/q (never distributed into
         per-component divisions)."""
-        swapped = isinstance(b, float)
+        swapped = _fixed(b) and not _fixed(a)  # a uniform value gathers like a constant
         if swapped:
             a, b = b, a
-        if isinstance(a, float):
-            if _op_of(b) == "mul" and isinstance(b.args[0], float):  # c (d x) = (c d) x
-                return self.op("mul", a * b.args[0], b.args[1])
-            if "numerator" in self.rewrites:
+        if _fixed(a) and not _fixed(b):
+            if _op_of(b) == "mul" and _fixed(b.args[0]):  # c (d x) = (c d) x
+                return self.op("mul", self.op("mul", a, b.args[0]), b.args[1])
+            if "numerator" in self.rewrites and isinstance(a, float):
                 if _constant_ratio(b):  # c (k/q) = (c k)/q
                     return self.op("div", a * b.args[0], b.args[1])
                 if _op_of(b) == "mul":
@@ -210,7 +243,7 @@ class Lowering(Components):
                             return self.op("mul", x, self.op("div", a * y.args[0], y.args[1]))
             return self.op("mul", a, b) if swapped else None
         for x, y in (((a, b), (b, a)) if "gather" in self.rewrites else ()):
-            if _op_of(x) == "mul" and isinstance(x.args[0], float):  # (c x) y = c (x y)
+            if _op_of(x) == "mul" and _fixed(x.args[0]) and not _fixed(y):  # (c x) y = c (x y)
                 return self.op("mul", x.args[0], self.op("mul", x.args[1], y))
         if "reciprocals" not in self.rewrites:
             return None
@@ -269,7 +302,7 @@ class Lowering(Components):
             if node.type == SCALAR:
                 return (float(value),)
             return tuple(float(v) for v in value)
-        if name in self.varying:
+        if name in self._vars:
             return self._vars[name]
         raise KeyError(f"no value bound for input '{name}'")
 
@@ -367,6 +400,12 @@ class Program:
     outputs: list = field(default_factory=list)
     buffers: int = 0
     varying: tuple = ()
+    #: uniform values (slot ('u', index)): ``uniforms`` of them, the inputs among them as
+    #: (index, name, component), the rest computed once per run from those and constants
+    #: by ``uniform_steps``: (op, arg slots, index) in order
+    uniforms: int = 0
+    uniform_inputs: tuple = ()
+    uniform_steps: list = field(default_factory=list)
     #: indices of 'sqrt' steps whose argument cannot be negative (a sum of squares, ...):
     #: they skip the clamp at 0, which changes no result (NaN stays NaN either way)
     plain_sqrt: frozenset = frozenset()
@@ -395,14 +434,31 @@ class Program:
                 return value
             return slot_of[id(value)]
 
+        def uniform(value) -> bool:
+            if isinstance(value, float):
+                return True
+            found = slot_of[id(value)]
+            return isinstance(found, tuple) and found[0] == "u"
+
         for index, node in enumerate(nodes):
+            if isinstance(node, Uniform):
+                slot_of[id(node)] = ("u", program.uniforms)
+                program.uniform_inputs += ((program.uniforms, *node.args),)
+                program.uniforms += 1
+                continue
             if isinstance(node, Var):
                 slot_of[id(node)] = ("var", *node.args)
                 varying.add(node.args[0])
                 continue
             args = tuple(slot(a) for a in node.args)
+            if all(map(uniform, node.args)):  # the same at every point: once per run
+                slot_of[id(node)] = ("u", program.uniforms)
+                program.uniform_steps.append((node.op, args, program.uniforms))
+                program.uniforms += 1
+                continue
             for a in {id(a): a for a in node.args}.values():  # mul(x, x) frees x once
-                if isinstance(a, Node) and not isinstance(a, Var) and last_use[id(a)] == index:
+                if (isinstance(a, Node) and isinstance(slot_of[id(a)], int)
+                        and last_use[id(a)] == index):
                     free.append(slot_of[id(a)])  # its buffer can hold this step's result
             if free:
                 target = free.pop()
@@ -418,9 +474,23 @@ class Program:
         program.varying = tuple(sorted(varying))
         return program
 
+    def uniform_values(self, uniforms: dict | None) -> list:
+        """The program's uniform values (float64) for ``uniforms``: name -> a float or a
+        tuple of components; the computed ones as folding computes constants."""
+        values = [0.0] * self.uniforms
+        for index, name, component in self.uniform_inputs:
+            if uniforms is None or name not in uniforms:
+                raise KeyError(f"no value given for the uniform input '{name}'")
+            value = uniforms[name]
+            values[index] = float(value if np.ndim(value) == 0 else value[component])
+        for op, args, index in self.uniform_steps:
+            values[index] = scalar_value(op, *(values[a[1]] if isinstance(a, tuple) else a
+                                               for a in args))
+        return values
+
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,
-            on_chunk=None, rows: bool = False) -> np.ndarray:
+            on_chunk=None, rows: bool = False, uniforms: dict | None = None) -> np.ndarray:
         """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``,
         or with ``rows`` (k, count): one contiguous row per component.
 
@@ -436,6 +506,9 @@ class Program:
         see ``_workspace``), so a chunk costs one ufunc call per step (about 0.9 us of
         Python and numpy each, with the output buffer passed positionally). Not re-entrant: the
         buffers are shared by every call of the same program.
+
+        uniforms: the values of the program's :class:`Uniform` inputs (``uniform_values``),
+        rounded once to ``dtype`` into the workspace, where the bound steps read them.
         """
         dtype = np.dtype(dtype)
         if out is None and on_chunk is None:
@@ -447,11 +520,21 @@ class Program:
         widths = tuple(np.shape(inputs[name])[0 if rows else 1] for name in self.varying)
         space = _workspace(self, chunk, dtype, widths)
         staging = space.staging
+        fixed = ()  # outputs that are uniform: plain floats (of dtype's rounding) per run
+        if self.uniforms:
+            space.uniforms[:] = self.uniform_values(uniforms)
+            fixed = [(column, float(space.uniforms[s[1]]))
+                     for column, s in enumerate(self.outputs)
+                     if isinstance(s, tuple) and s[0] == "u"]
         with np.errstate(all="ignore"):
             for start in range(0, count, chunk):
                 stop = min(start + chunk, count)
                 n = stop - start
                 steps, values = space.plan(self, n)
+                if fixed:
+                    values = list(values)
+                    for column, value in fixed:
+                        values[column] = value
                 for name, staged in staging.items():
                     source = inputs[name]
                     np.copyto(staged[:, :n], source[:, start:stop] if rows
@@ -465,13 +548,15 @@ class Program:
                     out[start:stop, column] = values[column]
         return out
 
-    def _bind(self, n, buffers, staging, masks, dtype):
+    def _bind(self, n, buffers, staging, masks, dtype, uniforms):
         """(steps, outputs) for chunks of n points: each step a (callable, arguments)."""
         views = [b[:n] for b in buffers]
         mask = masks[:n]
 
         def get(s):
             if isinstance(s, tuple):
+                if s[0] == "u":  # a (1,) view: broadcast like a scalar, set per run
+                    return uniforms[s[1]:s[1] + 1]
                 return staging[s[1]][s[2], :n]
             if isinstance(s, float):
                 return dtype.type(s)
@@ -509,13 +594,14 @@ class _Workspace:
         for name, width in zip(program.varying, widths):
             self.staging[name], row = block[row:row + width, :chunk], row + width
         self.masks = np.empty(chunk, bool)
+        self.uniforms = np.zeros(max(program.uniforms, 1), dtype)
         self.plans: "OrderedDict[int, tuple]" = OrderedDict()
 
     def plan(self, program: Program, n: int):
         plan = self.plans.get(n)
         if plan is None:
             plan = self.plans[n] = program._bind(n, self.buffers, self.staging, self.masks,
-                                                 self.dtype)
+                                                 self.dtype, self.uniforms)
             if len(self.plans) > self.PLANS:
                 self.plans.popitem(last=False)
         return plan

@@ -16,6 +16,7 @@ counted in ``ShadeResult.bad``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -66,29 +67,65 @@ def visibility_input(index: int) -> str:
     return f"visibility_{index}"
 
 
-def _shared_bindings(look: Look, view: View | None) -> dict:
+def placement_input(name: str, index: int) -> str:
+    """The uniform input that carries light ``index``'s placement input ``name``."""
+    return f"{name}_{index}"
+
+
+def placement(lights, view: View | None) -> dict:
+    """The uniform values of a program made by ``_cached_program`` for these lights and
+    view: each light's position and axis (``lighting.light_placement``), the viewer's."""
+    values = {} if view is None else {
+        name: lighting.view_bindings(view)[name] for name in lighting.VIEW_PLACEMENT}
+    for index, light in enumerate(lights):
+        for name, value in lighting.light_placement(light).items():
+            values[placement_input(name, index)] = value
+    return values
+
+
+def _unplaced(light: Light) -> Light:
+    """The light without what places it (the key of its program: see ``placement``)."""
+    return dataclasses.replace(light, position=(0.0, 0.0, 0.0), direction=(0.0, 0.0, -1.0),
+                               name="")
+
+
+def _shared_bindings(look: Look, view: View | None, placed: bool = True) -> dict:
     """view None: the view direction varies per point (the varying ``view_vector``, unit,
-    towards the viewer, with view_w = 0), as for the hits of traced rays."""
+    towards the viewer, with view_w = 0), as for the hits of traced rays. placed False:
+    the viewer's placement is left an input (a uniform, see ``placement``)."""
     view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
+    if not placed:
+        view_values = {k: v for k, v in view_values.items() if k not in lighting.VIEW_PLACEMENT}
     return {**look.bindings(), **view_values}
 
 
-def light_term_expression(look: Look, light: Light, view: View) -> ir.Expr:
-    """One light's term of the shading (no ambient), as a color expression."""
-    return substitute(look.model.radiance, {**_shared_bindings(look, view),
-                                            **lighting.light_bindings(light)})
+def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
+                          placed: bool = True) -> ir.Expr:
+    """One light's term of the shading (no ambient), as a color expression. placed False:
+    the light's and viewer's placement are inputs (``placement_input(name, index)``)."""
+    values = {**_shared_bindings(look, view, placed), **lighting.light_bindings(light)}
+    if placed:
+        return substitute(look.model.radiance, values)
+    for name in lighting.LIGHT_PLACEMENT:
+        del values[name]
+    term = substitute(look.model.radiance, values)
+    types = ir.inputs_of([term])
+    return ir.replace_inputs([term], {name: ir.inp(placement_input(name, index), types[name])
+                                      for name in lighting.LIGHT_PLACEMENT if name in types})[0]
 
 
-def radiance_expression(look: Look, lights, view: View, shadowed=()) -> ir.Expr:
+def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True
+                        ) -> ir.Expr:
     """The whole shading of one point as one color expression: ambient + sum over lights.
 
     shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
     (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
     only place where shadows enter the shading; ambient is never multiplied.
+    placed: False leaves the lights' and viewer's placement as inputs (``placement``).
     """
-    total = substitute(look.model.ambient, _shared_bindings(look, view))
+    total = substitute(look.model.ambient, _shared_bindings(look, view, placed))
     for index, light in enumerate(lights):
-        term = light_term_expression(look, light, view)
+        term = light_term_expression(look, light, view, index, placed)
         if index in shadowed:
             term = ir.make("mul", term, ir.inp(visibility_input(index), ir.SCALAR))
         total = ir.make("add", total, term)
@@ -112,21 +149,29 @@ def _cached_program(look: Look, lights, view, *, with_normal_length,
     radiance_expression. term_of: a light index: the program of that light's term alone.
     view None: the view direction is the varying ``view_vector``."""
     shadowed = tuple(sorted(shadowed))
-    key = (look, lights, view, with_normal_length, unit_normals, shadowed, term_of)
+    # placed at run time (``placement``), but for the exact zeros of each value (an axis-
+    # aligned sun, spot or orthographic view), which fold as constants
+    zeros = {name: tuple(0.0 if c == 0 else None for c in value)
+             for name, value in placement(lights if term_of is None else lights[term_of:term_of + 1],
+                                          view).items()}
+    lights = tuple(map(_unplaced, lights))
+    view = None if view is None else View(orthographic=view.orthographic)
+    key = (look, lights, view, with_normal_length, unit_normals, shadowed, term_of,
+           tuple(zeros.values()))
     cached = _programs.get(key)
     if cached is not None and cached[0] is look.model:  # not a reloaded model of the same id
         _programs.move_to_end(key)
         return cached[1]
     if term_of is None:
-        expression = radiance_expression(look, lights, view, shadowed)
+        expression = radiance_expression(look, lights, view, shadowed, placed=False)
     else:
-        expression = light_term_expression(look, lights[term_of], view)
+        expression = light_term_expression(look, lights[term_of], view, 0, placed=False)
     varying = {**VARYING, **{visibility_input(i): 1 for i in shadowed},
                **({"view_vector": 3} if view is None else {})}
 
     def lower(rewrites):
         lowering = Lowering(varying=varying, unit=("normal",) if unit_normals else (),
-                            rewrites=rewrites)
+                            rewrites=rewrites, uniform=zeros)
         components = list(lowering.lower(expression))
         if with_normal_length:
             normal = ir.inp("normal", ir.VECTOR)
@@ -188,7 +233,8 @@ def light_term_nonzero(look, positions, normals, light: Light, view: View = View
         for v in values:
             part |= (v != 0) if isinstance(v, np.ndarray) else bool(v != 0)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store)
+    program.run(inputs, count, dtype, chunk, on_chunk=store,
+                uniforms=placement((light,), view))
     return needed
 
 
@@ -284,7 +330,8 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             chunk_colors[~good] = 0
             bad_rows.append(np.flatnonzero(~good) + start)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows)
+    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows,
+                uniforms=placement(used, view))
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,

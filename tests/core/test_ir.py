@@ -113,8 +113,10 @@ class TestFolding:
         assert len(dark.steps) == len(plain.steps) < len(full.steps)
 
     def test_sun_and_orthographic_view_fold_to_constants(self):
-        """With a sun and an orthographic camera, L, V and H are constants: the only
-        per-point work left is normalizing N and the dot products with it."""
+        """With a sun and an orthographic camera, L, V and H are the same at every point:
+        computed once per run (uniform steps), so the only per-point work left is
+        normalizing N and the dot products with it; the exact zeros of the axis-aligned
+        directions still fold."""
         model = bundled()["blinn_phong"]
         sun = (Light("SUN", 2.0, direction=(0, 0, -1)),)
         ortho = View(direction=(0, 0, -1), orthographic=True)
@@ -122,6 +124,10 @@ class TestFolding:
         assert "sqrt" in [op for op, *_ in program.steps]  # normalize(N) is still there
         assert len(program.steps) < 25
         assert program.varying == ("normal",)  # P is not read at all
+        assert program.uniform_steps  # L, V, H: once per run
+        for _, args, _ in program.steps:  # every per-point step reads a per-point value
+            assert any(isinstance(a, int) or (isinstance(a, tuple) and a[0] == "var")
+                       for a in args)
 
 
 class TestBlenderSemantics:
