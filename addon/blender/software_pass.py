@@ -47,6 +47,14 @@ ATTRIBUTES = frequencies.ATTRIBUTES
 #: / 70.4 / 66.9 ms for chunks of 8k / 16k / 32k / 64k; the core's default is 16k.
 PASS_CHUNK = 32768
 
+#: An object of at least this many points under a rotation and a translation (no scale,
+#: no mirror) is shaded on its own, in its own space: its lights and viewer are brought
+#: there instead of its points to world space (core ``Transform.rigid``; the placement is
+#: a run-time uniform of the compiled program, so nothing compiles again). The transform
+#: costs 8-10 ns a point here (10 ms at 1M) and a core call of its own 50-150 us (Lambert
+#: with 1 light, Blinn-Phong with 4): from one chunk up, the own call is the cheaper.
+OWN_SPACE_POINTS = PASS_CHUNK
+
 #: Modifiers that add elements but keep the original vertices first, in order (Blender's
 #: subdivision code numbers the coarse vertices before edge and face points).
 VERTEX_PREFIX_MODIFIERS = {"SUBSURF", "MULTIRES"}
@@ -79,6 +87,7 @@ class ObjectReport:
     operations: int = 0  # array operations per point left after folding
     bad: int = 0  # points made black (non-finite or zero normal)
     batch: int = 0  # objects shaded together in the same core call (this one included)
+    space: str = ""  # 'world', or 'object': shaded in its own space (see OWN_SPACE_POINTS)
     lights_used: list = field(default_factory=list)
     lights_skipped: list = field(default_factory=list)  # (light, reason)
     notes: list = field(default_factory=list)
@@ -445,40 +454,64 @@ def _visibility(caster, look, positions, normals, lights, view, unit_normals, ro
                                    unit_normals=unit_normals, cache=cache)
 
 
+def _in_own_space(job, look, caster) -> bool:
+    """Shade this job alone in its own space (see OWN_SPACE_POINTS)? Not with shadow rays
+    (they are traced in world space) nor for a model that reads P itself."""
+    return (caster is None and job.count >= OWN_SPACE_POINTS and job.transform.rigid
+            and shading.frame_invariant(look.model))
+
+
 def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
                 visibility_cache=None):
-    """Shade the prepared objects in as few core calls as possible: one batch per kind of
-    normals (unit or not), since every object of a pass shares the look, lights and view.
-    Fills each job's colors and report; the shade and transform times of a batch are
-    shared out by points."""
+    """Shade the prepared objects in as few core calls as possible: a large object under a
+    rigid transform alone in its own space (``_in_own_space``), the others in one world-
+    space batch per kind of normals (unit or not), since every object of a pass shares the
+    look, lights and view. Fills each job's colors and report; the shade and transform
+    times of a batch are shared out by points."""
     groups: dict[bool, list] = {}
     for job in jobs:
+        if _in_own_space(job, look, caster):
+            t = time.perf_counter()
+            points, normals = _local(job, frequency)
+            offsets = np.array([0, job.count], np.int64)
+            shaded = _shade_points(look, points, normals,
+                                   [job.transform.local_light(light) for light in lights],
+                                   job.transform.local_view(view), offsets, unit_normals=True)
+            _fill([job], offsets, shaded, 0.0, time.perf_counter() - t, lights, light_notes,
+                  caster, "object")
+            continue
         groups.setdefault(job.transform.keeps_unit_normals, []).append(job)
     for unit_normals, group in groups.items():
         t = time.perf_counter()
         points, normals, offsets, rows = _batch(group, frequency)
         transformed = time.perf_counter() - t
         t = time.perf_counter()
-        rgba, bad, notes, operations = _shade_points(
-            look, points, normals, lights, view, offsets, unit_normals=unit_normals,
-            rows=rows, caster=caster, visibility_cache=visibility_cache)
-        shaded = time.perf_counter() - t
-        total = max(int(offsets[-1]), 1)
-        for j, job in enumerate(group):
-            share = job.count / total
-            report = job.report
-            report.timings["transform"] = transformed * share
-            report.timings["shade"] = shaded * share
-            if caster is not None:  # the shade time includes the shadow rays
-                report.timings["shadows"] = shaded * share
-                report.shadow_rays = job.count * sum(light.casts_shadow for light in lights)
-            job.seconds += (transformed + shaded) * share
-            report.points, report.bad = job.count, int(bad[j])
-            report.operations = int(operations[j])
-            report.lights_used = [light.name for light in lights]
-            report.lights_skipped = list(light_notes) + notes[j]
-            report.batch = len(group)
-            job.colors = rgba[offsets[j]:offsets[j + 1]]
+        shaded = _shade_points(look, points, normals, lights, view, offsets,
+                               unit_normals=unit_normals, rows=rows, caster=caster,
+                               visibility_cache=visibility_cache)
+        _fill(group, offsets, shaded, transformed, time.perf_counter() - t, lights,
+              light_notes, caster, "world")
+
+
+def _fill(group, offsets, shaded, transformed, seconds, lights, light_notes, caster, space):
+    """Each job's colors (a view of the batch's buffer) and report from one core call."""
+    rgba, bad, notes, operations = shaded
+    total = max(int(offsets[-1]), 1)
+    for j, job in enumerate(group):
+        share = job.count / total
+        report = job.report
+        report.timings["transform"] = transformed * share
+        report.timings["shade"] = seconds * share
+        if caster is not None:  # the shade time includes the shadow rays
+            report.timings["shadows"] = seconds * share
+            report.shadow_rays = job.count * sum(light.casts_shadow for light in lights)
+        job.seconds += (transformed + seconds) * share
+        report.points, report.bad = job.count, int(bad[j])
+        report.operations = int(operations[j])
+        report.lights_used = [light.name for light in lights]
+        report.lights_skipped = list(light_notes) + notes[j]
+        report.batch, report.space = len(group), space
+        job.colors = rgba[offsets[j]:offsets[j + 1]]
 
 
 def _write(job, frequency):

@@ -346,6 +346,29 @@ MAX_CULLED_SPOTS = 16
 _vanishes_without_light: dict = {}
 
 
+_frame_invariant: dict = {}
+
+
+def frame_invariant(model) -> bool:
+    """True when the model reads the position P only through the prelude's vectors to the
+    lights and the viewer (every bundled model): its shading is then the same in any frame
+    that keeps lengths, angles and handedness, so an object under a rotation and a
+    translation can be shaded in its own space (``transform.Transform.rigid``). A model
+    that reads P itself (a world-space pattern) is shaded in world space."""
+    found = _frame_invariant.get(id(model))
+    if found is None or found[0] is not model:
+        position = ir.inp("P", ir.VECTOR)
+        names = lighting.prelude().names
+        relative = {id(node) for node in ir.walk([names["V"], names["to_light"]])
+                    if any(a is position for a in node.args)}
+        invariant = all(id(node) in relative or not any(a is position for a in node.args)
+                        for node in ir.walk([model.radiance, model.ambient]))
+        if len(_frame_invariant) > _PROGRAM_CACHE_SIZE:
+            _frame_invariant.clear()
+        found = _frame_invariant[id(model)] = (model, invariant)
+    return found[1]
+
+
 def radiance_vanishes_without_light(look: Look) -> bool:
     """True when a light of zero color contributes exactly zero (it does for every bundled
     model: radiance is a multiple of E), so a light can be left out where it gives no

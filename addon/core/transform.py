@@ -22,6 +22,7 @@ worked out on Python floats (numpy's per-call overhead on a 3x3 costs more than 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -89,6 +90,33 @@ class Transform:
         else:
             self._normal_matrix = self._point_matrix
         self._cast = {}
+
+    @property
+    def rigid(self) -> bool:
+        """A is a rotation (within UNIT_TOLERANCE), no mirror: lengths, angles and handedness
+        are kept, so shading an object's own points under its lights and viewer brought
+        into its space (``local_light``, ``local_view``) is shading it in world space."""
+        return self.keeps_unit_normals and not self.negative
+
+    def local_point(self, point) -> tuple:
+        """A^-1 (p - b) of a world point, as 3 floats (float64)."""
+        inverse = np.asarray(self._normal_matrix, np.float64)
+        return tuple((inverse @ (np.asarray(point, np.float64) - self.translation)).tolist())
+
+    def local_direction(self, direction) -> tuple:
+        """A^-1 d of a world direction, as 3 floats."""
+        inverse = np.asarray(self._normal_matrix, np.float64)
+        return tuple((inverse @ np.asarray(direction, np.float64)).tolist())
+
+    def local_light(self, light):
+        """A light (``lighting.Light``) with its position and direction in object space."""
+        return dataclasses.replace(light, position=self.local_point(light.position),
+                                   direction=self.local_direction(light.direction))
+
+    def local_view(self, view):
+        """A viewer (``lighting.View``) in object space."""
+        return dataclasses.replace(view, position=self.local_point(view.position),
+                                   direction=self.local_direction(view.direction))
 
     def _matrices(self, dtype):
         """(point rows matrix, normal rows matrix, offset) rounded to ``dtype``, once."""

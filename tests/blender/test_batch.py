@@ -117,3 +117,46 @@ def test_a_cached_object_in_edit_mode_is_skipped_saying_why(scene):
         assert entry.status == "skipped" and "Edit Mode" in entry.reason
     finally:
         bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def _by_space(report):
+    return {o.name: o.space for o in report.objects}
+
+
+@pytest.mark.parametrize("frequency", ["gouraud", "flat"])
+@pytest.mark.parametrize("model", ["lambert", "blinn_phong"])
+def test_a_rigid_object_shaded_in_its_own_space_matches_world_space(scene, model, frequency,
+                                                                    monkeypatch):
+    """Objects under a rotation and a translation are shaded in their own space (lights
+    and viewer brought there) when large enough: the same colors within float32 rounding
+    (the points' coordinates are not rounded through world space, so if anything the own
+    space is the closer to float64). Scaled and mirrored objects stay in world space."""
+    name = software_pass.ATTRIBUTES[frequency]
+    monkeypatch.setattr(software_pass, "OWN_SPACE_POINTS", 10**12)
+    world = software_pass.shade(scene, model, frequency, use_cache=False, shadows=False)
+    assert set(_by_space(world).values()) == {"world"}
+    expected = {obj.name: _colors(obj, name) for obj in scene}
+    monkeypatch.setattr(software_pass, "OWN_SPACE_POINTS", 0)
+    own = software_pass.shade(scene, model, frequency, use_cache=False, shadows=False)
+    rigid = {scene[i].name for i in (0, 1, 4)}  # identity, moved and rotated, moved
+    assert _by_space(own) == {o.name: "object" if o.name in rigid else "world" for o in scene}
+    for obj in scene:
+        ours, theirs = _colors(obj, name), expected[obj.name]
+        np.testing.assert_allclose(ours, theirs, rtol=2e-5, atol=2e-6 * theirs.max(),
+                                   err_msg=obj.name)
+        assert own[obj.name].bad == world[obj.name].bad
+        assert own[obj.name].operations == world[obj.name].operations
+        assert own[obj.name].lights_skipped == world[obj.name].lights_skipped
+
+
+def test_a_model_that_reads_the_position_itself_stays_in_world_space(scene, monkeypatch):
+    from addon.core import models
+    from pathlib import Path
+    text = (Path(__file__).parents[2] / "nodegroups" / "lambert.toml").read_text()
+    reads_p = models.parse_model(text.replace("max(dot(N, L), 0)",
+                                              "max(dot(N, L), 0) * (1 + 0.1 * length(P))"))
+    monkeypatch.setattr(software_pass, "OWN_SPACE_POINTS", 0)
+    report = software_pass.shade(scene, reads_p, "gouraud", use_cache=False, shadows=False)
+    assert report.ok and set(_by_space(report).values()) == {"world"}
+    assert software_pass.shade(scene, "lambert", "gouraud", use_cache=False,
+                               shadows=False)[scene[1].name].space == "object"

@@ -120,3 +120,39 @@ def test_a_mirror_reverses_each_face_and_keeps_its_front():
     # the reversed first face is counter-clockwise seen from +Z again
     a, b, c = world[verts[:3]]
     assert np.cross(b - a, c - a)[2] > 0
+
+
+def test_lights_and_viewer_brought_into_a_rigid_objects_space_see_the_same_geometry():
+    """Under a rotation and a translation, a light's vector to a point and the point's
+    normal keep their lengths and angles in the object's space (what the pass's own-space
+    shading relies on); a mirror or a scale is not rigid."""
+    from addon.core.lighting import Light, View
+    rng = np.random.default_rng(8)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q *= np.sign(np.linalg.det(q))  # a proper rotation
+    matrix = np.eye(4)
+    matrix[:3, :3], matrix[:3, 3] = q, (1.5, -2.0, 0.5)
+    world = Transform(matrix)
+    assert world.rigid
+    assert not Transform(np.diag([-1.0, 1.0, 1.0, 1.0])).rigid
+    assert not Transform(np.diag([2.0, 2.0, 2.0, 1.0])).rigid
+    points = rng.normal(size=(50, 3))
+    normals = rng.normal(size=(50, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    light = Light("SPOT", 10.0, position=(3.0, 1.0, 4.0), direction=(0.2, -0.3, -1.0))
+    local = world.local_light(light)
+    to_light_world = np.asarray(light.position) - world.points(points, dtype=np.float64)
+    to_light_local = np.asarray(local.position) - points
+    np.testing.assert_allclose(np.linalg.norm(to_light_local, axis=1),
+                               np.linalg.norm(to_light_world, axis=1), rtol=1e-12)
+    world_normals = world.normals(normals, dtype=np.float64)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", normals, to_light_local),
+                               np.einsum("ij,ij->i", world_normals, to_light_world),
+                               rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(to_light_local @ np.asarray(local.direction),
+                               to_light_world @ np.asarray(light.direction), rtol=1e-10)
+    view = View(position=(0.0, -6.0, 2.0), direction=(0.0, 1.0, -0.3))
+    seen = world.local_view(view)
+    np.testing.assert_allclose(world.points(np.asarray([seen.position]), dtype=np.float64)[0],
+                               view.position, atol=1e-12)
+    assert seen.orthographic == view.orthographic
