@@ -13,6 +13,7 @@ reused buffer (``out=``), so temporaries stay in cache instead of streaming thro
 from __future__ import annotations
 
 from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -412,6 +413,9 @@ class Program:
     #: indices of 'div' steps whose divisor cannot be negative: the cheaper zero test of
     #: operations.divide_nonnegative (same results)
     nonnegative_div: frozenset = frozenset()
+    #: indices of the outputs that cannot be negative (``_never_negative``: a clamp at 0
+    #: changes nothing there)
+    never_negative: frozenset = frozenset()
 
     @classmethod
     def compile(cls, components) -> "Program":
@@ -471,6 +475,8 @@ class Program:
                 program.nonnegative_div = program.nonnegative_div | {len(program.steps)}
             program.steps.append((node.op, args, target))
         program.outputs = [slot(c) for c in components]
+        program.never_negative = frozenset(i for i, c in enumerate(components)
+                                           if _never_negative(c))
         program.varying = tuple(sorted(varying))
         return program
 
@@ -490,7 +496,8 @@ class Program:
 
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,
-            on_chunk=None, rows: bool = False, uniforms: dict | None = None) -> np.ndarray:
+            on_chunk=None, rows: bool = False, uniforms: dict | None = None,
+            threads: int = 1) -> np.ndarray:
         """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``,
         or with ``rows`` (k, count): one contiguous row per component.
 
@@ -509,6 +516,11 @@ class Program:
 
         uniforms: the values of the program's :class:`Uniform` inputs (``uniform_values``),
         rounded once to ``dtype`` into the workspace, where the bound steps read them.
+
+        threads: up to this many threads each run a contiguous share of the chunks, in a
+        workspace of its own (numpy lets go of the GIL inside each operation); the results
+        are the same bit for bit. ``on_chunk`` is then called from those threads, each time
+        for its own rows.
         """
         dtype = np.dtype(dtype)
         if out is None and on_chunk is None:
@@ -518,34 +530,54 @@ class Program:
             return out
         chunk = max(1, min(int(chunk), count))
         widths = tuple(np.shape(inputs[name])[0 if rows else 1] for name in self.varying)
-        space = _workspace(self, chunk, dtype, widths)
-        staging = space.staging
+        starts = range(0, count, chunk)
+        lanes = max(1, min(int(threads), len(starts)))
+        spaces = [_workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
         fixed = ()  # outputs that are uniform: plain floats (of dtype's rounding) per run
         if self.uniforms:
-            space.uniforms[:] = self.uniform_values(uniforms)
-            fixed = [(column, float(space.uniforms[s[1]]))
+            values = self.uniform_values(uniforms)
+            for space in spaces:
+                space.uniforms[:] = values
+            fixed = [(column, float(spaces[0].uniforms[s[1]]))
                      for column, s in enumerate(self.outputs)
                      if isinstance(s, tuple) and s[0] == "u"]
-        with np.errstate(all="ignore"):
-            for start in range(0, count, chunk):
-                stop = min(start + chunk, count)
-                n = stop - start
-                steps, values = space.plan(self, n)
-                if fixed:
-                    values = list(values)
-                    for column, value in fixed:
-                        values[column] = value
-                for name, staged in staging.items():
-                    source = inputs[name]
-                    np.copyto(staged[:, :n], source[:, start:stop] if rows
-                              else source[start:stop].T, casting="unsafe")
-                for function, args in steps:
-                    function(*args)
-                if on_chunk is not None:
-                    on_chunk(start, stop, values)
-                    continue
-                for column in range(columns):
-                    out[start:stop, column] = values[column]
+
+        def run_lane(space, lane_starts):
+            staging = space.staging
+            with np.errstate(all="ignore"):  # numpy's error state is per thread
+                for start in lane_starts:
+                    stop = min(start + chunk, count)
+                    n = stop - start
+                    steps, values = space.plan(self, n)
+                    if fixed:
+                        values = list(values)
+                        for column, value in fixed:
+                            values[column] = value
+                    for name, staged in staging.items():
+                        source = inputs[name]
+                        np.copyto(staged[:, :n], source[:, start:stop] if rows
+                                  else source[start:stop].T, casting="unsafe")
+                    for function, args in steps:
+                        function(*args)
+                    if on_chunk is not None:
+                        on_chunk(start, stop, values)
+                        continue
+                    for column in range(columns):
+                        out[start:stop, column] = values[column]
+
+        if lanes == 1:
+            run_lane(spaces[0], starts)
+            return out
+        # contiguous runs of chunks per lane; the calling thread takes the first
+        parts = [starts[len(starts) * k // lanes:len(starts) * (k + 1) // lanes]
+                 for k in range(lanes)]
+        pending = [_pool(lanes).submit(run_lane, space, part)
+                   for space, part in zip(spaces[1:], parts[1:])]
+        try:
+            run_lane(spaces[0], parts[0])
+        finally:
+            for future in pending:
+                future.result()
         return out
 
     def _bind(self, n, buffers, staging, masks, dtype, uniforms):
@@ -607,14 +639,26 @@ class _Workspace:
         return plan
 
 
-#: The most recently used workspaces: (id(program), chunk, dtype, widths) -> (program,
-#: workspace). A few, since each holds its program's buffers (buffers x chunk floats).
+#: The most recently used workspaces: (id(program), chunk, dtype, widths, lane) ->
+#: (program, workspace). A few, since each holds its program's buffers (buffers x chunk
+#: floats); one per lane of a threaded run.
 _workspaces: "OrderedDict[tuple, tuple]" = OrderedDict()
 _WORKSPACES = 8
 
 
-def _workspace(program: Program, chunk: int, dtype, widths) -> _Workspace:
-    key = (id(program), chunk, dtype, widths)
+_pools: dict = {}
+
+
+def _pool(lanes: int) -> ThreadPoolExecutor:
+    """A pool of ``lanes - 1`` threads (the calling thread is the first lane), kept."""
+    pool = _pools.get(lanes)
+    if pool is None:
+        pool = _pools[lanes] = ThreadPoolExecutor(lanes - 1, thread_name_prefix="sm-program")
+    return pool
+
+
+def _workspace(program: Program, chunk: int, dtype, widths, lane: int = 0) -> _Workspace:
+    key = (id(program), chunk, dtype, widths, lane)
     cached = _workspaces.get(key)
     if cached is not None and cached[0] is program:  # the key's id is this program's
         _workspaces.move_to_end(key)

@@ -243,7 +243,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
                  chunk: int = DEFAULT_CHUNK, out: np.ndarray | None = None,
                  unit_normals: bool = False, rows: bool = False,
                  visibility: dict | None = None, view_directions=None,
-                 cull_spots: bool = False) -> ShadeResult:
+                 cull_spots: bool = False, threads: int = 1) -> ShadeResult:
     """Shade n points with their normals: (n, 3), (n, 3) -> colors (n, 3) of ``dtype``.
 
     look: a :class:`~.looks.Look`, or a model with its ``params`` ({name: value}, the rest
@@ -270,6 +270,9 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
     is exactly 0 (``spot_groups``): the points are shaded in groups, each with only the
     lights that can reach it (fewer operations); ``outside`` and ``groups`` of the result
     say where. Not with view_directions.
+
+    threads: run the program's chunks on up to this many threads (``Program.run``); the
+    colors are the same bit for bit.
     """
     look = bind(look, params)
     if cull_spots and view_directions is None:
@@ -277,7 +280,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         if groups is not None:
             return _shade_groups(look, positions, normals, lights, view, groups, outside,
                                  dtype=dtype, chunk=chunk, out=out, unit_normals=unit_normals,
-                                 rows=rows, visibility=visibility)
+                                 rows=rows, visibility=visibility, threads=threads)
     inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype, rows)
     positions, normals = inputs["P"], inputs["normal"]
     count = positions.shape[1] if rows else len(positions)
@@ -307,14 +310,17 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
                              f"{out.shape} {out.dtype}")
         colors = out[:, :3]
     bad_rows = []
+    never_negative = program.never_negative  # these outputs need no clamp at 0
 
     def store(start, stop, values):
         """Per chunk, in cache: clamp at 0, store, and make bad points black."""
         rgb = values[:3]
-        distinct = {id(v): v for v in rgb if isinstance(v, np.ndarray)}.values()
+        distinct = {id(v): (v, column) for column, v in enumerate(rgb)
+                    if isinstance(v, np.ndarray)}.values()
         finite = all(np.isfinite(v) for v in rgb if not isinstance(v, np.ndarray))
-        for v in distinct:
-            np.maximum(v, 0, out=v)  # NaN stays NaN, and is caught below
+        for v, column in distinct:
+            if column not in never_negative:  # NaN stays NaN, and is caught below
+                np.maximum(v, 0, out=v)
             finite = finite and _all_finite(v)
         chunk_colors = colors[start:stop]
         for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
@@ -331,7 +337,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             bad_rows.append(np.flatnonzero(~good) + start)
 
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows,
-                uniforms=placement(used, view))
+                uniforms=placement(used, view), threads=threads)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
@@ -425,10 +431,11 @@ def spot_groups(look: Look, positions, lights, *, rows: bool = False):
 
 
 def _shade_groups(look, positions, normals, lights, view, groups, outside, *, dtype, chunk,
-                  out, unit_normals, rows, visibility) -> ShadeResult:
+                  out, unit_normals, rows, visibility, threads=1) -> ShadeResult:
     """shade_points group by group (``spot_groups``), into one (n, 3) result."""
     positions, normals, visibility = np.asarray(positions), np.asarray(normals), visibility or {}
-    options = {"dtype": dtype, "chunk": chunk, "unit_normals": unit_normals, "rows": rows}
+    options = {"dtype": dtype, "chunk": chunk, "unit_normals": unit_normals, "rows": rows,
+               "threads": threads}
     count = np.shape(positions)[1 if rows else 0]
     colors = None
     bad_rows, ran = [], []

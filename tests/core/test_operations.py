@@ -189,3 +189,30 @@ def test_a_missing_uniform_is_named():
     with pytest.raises(KeyError, match="light_vector_0"):
         program.run({"P": np.zeros((4, 3), np.float32), "normal": np.ones((4, 3), np.float32)},
                     4)
+
+
+@pytest.mark.parametrize("model_id", ["lambert", "cook_torrance", "hall"])
+def test_threads_give_the_same_colors_bit_for_bit(model_id):
+    """Chunks run on two threads, each in its own workspace: the same colors, bad rows and
+    culled spots as one thread (small chunks, so each thread runs many)."""
+    model = bundled()[model_id]
+    lights, view = PLACEMENTS[0]
+    rng = np.random.default_rng(11)
+    positions = rng.uniform(-2, 2, (5000, 3)).astype(np.float32)
+    normals = rng.normal(size=(5000, 3)).astype(np.float32)
+    positions[17] = np.nan
+    normals[4000] = 0
+    results = [shading.shade_points(Look(model), positions, normals, lights, view, chunk=256,
+                                    cull_spots=True, threads=threads) for threads in (1, 2)]
+    np.testing.assert_array_equal(results[0].colors, results[1].colors)
+    np.testing.assert_array_equal(np.sort(results[0].bad_rows), np.sort(results[1].bad_rows))
+    assert results[0].bad == results[1].bad == 2
+
+
+def test_outputs_that_cannot_be_negative_skip_the_clamp_and_others_keep_it():
+    lowering = Lowering(varying={"x": 1})
+    (x,) = lowering.lower(ir.inp("x", ir.SCALAR))
+    program = Program.compile([lowering.op("mul", x, x), lowering.op("sub", x, 1.0)])
+    assert program.never_negative == {0}
+    lambert = _program(bundled()["lambert"], *SCENES["1 point, unit normals"])
+    assert {0, 1, 2} <= lambert.never_negative
