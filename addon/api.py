@@ -25,7 +25,7 @@ def add_models_dir(folder) -> dict:
 
 
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
-          shadows=None):
+          shadows=None, threads=None):
     """Shade mesh objects with a model under the scene's lights and active camera.
 
     objects   : an object, an object's name, or an iterable of those (non-meshes, unknown
@@ -39,6 +39,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
                 blocks light when it is visible to shadow rays and not hidden for render),
                 True makes every light cast, False is the classic formula alone (today's
                 values exactly). Hard shadows from each light's centre, exact (docs/shadows.md)
+    threads   : how many threads shade the points (the same colors bit for bit); None takes
+                the Numpy Pass Threads preference, 1 without preferences
 
     The evaluated mesh (modifiers applied) is shaded in world space and the linear radiance
     stored as FLOAT_COLOR attributes: ``sm_gouraud`` (POINT, or CORNER where the mesh has
@@ -51,7 +53,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     from .blender import software_pass
 
     return software_pass.shade(objects, model, frequency, params=params, scene=scene,
-                               shadows=shadows)
+                               shadows=shadows, threads=threads)
 
 
 def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows=None,

@@ -28,8 +28,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from ..core import frequencies
-from . import app_handlers, handlers, library, properties
-from .. import ADDON_PACKAGE
+from . import app_handlers, handlers, library, preferences, properties
 
 THROTTLE = 0.1  # seconds between live passes
 SOFTWARE_ATTRIBUTES = {name: f for f, name in frequencies.ATTRIBUTES.items()}
@@ -38,13 +37,8 @@ _state = {"pending": set(), "everything": False, "rendering": False, "timer": Fa
           "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None}
 
 
-def _preferences():
-    addon = bpy.context.preferences.addons.get(ADDON_PACKAGE)
-    return getattr(addon, "preferences", None)
-
-
 def vertex_limit() -> int:
-    prefs = _preferences()
+    prefs = preferences.current()
     return int(prefs.live_vertex_limit) if prefs is not None else 200_000
 
 
@@ -170,7 +164,7 @@ def _reset(*_args):
 @persistent
 def _on_load(*_args):
     _reset()
-    prefs = _preferences()
+    prefs = preferences.current()
     for scene in bpy.data.scenes:  # scenes new to the add-on start from the preferences
         settings = scene.sm_settings
         if not settings.initialized and prefs is not None:

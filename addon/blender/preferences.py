@@ -6,6 +6,19 @@ from .. import ADDON_PACKAGE
 from .properties import FREQUENCIES
 
 
+def current():
+    """The extension's preferences, or None where it is not registered (the bpy module
+    used as a library, a command line run)."""
+    addon = bpy.context.preferences.addons.get(ADDON_PACKAGE)
+    return getattr(addon, "preferences", None)
+
+
+def pass_threads() -> int:
+    """The Numpy Pass Threads preference (1 where there are no preferences)."""
+    prefs = current()
+    return int(prefs.pass_threads) if prefs is not None else 1
+
+
 def reload_models(_self=None, _context=None):
     """Read the model files again (the bundled ones and the user's folder) and rebuild the
     settings generated from them; values already set in the file are kept (they are stored
@@ -43,6 +56,11 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
     live_vertex_limit: bpy.props.IntProperty(
         name="Live Vertex Limit", default=200_000, min=0,
         description="Meshes with more vertices are not re-shaded live (bake them instead)")
+    pass_threads: bpy.props.IntProperty(
+        name="Numpy Pass Threads", default=1, min=1, max=16,
+        description="Threads the flat and Gouraud software pass runs its chunks on. "
+                    "Measured on a 2-core machine: see docs/software-pass.md; keep 1 where "
+                    "the other cores are busy (rendering, other jobs)")
     user_models_folder: bpy.props.StringProperty(
         name="Your Models", subtype="DIR_PATH", update=reload_models,
         description="A folder of your own model .toml files, loaded beside the bundled ones")
@@ -53,6 +71,7 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "default_frequency")
         layout.prop(self, "live_by_default")
         layout.prop(self, "live_vertex_limit")
+        layout.prop(self, "pass_threads")
         layout.prop(self, "user_models_folder")
         layout.operator("wm.sm_write_asset_library", icon="ASSET_MANAGER")
         from . import library

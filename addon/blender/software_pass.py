@@ -38,7 +38,7 @@ from ..core import shadows as core_shadows
 from ..core.looks import Look
 from ..core.transform import Transform
 from . import occluders
-from . import handlers, mesh_io, scene as scene_io
+from . import handlers, mesh_io, preferences, scene as scene_io
 
 FREQUENCIES = frequencies.SOFTWARE
 ATTRIBUTES = frequencies.ATTRIBUTES
@@ -246,7 +246,7 @@ def _rgba_buffer(n) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=False,
-                  rows=False, caster=None, visibility_cache=None):
+                  rows=False, caster=None, visibility_cache=None, threads=1):
     """Shade a batch of objects' points: the one place the pass calls the core.
 
     positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
@@ -265,7 +265,7 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
     rgba = _rgba_buffer(n)
     result = shading.shade_points(look, positions, normals, lights, view, chunk=PASS_CHUNK,
                                   out=rgba, unit_normals=unit_normals, rows=rows,
-                                  visibility=visibility, cull_spots=True)
+                                  visibility=visibility, cull_spots=True, threads=threads)
 
     def per_object(points):
         """(k,) how many of these (sorted) rows fall in each object."""
@@ -476,7 +476,7 @@ def _in_own_space(job, look, caster) -> bool:
 
 
 def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
-                visibility_cache=None):
+                visibility_cache=None, threads=1):
     """Shade the prepared objects in as few core calls as possible: a large object under a
     rigid transform alone in its own space (``_in_own_space``), the others in one world-
     space batch per kind of normals (unit or not), since every object of a pass shares the
@@ -490,7 +490,8 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
             offsets = np.array([0, job.count], np.int64)
             shaded = _shade_points(look, points, normals,
                                    [job.transform.local_light(light) for light in lights],
-                                   job.transform.local_view(view), offsets, unit_normals=True)
+                                   job.transform.local_view(view), offsets, unit_normals=True,
+                                   threads=threads)
             _fill([job], offsets, shaded, 0.0, time.perf_counter() - t, lights, light_notes,
                   caster, "object")
             continue
@@ -502,7 +503,7 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
         t = time.perf_counter()
         shaded = _shade_points(look, points, normals, lights, view, offsets,
                                unit_normals=unit_normals, rows=rows, caster=caster,
-                               visibility_cache=visibility_cache)
+                               visibility_cache=visibility_cache, threads=threads)
         _fill(group, offsets, shaded, transformed, time.perf_counter() - t, lights,
               light_notes, caster, "world")
 
@@ -542,12 +543,14 @@ def _write(job, frequency):
 
 
 def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
-          use_cache=True, shadows=None) -> ShadeReport:
+          use_cache=True, shadows=None, threads=None) -> ShadeReport:
     """Shade ``objects`` and store the colors; see the module docstring. Never raises for
     bad input: problems are in ``report.errors`` (nothing changed) or per object.
 
     shadows: None follows the scene (each light's Cast Shadow), True makes every light
-    cast, False is the classic formula alone (see ``occluders`` for what blocks light)."""
+    cast, False is the classic formula alone (see ``occluders`` for what blocks light).
+    threads: how many threads run the core's chunks (the colors are the same bit for
+    bit); None takes the Numpy Pass Threads preference (1 without preferences)."""
     started = time.perf_counter()
     report = ShadeReport()
     objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
@@ -574,6 +577,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             report.errors.append(str(exc))
     if scene_io.check_shadows(shadows):
         report.errors.append(scene_io.check_shadows(shadows))
+    if threads is None:
+        threads = preferences.pass_threads()
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        report.errors.append(f"threads must be a whole number of at least 1; got {threads!r}")
     scene = scene or bpy.context.scene
     if scene is None:
         report.errors.append("no scene to take lights and camera from")
@@ -647,7 +654,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     try:
         # use_cache=False recomputes everything, the shadow rays of unchanged lights too
         _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster,
-                    occluders.visibility_cache if use_cache else None)
+                    occluders.visibility_cache if use_cache else None, threads)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
             _fail(job, exc)

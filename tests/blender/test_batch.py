@@ -160,3 +160,27 @@ def test_a_model_that_reads_the_position_itself_stays_in_world_space(scene, monk
     assert report.ok and set(_by_space(report).values()) == {"world"}
     assert software_pass.shade(scene, "lambert", "gouraud", use_cache=False,
                                shadows=False)[scene[1].name].space == "object"
+
+
+@pytest.mark.parametrize("frequency", ["gouraud", "flat"])
+def test_two_threads_give_the_same_colors_bit_for_bit(scene, frequency, monkeypatch):
+    """threads=2 (the preference's value, or the API's) shades the same colors; a bad
+    value is one error and changes nothing."""
+    from addon import api
+    name = software_pass.ATTRIBUTES[frequency]
+    monkeypatch.setattr(software_pass, "PASS_CHUNK", 64)  # many chunks per thread
+    one = software_pass.shade(scene, "blinn_phong", frequency, use_cache=False, threads=1)
+    expected = {obj.name: _colors(obj, name) for obj in scene}
+    # the same colors: a change of threads alone re-shades nothing
+    assert {o.status for o in api.shade(scene, "blinn_phong", frequency, threads=2).objects} \
+        == {"cached"}
+    software_pass.clear_cache()
+    two = api.shade(scene, "blinn_phong", frequency, threads=2)
+    assert [o.status for o in two.objects] == ["done"] * len(scene)
+    for obj in scene:
+        assert np.array_equal(_colors(obj, name), expected[obj.name]), obj.name
+        assert two[obj.name].bad == one[obj.name].bad
+    for bad in (0, 1.5, "2", True):
+        refused = software_pass.shade(scene, "lambert", frequency, threads=bad)
+        assert refused.errors and "threads" in refused.errors[0]
+        assert all(o.status == "skipped" for o in refused.objects)
