@@ -14,6 +14,10 @@ interleaved, minimum of --repeat rounds, side by side in one run:
   b2b        the back-to-back recompute floor: the same reads and write into buffers and
              an attribute that already exist, no depsgraph update
   pass       shade() with the cache off; pass / floor and pass / b2b
+  threads    the same with shade(threads=2); pass / threads
+  moved      one light moved a little, then shade() with the cache on: every object is
+             shaded again (live mode's case; the lights' placement is a run-time uniform
+             of the compiled program, so nothing compiles again)
   cached     shade() of the unchanged objects; pass / cached
 and the operations per point of every bundled model (1 and 4 point lights, unit normals).
 
@@ -363,11 +367,22 @@ def run_scene(count, vertices, args):
                 floor_reused(obj.data, buffer)
 
         reports = []
+        moved = [o for o in bpy.context.scene.objects if o.type == "LIGHT"][0]
+        step = [0.01]
+
+        def move_and_shade():
+            step[0] = -step[0]  # back and forth, so the scene stays the same
+            moved.location.x += step[0]
+            software_pass.shade(objects, model, "gouraud", shadows=SHADOWS)
+
         cases = {
             "floor": lambda: floor_scene(objects),
             "b2b": back_to_back,
             "pass": lambda: reports.append(software_pass.shade(objects, model, "gouraud",
                                                                use_cache=False, shadows=SHADOWS)),
+            "threads": lambda: software_pass.shade(objects, model, "gouraud", use_cache=False,
+                                                   shadows=SHADOWS, threads=2),
+            "moved": move_and_shade,
             "cached": lambda: software_pass.shade(objects, model, "gouraud", shadows=SHADOWS),
         }
         times = {name: [] for name in cases}
@@ -390,6 +405,7 @@ def run_scene(count, vertices, args):
                 steps[key] = steps.get(key, 0.0) + value
         row[model] = {**best_of, "over_floor": best_of["pass"] / best_of["floor"],
                       "over_b2b": best_of["pass"] / best_of["b2b"],
+                      "threads_speedup": best_of["pass"] / best_of["threads"],
                       "cache_speedup": best_of["pass"] / best_of["cached"],
                       "operations": report.objects[0].operations,
                       "steps_ms": {k: round(v * 1e3, 3) for k, v in steps.items()}}
@@ -398,19 +414,22 @@ def run_scene(count, vertices, args):
 
 def scenes_table(rows):
     lines = [" | ".join(f"{h:>11}" for h in (
-        "scene", "model", "floor ms", "b2b ms", "pass ms", "x floor", "x b2b", "cached ms",
-        "x faster", "ops/point"))]
+        "scene", "model", "floor ms", "b2b ms", "pass ms", "x floor", "x b2b", "2 thr ms",
+        "x thr", "moved ms", "cached ms", "x faster", "ops/point"))]
     for r in rows:
         for model, label in (("lambert", "Lambert 1"), ("blinn_phong", "B-Phong 4")):
             m = r[model]
             lines.append(" | ".join(f"{c:>11}" for c in (
                 f"{r['objects']}x{r['vertices']}", label, f"{m['floor'] * 1e3:.2f}",
                 f"{m['b2b'] * 1e3:.2f}", f"{m['pass'] * 1e3:.2f}", f"{m['over_floor']:.2f}",
-                f"{m['over_b2b']:.2f}", f"{m['cached'] * 1e3:.3f}",
+                f"{m['over_b2b']:.2f}", f"{m['threads'] * 1e3:.2f}",
+                f"{m['threads_speedup']:.2f}", f"{m['moved'] * 1e3:.2f}",
+                f"{m['cached'] * 1e3:.3f}",
                 f"{m['cache_speedup']:.0f}", m["operations"])))
     lines.append("(minimum of the rounds; x floor = pass / floor that writes the attribute "
                  "after the same depsgraph update; x b2b = pass / back-to-back recompute "
-                 "floor; x faster = full pass / re-shade of the unchanged objects)")
+                 "floor; x thr = pass / the pass on 2 threads; moved = one light moved, "
+                 "then the pass; x faster = full pass / re-shade of the unchanged objects)")
     for r in rows:
         for model in ("lambert", "blinn_phong"):
             lines.append(f"  {r['objects']}x{r['vertices']} {model} steps, ms summed over "
