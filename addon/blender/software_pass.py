@@ -48,6 +48,13 @@ ATTRIBUTES = frequencies.ATTRIBUTES
 #: / 70.4 / 66.9 ms for chunks of 8k / 16k / 32k / 64k; the core's default is 16k.
 PASS_CHUNK = 32768
 
+#: Points per chunk when the chunks run on threads. Each thread needs the GIL between
+#: operations, so short ones contend for it: measured at 1M points on this machine's two
+#: free cores, 2 threads on 32k chunks were no faster (Lambert 15.3 -> 14.4 ms, Blinn-Phong
+#: with 4 lights 57.9 -> 61.1), on 128k chunks 1.65x / 1.31x faster (9.2 / 44.2 ms); with
+#: the other core busy, threads lose (docs/software-pass.md).
+THREADED_CHUNK = 131072
+
 #: An object of at least this many points under a rotation and a translation (no scale,
 #: no mirror) is shaded on its own, in its own space: its lights and viewer are brought
 #: there instead of its points to world space (core ``Transform.rigid``; the placement is
@@ -263,7 +270,8 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
     visibility = _visibility(caster, look, positions, normals, lights, view, unit_normals,
                              rows, visibility_cache)
     rgba = _rgba_buffer(n)
-    result = shading.shade_points(look, positions, normals, lights, view, chunk=PASS_CHUNK,
+    chunk = PASS_CHUNK if threads == 1 else THREADED_CHUNK
+    result = shading.shade_points(look, positions, normals, lights, view, chunk=chunk,
                                   out=rgba, unit_normals=unit_normals, rows=rows,
                                   visibility=visibility, cull_spots=True, threads=threads)
 

@@ -169,6 +169,7 @@ def test_two_threads_give_the_same_colors_bit_for_bit(scene, frequency, monkeypa
     from addon import api
     name = software_pass.ATTRIBUTES[frequency]
     monkeypatch.setattr(software_pass, "PASS_CHUNK", 64)  # many chunks per thread
+    monkeypatch.setattr(software_pass, "THREADED_CHUNK", 64)
     one = software_pass.shade(scene, "blinn_phong", frequency, use_cache=False, threads=1)
     expected = {obj.name: _colors(obj, name) for obj in scene}
     # the same colors: a change of threads alone re-shades nothing
