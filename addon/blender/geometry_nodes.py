@@ -64,7 +64,7 @@ ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour att
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
-GN_EMITTER_VERSION = 2
+GN_EMITTER_VERSION = 3
 
 #: Prelude inputs that the light rig gives per light (renamed per light in the IR).
 LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
@@ -116,18 +116,151 @@ def variants(model: Model, kind: str) -> list:
 
 def _kind_radiance(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
     """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
-    ``falloff`` choice when given). A term that the binding changed is named for the
-    variant (``attenuation_linear (sun)``), so the shared group never gives two variants'
-    different values one name."""
+    ``falloff`` choice when given), rewritten for fields (``for_fields``). A term that the
+    binding changed is named for the variant (``attenuation_linear (sun)``), so the shared
+    group never gives two variants' different values one name."""
     constants = lighting.light_bindings(Light(kind, 1.0))
     mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
     qualifier = kind.lower()
     if falloff is not None:
         mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
         qualifier += f", {falloff}"
-    exprs = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
-    return exprs[0], [(n if e is old else f"{n} ({qualifier})", e, label)
-                      for (n, old, label), e in zip(terms, exprs[1:])]
+    bound = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
+    exprs = for_fields(bound)
+    return exprs[0], [(n if b is old else f"{n} ({qualifier})", e, label)
+                      for (n, old, label), b, e in zip(terms, bound[1:], exprs[1:])]
+
+
+# --------------------------------------------------------------------------------------
+# Lowering for fields (pure IR): fewer per-point operations, the same values
+# --------------------------------------------------------------------------------------
+
+#: The inputs that vary from point to point in a modifier's tree; everything else (model
+#: parameters, the light rigs' outputs, the camera) is a single value, computed once.
+VARYING = frozenset({"P", "normal"})
+
+
+def for_fields(roots) -> list:
+    """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
+    field evaluator does less per point; the values are the same up to float rounding, and
+    a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
+    a float3 operation costs about 0.4 ms, a scalar one 0.15 ms, Vector Math *Normalize*
+    3.7 ms. So, from the radiance down (nodes only the terms read are rewritten alike):
+
+    - ``normalize(v)`` is ``v * (1 / length(v))`` (1.6 ms; both give 0 for a zero vector:
+      Math > Divide gives 0 for 1 / 0);
+    - ``dot(a, v * s)`` with a scalar ``s``, where nothing else reads ``v * s`` and it
+      depends on the light, is ``dot(a, v) * s`` (one float3 product fewer: Lambert's
+      ``dot(N, L)``, Blinn-Phong's ``dot(N, H)``; N, shared by the lights, stays whole);
+    - a product of colours or vectors is regrouped: its single-value factors multiplied
+      together once (free), its per-point scalars together (scalar products), and one float3
+      product for each (``kd * max(n.l, 0) * (light_color * attenuation)`` was three float3
+      products per point, is one); a per-point sum of two such products times the rest is
+      distributed (Blinn-Phong's ``(diff + spec) * E``: three float3 operations, not
+      five)."""
+    roots = list(roots)
+    uses: dict[int, int] = {}
+    for node in ir.walk(roots[:1]):
+        for a in node.args:
+            uses[id(a)] = uses.get(id(a), 0) + 1
+    keep = []  # the Exprs made here stay alive, so no id is reused while the memos live
+    varying: dict[int, bool] = {}
+
+    def varies(e: ir.Expr) -> bool:
+        if id(e) not in varying:
+            for node in ir.walk([e]):
+                if id(node) not in varying:
+                    keep.append(node)
+                    varying[id(node)] = (node.value in VARYING if node.op == "input"
+                                         else any(varying[id(a)] for a in node.args))
+        return varying[id(e)]
+
+    lit: dict[int, bool] = {}
+
+    def by_light(e: ir.Expr) -> bool:
+        """Whether ``e`` reads a light's socket (N, read by every light, is left whole)."""
+        if id(e) not in lit:
+            for node in ir.walk([e]):
+                if id(node) not in lit:
+                    lit[id(node)] = (node.value in LIGHT_SOCKETS if node.op == "input"
+                                     else any(lit[id(a)] for a in node.args))
+        return lit[id(e)]
+
+    def single_use(e: ir.Expr) -> bool:
+        return uses.get(id(e), 0) == 1
+
+    def product(factors):
+        result = None
+        for f in factors:
+            result = f if result is None else ir.make("mul", result, f)
+        return result
+
+    memo: dict[int, ir.Expr] = {}
+
+    def rewrite(e: ir.Expr) -> ir.Expr:
+        if id(e) in memo:
+            return memo[id(e)]
+        if e.op == "normalize":
+            v = rewrite(e.args[0])
+            new = ir.make("mul", v, ir.make("div", ir.const(1.0), ir.make("length", v)))
+        elif e.op == "dot":
+            scales, vectors = [], []
+            for a in e.args:
+                new_a = rewrite(a)
+                scalar = next((x for x in new_a.args if x.type == ir.SCALAR), None) \
+                    if new_a.op == "mul" else None
+                if scalar is not None and single_use(a) and by_light(a):
+                    vectors.append(next(x for x in new_a.args if x is not scalar))
+                    scales.append(scalar)
+                else:
+                    vectors.append(new_a)
+            new = product([ir.make("dot", *vectors)] + scales)
+        elif e.op == "mul" and e.type != ir.SCALAR and varies(e):
+            leaves = []
+
+            def leaves_of(node):
+                found = []
+                for a in node.args:
+                    found += leaves_of(a) if a.op == "mul" and single_use(a) else [a]
+                return found
+
+            def collect(node):
+                leaves.extend(rewrite(a) for a in leaves_of(node))
+
+            collect(e)
+            originals = {id(r): o for o, r in zip(leaves_of(e), leaves)}
+            wide = [f for f in leaves if f.type != ir.SCALAR]
+            scalars = [f for f in leaves if f.type == ir.SCALAR]
+            once = [f for f in wide if not varies(f)]
+            per_point = [f for f in wide if varies(f)]
+            if once:  # single-value scalars go into the single-value colour, for free
+                once += [f for f in scalars if not varies(f)]
+                scalars = [f for f in scalars if varies(f)]
+            else:  # per-point scalars first, the single ones last, then one float3 product
+                scalars = [f for f in scalars if varies(f)] + \
+                          [f for f in scalars if not varies(f)]
+            parts = [_split_product(a, varies) for a in per_point[0].args] \
+                if len(per_point) == 1 and per_point[0].op in ("add", "sub") \
+                and single_use(originals[id(per_point[0])]) else [None]
+            if None not in parts:  # (a s + b t) u = (a u) s + (b u) t: 3 float3 ops, not 5
+                new = ir.make(per_point[0].op, *(
+                    ir.make("mul", product([f for f in (product(scalars), s) if f is not None]),
+                            product(once + [w])) for s, w in parts))
+            else:
+                new = product([f for f in (product(scalars), product(once)) if f is not None]
+                              + per_point)
+        elif e.args:
+            args = tuple(rewrite(a) for a in e.args)
+            new = e if all(n is o for n, o in zip(args, e.args)) else ir.make(e.op, *args)
+        else:
+            new = e
+        keep.append(new)
+        memo[id(e)] = new
+        return new
+
+    for node in ir.walk(roots):  # children first: no deep recursion
+        rewrite(node)
+    return [memo[id(r)] for r in roots]
 
 
 def _shared_name(expr: ir.Expr, names: dict) -> str:
@@ -185,9 +318,33 @@ def light_plan(model: Model, kind: str, view_w: float,
     return nodes.GroupPlan({"Radiance": radiance}, kept, _inputs(model, used, extra))
 
 
-def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
+def _split_product(e: ir.Expr, varies):
+    """(per-point scalar, single-value colour or vector) when ``e`` is their product, else
+    None."""
+    if e.op != "mul":
+        return None
+    a, b = e.args
+    if b.type == ir.SCALAR:
+        a, b = b, a
+    if a.type == ir.SCALAR and b.type != ir.SCALAR and not varies(b):
+        return a, b
+    return None
+
+
+def _unit_normal_mapping() -> dict:
+    """``N = normalize(normal)`` (as ``for_fields`` writes it) -> ``normal``: for a rigid
+    transform the normals are Blender's own, unit length already (the numpy pass skips the
+    normalize there too, ``Transform.keeps_unit_normals``)."""
+    normal = ir.inp("normal", lighting.PRELUDE_INPUTS["normal"])
+    return {for_fields([ir.make("normalize", normal)])[0]: normal}
+
+
+def shared_plan(model: Model, kinds, view_w: float,
+                unit_normals: bool = False) -> nodes.GroupPlan:
     """What every light reads and does not depend on the light (N, V, ...), once per
-    point, and the ambient term: outputs ``Ambient`` then the shared values by name."""
+    point, and the ambient term: outputs ``Ambient`` then the shared values by name.
+    ``unit_normals``: the normals are unit length (``_unit_normal_mapping``); the outputs
+    keep their names, so the light groups are the same."""
     radiance, ambient, base_terms = _base(model, view_w)
     outputs = {"Ambient": ambient}
     terms = {}
@@ -200,6 +357,13 @@ def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
                 outputs.setdefault(_shared_name(expr, names), expr)
             for term in kind_terms:
                 terms.setdefault(id(term[1]), term)
+    if unit_normals:
+        mapping = _unit_normal_mapping()
+        names = list(outputs)
+        outputs = dict(zip(names, ir.replace_nodes(list(outputs.values()), mapping)))
+        term_list = list(terms.values())
+        exprs = ir.replace_nodes([e for _, e, _ in term_list], mapping)
+        terms = {id(e): (n, e, label) for (n, _, label), e in zip(term_list, exprs)}
     roots = list(outputs.values())
     reachable = {id(n) for n in ir.walk(roots)}
     kept = [(n, e, label) for n, e, label in terms.values() if id(e) in reachable]
@@ -250,15 +414,21 @@ def _parameter_sockets(model: Model) -> list:
     return [("INPUT", name, nodes._socket_type(spec)) for name, spec in model.inputs.items()]
 
 
+_FIELD_SOCKETS = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
+                  ir.COLOR: "NodeSocketVector"}
+
+
 def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
     """A group emitted from ``make_plan()`` by the shared emitter (``nodes.TreeEmitter``)."""
 
     def build(group):
         p = make_plan()
-        wanted = [("OUTPUT", n, "NodeSocketColor" if n in ("Ambient", "Radiance")
-                   else nodes._SOCKET_TYPES[e.type]) for n, e in p.outputs.items()]
+        # colours travel as vectors: Vector Math computes them, and a Color socket (four
+        # floats) between two of them is a conversion per point, twice (about 1 ms per
+        # million points each way); parameters keep their Color sockets (single values)
+        wanted = [("OUTPUT", n, _FIELD_SOCKETS[e.type]) for n, e in p.outputs.items()]
         wanted += [("INPUT", n, nodes._socket_type(model.inputs[n]) if n in model.inputs
-                    else nodes._SOCKET_TYPES[t]) for n, t in p.inputs.items()]
+                    else _FIELD_SOCKETS[t]) for n, t in p.inputs.items()]
         sockets = nodes._sync_interface(group, wanted)
         for in_out, socket_name, _ in wanted:
             item = sockets[(in_out, socket_name)]
@@ -273,13 +443,14 @@ def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
     return _ensure(kind_prop, key, name, model, build)
 
 
-def ensure_shared_group(model: Model, kinds, view_w: float):
+def ensure_shared_group(model: Model, kinds, view_w: float, unit_normals: bool = False):
     """``SM GN <model> shared``: per point, what every light reads (N, V, ...) and the
-    ambient term."""
+    ambient term; ``(unit normals)``: the same for a rigid transform (``shared_plan``)."""
     kinds = tuple(sorted(set(kinds)))
-    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}"
-    return _plan_group(SHARED_KIND, key, f"SM GN {model.name} shared", model,
-                       lambda: shared_plan(model, kinds, view_w))
+    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}" + ("|unit" if unit_normals else "")
+    name = f"SM GN {model.name} shared" + (" (unit normals)" if unit_normals else "")
+    return _plan_group(SHARED_KIND, key, name, model,
+                       lambda: shared_plan(model, kinds, view_w, unit_normals))
 
 
 def ensure_light_group(model: Model, kind: str, view_w: float, falloff: str | None = None):
@@ -391,14 +562,17 @@ def _is_rigid(tree, columns, location, frame):
     return product
 
 
-def _switch(tree, rigid, world, local, location, label):
+def _switch(tree, rigid, world, local, location, label, input_type="VECTOR"):
     """``local`` when the transform is rigid, else ``world``: a Switch on a single value
     evaluates only the branch it takes."""
-    switch = _node(tree, "GeometryNodeSwitch", location, label, input_type="VECTOR")
+    switch = _node(tree, "GeometryNodeSwitch", location, label, input_type=input_type)
     _link(tree, rigid, switch.inputs["Switch"])
     _link(tree, world, switch.inputs["False"])
     _link(tree, local, switch.inputs["True"])
     return switch.outputs[0]
+
+
+_SWITCH_TYPES = {"VALUE": "FLOAT", "VECTOR": "VECTOR", "RGBA": "RGBA"}
 
 
 def _add(tree, a, b, location, made):
@@ -937,6 +1111,20 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
 
         feed(shared, {})
         shared_out = {s.name: s for s in shared.outputs}
+        # rigid: the normals are unit, N = normalize(normal) is skipped (3.7 ms per million
+        # points); only the outputs that differ are switched
+        general = shared_plan(model, kinds, view_w).outputs
+        unit = shared_plan(model, kinds, view_w, unit_normals=True).outputs
+        if any(unit[n] is not general[n] for n in general):
+            unit_shared = _node(tree, "GeometryNodeGroup", (-500, 500),
+                                f"{model.name}: shared (unit normals)")
+            unit_shared.node_tree = ensure_shared_group(model, kinds, view_w, True)
+            feed(unit_shared, {})
+            for number, name in enumerate(n for n in general if unit[n] is not general[n]):
+                shared_out[name] = _switch(tree, rigid, shared_out[name],
+                                           unit_shared.outputs[name],
+                                           (-300, 500 - 100 * number), name,
+                                           _SWITCH_TYPES[shared_out[name].type])
         total = shared_out["Ambient"]
         if shadows is not None:
             shadow_frame = _node(tree, "NodeFrame", (0, 0), "shadows: one Raycast per light "
@@ -1091,7 +1279,7 @@ def _falloff_switch(tree, falloff, model, instances, location):
                  data_type="INT", operation="EQUAL")
     _link(tree, falloff, same.inputs[2])  # the INT "A"
     same.inputs[3].default_value = index  # the INT "B"
-    switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="RGBA")
+    switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="VECTOR")
     _link(tree, same.outputs[0], switch.inputs["Switch"])
     _link(tree, instances[0], switch.inputs["False"])
     _link(tree, instances[1], switch.inputs["True"])
