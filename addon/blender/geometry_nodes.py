@@ -929,15 +929,19 @@ class Casters:
 
 def scene_casters(scene, shaded=None) -> Casters:
     """The numpy pass's casters (``occluders.casts_shadow``: the evaluated scene's objects
-    visible to shadow rays and not hidden for render), once per call of ``apply``.
+    visible to shadow rays and not hidden for render), once per call of ``apply`` (and of
+    live mode's refresh): the caster proxies that exist get their modifier stacks brought
+    up to date here (``sync_caster_stack``, writing only what differs).
 
-    A mesh with no modifier but ours is seen through its caster proxy (``caster_proxy``):
-    an Object Info node of an object that shows this modifier would read the geometry
-    this modifier makes, and two such objects casting on each other are a dependency
-    cycle (Blender then gives one of them no geometry at all: measured). Left out:
-    instances (an Object Info node sees objects), and meshes that show (or, in ``shaded``,
-    ``shaded_names``, are getting) live colours and have other modifiers too (a proxy
-    would not have them)."""
+    A mesh that shows (or, in ``shaded``, ``shaded_names``, is getting) live colours, or
+    has no modifier but ours, is seen through its caster proxy (``caster_proxy``): an
+    Object Info node of an object that shows this modifier would read the geometry this
+    modifier makes, and two such objects casting on each other are a dependency cycle
+    (Blender then gives one of them no geometry at all: measured). The proxy carries a
+    copy of the object's other modifiers, so it casts the shape they make. Left out:
+    instances (an Object Info node sees objects), and a mesh with live colours whose other
+    modifiers read an object with live colours (its proxy would depend on that object,
+    which reads the proxy: a cycle)."""
     if shaded is None:
         shaded = shaded_names(scene)
     depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
@@ -951,16 +955,22 @@ def scene_casters(scene, shaded=None) -> Casters:
         if not occluders.casts_shadow(evaluated, parent):
             continue
         original = evaluated.original
+        others = [m for m in original.modifiers if not is_our_modifier(m)] \
+            if original.type == "MESH" else []
+        live = original.type == "MESH" and (bool(our_modifiers(original))
+                                             or original.name in shaded)
         if instance.is_instance:
             left_out.append((original.name, "an instance"))
-        elif original.type != "MESH":
+        elif original.type != "MESH" or (others and not live):
             found[original.name] = (original, False)
-        elif not [m for m in original.modifiers if not is_our_modifier(m)]:
-            found[original.name] = (original, True)
-        elif our_modifiers(original) or original.name in shaded:
-            left_out.append((original.name, "live colours and other modifiers"))
+        elif any(o.name in shaded for m in others for o in _objects_read(m)):
+            left_out.append((original.name, "modifiers that read live colours"))
         else:
-            found[original.name] = (original, False)
+            found[original.name] = (original, True)
+    for obj, proxy in found.values():
+        existing = _existing_proxy(obj) if proxy else None
+        if existing is not None:
+            sync_caster_stack(existing, obj)
     return Casters(found, sorted(set(left_out)))
 
 
@@ -981,18 +991,23 @@ def shadow_setup(obj, light_objects, shadows, casters: Casters) -> Shadows:
 CASTER_PROP = "sm_caster_of"  # on a caster proxy: the name of the object it stands for
 
 
-def caster_proxy(obj):
-    """The object that casts ``obj``'s shadows into modifier trees: it shares ``obj``'s
-    mesh and follows its world matrix (a child with identity transforms), and is in no
-    collection (so nothing renders it and the numpy pass does not see it; the trees'
-    Object Info nodes keep it in the file). It depends on the mesh and on ``obj``'s
-    transform, never on ``obj``'s modifiers: no cycle."""
+def _existing_proxy(obj):
     for other in bpy.data.objects:
         if other.get(CASTER_PROP) is not None and other.parent == obj \
                 and other.library is None:
-            proxy = other
-            break
-    else:
+            return other
+    return None
+
+
+def caster_proxy(obj):
+    """The object that casts ``obj``'s shadows into modifier trees: it shares ``obj``'s
+    mesh, carries a copy of ``obj``'s modifiers but ours (``sync_caster_stack``) and
+    follows its world matrix (a child with identity transforms), and is in no collection
+    (so nothing renders it and the numpy pass does not see it; the trees' Object Info
+    nodes keep it in the file). It depends on the mesh, on ``obj``'s transform and on
+    what the copied modifiers read, never on ``obj``'s own modifiers: no cycle."""
+    proxy = _existing_proxy(obj)
+    if proxy is None:
         proxy = bpy.data.objects.new(f"SM caster {obj.name}"[:63], obj.data)
         proxy.parent = obj
         proxy.hide_render = True
@@ -1003,7 +1018,60 @@ def caster_proxy(obj):
     if proxy.matrix_parent_inverse != _IDENTITY or proxy.matrix_basis != _IDENTITY:
         proxy.matrix_parent_inverse = _IDENTITY
         proxy.matrix_basis = _IDENTITY
+    sync_caster_stack(proxy, obj)
     return proxy
+
+
+#: Modifier properties a copy leaves alone: identity, UI state, and what Blender sets.
+_UNCOPIED = frozenset({"rna_type", "name", "type", "is_active", "is_override_data",
+                       "show_expanded", "persistent_uid", "execution_time"})
+
+
+def _settings(modifier) -> dict:
+    """A modifier's settings as a copy needs them: its writable RNA properties (pointers
+    too: an Array's offset object, a Nodes modifier's group) and, for a Nodes modifier,
+    its inputs (ID properties)."""
+    found = {}
+    for prop in modifier.bl_rna.properties:
+        if prop.identifier in _UNCOPIED or prop.is_readonly or prop.type == "COLLECTION":
+            continue
+        value = getattr(modifier, prop.identifier)
+        found[prop.identifier] = tuple(value) if getattr(prop, "is_array", False) else value
+    for key in modifier.keys() if modifier.type == "NODES" else ():
+        value = modifier[key]
+        found[f'["{key}"]'] = value.to_list() if hasattr(value, "to_list") else value
+    return found
+
+
+def _objects_read(modifier) -> list:
+    """The objects a modifier's settings point at (its copy on a proxy depends on them)."""
+    return [v for v in _settings(modifier).values() if isinstance(v, bpy.types.Object)]
+
+
+def sync_caster_stack(proxy, obj) -> bool:
+    """Give ``proxy`` a copy of ``obj``'s modifiers but ours, in order, so it casts the
+    shape they make (a Subdivision, an Array); only when they differ (a rebuild tags the
+    proxy, and live mode calls this on every update). Settings Blender keeps outside RNA
+    (a Mesh Deform's or Surface Deform's binding, a Multires' levels data on the mesh are
+    shared) are not copied. Returns whether anything changed."""
+    wanted = [m for m in obj.modifiers if not is_our_modifier(m)]
+    have = list(proxy.modifiers)
+    if len(have) == len(wanted) and all(
+            a.type == b.type and a.name == b.name and _settings(a) == _settings(b)
+            for a, b in zip(have, wanted)):
+        return False
+    proxy.modifiers.clear()
+    for source in wanted:
+        copy = proxy.modifiers.new(source.name, source.type)
+        for name, value in _settings(source).items():
+            try:
+                if name.startswith('["'):
+                    copy[name[2:-2]] = value
+                else:
+                    setattr(copy, name, value)
+            except (AttributeError, TypeError, ValueError, RuntimeError):
+                pass  # a setting this modifier refuses in its state (checked below)
+    return True
 
 
 def remove_unused_casters() -> int:

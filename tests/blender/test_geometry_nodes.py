@@ -537,14 +537,42 @@ def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
     assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
 
 
-def test_a_live_caster_with_other_modifiers_is_left_out_and_said_so():
+def test_live_casters_with_other_modifiers_shadow_each_other_as_in_the_numpy_pass(capfd):
+    """Two objects with live colours shadowing each other, the torus under a Subdivision:
+    its caster proxy carries a copy of the modifier, so the grid gets the subdivided
+    torus's shadow and the torus the grid's and its own, as in the numpy pass; no
+    dependency cycle; a changed level reaches the proxy; revert removes what was made."""
     grid, torus, cube, _ = shadow_scene()
-    cube.modifiers.new("Bevel", "BEVEL")
-    report = sm.apply([grid, cube], "lambert", "gouraud", shadows=True)
-    assert report["warnings"] == ["live flat and Gouraud colours: Cube (live colours and "
-                                  "other modifiers) casts no shadow on Grid there (Bake "
-                                  "Software Pass has it)"]
-    assert shadow_rays(grid) == 2 * 4 and shadow_rays(cube) == 3 * 4  # cube: itself too
+    subdivision = torus.modifiers.new("Subdivision", "SUBSURF")
+    subdivision.levels = subdivision.render_levels = 1
+    bpy.context.view_layer.update()
+    before = _snapshot(torus)
+    model, count = "blinn_phong", len(torus.data.vertices)
+    expected = {o.name: numpy_colors(o, model, "gouraud", shadows=True) for o in (grid, torus)}
+    unshadowed = numpy_colors(grid, model, "gouraud", shadows=False)
+    capfd.readouterr()
+    report = sm.apply([grid, torus], model, "gouraud", shadows=True)
+    assert not report["warnings"], report["warnings"]
+    got = {o.name: evaluated_colors(o, "gouraud") for o in (grid, torus)}
+    assert "cycle" not in "".join(capfd.readouterr()).lower()
+    proxy = gn.caster_proxy(torus)
+    assert [(m.type, m.levels) for m in proxy.modifiers] == [("SUBSURF", 1)]
+    assert shadow_rays(grid) == 3 * 4 and shadow_rays(torus) == 3 * 4
+    changed = (expected["Grid"] != unshadowed).any(axis=1)
+    assert changed.sum() > len(changed) // 20  # the torus's shadow is there to compare
+    assert_shadows_agree(got["Grid"], expected["Grid"])
+    # Subdivision keeps the original vertices first: the numpy pass shades those
+    assert len(got["Torus"]) > count
+    assert_shadows_agree(got["Torus"][:count], expected["Torus"])
+
+    subdivision.levels = 2  # the next Apply (live mode's refresh) brings the proxy along
+    sm.apply([grid, torus], model, "gouraud", shadows=True)
+    assert [m.levels for m in gn.caster_proxy(torus).modifiers] == [2]
+    subdivision.levels = 1
+    sm.revert([grid, torus])
+    assert _snapshot(torus) == before
+    assert not [o for o in bpy.data.objects if o.get(gn.CASTER_PROP)]
+    assert not [g for g in _ours().values() if g.bl_idname == gn.TREE]
 
 
 def test_degenerate_and_non_finite_faces_are_black_as_in_the_numpy_pass():
