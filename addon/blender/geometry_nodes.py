@@ -1299,14 +1299,21 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
         return out
 
     zero = (0.0, 0.0, 0.0)
-    nan_if_bad = math("ADD", math("ADD", vector("DOT_PRODUCT", color, zero, 0),
-                                  vector("DOT_PRODUCT", position, zero, 60), 0),
-                      vector("DOT_PRODUCT", normal, zero, 120), 60)
+    # position + normal is finite exactly where both are: the normal (object space,
+    # Blender's) is unit or zero, too small to overflow any finite position. A float3 add
+    # costs 0.5 ms per million points here, a dot product 1.3, an absolute value 2.
+    nan_if_bad = math("ADD", vector("DOT_PRODUCT", color, zero, 0),
+                      vector("DOT_PRODUCT", vector("ADD", position, normal, 60), zero, 120), 60)
     good = math("COMPARE", nan_if_bad, 0.0, 120)  # NaN compares false
     good.node.inputs[2].default_value = 0.0
-    magnitude = vector("DOT_PRODUCT", vector("ABSOLUTE", normal, None, 180), (1.0, 1.0, 1.0),
-                       240)
-    good = math("MULTIPLY", good, math("GREATER_THAN", magnitude, 0.0, 180), 240)
+    nonzero = _node(tree, "FunctionNodeCompare", (x, y - 180), "normal != 0",
+                    data_type="VECTOR", mode="ELEMENT", operation="NOT_EQUAL")
+    sockets = {socket.identifier: socket for socket in nonzero.inputs}
+    _link(tree, normal, sockets["A_VEC3"])
+    sockets["B_VEC3"].default_value = zero
+    sockets["Epsilon"].default_value = 0.0
+    made.append(nonzero)
+    good = math("MULTIPLY", good, nonzero.outputs[0], 240)
     if frequency == "flat":
         area = _node(tree, "GeometryNodeInputMeshFaceArea", (x, y - 300))
         box = _node(tree, "GeometryNodeBoundBox", (x, y - 400))
