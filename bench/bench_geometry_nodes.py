@@ -2,7 +2,8 @@
 
     .venv-bpy5.0/bin/python bench/bench_geometry_nodes.py [--sizes 10000 100000 1000000]
         [--repeat 5] [--objects 2000] [--object-vertices 500]
-        [--shadow-sizes 100000 1000000] [--occluder-triangles 50000] [--json out.json]
+        [--shadow-sizes 100000 1000000] [--occluder-triangles 50000] [--stages 1000000]
+        [--json out.json]
 
 Side by side in one run, for a smooth UV sphere of each size (the software pass benchmark's
 mesh), Lambert with 1 point light and Blinn-Phong with 4, Gouraud:
@@ -24,6 +25,11 @@ Shadows (--shadow-sizes): a flat grid of about that many vertices (Gouraud, Lamb
 point light) under a UV sphere of --occluder-triangles triangles, shadows=True: move the
 light, then the GN update and read-back against ``software_pass.shade`` (its light bins
 are rebuilt for the moved light, as in live mode); also the GN update without shadows.
+Stages (--stages N): where one update's time goes, at N vertices, Lambert 1 light and
+Blinn-Phong 4 lights: the same modifier with its store fed by each stage in turn (a
+constant colour: the update, the store and the read-back alone; the position; N; the sum
+of the lights; the clamp; the whole colour with its bad-point check), then no modifier:
+the light's move alone, and the mesh re-evaluated with a colour attribute read back.
 Times are the minimum of --repeat runs (the machine is shared). Prints a table, then JSON.
 """
 
@@ -233,6 +239,67 @@ def run_shadows(vertices, occluder_triangles, repeat):
             "black_fraction": shadowed, "max_abs_difference": agree}
 
 
+def run_stages(vertices, model, lights, repeat):
+    """{stage: (wall ms, CPU ms)}: the store fed by each stage of the tree (module doc)."""
+    software_bench.reset(lights)
+    obj = software_bench.sphere(vertices)
+    light = bpy.data.objects["light0"]
+    view_layer = bpy.context.view_layer
+    api.apply(obj, model, "gouraud", shadows=False)
+    view_layer.update()
+    tree = obj.modifiers[-1].node_group
+    store = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeStoreNamedAttribute")
+    value = next(s for s in store.inputs if s.name == "Value" and s.enabled)
+    whole = value.links[0].from_socket
+    by_label = {n.label: n for n in tree.nodes if n.label}
+    shared = next(n for n in tree.nodes if n.bl_idname == "GeometryNodeGroup"
+                  and n.label.endswith(": shared"))
+    adds = [n for n in tree.nodes if n.label.startswith("+ ")]
+    stages = {"constant colour": None,
+              "position": by_label["P"].outputs[0],
+              "N (rigid: the normal)": by_label["N"].outputs[0] if "N" in by_label
+              else shared.outputs["N"],
+              "ambient + the lights": max(adds, key=lambda n: n.location.y * -1).outputs[0],
+              "max(colour, 0)": by_label["max(colour, 0)"].outputs[0],
+              "whole (bad points black)": whole}
+    colors = np.empty(len(obj.data.vertices) * 4, np.float32)
+
+    def gn_update():
+        nudge(light)
+        view_layer.update()
+        evaluated_attribute(obj, colors)
+
+    found = {}
+    for name, socket in stages.items():
+        for link in list(value.links):
+            tree.links.remove(link)
+        if socket is None:
+            value.default_value = (0.5, 0.5, 0.5, 1.0)
+        else:
+            tree.links.new(socket, value)
+        gn_update()
+        seconds, _ = timed(gn_update, repeat, "stage")
+        found[name] = (seconds * 1e3, CPU.pop("stage") * 1e3)
+    # no modifier: the light's move alone, then the mesh re-evaluated (tagged) and a colour
+    # attribute of the same size read back: what any modifier's update costs at least
+    obj.modifiers.remove(obj.modifiers[-1])
+    obj.data.color_attributes.new("sm_gouraud", "FLOAT_COLOR", "POINT")
+    for name, tag in (("no modifier, light moved", False),
+                      ("no modifier, mesh re-evaluated", True)):
+        def update():
+            nudge(light)
+            if tag:
+                obj.update_tag()
+            view_layer.update()
+            if tag:
+                evaluated_attribute(obj, colors)
+
+        update()
+        seconds, _ = timed(update, repeat, "stage")
+        found[name] = (seconds * 1e3, CPU.pop("stage") * 1e3)
+    return found
+
+
 def shadow_table(rows):
     lines = [f"{'vertices':>9} {'occluder tris':>13} {'numpy ms (CPU)':>16} "
              f"{'GN ms (CPU)':>16} {'GN no shadows ms':>16} {'GN threads':>10} "
@@ -281,8 +348,12 @@ def main(argv=None):
     parser.add_argument("--object-vertices", type=int, default=500)
     parser.add_argument("--shadow-sizes", type=int, nargs="*", default=[100_000, 1_000_000])
     parser.add_argument("--occluder-triangles", type=int, default=50_000)
+    parser.add_argument("--stages", type=int, default=0, metavar="N",
+                        help="where the time goes at N vertices (0: skip)")
     parser.add_argument("--json", help="also write the JSON here")
     args = parser.parse_args(argv)
+    stages = {f"{model} {lights}": run_stages(args.stages, model, lights, args.repeat)
+              for model, lights in CASES} if args.stages else {}
     shadow_rows = [run_shadows(size, args.occluder_triangles, args.repeat)
                    for size in args.shadow_sizes]
     rows = [run_size(size, model, lights, args.repeat)
@@ -296,8 +367,13 @@ def main(argv=None):
     if shadow_rows:
         print("Shadows: a grid under a sphere, Lambert, 1 point light moved, Gouraud:")
         print(shadow_table(shadow_rows))
+    for case, found in stages.items():
+        print(f"Stages, {case} light(s), {args.stages} vertices: the store fed by each "
+              "(wall ms, CPU ms):")
+        for name, (wall, cpu) in found.items():
+            print(f"  {name:<31} {wall:8.2f} {cpu:8.2f}")
     result = {"blender": bpy.app.version_string, "cores": cores, "rows": rows,
-              "scene": scene_row, "shadows": shadow_rows}
+              "scene": scene_row, "shadows": shadow_rows, "stages": stages}
     print(json.dumps(result))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1))
