@@ -13,11 +13,14 @@ it). The material that shows the attribute is the software pass's
     ``select`` differs (a Switch here, which evaluates one branch on a single-value
     condition). The light's *kind* is bound as constants (``light_w``, ``light_is_spot``,
     ``light_is_area``) so folding drops a sun's falloff and a point light's cone, and the
-    IR is cut where light-dependent nodes read light-independent ones: the shared group
-    computes those (N, V, ...) and the ambient term once per point, each light's group
-    takes them as inputs (one group per kind, and per falloff variant, instanced once per
-    light). One node per interned IR node. Model parameters are group inputs, fed by the
-    modifier's inputs: a parameter change sets an input, never rebuilds the tree.
+    IR is rewritten for Blender's field evaluator (``for_fields``: fewer per-point
+    operations, the same values) and cut where light-dependent nodes read
+    light-independent ones: the shared group computes those (N, V, ...) and the ambient
+    term once per point (a second one, ``(unit normals)``, skips normalize(N) for a rigid
+    transform), each light's group takes them as inputs (one group per kind, and per
+    falloff variant, instanced once per light). One node per interned IR node. Model
+    parameters are group inputs, fed by the modifier's inputs: a parameter change sets an
+    input, never rebuilds the tree.
 ``SM GN Light <light>`` (a light rig, ``materials.ensure_light_rig`` for Geometry Nodes)
     world location and -Z axis from an Object Info node, power, colour, spot size and blend
     from SUM drivers (no Python expression), the cone and intensity maths shared with the
@@ -32,8 +35,9 @@ it). The material that shows the attribute is the software pass's
     self-hit rule, ``SELF_HIT_RELATIVE_DISTANCE``) as Raycast nodes against the caster's
     own geometry (Blender 5.0 keeps its BVH between evaluations), and the casters' size
     that rule scales with. The casters are the shaded mesh itself (the modifier's input)
-    and the scene's other casters (``scene_casters``; a mesh with no other modifier through its
-    ``caster_proxy``, against dependency cycles). Degenerate and non-finite points are
+    and the scene's other casters (``scene_casters``; a mesh with live colours, or no other
+    modifier, through its ``caster_proxy``, which carries a copy of the object's other
+    modifiers: no dependency cycle). Degenerate and non-finite points are
     black as in the numpy pass (``_black_where_bad``).
 
 Lights that cannot contribute when the modifier is built (hidden, no power, black) build
@@ -967,10 +971,12 @@ def scene_casters(scene, shaded=None) -> Casters:
             left_out.append((original.name, "modifiers that read live colours"))
         else:
             found[original.name] = (original, True)
+    proxies = {o.parent.name: o for o in bpy.data.objects  # one pass: scenes of 1000s
+               if o.get(CASTER_PROP) is not None and o.parent is not None
+               and o.library is None}
     for obj, proxy in found.values():
-        existing = _existing_proxy(obj) if proxy else None
-        if existing is not None:
-            sync_caster_stack(existing, obj)
+        if proxy and obj.name in proxies:
+            sync_caster_stack(proxies[obj.name], obj)
     return Casters(found, sorted(set(left_out)))
 
 
