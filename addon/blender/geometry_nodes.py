@@ -148,20 +148,21 @@ def for_fields(roots) -> list:
     """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
     field evaluator does less per point; the values are the same up to float rounding, and
     a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
-    a float3 operation costs about 0.4 ms, a scalar one 0.15 ms, Vector Math *Normalize*
-    3.7 ms. So, from the radiance down (nodes only the terms read are rewritten alike):
+    a float3 add 0.5 ms, a Scale 0.66, a dot product 1.3, a length 1.9, a scalar operation
+    0.15, Vector Math *Normalize* 3.7-4.1. So, from the radiance down (nodes only the terms
+    read are rewritten alike):
 
-    - ``normalize(v)`` is ``v * (1 / length(v))`` (1.6 ms; both give 0 for a zero vector:
-      Math > Divide gives 0 for 1 / 0);
-    - ``dot(a, v * s)`` with a scalar ``s``, where nothing else reads ``v * s`` and it
-      depends on the light, is ``dot(a, v) * s`` (one float3 product fewer: Lambert's
-      ``dot(N, L)``, Blinn-Phong's ``dot(N, H)``; N, shared by the lights, stays whole);
+    - ``normalize(v)`` is ``v * (1 / length(v))`` (about 2.8 ms; both give 0 for a zero
+      vector: Math > Divide gives 0 for 1 / 0), the numpy pass's own lowering of it;
     - a product of colours or vectors is regrouped: its single-value factors multiplied
       together once (free), its per-point scalars together (scalar products), and one float3
       product for each (``kd * max(n.l, 0) * (light_color * attenuation)`` was three float3
       products per point, is one); a per-point sum of two such products times the rest is
       distributed (Blinn-Phong's ``(diff + spec) * E``: three float3 operations, not
-      five)."""
+      five; a sum, not a difference, whose terms cancel less often). Not done: ``dot(a, v * s)`` as ``dot(a, v) * s`` (one float3 product fewer,
+      0.66 ms): it reorders a sum that cancels at the terminator, where the numpy pass,
+      which does not do it either, would differ by more than the agreement allows
+      (``program.REWRITES``' note)."""
     roots = list(roots)
     uses: dict[int, int] = {}
     for node in ir.walk(roots[:1]):
@@ -178,17 +179,6 @@ def for_fields(roots) -> list:
                     varying[id(node)] = (node.value in VARYING if node.op == "input"
                                          else any(varying[id(a)] for a in node.args))
         return varying[id(e)]
-
-    lit: dict[int, bool] = {}
-
-    def by_light(e: ir.Expr) -> bool:
-        """Whether ``e`` reads a light's socket (N, read by every light, is left whole)."""
-        if id(e) not in lit:
-            for node in ir.walk([e]):
-                if id(node) not in lit:
-                    lit[id(node)] = (node.value in LIGHT_SOCKETS if node.op == "input"
-                                     else any(lit[id(a)] for a in node.args))
-        return lit[id(e)]
 
     def single_use(e: ir.Expr) -> bool:
         return uses.get(id(e), 0) == 1
@@ -207,18 +197,6 @@ def for_fields(roots) -> list:
         if e.op == "normalize":
             v = rewrite(e.args[0])
             new = ir.make("mul", v, ir.make("div", ir.const(1.0), ir.make("length", v)))
-        elif e.op == "dot":
-            scales, vectors = [], []
-            for a in e.args:
-                new_a = rewrite(a)
-                scalar = next((x for x in new_a.args if x.type == ir.SCALAR), None) \
-                    if new_a.op == "mul" else None
-                if scalar is not None and single_use(a) and by_light(a):
-                    vectors.append(next(x for x in new_a.args if x is not scalar))
-                    scales.append(scalar)
-                else:
-                    vectors.append(new_a)
-            new = product([ir.make("dot", *vectors)] + scales)
         elif e.op == "mul" and e.type != ir.SCALAR and varies(e):
             leaves = []
 
@@ -244,7 +222,7 @@ def for_fields(roots) -> list:
                 scalars = [f for f in scalars if varies(f)] + \
                           [f for f in scalars if not varies(f)]
             parts = [_split_product(a, varies) for a in per_point[0].args] \
-                if len(per_point) == 1 and per_point[0].op in ("add", "sub") \
+                if len(per_point) == 1 and per_point[0].op == "add" \
                 and single_use(originals[id(per_point[0])]) else [None]
             if None not in parts:  # (a s + b t) u = (a u) s + (b u) t: 3 float3 ops, not 5
                 new = ir.make(per_point[0].op, *(
