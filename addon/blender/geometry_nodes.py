@@ -921,9 +921,10 @@ def scene_casters(scene, shaded=None) -> Casters:
     modifier makes, and two such objects casting on each other are a dependency cycle
     (Blender then gives one of them no geometry at all: measured). The proxy carries a
     copy of the object's other modifiers, so it casts the shape they make. Left out:
-    instances (an Object Info node sees objects), and a mesh with live colours whose other
+    instances (an Object Info node sees objects), a mesh with live colours whose other
     modifiers read an object with live colours (its proxy would depend on that object,
-    which reads the proxy: a cycle)."""
+    which reads the proxy: a cycle) or simulate (``SIMULATIONS``: a copy would simulate
+    anew)."""
     if shaded is None:
         shaded = shaded_names(scene)
     depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
@@ -947,6 +948,8 @@ def scene_casters(scene, shaded=None) -> Casters:
             found[original.name] = (original, False)
         elif any(o.name in shaded for m in others for o in _objects_read(m)):
             left_out.append((original.name, "modifiers that read live colours"))
+        elif any(m.type in SIMULATIONS for m in others):
+            left_out.append((original.name, "a simulation among its modifiers"))
         else:
             found[original.name] = (original, True)
     proxies = {o.parent.name: o for o in bpy.data.objects  # one pass: scenes of 1000s
@@ -1006,6 +1009,12 @@ def caster_proxy(obj):
     return proxy
 
 
+#: Modifiers a caster proxy cannot copy: a copy would simulate anew, from its own cache.
+SIMULATIONS = frozenset({"CLOTH", "SOFT_BODY", "FLUID", "DYNAMIC_PAINT"})
+#: Modifiers a proxy leaves out: they change no shape, and a copy would be one more
+#: collider, force-field surface or particle emitter in the scene.
+NOT_SHAPE = frozenset({"COLLISION", "SURFACE", "PARTICLE_SYSTEM"})
+
 #: Modifier properties a copy leaves alone: identity, UI state, and what Blender sets.
 _UNCOPIED = frozenset({"rna_type", "name", "type", "is_active", "is_override_data",
                        "show_expanded", "persistent_uid", "execution_time"})
@@ -1038,7 +1047,7 @@ def sync_caster_stack(proxy, obj) -> bool:
     proxy, and live mode calls this on every update). Settings Blender keeps outside RNA
     (a Mesh Deform's or Surface Deform's binding, a Multires' levels data on the mesh are
     shared) are not copied. Returns whether anything changed."""
-    wanted = [m for m in obj.modifiers if not is_our_modifier(m)]
+    wanted = [m for m in obj.modifiers if not is_our_modifier(m) and m.type not in NOT_SHAPE]
     have = list(proxy.modifiers)
     if len(have) == len(wanted) and all(
             a.type == b.type and a.name == b.name and _settings(a) == _settings(b)

@@ -541,10 +541,12 @@ def test_live_casters_with_other_modifiers_shadow_each_other_as_in_the_numpy_pas
     """Two objects with live colours shadowing each other, the torus under a Subdivision:
     its caster proxy carries a copy of the modifier, so the grid gets the subdivided
     torus's shadow and the torus the grid's and its own, as in the numpy pass; no
-    dependency cycle; a changed level reaches the proxy; revert removes what was made."""
+    dependency cycle; a changed level reaches the proxy (a Collision modifier, which makes
+    no shape, does not); revert removes what was made."""
     grid, torus, cube, _ = shadow_scene()
     subdivision = torus.modifiers.new("Subdivision", "SUBSURF")
     subdivision.levels = subdivision.render_levels = 1
+    torus.modifiers.new("Collision", "COLLISION")  # no shape: the proxy leaves it out
     bpy.context.view_layer.update()
     before = _snapshot(torus)
     model, count = "blinn_phong", len(torus.data.vertices)
