@@ -13,11 +13,14 @@ it). The material that shows the attribute is the software pass's
     ``select`` differs (a Switch here, which evaluates one branch on a single-value
     condition). The light's *kind* is bound as constants (``light_w``, ``light_is_spot``,
     ``light_is_area``) so folding drops a sun's falloff and a point light's cone, and the
-    IR is cut where light-dependent nodes read light-independent ones: the shared group
-    computes those (N, V, ...) and the ambient term once per point, each light's group
-    takes them as inputs (one group per kind, and per falloff variant, instanced once per
-    light). One node per interned IR node. Model parameters are group inputs, fed by the
-    modifier's inputs: a parameter change sets an input, never rebuilds the tree.
+    IR is rewritten for Blender's field evaluator (``for_fields``: fewer per-point
+    operations, the same values) and cut where light-dependent nodes read
+    light-independent ones: the shared group computes those (N, V, ...) and the ambient
+    term once per point (a second one, ``(unit normals)``, skips normalize(N) for a rigid
+    transform), each light's group takes them as inputs (one group per kind, and per
+    falloff variant, instanced once per light). One node per interned IR node. Model
+    parameters are group inputs, fed by the modifier's inputs: a parameter change sets an
+    input, never rebuilds the tree.
 ``SM GN Light <light>`` (a light rig, ``materials.ensure_light_rig`` for Geometry Nodes)
     world location and -Z axis from an Object Info node, power, colour, spot size and blend
     from SUM drivers (no Python expression), the cone and intensity maths shared with the
@@ -32,8 +35,9 @@ it). The material that shows the attribute is the software pass's
     self-hit rule, ``SELF_HIT_RELATIVE_DISTANCE``) as Raycast nodes against the caster's
     own geometry (Blender 5.0 keeps its BVH between evaluations), and the casters' size
     that rule scales with. The casters are the shaded mesh itself (the modifier's input)
-    and the scene's other casters (``scene_casters``; a mesh with no other modifier through its
-    ``caster_proxy``, against dependency cycles). Degenerate and non-finite points are
+    and the scene's other casters (``scene_casters``; a mesh with live colours, or no other
+    modifier, through its ``caster_proxy``, which carries a copy of the object's other
+    modifiers: no dependency cycle). Degenerate and non-finite points are
     black as in the numpy pass (``_black_where_bad``).
 
 Lights that cannot contribute when the modifier is built (hidden, no power, black) build
@@ -64,7 +68,7 @@ ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour att
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
-GN_EMITTER_VERSION = 2
+GN_EMITTER_VERSION = 3
 
 #: Prelude inputs that the light rig gives per light (renamed per light in the IR).
 LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
@@ -116,18 +120,129 @@ def variants(model: Model, kind: str) -> list:
 
 def _kind_radiance(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
     """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
-    ``falloff`` choice when given). A term that the binding changed is named for the
-    variant (``attenuation_linear (sun)``), so the shared group never gives two variants'
-    different values one name."""
+    ``falloff`` choice when given), rewritten for fields (``for_fields``). A term that the
+    binding changed is named for the variant (``attenuation_linear (sun)``), so the shared
+    group never gives two variants' different values one name."""
     constants = lighting.light_bindings(Light(kind, 1.0))
     mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
     qualifier = kind.lower()
     if falloff is not None:
         mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
         qualifier += f", {falloff}"
-    exprs = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
-    return exprs[0], [(n if e is old else f"{n} ({qualifier})", e, label)
-                      for (n, old, label), e in zip(terms, exprs[1:])]
+    bound = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
+    exprs = for_fields(bound)
+    return exprs[0], [(n if b is old else f"{n} ({qualifier})", e, label)
+                      for (n, old, label), b, e in zip(terms, bound[1:], exprs[1:])]
+
+
+# --------------------------------------------------------------------------------------
+# Lowering for fields (pure IR): fewer per-point operations, the same values
+# --------------------------------------------------------------------------------------
+
+#: The inputs that vary from point to point in a modifier's tree; everything else (model
+#: parameters, the light rigs' outputs, the camera) is a single value, computed once.
+VARYING = frozenset({"P", "normal"})
+
+
+def for_fields(roots) -> list:
+    """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
+    field evaluator does less per point; the values are the same up to float rounding, and
+    a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
+    a float3 add 0.5 ms, a Scale 0.66, a dot product 1.3, a length 1.9, a scalar operation
+    0.15, Vector Math *Normalize* 3.7-4.1. So, from the radiance down (nodes only the terms
+    read are rewritten alike):
+
+    - ``normalize(v)`` is ``v * (1 / length(v))`` (about 2.8 ms; both give 0 for a zero
+      vector: Math > Divide gives 0 for 1 / 0), the numpy pass's own lowering of it;
+    - a product of colours or vectors is regrouped: its single-value factors multiplied
+      together once (free), its per-point scalars together (scalar products), and one float3
+      product for each (``kd * max(n.l, 0) * (light_color * attenuation)`` was three float3
+      products per point, is one); a per-point sum of two such products times the rest is
+      distributed (Blinn-Phong's ``(diff + spec) * E``: three float3 operations, not
+      five; a sum, not a difference, whose terms cancel less often). Not done: ``dot(a, v * s)`` as ``dot(a, v) * s`` (one float3 product fewer,
+      0.66 ms): it reorders a sum that cancels at the terminator, where the numpy pass,
+      which does not do it either, would differ by more than the agreement allows
+      (``program.REWRITES``' note)."""
+    roots = list(roots)
+    uses: dict[int, int] = {}
+    for node in ir.walk(roots[:1]):
+        for a in node.args:
+            uses[id(a)] = uses.get(id(a), 0) + 1
+    keep = []  # the Exprs made here stay alive, so no id is reused while the memos live
+    varying: dict[int, bool] = {}
+
+    def varies(e: ir.Expr) -> bool:
+        if id(e) not in varying:
+            for node in ir.walk([e]):
+                if id(node) not in varying:
+                    keep.append(node)
+                    varying[id(node)] = (node.value in VARYING if node.op == "input"
+                                         else any(varying[id(a)] for a in node.args))
+        return varying[id(e)]
+
+    def single_use(e: ir.Expr) -> bool:
+        return uses.get(id(e), 0) == 1
+
+    def product(factors):
+        result = None
+        for f in factors:
+            result = f if result is None else ir.make("mul", result, f)
+        return result
+
+    memo: dict[int, ir.Expr] = {}
+
+    def rewrite(e: ir.Expr) -> ir.Expr:
+        if id(e) in memo:
+            return memo[id(e)]
+        if e.op == "normalize":
+            v = rewrite(e.args[0])
+            new = ir.make("mul", v, ir.make("div", ir.const(1.0), ir.make("length", v)))
+        elif e.op == "mul" and e.type != ir.SCALAR and varies(e):
+            leaves = []
+
+            def leaves_of(node):
+                found = []
+                for a in node.args:
+                    found += leaves_of(a) if a.op == "mul" and single_use(a) else [a]
+                return found
+
+            def collect(node):
+                leaves.extend(rewrite(a) for a in leaves_of(node))
+
+            collect(e)
+            originals = {id(r): o for o, r in zip(leaves_of(e), leaves)}
+            wide = [f for f in leaves if f.type != ir.SCALAR]
+            scalars = [f for f in leaves if f.type == ir.SCALAR]
+            once = [f for f in wide if not varies(f)]
+            per_point = [f for f in wide if varies(f)]
+            if once:  # single-value scalars go into the single-value colour, for free
+                once += [f for f in scalars if not varies(f)]
+                scalars = [f for f in scalars if varies(f)]
+            else:  # per-point scalars first, the single ones last, then one float3 product
+                scalars = [f for f in scalars if varies(f)] + \
+                          [f for f in scalars if not varies(f)]
+            parts = [_split_product(a, varies) for a in per_point[0].args] \
+                if len(per_point) == 1 and per_point[0].op == "add" \
+                and single_use(originals[id(per_point[0])]) else [None]
+            if None not in parts:  # (a s + b t) u = (a u) s + (b u) t: 3 float3 ops, not 5
+                new = ir.make(per_point[0].op, *(
+                    ir.make("mul", product([f for f in (product(scalars), s) if f is not None]),
+                            product(once + [w])) for s, w in parts))
+            else:
+                new = product([f for f in (product(scalars), product(once)) if f is not None]
+                              + per_point)
+        elif e.args:
+            args = tuple(rewrite(a) for a in e.args)
+            new = e if all(n is o for n, o in zip(args, e.args)) else ir.make(e.op, *args)
+        else:
+            new = e
+        keep.append(new)
+        memo[id(e)] = new
+        return new
+
+    for node in ir.walk(roots):  # children first: no deep recursion
+        rewrite(node)
+    return [memo[id(r)] for r in roots]
 
 
 def _shared_name(expr: ir.Expr, names: dict) -> str:
@@ -185,9 +300,33 @@ def light_plan(model: Model, kind: str, view_w: float,
     return nodes.GroupPlan({"Radiance": radiance}, kept, _inputs(model, used, extra))
 
 
-def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
+def _split_product(e: ir.Expr, varies):
+    """(per-point scalar, single-value colour or vector) when ``e`` is their product, else
+    None."""
+    if e.op != "mul":
+        return None
+    a, b = e.args
+    if b.type == ir.SCALAR:
+        a, b = b, a
+    if a.type == ir.SCALAR and b.type != ir.SCALAR and not varies(b):
+        return a, b
+    return None
+
+
+def _unit_normal_mapping() -> dict:
+    """``N = normalize(normal)`` (as ``for_fields`` writes it) -> ``normal``: for a rigid
+    transform the normals are Blender's own, unit length already (the numpy pass skips the
+    normalize there too, ``Transform.keeps_unit_normals``)."""
+    normal = ir.inp("normal", lighting.PRELUDE_INPUTS["normal"])
+    return {for_fields([ir.make("normalize", normal)])[0]: normal}
+
+
+def shared_plan(model: Model, kinds, view_w: float,
+                unit_normals: bool = False) -> nodes.GroupPlan:
     """What every light reads and does not depend on the light (N, V, ...), once per
-    point, and the ambient term: outputs ``Ambient`` then the shared values by name."""
+    point, and the ambient term: outputs ``Ambient`` then the shared values by name.
+    ``unit_normals``: the normals are unit length (``_unit_normal_mapping``); the outputs
+    keep their names, so the light groups are the same."""
     radiance, ambient, base_terms = _base(model, view_w)
     outputs = {"Ambient": ambient}
     terms = {}
@@ -200,6 +339,13 @@ def shared_plan(model: Model, kinds, view_w: float) -> nodes.GroupPlan:
                 outputs.setdefault(_shared_name(expr, names), expr)
             for term in kind_terms:
                 terms.setdefault(id(term[1]), term)
+    if unit_normals:
+        mapping = _unit_normal_mapping()
+        names = list(outputs)
+        outputs = dict(zip(names, ir.replace_nodes(list(outputs.values()), mapping)))
+        term_list = list(terms.values())
+        exprs = ir.replace_nodes([e for _, e, _ in term_list], mapping)
+        terms = {id(e): (n, e, label) for (n, _, label), e in zip(term_list, exprs)}
     roots = list(outputs.values())
     reachable = {id(n) for n in ir.walk(roots)}
     kept = [(n, e, label) for n, e, label in terms.values() if id(e) in reachable]
@@ -250,15 +396,21 @@ def _parameter_sockets(model: Model) -> list:
     return [("INPUT", name, nodes._socket_type(spec)) for name, spec in model.inputs.items()]
 
 
+_FIELD_SOCKETS = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
+                  ir.COLOR: "NodeSocketVector"}
+
+
 def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
     """A group emitted from ``make_plan()`` by the shared emitter (``nodes.TreeEmitter``)."""
 
     def build(group):
         p = make_plan()
-        wanted = [("OUTPUT", n, "NodeSocketColor" if n in ("Ambient", "Radiance")
-                   else nodes._SOCKET_TYPES[e.type]) for n, e in p.outputs.items()]
+        # colours travel as vectors: Vector Math computes them, and a Color socket (four
+        # floats) between two of them is a conversion per point, twice (about 1 ms per
+        # million points each way); parameters keep their Color sockets (single values)
+        wanted = [("OUTPUT", n, _FIELD_SOCKETS[e.type]) for n, e in p.outputs.items()]
         wanted += [("INPUT", n, nodes._socket_type(model.inputs[n]) if n in model.inputs
-                    else nodes._SOCKET_TYPES[t]) for n, t in p.inputs.items()]
+                    else _FIELD_SOCKETS[t]) for n, t in p.inputs.items()]
         sockets = nodes._sync_interface(group, wanted)
         for in_out, socket_name, _ in wanted:
             item = sockets[(in_out, socket_name)]
@@ -273,13 +425,14 @@ def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
     return _ensure(kind_prop, key, name, model, build)
 
 
-def ensure_shared_group(model: Model, kinds, view_w: float):
+def ensure_shared_group(model: Model, kinds, view_w: float, unit_normals: bool = False):
     """``SM GN <model> shared``: per point, what every light reads (N, V, ...) and the
-    ambient term."""
+    ambient term; ``(unit normals)``: the same for a rigid transform (``shared_plan``)."""
     kinds = tuple(sorted(set(kinds)))
-    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}"
-    return _plan_group(SHARED_KIND, key, f"SM GN {model.name} shared", model,
-                       lambda: shared_plan(model, kinds, view_w))
+    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}" + ("|unit" if unit_normals else "")
+    name = f"SM GN {model.name} shared" + (" (unit normals)" if unit_normals else "")
+    return _plan_group(SHARED_KIND, key, name, model,
+                       lambda: shared_plan(model, kinds, view_w, unit_normals))
 
 
 def ensure_light_group(model: Model, kind: str, view_w: float, falloff: str | None = None):
@@ -391,14 +544,17 @@ def _is_rigid(tree, columns, location, frame):
     return product
 
 
-def _switch(tree, rigid, world, local, location, label):
+def _switch(tree, rigid, world, local, location, label, input_type="VECTOR"):
     """``local`` when the transform is rigid, else ``world``: a Switch on a single value
     evaluates only the branch it takes."""
-    switch = _node(tree, "GeometryNodeSwitch", location, label, input_type="VECTOR")
+    switch = _node(tree, "GeometryNodeSwitch", location, label, input_type=input_type)
     _link(tree, rigid, switch.inputs["Switch"])
     _link(tree, world, switch.inputs["False"])
     _link(tree, local, switch.inputs["True"])
     return switch.outputs[0]
+
+
+_SWITCH_TYPES = {"VALUE": "FLOAT", "VECTOR": "VECTOR", "RGBA": "RGBA"}
 
 
 def _add(tree, a, b, location, made):
@@ -755,15 +911,20 @@ class Casters:
 
 def scene_casters(scene, shaded=None) -> Casters:
     """The numpy pass's casters (``occluders.casts_shadow``: the evaluated scene's objects
-    visible to shadow rays and not hidden for render), once per call of ``apply``.
+    visible to shadow rays and not hidden for render), once per call of ``apply`` (and of
+    live mode's refresh): the caster proxies that exist get their modifier stacks brought
+    up to date here (``sync_caster_stack``, writing only what differs).
 
-    A mesh with no modifier but ours is seen through its caster proxy (``caster_proxy``):
-    an Object Info node of an object that shows this modifier would read the geometry
-    this modifier makes, and two such objects casting on each other are a dependency
-    cycle (Blender then gives one of them no geometry at all: measured). Left out:
-    instances (an Object Info node sees objects), and meshes that show (or, in ``shaded``,
-    ``shaded_names``, are getting) live colours and have other modifiers too (a proxy
-    would not have them)."""
+    A mesh that shows (or, in ``shaded``, ``shaded_names``, is getting) live colours, or
+    has no modifier but ours, is seen through its caster proxy (``caster_proxy``): an
+    Object Info node of an object that shows this modifier would read the geometry this
+    modifier makes, and two such objects casting on each other are a dependency cycle
+    (Blender then gives one of them no geometry at all: measured). The proxy carries a
+    copy of the object's other modifiers, so it casts the shape they make. Left out:
+    instances (an Object Info node sees objects), a mesh with live colours whose other
+    modifiers read an object with live colours (its proxy would depend on that object,
+    which reads the proxy: a cycle) or simulate (``SIMULATIONS``: a copy would simulate
+    anew)."""
     if shaded is None:
         shaded = shaded_names(scene)
     depsgraph = bpy.context.evaluated_depsgraph_get() if scene == bpy.context.scene \
@@ -777,16 +938,26 @@ def scene_casters(scene, shaded=None) -> Casters:
         if not occluders.casts_shadow(evaluated, parent):
             continue
         original = evaluated.original
+        others = [m for m in original.modifiers if not is_our_modifier(m)] \
+            if original.type == "MESH" else []
+        live = original.type == "MESH" and (bool(our_modifiers(original))
+                                             or original.name in shaded)
         if instance.is_instance:
             left_out.append((original.name, "an instance"))
-        elif original.type != "MESH":
+        elif original.type != "MESH" or (others and not live):
             found[original.name] = (original, False)
-        elif not [m for m in original.modifiers if not is_our_modifier(m)]:
-            found[original.name] = (original, True)
-        elif our_modifiers(original) or original.name in shaded:
-            left_out.append((original.name, "live colours and other modifiers"))
+        elif any(o.name in shaded for m in others for o in _objects_read(m)):
+            left_out.append((original.name, "modifiers that read live colours"))
+        elif any(m.type in SIMULATIONS for m in others):
+            left_out.append((original.name, "a simulation among its modifiers"))
         else:
-            found[original.name] = (original, False)
+            found[original.name] = (original, True)
+    proxies = {o.parent.name: o for o in bpy.data.objects  # one pass: scenes of 1000s
+               if o.get(CASTER_PROP) is not None and o.parent is not None
+               and o.library is None}
+    for obj, proxy in found.values():
+        if proxy and obj.name in proxies:
+            sync_caster_stack(proxies[obj.name], obj)
     return Casters(found, sorted(set(left_out)))
 
 
@@ -807,18 +978,23 @@ def shadow_setup(obj, light_objects, shadows, casters: Casters) -> Shadows:
 CASTER_PROP = "sm_caster_of"  # on a caster proxy: the name of the object it stands for
 
 
-def caster_proxy(obj):
-    """The object that casts ``obj``'s shadows into modifier trees: it shares ``obj``'s
-    mesh and follows its world matrix (a child with identity transforms), and is in no
-    collection (so nothing renders it and the numpy pass does not see it; the trees'
-    Object Info nodes keep it in the file). It depends on the mesh and on ``obj``'s
-    transform, never on ``obj``'s modifiers: no cycle."""
+def _existing_proxy(obj):
     for other in bpy.data.objects:
         if other.get(CASTER_PROP) is not None and other.parent == obj \
                 and other.library is None:
-            proxy = other
-            break
-    else:
+            return other
+    return None
+
+
+def caster_proxy(obj):
+    """The object that casts ``obj``'s shadows into modifier trees: it shares ``obj``'s
+    mesh, carries a copy of ``obj``'s modifiers but ours (``sync_caster_stack``) and
+    follows its world matrix (a child with identity transforms), and is in no collection
+    (so nothing renders it and the numpy pass does not see it; the trees' Object Info
+    nodes keep it in the file). It depends on the mesh, on ``obj``'s transform and on
+    what the copied modifiers read, never on ``obj``'s own modifiers: no cycle."""
+    proxy = _existing_proxy(obj)
+    if proxy is None:
         proxy = bpy.data.objects.new(f"SM caster {obj.name}"[:63], obj.data)
         proxy.parent = obj
         proxy.hide_render = True
@@ -829,7 +1005,66 @@ def caster_proxy(obj):
     if proxy.matrix_parent_inverse != _IDENTITY or proxy.matrix_basis != _IDENTITY:
         proxy.matrix_parent_inverse = _IDENTITY
         proxy.matrix_basis = _IDENTITY
+    sync_caster_stack(proxy, obj)
     return proxy
+
+
+#: Modifiers a caster proxy cannot copy: a copy would simulate anew, from its own cache.
+SIMULATIONS = frozenset({"CLOTH", "SOFT_BODY", "FLUID", "DYNAMIC_PAINT"})
+#: Modifiers a proxy leaves out: they change no shape, and a copy would be one more
+#: collider, force-field surface or particle emitter in the scene.
+NOT_SHAPE = frozenset({"COLLISION", "SURFACE", "PARTICLE_SYSTEM"})
+
+#: Modifier properties a copy leaves alone: identity, UI state, and what Blender sets.
+_UNCOPIED = frozenset({"rna_type", "name", "type", "is_active", "is_override_data",
+                       "show_expanded", "persistent_uid", "execution_time"})
+
+
+def _settings(modifier) -> dict:
+    """A modifier's settings as a copy needs them: its writable RNA properties (pointers
+    too: an Array's offset object, a Nodes modifier's group) and, for a Nodes modifier,
+    its inputs (ID properties)."""
+    found = {}
+    for prop in modifier.bl_rna.properties:
+        if prop.identifier in _UNCOPIED or prop.is_readonly or prop.type == "COLLECTION":
+            continue
+        value = getattr(modifier, prop.identifier)
+        found[prop.identifier] = tuple(value) if getattr(prop, "is_array", False) else value
+    for key in modifier.keys() if modifier.type == "NODES" else ():
+        value = modifier[key]
+        found[f'["{key}"]'] = value.to_list() if hasattr(value, "to_list") else value
+    return found
+
+
+def _objects_read(modifier) -> list:
+    """The objects a modifier's settings point at (its copy on a proxy depends on them)."""
+    return [v for v in _settings(modifier).values() if isinstance(v, bpy.types.Object)]
+
+
+def sync_caster_stack(proxy, obj) -> bool:
+    """Give ``proxy`` a copy of ``obj``'s modifiers but ours, in order, so it casts the
+    shape they make (a Subdivision, an Array); only when they differ (a rebuild tags the
+    proxy, and live mode calls this on every update). Settings Blender keeps outside RNA
+    (a Mesh Deform's or Surface Deform's binding, a Multires' levels data on the mesh are
+    shared) are not copied. Returns whether anything changed."""
+    wanted = [m for m in obj.modifiers if not is_our_modifier(m) and m.type not in NOT_SHAPE]
+    have = list(proxy.modifiers)
+    if len(have) == len(wanted) and all(
+            a.type == b.type and a.name == b.name and _settings(a) == _settings(b)
+            for a, b in zip(have, wanted)):
+        return False
+    proxy.modifiers.clear()
+    for source in wanted:
+        copy = proxy.modifiers.new(source.name, source.type)
+        for name, value in _settings(source).items():
+            try:
+                if name.startswith('["'):
+                    copy[name[2:-2]] = value
+                else:
+                    setattr(copy, name, value)
+            except (AttributeError, TypeError, ValueError, RuntimeError):
+                pass  # a setting this modifier refuses in its state (checked below)
+    return True
 
 
 def remove_unused_casters() -> int:
@@ -937,6 +1172,20 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
 
         feed(shared, {})
         shared_out = {s.name: s for s in shared.outputs}
+        # rigid: the normals are unit, N = normalize(normal) is skipped (3.7 ms per million
+        # points); only the outputs that differ are switched
+        general = shared_plan(model, kinds, view_w).outputs
+        unit = shared_plan(model, kinds, view_w, unit_normals=True).outputs
+        if any(unit[n] is not general[n] for n in general):
+            unit_shared = _node(tree, "GeometryNodeGroup", (-500, 500),
+                                f"{model.name}: shared (unit normals)")
+            unit_shared.node_tree = ensure_shared_group(model, kinds, view_w, True)
+            feed(unit_shared, {})
+            for number, name in enumerate(n for n in general if unit[n] is not general[n]):
+                shared_out[name] = _switch(tree, rigid, shared_out[name],
+                                           unit_shared.outputs[name],
+                                           (-300, 500 - 100 * number), name,
+                                           _SWITCH_TYPES[shared_out[name].type])
         total = shared_out["Ambient"]
         if shadows is not None:
             shadow_frame = _node(tree, "NodeFrame", (0, 0), "shadows: one Raycast per light "
@@ -1043,14 +1292,21 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
         return out
 
     zero = (0.0, 0.0, 0.0)
-    nan_if_bad = math("ADD", math("ADD", vector("DOT_PRODUCT", color, zero, 0),
-                                  vector("DOT_PRODUCT", position, zero, 60), 0),
-                      vector("DOT_PRODUCT", normal, zero, 120), 60)
+    # position + normal is finite exactly where both are: the normal (object space,
+    # Blender's) is unit or zero, too small to overflow any finite position. A float3 add
+    # costs 0.5 ms per million points here, a dot product 1.3, an absolute value 2.
+    nan_if_bad = math("ADD", vector("DOT_PRODUCT", color, zero, 0),
+                      vector("DOT_PRODUCT", vector("ADD", position, normal, 60), zero, 120), 60)
     good = math("COMPARE", nan_if_bad, 0.0, 120)  # NaN compares false
     good.node.inputs[2].default_value = 0.0
-    magnitude = vector("DOT_PRODUCT", vector("ABSOLUTE", normal, None, 180), (1.0, 1.0, 1.0),
-                       240)
-    good = math("MULTIPLY", good, math("GREATER_THAN", magnitude, 0.0, 180), 240)
+    nonzero = _node(tree, "FunctionNodeCompare", (x, y - 180), "normal != 0",
+                    data_type="VECTOR", mode="ELEMENT", operation="NOT_EQUAL")
+    sockets = {socket.identifier: socket for socket in nonzero.inputs}
+    _link(tree, normal, sockets["A_VEC3"])
+    sockets["B_VEC3"].default_value = zero
+    sockets["Epsilon"].default_value = 0.0
+    made.append(nonzero)
+    good = math("MULTIPLY", good, nonzero.outputs[0], 240)
     if frequency == "flat":
         area = _node(tree, "GeometryNodeInputMeshFaceArea", (x, y - 300))
         box = _node(tree, "GeometryNodeBoundBox", (x, y - 400))
@@ -1091,7 +1347,7 @@ def _falloff_switch(tree, falloff, model, instances, location):
                  data_type="INT", operation="EQUAL")
     _link(tree, falloff, same.inputs[2])  # the INT "A"
     same.inputs[3].default_value = index  # the INT "B"
-    switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="RGBA")
+    switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="VECTOR")
     _link(tree, same.outputs[0], switch.inputs["Switch"])
     _link(tree, instances[0], switch.inputs["False"])
     _link(tree, instances[1], switch.inputs["True"])
