@@ -706,10 +706,11 @@ def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -
 
 
 def _attribute_intact(mesh, report) -> bool:
-    """The pass's attribute is still there, with the type and domain it wrote."""
-    attribute = mesh.attributes.get(report.attribute)
-    return (attribute is not None and attribute.data_type == "FLOAT_COLOR"
-            and attribute.domain == report.domain)
+    """The pass's attribute is still there under its name. Its type and domain cannot
+    change in place: only by removing it and adding another, which the depsgraph reports
+    as a geometry update (the versions ``_unchanged`` compares; measured on 4.2 and 5.0),
+    while a rename is not reported at all, hence this lookup (0.4 us of an object's 5)."""
+    return mesh.attributes.get(report.attribute) is not None
 
 
 def _cached_report(entry: _Entry, checked: float) -> ObjectReport:

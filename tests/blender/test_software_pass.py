@@ -431,6 +431,9 @@ def test_unchanged_object_is_cached_and_any_change_recomputes():
     assert _status(obj) == "done"
     obj.data.attributes.remove(obj.data.attributes["sm_gouraud"])  # the output deleted
     assert _status(obj) == "done"
+    obj.data.attributes["sm_gouraud"].name = "kept"  # renamed: the depsgraph says nothing
+    assert _status(obj) == "done"
+    assert _status(obj) == "cached"
 
 
 def test_cache_survives_a_render_consuming_updates():
