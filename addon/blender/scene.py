@@ -16,24 +16,32 @@ LIGHT_KINDS = {"POINT": "POINT", "SUN": "SUN", "SPOT": "SPOT", "AREA": "AREA"}
 NO_CAMERA_VIEW = View(position=(0.0, 0.0, 10.0), direction=(0.0, 0.0, -1.0))
 
 
-def _axis(obj) -> tuple:
+def _axis(obj, matrix=None) -> tuple:
     """The object's local -Z axis in world space: where lights and cameras point."""
-    m = obj.matrix_world
+    m = obj.matrix_world if matrix is None else matrix
     v = (-m[0][2], -m[1][2], -m[2][2])
     length = math.sqrt(sum(c * c for c in v))
     return tuple(c / length for c in v) if length > 0 else (0.0, 0.0, -1.0)
 
 
+_NOT_A_SPOT = Light("POINT", 0.0)  # the cone a light that is not a spot keeps
+
+
 def light_from_object(obj) -> Light:
-    """The core Light for a Blender light object (its evaluated world transform)."""
+    """The core Light for a Blender light object (its evaluated world transform). Read
+    once per pass for every light: the world matrix once, a spot's cone only for a spot
+    (a missing attribute costs an exception inside getattr)."""
     data = obj.data
-    return Light(kind=LIGHT_KINDS[data.type], power=float(data.energy),
-                 color=tuple(float(c) for c in data.color),
-                 position=tuple(float(c) for c in obj.matrix_world.translation),
-                 direction=_axis(obj),
-                 spot_size=float(getattr(data, "spot_size", math.radians(45.0))),
-                 spot_blend=float(getattr(data, "spot_blend", 0.15)), name=obj.name,
-                 casts_shadow=bool(getattr(data, "use_shadow", True)))
+    kind = data.type
+    matrix = obj.matrix_world
+    spot = kind == "SPOT"
+    return Light(kind=LIGHT_KINDS[kind], power=float(data.energy),
+                 color=tuple(data.color),
+                 position=tuple(matrix.translation),
+                 direction=_axis(obj, matrix),
+                 spot_size=float(data.spot_size) if spot else _NOT_A_SPOT.spot_size,
+                 spot_blend=float(data.spot_blend) if spot else _NOT_A_SPOT.spot_blend,
+                 name=obj.name, casts_shadow=bool(data.use_shadow))
 
 
 #: The ``shadows`` choice of every entry point (API, CLI, panel).
@@ -81,8 +89,9 @@ def view_from_camera(camera) -> View:
     if camera is None:
         return NO_CAMERA_VIEW
     orthographic = camera.data.type == "ORTHO"
-    return View(position=tuple(float(c) for c in camera.matrix_world.translation),
-                direction=_axis(camera), orthographic=orthographic)
+    matrix = camera.matrix_world
+    return View(position=tuple(matrix.translation), direction=_axis(camera, matrix),
+                orthographic=orthographic)
 
 
 def scene_view(scene):
