@@ -45,6 +45,7 @@ from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
+from . import materials
 from .materials import ensure_nodes, material_look, principled_node
 from .properties import own_params
 from . import occluders
@@ -188,7 +189,8 @@ def world_color(scene) -> tuple:
     world = scene.world
     if world is None:
         return (0.0, 0.0, 0.0)
-    tree = world.node_tree if getattr(world, "use_nodes", True) else None
+    # Blender 5 worlds always use nodes (reading use_nodes is deprecated there)
+    tree = world.node_tree if materials.NODES_ALWAYS or world.use_nodes else None
     for node in (tree.nodes if tree is not None else ()):
         if node.type == "BACKGROUND" and not node.inputs["Color"].is_linked:
             strength = float(node.inputs["Strength"].default_value)

@@ -18,7 +18,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon.blender import nodes, scene as sm_scene
+from addon.blender import materials, nodes, scene as sm_scene
 from addon.core import Light, bundled, lighting, shade_points
 
 RELATIVE_TOLERANCE = 1e-4
@@ -162,7 +162,8 @@ def build_scene(resolution=RESOLUTION, *, plane=True):
     settings.exr_codec = "NONE"
     if scene.world is None:
         scene.world = bpy.data.worlds.new("World")
-    scene.world.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # always on in 5.0, where setting it is deprecated
+        scene.world.use_nodes = True
     background = next(n for n in scene.world.node_tree.nodes if n.type == "BACKGROUND")
     background.inputs["Color"].default_value = (0, 0, 0, 1)
     return objects
@@ -223,7 +224,7 @@ def constant_material(model, lights, params=None, name="sm_test", normal_output=
     group = nodes.ensure_group(model)
     resolved = model.resolve(params)
     material = bpy.data.materials.new(name)
-    material.use_nodes = True
+    materials.ensure_nodes(material)
     tree = material.node_tree
     tree.nodes.clear()
     geometry = tree.nodes.new("ShaderNodeNewGeometry")
@@ -418,7 +419,7 @@ def test_lambert_equals_cycles_diffuse_bsdf(tmp_path):
     emitted = render(tmp_path / "lambert.exr")
 
     diffuse = bpy.data.materials.new("diffuse")
-    diffuse.use_nodes = True
+    materials.ensure_nodes(diffuse)
     bsdf = diffuse.node_tree.nodes.get("Principled BSDF")
     diffuse.node_tree.nodes.remove(bsdf)
     node = diffuse.node_tree.nodes.new("ShaderNodeBsdfDiffuse")
@@ -660,7 +661,7 @@ def test_reapplying_reuses_and_an_old_version_is_rebuilt_in_place():
     count = len(bpy.data.node_groups)
     # A material using the group, with a link into one of its inputs.
     material = bpy.data.materials.new("uses")
-    material.use_nodes = True
+    materials.ensure_nodes(material)
     user = material.node_tree.nodes.new("ShaderNodeGroup")
     user.node_tree = group
     rgb = material.node_tree.nodes.new("ShaderNodeRGB")
