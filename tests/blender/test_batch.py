@@ -132,8 +132,11 @@ def test_a_rigid_object_shaded_in_its_own_space_matches_world_space(scene, model
     (the points' coordinates are not rounded through world space, so if anything the own
     space is the closer to float64). Scaled and mirrored objects stay in world space."""
     name = software_pass.ATTRIBUTES[frequency]
+    scene[4].data.shade_flat()  # a rigid object with split normals: its corners in own space
+    scene[4].data.update()
     monkeypatch.setattr(software_pass, "OWN_SPACE_POINTS", 10**12)
     world = software_pass.shade(scene, model, frequency, use_cache=False, shadows=False)
+    assert world[scene[4].name].domain == "CORNER"
     assert set(_by_space(world).values()) == {"world"}
     expected = {obj.name: _colors(obj, name) for obj in scene}
     monkeypatch.setattr(software_pass, "OWN_SPACE_POINTS", 0)
