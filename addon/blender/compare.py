@@ -168,8 +168,7 @@ class SceneData:
         scene = self.scene
         depsgraph = bpy.context.evaluated_depsgraph_get()
         self.camera = camera_from_object(self.camera_object, scene)
-        self.lights, self.skipped_lights = scene_io.scene_lights(scene)
-        self.lights = scene_io.with_shadow_choice(self.lights, self.shadows)
+        self.lights, self.skipped_lights = scene_io.scene_lights(scene, shadows=self.shadows)
         names = [o.name for o in self.objects]
         by_name = {m.name: m for m in meshes_from_scene(scene, depsgraph)}
         self.meshes = [by_name[n] for n in names if n in by_name]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import bpy
@@ -27,10 +26,11 @@ def _axis(obj, matrix=None) -> tuple:
 _NOT_A_SPOT = Light("POINT", 0.0)  # the cone a light that is not a spot keeps
 
 
-def light_from_object(obj) -> Light:
-    """The core Light for a Blender light object (its evaluated world transform). Read
-    once per pass for every light: the world matrix once, a spot's cone only for a spot
-    (a missing attribute costs an exception inside getattr)."""
+def light_from_object(obj, shadows=None) -> Light:
+    """The core Light for a Blender light object (its evaluated world transform); its
+    ``casts_shadow`` as ``scene_lights`` says. Read once per pass for every light:
+    the world matrix once, a spot's cone only for a spot (a missing attribute costs an
+    exception inside getattr), made once (a frozen dataclass costs 3-4 us to copy)."""
     data = obj.data
     kind = data.type
     matrix = obj.matrix_world
@@ -41,7 +41,8 @@ def light_from_object(obj) -> Light:
                  direction=_axis(obj, matrix),
                  spot_size=float(data.spot_size) if spot else _NOT_A_SPOT.spot_size,
                  spot_blend=float(data.spot_blend) if spot else _NOT_A_SPOT.spot_blend,
-                 name=obj.name, casts_shadow=bool(data.use_shadow))
+                 name=obj.name,
+                 casts_shadow=bool(data.use_shadow) if shadows is None else bool(shadows))
 
 
 #: The ``shadows`` choice of every entry point (API, CLI, panel).
@@ -56,18 +57,11 @@ def check_shadows(shadows) -> str:
     return f"shadows must be None (follow the scene), True or False; got {shadows!r}"
 
 
-def with_shadow_choice(lights, shadows):
-    """The lights with ``casts_shadow`` as the choice says: None keeps each light's own
-    (``use_shadow``), True makes every light cast, False none."""
-    if shadows is None:
-        return list(lights)
-    return [light if light.casts_shadow is bool(shadows)
-            else dataclasses.replace(light, casts_shadow=bool(shadows)) for light in lights]
-
-
-def scene_lights(scene, view_layer=None):
+def scene_lights(scene, view_layer=None, shadows=None):
     """Lights that render in ``scene``: (lights, skipped) where skipped is a list of
-    (name, reason) for lights that are hidden or cannot contribute."""
+    (name, reason) for lights that are hidden or cannot contribute. Each light's
+    ``casts_shadow`` follows the ``shadows`` choice: None keeps the light's own Cast
+    Shadow (``use_shadow``), True makes every light cast, False none."""
     view_layer = view_layer or scene.view_layers[0]
     lights, skipped = [], []
     for obj in scene.objects:
@@ -76,7 +70,7 @@ def scene_lights(scene, view_layer=None):
         if obj.hide_render or not obj.visible_get(view_layer=view_layer):
             skipped.append((obj.name, "hidden"))
             continue
-        light = light_from_object(obj)
+        light = light_from_object(obj, shadows)
         if not light.contributes:
             skipped.append((obj.name, "no power or black color"))
             continue

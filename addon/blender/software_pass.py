@@ -606,10 +606,9 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     view_layer.update()  # reports pending changes to the handler, evaluates modifiers
     depsgraph = view_layer.depsgraph
     report.timings["depsgraph"] = time.perf_counter() - t
-    lights, light_notes = scene_io.scene_lights(scene, view_layer)
+    lights, light_notes = scene_io.scene_lights(scene, view_layer, shadows)
     if not lights:
         report.warnings.append("the scene has no light that contributes: ambient only")
-    lights = scene_io.with_shadow_choice(lights, shadows)
     caster, caster_version = None, 0
     if any(light.casts_shadow for light in lights):
         t = time.perf_counter()
