@@ -14,6 +14,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from addon.blender import materials  # noqa: E402
 from addon.blender.camera import camera_from_object, meshes_from_scene  # noqa: E402
 from addon.blender.scene import light_from_object  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
@@ -64,7 +65,7 @@ def cycles_pixels(scene, objects, surface, folder) -> dict:
     color (h, w, 3) and alpha (h, w) of the Combined pass, position and normal (h, w, 3)
     from the Geometry node at the first hit."""
     material = bpy.data.materials.new("sm_probe")
-    material.use_nodes = True
+    materials.ensure_nodes(material)
     tree = material.node_tree
     tree.nodes.clear()
     output = tree.nodes.new("ShaderNodeOutputMaterial")

@@ -7,6 +7,7 @@ import bpy
 import pytest
 
 import addon.api as sm
+from addon.blender import materials
 
 
 def _two_cubes():
@@ -18,7 +19,7 @@ def _two_cubes():
     scene.collection.objects.link(second)
     for obj in (first, second):
         material = bpy.data.materials.new(f"{obj.name} material")
-        material.use_nodes = True
+        materials.ensure_nodes(material)
         obj.data.materials.clear()
         obj.data.materials.append(material)
     return first, second
