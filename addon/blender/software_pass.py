@@ -208,7 +208,11 @@ def _look(model, params) -> Look:
     """Look(model, params), reusing the last pass's when both are the same (validating
     took 5 us of the 40 us a pass of one unchanged object takes)."""
     last = _last_look[0]
-    if last is not None and last[0] is model and last[1] == params:
+    try:
+        same = last is not None and last[0] is model and bool(last[1] == params)
+    except (TypeError, ValueError):  # values that do not compare to one bool (arrays)
+        same = False
+    if same:
         return last[2]
     look = Look(model, params)
     _last_look[0] = (model, copy.deepcopy(params), look)

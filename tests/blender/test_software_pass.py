@@ -490,3 +490,22 @@ def test_cached_entry_reports_the_saving():
     assert entry.status == "cached" and "saving about" in entry.reason
     assert entry.count == first.count and entry.seconds >= 0
     assert "1 unchanged" in str(again)
+
+
+def test_the_pass_reuses_its_look_only_for_equal_parameters():
+    """The pass keeps the last pass's validated look: parameters that compare equal reuse
+    it, a changed value (also one changed in place in the caller's dict) does not, and
+    numpy arrays as values (which do not compare to one bool) work every time."""
+    import numpy as np
+    obj = add("sphere")
+    only_light(**LIGHTS["point"])
+    params = {"diffuse": [0.5, 0.5, 0.5]}
+    first = software_pass.shade(obj, "lambert", "gouraud", params=params, use_cache=False)
+    params["diffuse"][0] = 0.25  # changed in place: a new look
+    second = software_pass.shade(obj, "lambert", "gouraud", params=params, use_cache=False)
+    assert first.ok and second.ok
+    assert software_pass._last_look[0][2].resolved["diffuse"] == (0.25, 0.5, 0.5)
+    for _ in range(2):
+        arrays = software_pass.shade(obj, "lambert", "gouraud",
+                                     params={"diffuse": np.array([0.3, 0.3, 0.3])})
+        assert arrays.ok, arrays.errors
