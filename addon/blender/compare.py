@@ -45,8 +45,7 @@ from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
-from . import materials
-from .materials import ensure_nodes, material_look, principled_node
+from .materials import NODES_ALWAYS, ensure_nodes, material_look, principled_node
 from .properties import own_params
 from . import occluders
 from .saved import Saved
@@ -189,7 +188,7 @@ def world_color(scene) -> tuple:
     if world is None:
         return (0.0, 0.0, 0.0)
     # Blender 5 worlds always use nodes (reading use_nodes is deprecated there)
-    tree = world.node_tree if materials.NODES_ALWAYS or world.use_nodes else None
+    tree = world.node_tree if NODES_ALWAYS or world.use_nodes else None
     for node in (tree.nodes if tree is not None else ()):
         if node.type == "BACKGROUND" and not node.inputs["Color"].is_linked:
             strength = float(node.inputs["Strength"].default_value)

@@ -23,9 +23,6 @@ def _axis(obj, matrix=None) -> tuple:
     return tuple(c / length for c in v) if length > 0 else (0.0, 0.0, -1.0)
 
 
-_NOT_A_SPOT = Light("POINT", 0.0)  # the cone a light that is not a spot keeps
-
-
 def light_from_object(obj, shadows=None) -> Light:
     """The core Light for a Blender light object (its evaluated world transform); its
     ``casts_shadow`` as ``scene_lights`` says. Read once per pass for every light:
@@ -34,14 +31,11 @@ def light_from_object(obj, shadows=None) -> Light:
     data = obj.data
     kind = data.type
     matrix = obj.matrix_world
-    spot = kind == "SPOT"
-    return Light(kind=LIGHT_KINDS[kind], power=float(data.energy),
-                 color=tuple(data.color),
-                 position=tuple(matrix.translation),
-                 direction=_axis(obj, matrix),
-                 spot_size=float(data.spot_size) if spot else _NOT_A_SPOT.spot_size,
-                 spot_blend=float(data.spot_blend) if spot else _NOT_A_SPOT.spot_blend,
-                 name=obj.name,
+    cone = ({"spot_size": float(data.spot_size), "spot_blend": float(data.spot_blend)}
+            if kind == "SPOT" else {})  # other kinds keep Light's defaults
+    return Light(kind=LIGHT_KINDS[kind], power=float(data.energy), color=tuple(data.color),
+                 position=tuple(matrix.translation), direction=_axis(obj, matrix),
+                 name=obj.name, **cone,
                  casts_shadow=bool(data.use_shadow) if shadows is None else bool(shadows))
 
 

@@ -90,50 +90,56 @@ _POW_FRACTIONAL_NEGATIVE_BASE = 0.0  # Blender's safe_powf
 def scalar_value(op: str, *a: float) -> float:
     """``op`` on plain floats (in float64), with the Blender-node semantics above."""
     with np.errstate(all="ignore"):
-        x = np.float64
-        if op == "add":
-            return float(x(a[0]) + a[1])
-        if op == "sub":
-            return float(x(a[0]) - a[1])
-        if op == "mul":
-            return float(x(a[0]) * a[1])
-        if op == "div":
-            return float(x(a[0]) / a[1]) if a[1] != 0 else 0.0
-        if op == "neg":
-            return -a[0]
-        if op == "max":
-            return float(np.maximum(a[0], a[1]))
-        if op == "min":
-            return float(np.minimum(a[0], a[1]))
-        if op == "abs":
-            return abs(a[0])
-        if op == "sqrt":
-            return math.sqrt(a[0]) if a[0] > 0 else 0.0
-        if op == "exp":
-            return float(np.exp(x(a[0])))
-        if op == "log":
-            return math.log(a[0]) if a[0] > 0 else 0.0
-        if op == "pow":
-            base, exponent = a
-            if base < 0 and exponent != int(exponent):
-                return _POW_FRACTIONAL_NEGATIVE_BASE
-            return float(np.power(x(base), exponent))
-        if op == "gt":
-            return 1.0 if a[0] > a[1] else 0.0
-        if op == "lt":
-            return 1.0 if a[0] < a[1] else 0.0
-        if op == "eq":
-            return 1.0 if a[0] == a[1] else 0.0
-        if op == "select":
-            return a[1] if a[0] != 0 else a[2]
-        if op == "floor":
-            return float(math.floor(a[0])) if math.isfinite(a[0]) else a[0]
-        if op == "fmod":
-            return float(np.fmod(x(a[0]), a[1])) if a[1] != 0 else 0.0
-        if op == "acos":
-            return math.acos(min(max(a[0], -1.0), 1.0)) if a[0] == a[0] else a[0]
-        if op in ("sin", "cos", "tan"):
-            return float(getattr(np, op)(x(a[0])))
+        return scalar_value_quiet(op, *a)
+
+
+def scalar_value_quiet(op: str, *a: float) -> float:
+    """``scalar_value`` for a caller that has numpy's errors ignored already (entering
+    ``np.errstate`` costs 2.5 us, the operation itself well under 1)."""
+    x = np.float64
+    if op == "add":
+        return float(x(a[0]) + a[1])
+    if op == "sub":
+        return float(x(a[0]) - a[1])
+    if op == "mul":
+        return float(x(a[0]) * a[1])
+    if op == "div":
+        return float(x(a[0]) / a[1]) if a[1] != 0 else 0.0
+    if op == "neg":
+        return -a[0]
+    if op == "max":
+        return float(np.maximum(a[0], a[1]))
+    if op == "min":
+        return float(np.minimum(a[0], a[1]))
+    if op == "abs":
+        return abs(a[0])
+    if op == "sqrt":
+        return math.sqrt(a[0]) if a[0] > 0 else 0.0
+    if op == "exp":
+        return float(np.exp(x(a[0])))
+    if op == "log":
+        return math.log(a[0]) if a[0] > 0 else 0.0
+    if op == "pow":
+        base, exponent = a
+        if base < 0 and exponent != int(exponent):
+            return _POW_FRACTIONAL_NEGATIVE_BASE
+        return float(np.power(x(base), exponent))
+    if op == "gt":
+        return 1.0 if a[0] > a[1] else 0.0
+    if op == "lt":
+        return 1.0 if a[0] < a[1] else 0.0
+    if op == "eq":
+        return 1.0 if a[0] == a[1] else 0.0
+    if op == "select":
+        return a[1] if a[0] != 0 else a[2]
+    if op == "floor":
+        return float(math.floor(a[0])) if math.isfinite(a[0]) else a[0]
+    if op == "fmod":
+        return float(np.fmod(x(a[0]), a[1])) if a[1] != 0 else 0.0
+    if op == "acos":
+        return math.acos(min(max(a[0], -1.0), 1.0)) if a[0] == a[0] else a[0]
+    if op in ("sin", "cos", "tan"):
+        return float(getattr(np, op)(x(a[0])))
     raise KeyError(op)
 
 

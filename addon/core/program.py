@@ -20,7 +20,7 @@ import numpy as np
 
 from .numerics import MAX_INTEGER_POWER, NEGLIGIBLE_EXPONENT
 from .operations import (KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative, scalar_value,
-                         walk)
+                         scalar_value_quiet, walk)
 
 
 class Node:
@@ -488,10 +488,11 @@ class Program:
             if uniforms is None or name not in uniforms:
                 raise KeyError(f"no value given for the uniform input '{name}'")
             value = uniforms[name]
-            values[index] = float(value if np.ndim(value) == 0 else value[component])
-        for op, args, index in self.uniform_steps:
-            values[index] = scalar_value(op, *(values[a[1]] if isinstance(a, tuple) else a
-                                               for a in args))
+            values[index] = float(value[component] if hasattr(value, "__getitem__") else value)
+        with np.errstate(all="ignore"):  # once, not per step (it costs more than the step)
+            for op, args, index in self.uniform_steps:
+                values[index] = scalar_value_quiet(
+                    op, *(values[a[1]] if isinstance(a, tuple) else a for a in args))
         return values
 
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
@@ -533,14 +534,14 @@ class Program:
         starts = range(0, count, chunk)
         lanes = max(1, min(int(threads), len(starts)))
         spaces = [_workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
-        fixed = ()  # outputs that are uniform: plain floats (of dtype's rounding) per run
+        uniform_outputs = ()  # as plain floats (of dtype's rounding), once per run
         if self.uniforms:
             values = self.uniform_values(uniforms)
             for space in spaces:
                 space.uniforms[:] = values
-            fixed = [(column, float(spaces[0].uniforms[s[1]]))
-                     for column, s in enumerate(self.outputs)
-                     if isinstance(s, tuple) and s[0] == "u"]
+            uniform_outputs = [(column, float(spaces[0].uniforms[s[1]]))
+                               for column, s in enumerate(self.outputs)
+                               if isinstance(s, tuple) and s[0] == "u"]
 
         def run_lane(space, lane_starts):
             staging = space.staging
@@ -549,9 +550,9 @@ class Program:
                     stop = min(start + chunk, count)
                     n = stop - start
                     steps, values = space.plan(self, n)
-                    if fixed:
+                    if uniform_outputs:
                         values = list(values)
-                        for column, value in fixed:
+                        for column, value in uniform_outputs:
                             values[column] = value
                     for name, staged in staging.items():
                         source = inputs[name]

@@ -16,7 +16,6 @@ counted in ``ShadeResult.bad``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -83,10 +82,9 @@ def placement(lights, view: View | None) -> dict:
     return values
 
 
-def _unplaced(light: Light) -> Light:
-    """The light without what places it (the key of its program: see ``placement``)."""
-    return dataclasses.replace(light, position=(0.0, 0.0, 0.0), direction=(0.0, 0.0, -1.0),
-                               name="")
+def _described(light: Light) -> tuple:
+    """What a light's program depends on: all but its placement (see ``placement``)."""
+    return (light.kind, light.power, light.color, light.spot_size, light.spot_blend)
 
 
 def _shared_bindings(look: Look, view: View | None, placed: bool = True) -> dict:
@@ -142,22 +140,23 @@ def compile_program(look: Look, lights, view: View) -> Program:
 
 
 def _cached_program(look: Look, lights, view, *, with_normal_length,
-                    unit_normals=False, shadowed=(), term_of=None) -> Program:
+                    unit_normals=False, shadowed=(), term_of=None, uniforms=None) -> Program:
     """compile_program, optionally with one more output: the normal's squared length
     (already computed by normalize, so it costs no operation), which is how shade_points
     finds zero normals without another pass over the points. shadowed: see
     radiance_expression. term_of: a light index: the program of that light's term alone.
-    view None: the view direction is the varying ``view_vector``."""
+    view None: the view direction is the varying ``view_vector``. uniforms: ``placement``
+    of these lights (or of ``lights[term_of]``) and view, when the caller has it already
+    (it runs the program with it)."""
     shadowed = tuple(sorted(shadowed))
-    # placed at run time (``placement``), but for the exact zeros of each value (an axis-
-    # aligned sun, spot or orthographic view), which fold as constants
+    if uniforms is None:
+        uniforms = placement(lights if term_of is None else lights[term_of:term_of + 1], view)
+    # placed at run time, but for the exact zeros of each value (an axis-aligned sun, spot
+    # or orthographic view), which fold as constants
     zeros = {name: tuple(0.0 if c == 0 else None for c in value)
-             for name, value in placement(lights if term_of is None else lights[term_of:term_of + 1],
-                                          view).items()}
-    lights = tuple(map(_unplaced, lights))
-    view = None if view is None else View(orthographic=view.orthographic)
-    key = (look, lights, view, with_normal_length, unit_normals, shadowed, term_of,
-           tuple(zeros.values()))
+             for name, value in uniforms.items()}
+    key = (look, tuple(map(_described, lights)), None if view is None else view.orthographic,
+           with_normal_length, unit_normals, shadowed, term_of, tuple(zeros.values()))
     cached = _programs.get(key)
     if cached is not None and cached[0] is look.model:  # not a reloaded model of the same id
         _programs.move_to_end(key)
@@ -223,8 +222,9 @@ def light_term_nonzero(look, positions, normals, light: Light, view: View = View
     look = bind(look, params)
     inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype)
     count = len(inputs["P"])
+    uniforms = placement((light,), view)
     program = _cached_program(look, (light,), view, with_normal_length=False,
-                              unit_normals=unit_normals, term_of=0)
+                              unit_normals=unit_normals, term_of=0, uniforms=uniforms)
     needed = np.empty(count, bool)
 
     def store(start, stop, values):
@@ -233,8 +233,7 @@ def light_term_nonzero(look, positions, normals, light: Light, view: View = View
         for v in values:
             part |= (v != 0) if isinstance(v, np.ndarray) else bool(v != 0)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store,
-                uniforms=placement((light,), view))
+    program.run(inputs, count, dtype, chunk, on_chunk=store, uniforms=uniforms)
     return needed
 
 
@@ -299,8 +298,9 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         new_index = sum(1 for light in lights[:index] if light.contributes)
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
+    uniforms = placement(used, view)
     program = _cached_program(look, tuple(used), view, with_normal_length=True,
-                              unit_normals=unit_normals, shadowed=shadowed)
+                              unit_normals=unit_normals, shadowed=shadowed, uniforms=uniforms)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -336,8 +336,8 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             chunk_colors[~good] = 0
             bad_rows.append(np.flatnonzero(~good) + start)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows,
-                uniforms=placement(used, view), threads=threads)
+    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, uniforms=uniforms,
+                threads=threads)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
