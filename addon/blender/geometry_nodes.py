@@ -1015,6 +1015,9 @@ SIMULATIONS = frozenset({"CLOTH", "SOFT_BODY", "FLUID", "DYNAMIC_PAINT"})
 #: collider, force-field surface or particle emitter in the scene.
 NOT_SHAPE = frozenset({"COLLISION", "SURFACE", "PARTICLE_SYSTEM"})
 
+#: On a caster proxy: the modifier settings (``index:name``) its copies refused.
+REFUSED_PROP = "sm_caster_refused"
+
 #: Modifier properties a copy leaves alone: identity, UI state, and what Blender sets.
 _UNCOPIED = frozenset({"rna_type", "name", "type", "is_active", "is_override_data",
                        "show_expanded", "persistent_uid", "execution_time"})
@@ -1049,12 +1052,19 @@ def sync_caster_stack(proxy, obj) -> bool:
     shared) are not copied. Returns whether anything changed."""
     wanted = [m for m in obj.modifiers if not is_our_modifier(m) and m.type not in NOT_SHAPE]
     have = list(proxy.modifiers)
-    if len(have) == len(wanted) and all(
-            a.type == b.type and a.name == b.name and _settings(a) == _settings(b)
-            for a, b in zip(have, wanted)):
+    refused = set(proxy.get(REFUSED_PROP, ()))
+
+    def same(a, b, index):
+        mine, theirs = _settings(a), _settings(b)
+        return a.type == b.type and a.name == b.name and all(
+            mine.get(k) == v for k, v in theirs.items() if f"{index}:{k}" not in refused)
+
+    if len(have) == len(wanted) and all(same(a, b, i)
+                                        for i, (a, b) in enumerate(zip(have, wanted))):
         return False
     proxy.modifiers.clear()
-    for source in wanted:
+    refused = []
+    for index, source in enumerate(wanted):
         copy = proxy.modifiers.new(source.name, source.type)
         for name, value in _settings(source).items():
             try:
@@ -1063,7 +1073,10 @@ def sync_caster_stack(proxy, obj) -> bool:
                 else:
                     setattr(copy, name, value)
             except (AttributeError, TypeError, ValueError, RuntimeError):
-                pass  # a setting this modifier refuses in its state (checked below)
+                # a setting this modifier refuses in its state: remembered, so the next
+                # sync does not take the difference for a change and rebuild forever
+                refused.append(f"{index}:{name}")
+    proxy[REFUSED_PROP] = refused
     return True
 
 

@@ -537,6 +537,24 @@ def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
     assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
 
 
+def test_a_caster_proxy_copy_that_refuses_a_setting_is_not_rebuilt_again(monkeypatch):
+    """A setting the proxy's copy refuses (here a made-up one) is remembered: the next
+    sync sees no change, instead of rebuilding the copy on every live update."""
+    bpy.ops.mesh.primitive_cube_add()
+    obj = bpy.context.object
+    obj.modifiers.new("Subdivision", "SUBSURF").levels = 2
+    proxy = gn.caster_proxy(obj)
+    settings = gn._settings
+    monkeypatch.setattr(gn, "_settings", lambda m: {  # the source has one more setting
+        **settings(m), **({"not_a_setting": 1} if m.id_data == obj else {})})
+    assert gn.sync_caster_stack(proxy, obj)  # the extra setting differs: rebuilt once
+    assert list(proxy[gn.REFUSED_PROP]) == ["0:not_a_setting"]
+    assert not gn.sync_caster_stack(proxy, obj)
+    obj.modifiers["Subdivision"].levels = 1  # a real change still rebuilds
+    assert gn.sync_caster_stack(proxy, obj)
+    assert proxy.modifiers["Subdivision"].levels == 1
+
+
 def test_live_casters_with_other_modifiers_shadow_each_other_as_in_the_numpy_pass(capfd):
     """Two objects with live colours shadowing each other, the torus under a Subdivision:
     its caster proxy carries a copy of the modifier, so the grid gets the subdivided
