@@ -438,12 +438,6 @@ class Program:
                 return value
             return slot_of[id(value)]
 
-        def uniform(value) -> bool:
-            if isinstance(value, float):
-                return True
-            found = slot_of[id(value)]
-            return isinstance(found, tuple) and found[0] == "u"
-
         for index, node in enumerate(nodes):
             if isinstance(node, Uniform):
                 slot_of[id(node)] = ("u", program.uniforms)
@@ -455,7 +449,7 @@ class Program:
                 varying.add(node.args[0])
                 continue
             args = tuple(slot(a) for a in node.args)
-            if all(map(uniform, node.args)):  # the same at every point: once per run
+            if node.fixed:  # the same at every point: once per run
                 slot_of[id(node)] = ("u", program.uniforms)
                 program.uniform_steps.append((node.op, args, program.uniforms))
                 program.uniforms += 1

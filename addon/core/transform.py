@@ -98,25 +98,22 @@ class Transform:
         into its space (``local_light``, ``local_view``) is shading it in world space."""
         return self.keeps_unit_normals and not self.negative
 
-    def local_point(self, point) -> tuple:
-        """A^-1 (p - b) of a world point, as 3 floats (float64)."""
+    def _local(self, placed):
+        """A light or a viewer (anything with a world ``position`` and ``direction``) with
+        both in object space: A^-1 (p - b) and A^-1 d, in float64."""
         inverse = np.asarray(self._normal_matrix, np.float64)
-        return tuple((inverse @ (np.asarray(point, np.float64) - self.translation)).tolist())
-
-    def local_direction(self, direction) -> tuple:
-        """A^-1 d of a world direction, as 3 floats."""
-        inverse = np.asarray(self._normal_matrix, np.float64)
-        return tuple((inverse @ np.asarray(direction, np.float64)).tolist())
+        position = inverse @ (np.asarray(placed.position, np.float64) - self.translation)
+        direction = inverse @ np.asarray(placed.direction, np.float64)
+        return dataclasses.replace(placed, position=tuple(position.tolist()),
+                                   direction=tuple(direction.tolist()))
 
     def local_light(self, light):
         """A light (``lighting.Light``) with its position and direction in object space."""
-        return dataclasses.replace(light, position=self.local_point(light.position),
-                                   direction=self.local_direction(light.direction))
+        return self._local(light)
 
     def local_view(self, view):
         """A viewer (``lighting.View``) in object space."""
-        return dataclasses.replace(view, position=self.local_point(view.position),
-                                   direction=self.local_direction(view.direction))
+        return self._local(view)
 
     def _matrices(self, dtype):
         """(point rows matrix, normal rows matrix, offset) rounded to ``dtype``, once."""
