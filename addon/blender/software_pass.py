@@ -59,7 +59,7 @@ THREADED_CHUNK = 131072
 #: no mirror) is shaded on its own, in its own space: its lights and viewer are brought
 #: there instead of its points to world space (core ``Transform.rigid``; the placement is
 #: a run-time uniform of the compiled program, so nothing compiles again). The transform
-#: costs 8-10 ns a point here (10 ms at 1M) and a core call of its own 50-150 us (Lambert
+#: costs 8-10 ns a point here (10 ms at 1M) and a core call of its own 65-180 us (Lambert
 #: with 1 light, Blinn-Phong with 4): from one chunk up, the own call is the cheaper.
 OWN_SPACE_POINTS = PASS_CHUNK
 
