@@ -15,28 +15,59 @@ LIGHT_KINDS = {"POINT": "POINT", "SUN": "SUN", "SPOT": "SPOT", "AREA": "AREA"}
 NO_CAMERA_VIEW = View(position=(0.0, 0.0, 10.0), direction=(0.0, 0.0, -1.0))
 
 
-def _axis(obj, matrix=None) -> tuple:
-    """The object's local -Z axis in world space: where lights and cameras point."""
-    m = obj.matrix_world if matrix is None else matrix
-    v = (-m[0][2], -m[1][2], -m[2][2])
+def _unit_axis(z_column) -> tuple:
+    """The local -Z axis in world space (where lights and cameras point) from a world
+    matrix's z column: -z_column, unit length ((0, 0, -1) for a zero column)."""
+    v = tuple(-c for c in z_column)
     length = math.sqrt(sum(c * c for c in v))
     return tuple(c / length for c in v) if length > 0 else (0.0, 0.0, -1.0)
 
 
+def _placement(matrix) -> tuple:
+    """What a light's or camera's world matrix says about it: (translation, z column),
+    as floats, exactly."""
+    return matrix.translation[:], matrix.col[2][:3]
+
+
 def light_from_object(obj, shadows=None) -> Light:
     """The core Light for a Blender light object (its evaluated world transform); its
-    ``casts_shadow`` as ``scene_lights`` says. Read once per pass for every light:
-    the world matrix once, a spot's cone only for a spot (a missing attribute costs an
-    exception inside getattr), made once (a frozen dataclass costs 3-4 us to copy)."""
+    ``casts_shadow`` as ``scene_lights`` says."""
+    return _light_and_contributes(obj, shadows)[0]
+
+
+#: Per light object (by pointer): (what its Light is made from, the Light, its
+#: ``contributes``). A Light is a function of exactly these values, so an entry is reused
+#: when they are equal, whichever object the pointer is now: a pass that finds its lights
+#: unchanged reads them (about 2 us a light) instead of making them again (4.4 us; 12 of
+#: the 30 us of re-shading one unchanged object went to its one light).
+_light_memo: dict[int, tuple] = {}
+_MEMO_SIZE = 256
+
+
+def _light_and_contributes(obj, shadows) -> tuple:
+    """(Light, its ``contributes``): the world matrix read once, a spot's cone only for a
+    spot (a missing attribute costs an exception inside getattr), the Light made only when
+    a value it is made from changed."""
     data = obj.data
     kind = data.type
-    matrix = obj.matrix_world
-    cone = ({"spot_size": float(data.spot_size), "spot_blend": float(data.spot_blend)}
-            if kind == "SPOT" else {})  # other kinds keep Light's defaults
-    return Light(kind=LIGHT_KINDS[kind], power=float(data.energy), color=tuple(data.color),
-                 position=tuple(matrix.translation), direction=_axis(obj, matrix),
-                 name=obj.name, **cone,
-                 casts_shadow=bool(data.use_shadow) if shadows is None else bool(shadows))
+    made_from = (kind, data.energy, data.color[:], obj.name,
+                 bool(data.use_shadow) if shadows is None else bool(shadows),
+                 (data.spot_size, data.spot_blend) if kind == "SPOT" else None,
+                 _placement(obj.matrix_world))
+    pointer = obj.as_pointer()
+    memo = _light_memo.get(pointer)
+    if memo is not None and memo[0] == made_from:
+        return memo[1], memo[2]
+    kind, energy, color, name, casts, cone, (translation, z_column) = made_from
+    cone = ({"spot_size": float(cone[0]), "spot_blend": float(cone[1])}
+            if cone else {})  # other kinds keep Light's defaults
+    light = Light(kind=LIGHT_KINDS[kind], power=float(energy), color=color,
+                  position=translation, direction=_unit_axis(z_column), name=name, **cone,
+                  casts_shadow=casts)
+    if len(_light_memo) >= _MEMO_SIZE:
+        _light_memo.clear()
+    _light_memo[pointer] = (made_from, light, light.contributes)
+    return light, light.contributes
 
 
 #: The ``shadows`` choice of every entry point (API, CLI, panel).
@@ -64,8 +95,8 @@ def scene_lights(scene, view_layer=None, shadows=None):
         if obj.hide_render or not obj.visible_get(view_layer=view_layer):
             skipped.append((obj.name, "hidden"))
             continue
-        light = light_from_object(obj, shadows)
-        if not light.contributes:
+        light, contributes = _light_and_contributes(obj, shadows)
+        if not contributes:
             skipped.append((obj.name, "no power or black color"))
             continue
         lights.append(light)
@@ -73,13 +104,23 @@ def scene_lights(scene, view_layer=None, shadows=None):
 
 
 def view_from_camera(camera) -> View:
-    """The View of a camera object; a panoramic camera is treated as perspective."""
+    """The View of a camera object; a panoramic camera is treated as perspective. Made
+    again only when a value it is made from changed (as lights are, above)."""
     if camera is None:
         return NO_CAMERA_VIEW
-    orthographic = camera.data.type == "ORTHO"
-    matrix = camera.matrix_world
-    return View(position=tuple(matrix.translation), direction=_axis(camera, matrix),
+    made_from = (camera.as_pointer(), camera.data.type == "ORTHO",
+                 _placement(camera.matrix_world))
+    memo = _view_memo[0]
+    if memo is not None and memo[0] == made_from:
+        return memo[1]
+    _, orthographic, (translation, z_column) = made_from
+    view = View(position=translation, direction=_unit_axis(z_column),
                 orthographic=orthographic)
+    _view_memo[0] = (made_from, view)
+    return view
+
+
+_view_memo: list = [None]  # the last camera's (what its View is made from, the View)
 
 
 def scene_view(scene):

@@ -664,8 +664,9 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     # -- shade them together, write each ------------------------------------------------
     try:
         # use_cache=False recomputes everything, the shadow rays of unchanged lights too
-        _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster,
-                    occluders.visibility_cache if use_cache else None, threads)
+        if jobs:
+            _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster,
+                        occluders.visibility_cache if use_cache else None, threads)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
             _fail(job, exc)

@@ -436,6 +436,55 @@ def test_unchanged_object_is_cached_and_any_change_recomputes():
     assert _status(obj) == "cached"
 
 
+LIGHT_CHANGES = {
+    "location": lambda o: setattr(o.location, "x", o.location.x + 1e-3),
+    "rotation": lambda o: setattr(o.rotation_euler, "x", o.rotation_euler.x + 1e-3),
+    "energy": lambda o: setattr(o.data, "energy", o.data.energy * 1.01),
+    "color": lambda o: setattr(o.data, "color", (1.0, 0.9, 0.8)),
+    "name": lambda o: setattr(o, "name", o.name + "2"),
+    "cast shadow": lambda o: setattr(o.data, "use_shadow", not o.data.use_shadow),
+    "spot size": lambda o: setattr(o.data, "spot_size", o.data.spot_size * 0.9),
+    "spot blend": lambda o: setattr(o.data, "spot_blend", 0.5),
+    "type": lambda o: setattr(o.data, "type", "POINT"),
+}
+
+
+@pytest.mark.parametrize("change", LIGHT_CHANGES)
+def test_a_light_read_again_is_reused_only_while_nothing_it_is_made_from_changed(change):
+    from addon.blender import scene as scene_io
+
+    obj = add("sphere")
+    light_obj = only_light(**LIGHTS["spot"])
+    scene, view_layer = bpy.context.scene, bpy.context.view_layer
+    first = scene_io.scene_lights(scene, view_layer)[0][0]
+    assert scene_io.scene_lights(scene, view_layer)[0][0] is first  # reused, not remade
+    assert _status(obj) == "done" and _status(obj) == "cached"
+    LIGHT_CHANGES[change](light_obj)
+    view_layer.update()
+    read = scene_io.scene_lights(scene, view_layer)[0][0]
+    scene_io._light_memo.clear()
+    fresh = scene_io.scene_lights(scene, view_layer)[0][0]
+    assert read == fresh and read != first  # exactly what reading it anew gives
+    assert _status(obj) == "done"
+
+
+@pytest.mark.parametrize("change", ["location", "rotation", "type"])
+def test_the_camera_read_again_is_reused_only_while_it_is_unchanged(change):
+    from addon.blender import scene as scene_io
+
+    add("sphere")
+    camera = bpy.context.scene.camera
+    first = scene_io.view_from_camera(camera)
+    assert scene_io.view_from_camera(camera) is first
+    {"location": lambda: setattr(camera.location, "x", camera.location.x + 1e-3),
+     "rotation": lambda: setattr(camera.rotation_euler, "z", camera.rotation_euler.z + 1e-3),
+     "type": lambda: setattr(camera.data, "type", "ORTHO")}[change]()
+    bpy.context.view_layer.update()
+    read = scene_io.view_from_camera(camera)
+    scene_io._view_memo[0] = None
+    assert read == scene_io.view_from_camera(camera) and read != first
+
+
 def test_cache_survives_a_render_consuming_updates():
     obj = add("sphere")
     light_obj = only_light(**LIGHTS["point"])
