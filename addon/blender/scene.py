@@ -152,7 +152,7 @@ class Unusable:
 
 #: Looked up once: ``bpy.types.Object`` costs 0.4 us per lookup here, ten times the
 #: isinstance test itself (2000 objects: 1.1 ms of a 12 ms re-shade of unchanged objects).
-OBJECT = bpy.types.Object
+OBJECT, ID = bpy.types.Object, bpy.types.ID
 
 
 def objects_from(objects) -> list:
@@ -164,7 +164,7 @@ def objects_from(objects) -> list:
         raise TypeError(f"expected {expected}; got None")
     if isinstance(objects, (str, OBJECT)):
         objects = [objects]
-    elif isinstance(objects, (bytes, bpy.types.ID)) or not hasattr(objects, "__iter__"):
+    elif isinstance(objects, (bytes, ID)) or not hasattr(objects, "__iter__"):
         raise TypeError(f"expected {expected}; got {type(objects).__name__}")
     result = []
     for item in objects:
