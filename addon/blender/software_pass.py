@@ -589,11 +589,11 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             report.errors.append(str(exc))
     if scene_io.check_shadows(shadows):
         report.errors.append(scene_io.check_shadows(shadows))
-    if threads is None:
-        threads = preferences.pass_threads()
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
         report.errors.append(f"threads must be a whole number of at least 1; got {threads!r}")
-    scene = scene or bpy.context.scene
+    context_scene = bpy.context.scene
+    scene = scene or context_scene
     if scene is None:
         report.errors.append("no scene to take lights and camera from")
     if report.errors:
@@ -606,7 +606,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     # -- the scene, evaluated once ----------------------------------------------------
     handlers.ensure_installed()
     t = time.perf_counter()
-    view_layer = bpy.context.view_layer if scene == bpy.context.scene else scene.view_layers[0]
+    view_layer = bpy.context.view_layer if scene == context_scene else scene.view_layers[0]
     view_layer.update()  # reports pending changes to the handler, evaluates modifiers
     depsgraph = view_layer.depsgraph
     report.timings["depsgraph"] = time.perf_counter() - t
@@ -664,9 +664,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     # -- shade them together, write each ------------------------------------------------
     try:
         # use_cache=False recomputes everything, the shadow rays of unchanged lights too
-        if jobs:
+        if jobs:  # (the preference read only when there is something to shade)
             _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster,
-                        occluders.visibility_cache if use_cache else None, threads)
+                        occluders.visibility_cache if use_cache else None,
+                        preferences.pass_threads() if threads is None else threads)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
             _fail(job, exc)

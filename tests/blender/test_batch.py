@@ -188,3 +188,19 @@ def test_two_threads_give_the_same_colors_bit_for_bit(scene, frequency, monkeypa
         refused = software_pass.shade(scene, "lambert", frequency, threads=bad)
         assert refused.errors and "threads" in refused.errors[0]
         assert all(o.status == "skipped" for o in refused.objects)
+
+
+def test_the_threads_preference_is_read_only_when_there_is_something_to_shade(scene,
+                                                                              monkeypatch):
+    from addon.blender import preferences
+    reads, used = [], []
+    monkeypatch.setattr(preferences, "pass_threads", lambda: reads.append(1) or 2)
+    shade_jobs = software_pass._shade_jobs
+    monkeypatch.setattr(software_pass, "_shade_jobs",
+                        lambda *args: used.append(args[-1]) or shade_jobs(*args))
+    done = software_pass.shade(scene, "lambert", "gouraud", use_cache=False)
+    assert {o.status for o in done.objects} == {"done"} and used == [2] and reads == [1]
+    cached = software_pass.shade(scene, "lambert", "gouraud")
+    assert {o.status for o in cached.objects} == {"cached"} and used == [2] and reads == [1]
+    software_pass.shade(scene, "lambert", "gouraud", use_cache=False, threads=1)
+    assert used == [2, 1] and reads == [1]  # an explicit value wins
