@@ -29,9 +29,11 @@ def geometry_version(id_data) -> int:
     return _geometry_versions.get(id_data.as_pointer(), 0)
 
 
-def geometry_version_of(pointer: int) -> int:
-    """geometry_version by the ID's ``as_pointer()`` (for a caller that has it already)."""
-    return _geometry_versions.get(pointer, 0)
+def geometry_versions_of(object_pointer: int, mesh_pointer: int) -> tuple:
+    """The geometry versions of an object and its mesh by their ``as_pointer()``s (for the
+    pass's check, which has them already): one call per object."""
+    versions = _geometry_versions
+    return versions.get(object_pointer, 0), versions.get(mesh_pointer, 0)
 
 
 def epoch() -> int:

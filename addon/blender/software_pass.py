@@ -705,17 +705,12 @@ def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -
     if (mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world
             or mesh.is_editmode):
         return False
-    return (entry.versions == (handlers.geometry_version_of(pointer),
-                               handlers.geometry_version_of(entry.mesh))
-            and _attribute_intact(mesh, entry.report))
-
-
-def _attribute_intact(mesh, report) -> bool:
-    """The pass's attribute is still there under its name. Its type and domain cannot
-    change in place: only by removing it and adding another, which the depsgraph reports
-    as a geometry update (the versions ``_unchanged`` compares; measured on 4.2 and 5.0),
-    while a rename is not reported at all, hence this lookup (0.4 us of an object's 5)."""
-    return mesh.attributes.get(report.attribute) is not None
+    # The attribute is still there under its name: its type and domain cannot change in
+    # place, only by removing it and adding another, which the depsgraph reports as a
+    # geometry update (the versions; measured on 4.2 and 5.0), while a rename is not
+    # reported at all, hence the lookup (0.5 us of an object's 3)
+    return (entry.versions == handlers.geometry_versions_of(pointer, entry.mesh)
+            and mesh.attributes.get(entry.report.attribute) is not None)
 
 
 def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
@@ -727,11 +722,13 @@ def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
             done, status="cached", timings={},
             reason=(f"unchanged since the last pass: not recomputed, saving about "
                     f"{done.seconds * 1e3:.2f} ms"))
+    template = entry.cached
+    fields = template.__dict__.copy()  # the lists copied too: each report is the caller's
+    fields["notes"], fields["lights_used"] = list(template.notes), list(template.lights_used)
+    fields["lights_skipped"], fields["timings"] = list(template.lights_skipped), {}
+    fields["seconds"] = time.perf_counter() - checked
     report = object.__new__(ObjectReport)
-    report.__dict__.update(entry.cached.__dict__)
-    report.notes, report.lights_used = list(report.notes), list(report.lights_used)
-    report.lights_skipped, report.timings = list(report.lights_skipped), {}
-    report.seconds = time.perf_counter() - checked
+    report.__dict__ = fields  # 0.6 us, against 1.1 for __dict__.update and list() after
     return report
 
 
