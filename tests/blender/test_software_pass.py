@@ -436,6 +436,21 @@ def test_unchanged_object_is_cached_and_any_change_recomputes():
     assert _status(obj) == "cached"
 
 
+@pytest.mark.parametrize("frequency", ["gouraud", "flat"])
+def test_a_re_shade_reaches_the_evaluated_mesh_the_viewport_shows(frequency):
+    """Overwriting the colors of an existing attribute (the active one already) must reach
+    the evaluated mesh too: Blender 4.2 does not tag a bulk write for the depsgraph."""
+    obj = add("sphere")
+    light_obj = only_light(**LIGHTS["point"])
+    name = software_pass.ATTRIBUTES[frequency]
+    assert _status(obj, frequency=frequency) == "done"
+    light_obj.location.x += 2.0
+    assert _status(obj, frequency=frequency) == "done"
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    shown, written = colors(evaluated, name)[1], colors(obj, name)[1]
+    assert np.array_equal(shown, written)
+
+
 LIGHT_CHANGES = {
     "location": lambda o: setattr(o.location, "x", o.location.x + 1e-3),
     "rotation": lambda o: setattr(o.rotation_euler, "x", o.rotation_euler.x + 1e-3),
