@@ -474,9 +474,12 @@ class Program:
         program.varying = tuple(sorted(varying))
         return program
 
-    def uniform_values(self, uniforms: dict | None) -> list:
+    def uniform_values(self, uniforms: dict | None, dtype=None):
         """The program's uniform values (float64) for ``uniforms``: name -> a float or a
-        tuple of components; the computed ones as folding computes constants."""
+        tuple of components; the computed ones as folding computes constants. With
+        ``dtype``, an array of that dtype: each rounded once, a value beyond its range
+        becoming inf quietly, as that dtype's arithmetic would make it (an intermediate
+        uniform such as 1/|L + V| of a sun facing the viewer can be 1e45)."""
         values = [0.0] * self.uniforms
         for index, name, component in self.uniform_inputs:
             if uniforms is None or name not in uniforms:
@@ -487,6 +490,8 @@ class Program:
             for op, args, index in self.uniform_steps:
                 values[index] = scalar_value_quiet(
                     op, *(values[a[1]] if isinstance(a, tuple) else a for a in args))
+            if dtype is not None:
+                return np.array(values, dtype)
         return values
 
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
@@ -530,7 +535,7 @@ class Program:
         spaces = [_workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
         uniform_outputs = ()  # as plain floats (of dtype's rounding), once per run
         if self.uniforms:
-            values = self.uniform_values(uniforms)
+            values = self.uniform_values(uniforms, dtype)
             for space in spaces:
                 space.uniforms[:] = values
             uniform_outputs = [(column, float(spaces[0].uniforms[s[1]]))

@@ -10,6 +10,7 @@ Guarantees:
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -111,6 +112,17 @@ class TestNastyCases:
         result = shade_points(bundled()[model_id], self.AT_ORIGIN, [[1, 0, 0]],
                               [Light("POINT", 100.0, position=(0, 0, 2))],
                               View(position=(0, 0, -2)))
+        assert np.isfinite(result.colors).all() and (result.colors >= 0).all()
+
+    @pytest.mark.parametrize("model_id", MODELS)
+    def test_sun_opposite_the_view_up_to_a_denormal_warns_nothing(self, model_id):
+        # l + v = (0, -1e-45, 0): the half vector's 1/|l + v| is 1e45, a value computed
+        # once per run (a uniform) that float32 cannot hold; numpy warned when it was cast
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            result = shade_points(bundled()[model_id], self.AT_ORIGIN, [[0, 1, 0]],
+                                  [Light("SUN", 1.0, direction=(1.0, 1e-45, 0.0))],
+                                  View(direction=(-1.0, 0.0, 0.0), orthographic=True))
         assert np.isfinite(result.colors).all() and (result.colors >= 0).all()
 
     @pytest.mark.parametrize("shininess", [0.0, 1e-6, 1.0, 1e6])
