@@ -20,6 +20,7 @@ farm: $(addsuffix /installed,$(addprefix .venv-bpy,$(BLENDERS)))
 # Every benchmark of bench/ once, at quick sizes, on Blender 5.0: a few minutes, to see
 # that each still runs and roughly what it gives. docs/benchmarks.md has each one's full
 # command and the numbers it printed; written files go to out/bench (explorer: Chromium).
+# Not run here: bench/bench_fused_kernel.py, which needs numba (not a dependency).
 BENCH_PYTHON := .venv-bpy5.0/bin/python
 bench: .venv-bpy5.0/installed
 	$(BENCH_PYTHON) bench/bench_blender_internal.py
