@@ -25,7 +25,6 @@ not recomputed. Nothing here raises for bad input: every problem is a line in th
 from __future__ import annotations
 
 import copy
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -715,21 +714,27 @@ def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -
 
 def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
     """The report of an object found unchanged: its last pass's, marked cached (a copy of
-    a template made once per entry: dataclasses.replace took half of the check's time)."""
+    a template made once per entry)."""
     if entry.cached is None:
         done = entry.report
-        entry.cached = dataclasses.replace(
-            done, status="cached", timings={},
+        entry.cached = _report_copy(
+            done, status="cached",
             reason=(f"unchanged since the last pass: not recomputed, saving about "
                     f"{done.seconds * 1e3:.2f} ms"))
-    template = entry.cached
-    fields = template.__dict__.copy()  # the lists copied too: each report is the caller's
-    fields["notes"], fields["lights_used"] = list(template.notes), list(template.lights_used)
-    fields["lights_skipped"], fields["timings"] = list(template.lights_skipped), {}
-    fields["seconds"] = time.perf_counter() - checked
-    report = object.__new__(ObjectReport)
-    report.__dict__ = fields  # 0.6 us, against 1.1 for __dict__.update and list() after
-    return report
+    return _report_copy(entry.cached, seconds=time.perf_counter() - checked)
+
+
+def _report_copy(report: ObjectReport, **changes) -> ObjectReport:
+    """A copy of ``report`` with ``changes`` and no timings, its lists copied too (each
+    report is its caller's): 0.6 us, where dataclasses.replace takes 3 and __dict__.update
+    and list() after 1.1."""
+    fields = report.__dict__.copy()
+    fields["notes"], fields["lights_used"] = list(report.notes), list(report.lights_used)
+    fields["lights_skipped"], fields["timings"] = list(report.lights_skipped), {}
+    fields.update(changes)
+    result = object.__new__(ObjectReport)
+    result.__dict__ = fields
+    return result
 
 
 def _fail(job, exc):
