@@ -553,6 +553,13 @@ def test_cached_entry_reports_the_saving():
     entry = again[obj.name]
     assert entry.status == "cached" and "saving about" in entry.reason
     assert entry.count == first.count and entry.seconds >= 0
+    entry.notes.append("the caller's own")  # each report's lists are the caller's
+    entry.lights_used.clear()
+    entry.timings["x"] = 1.0
+    later = sm.shade(obj, "lambert", "gouraud", shadows=False)[obj.name]
+    assert later.status == "cached" and later is not entry
+    assert later.notes == first.notes and later.lights_used == first.lights_used
+    assert later.timings == {} and first.status == "done"
     assert "1 unchanged" in str(again)
 
 
