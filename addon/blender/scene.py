@@ -29,25 +29,20 @@ def _placement(matrix) -> tuple:
     return matrix.translation[:], matrix.col[2][:3]
 
 
-def light_from_object(obj, shadows=None) -> Light:
-    """The core Light for a Blender light object (its evaluated world transform); its
-    ``casts_shadow`` as ``scene_lights`` says."""
-    return _light_and_contributes(obj, shadows)[0]
-
-
-#: Per light object (by pointer): (what its Light is made from, the Light, its
-#: ``contributes``). A Light is a function of exactly these values, so an entry is reused
-#: when they are equal, whichever object the pointer is now: a pass that finds its lights
-#: unchanged reads them (about 2 us a light) instead of making them again (4.4 us; 12 of
-#: the 30 us of re-shading one unchanged object went to its one light).
+#: Per light object (by pointer): (what its Light is made from, the Light). A Light is a
+#: function of exactly these values, so an entry is reused when they are equal, whichever
+#: object the pointer is now: a pass that finds its lights unchanged reads them (about 2
+#: us a light) instead of making them again (4.4 us; 12 of the 30 us of re-shading one
+#: unchanged object went to its one light).
 _light_memo: dict[int, tuple] = {}
 _MEMO_SIZE = 256
 
 
-def _light_and_contributes(obj, shadows) -> tuple:
-    """(Light, its ``contributes``): the world matrix read once, a spot's cone only for a
-    spot (a missing attribute costs an exception inside getattr), the Light made only when
-    a value it is made from changed."""
+def light_from_object(obj, shadows=None) -> Light:
+    """The core Light for a Blender light object (its evaluated world transform); its
+    ``casts_shadow`` as ``scene_lights`` says. The world matrix is read once, a spot's
+    cone only for a spot (a missing attribute costs an exception inside getattr), and the
+    Light is made only when a value it is made from changed."""
     data = obj.data
     kind = data.type
     made_from = (kind, data.energy, data.color[:], obj.name,
@@ -57,7 +52,7 @@ def _light_and_contributes(obj, shadows) -> tuple:
     pointer = obj.as_pointer()
     memo = _light_memo.get(pointer)
     if memo is not None and memo[0] == made_from:
-        return memo[1], memo[2]
+        return memo[1]
     kind, energy, color, name, casts, cone, (translation, z_column) = made_from
     cone = ({"spot_size": float(cone[0]), "spot_blend": float(cone[1])}
             if cone else {})  # other kinds keep Light's defaults
@@ -66,8 +61,8 @@ def _light_and_contributes(obj, shadows) -> tuple:
                   casts_shadow=casts)
     if len(_light_memo) >= _MEMO_SIZE:
         _light_memo.clear()
-    _light_memo[pointer] = (made_from, light, light.contributes)
-    return light, light.contributes
+    _light_memo[pointer] = (made_from, light)
+    return light
 
 
 #: The ``shadows`` choice of every entry point (API, CLI, panel).
@@ -95,8 +90,8 @@ def scene_lights(scene, view_layer=None, shadows=None):
         if obj.hide_render or not obj.visible_get(view_layer=view_layer):
             skipped.append((obj.name, "hidden"))
             continue
-        light, contributes = _light_and_contributes(obj, shadows)
-        if not contributes:
+        light = light_from_object(obj, shadows)
+        if not light.contributes:
             skipped.append((obj.name, "no power or black color"))
             continue
         lights.append(light)
@@ -108,12 +103,11 @@ def view_from_camera(camera) -> View:
     again only when a value it is made from changed (as lights are, above)."""
     if camera is None:
         return NO_CAMERA_VIEW
-    made_from = (camera.as_pointer(), camera.data.type == "ORTHO",
-                 _placement(camera.matrix_world))
+    made_from = (camera.data.type == "ORTHO", _placement(camera.matrix_world))
     memo = _view_memo[0]
     if memo is not None and memo[0] == made_from:
         return memo[1]
-    _, orthographic, (translation, z_column) = made_from
+    orthographic, (translation, z_column) = made_from
     view = View(position=translation, direction=_unit_axis(z_column),
                 orthographic=orthographic)
     _view_memo[0] = (made_from, view)
