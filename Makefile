@@ -1,28 +1,38 @@
-# Two commands do all the set-up on a fresh machine (Python 3.11 is needed):
+# Two commands do all the set-up on a fresh machine (Python 3.11 and 3.13 are needed):
 #   make demo   the main job on the bundled sample scene
-#   make test   the whole suite, on Blender 5.0 and on Blender 4.2 LTS
+#   make test   the whole suite, on every tested Blender (BLENDERS below)
 # and, for developers, make bench: every benchmark of bench/ at quick sizes.
-PYTHON ?= python3.11
-BLENDERS := 5.0 4.2
+#
+# The tested Blenders: the manifest's minimum (4.5 LTS), each maintained LTS and the newest
+# release. A new Blender is one line here (its Python) and one requirements/bpy-X.Y.txt.
+BLENDERS := 4.5 5.2 5.3
+PYTHON_4.5 := 3.11
+PYTHON_5.2 := 3.13
+PYTHON_5.3 := 3.13
+# The Blender of make demo, make bench and the documented commands: the newest.
+MAIN_BLENDER := 5.3
 .PHONY: demo test $(addprefix test-,$(BLENDERS)) farm bench clean
 .DEFAULT_GOAL := demo
 
+# pythonX.Y from PATH, or pyenv's installed X.Y when PATH only has pyenv's shim for it.
+find_python = $(firstword $(foreach p,python$(1) $(wildcard $(HOME)/.pyenv/versions/$(1)*/bin/python$(1)),$(shell $(p) -c '' >/dev/null 2>&1 && echo $(p))) python$(1))
+
 # A venv per Blender version, rebuilt when its pinned requirements change (each also has
 # the command line's farm, requirements/farm.txt: Dask; the extension never imports it).
-.venv-bpy%/installed: requirements/bpy-%.txt requirements/colour.txt requirements/farm.txt
-	$(PYTHON) -m venv .venv-bpy$*
+.venv-bpy%/installed: requirements/bpy-%.txt requirements/test.txt requirements/farm.txt
+	$(call find_python,$(PYTHON_$*)) -m venv .venv-bpy$*
 	.venv-bpy$*/bin/python -m pip install --quiet --disable-pip-version-check -r $<
 	touch $@
 
 # render / compare / shade --workers N or --scheduler ADDRESS (docs/farm.md).
 farm: $(addsuffix /installed,$(addprefix .venv-bpy,$(BLENDERS)))
 
-# Every benchmark of bench/ once, at quick sizes, on Blender 5.0: a few minutes, to see
+# Every benchmark of bench/ once, at quick sizes, on the main Blender: a few minutes, to see
 # that each still runs and roughly what it gives. docs/benchmarks.md has each one's full
 # command and the numbers it printed; written files go to out/bench (explorer: Chromium).
 # Not run here: bench/bench_fused_kernel.py, which needs numba (not a dependency).
-BENCH_PYTHON := .venv-bpy5.0/bin/python
-bench: .venv-bpy5.0/installed
+BENCH_PYTHON := .venv-bpy$(MAIN_BLENDER)/bin/python
+bench: .venv-bpy$(MAIN_BLENDER)/installed
 	$(BENCH_PYTHON) bench/bench_blender_internal.py
 	$(BENCH_PYTHON) bench/bench_precision.py --points 20000
 	$(BENCH_PYTHON) bench/bench_fit.py --repeats 1
@@ -38,12 +48,12 @@ bench: .venv-bpy5.0/installed
 	$(BENCH_PYTHON) bench/bench_farm.py --resolution 64x48 --samples 4 --repeats 1
 	$(BENCH_PYTHON) bench/bench_explorer.py --seconds 0.2
 
-demo: .venv-bpy5.0/installed
-	.venv-bpy5.0/bin/python -m addon demo
+demo: .venv-bpy$(MAIN_BLENDER)/installed
+	.venv-bpy$(MAIN_BLENDER)/bin/python -m addon demo
 
 test: $(addprefix test-,$(BLENDERS))
 
-# One Blender version alone: make test-5.0 or make test-4.2 (pytest options in PYTEST_ARGS).
+# One Blender version alone: make test-5.3, make test-4.5, ... (pytest options in PYTEST_ARGS).
 $(addprefix test-,$(BLENDERS)): test-%: .venv-bpy%/installed
 	.venv-bpy$*/bin/python -m pytest $(PYTEST_ARGS)
 
