@@ -53,6 +53,7 @@ import bpy  # noqa: E402
 
 from addon import api  # noqa: E402
 from addon.blender import software_pass  # noqa: E402
+from addon.blender.sockets import socket_out  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location("bench_software_pass",
                                                Path(__file__).with_name("bench_software_pass.py"))
@@ -256,11 +257,12 @@ def run_stages(vertices, model, lights, repeat):
                   and n.label.endswith(": shared"))
     adds = [n for n in tree.nodes if n.label.startswith("+ ")]
     stages = {"constant colour": None,
-              "position": by_label["P"].outputs[0],
-              "N (rigid: the normal)": by_label["N"].outputs[0] if "N" in by_label
+              "position": socket_out(by_label["P"], "Output"),
+              "N (rigid: the normal)": socket_out(by_label["N"], "Output") if "N" in by_label
               else shared.outputs["N"],
-              "ambient + the lights": max(adds, key=lambda n: n.location.y * -1).outputs[0],
-              "max(colour, 0)": by_label["max(colour, 0)"].outputs[0],
+              "ambient + the lights": socket_out(max(adds, key=lambda n: n.location.y * -1),
+                                                 "Vector"),
+              "max(colour, 0)": socket_out(by_label["max(colour, 0)"], "Vector"),
               "whole (bad points black)": whole}
     colors = np.empty(len(obj.data.vertices) * 4, np.float32)
 

@@ -57,7 +57,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import bpy  # noqa: E402
 
-from addon.blender import mesh_io, software_pass  # noqa: E402
+from addon.blender import mesh_io, software_pass, versions  # noqa: E402
 from addon.core.primitives import uv_sphere  # noqa: E402
 from tests.blender.bake_util import configure_direct_bake  # noqa: E402
 
@@ -175,7 +175,7 @@ def bake_agreement(obj, light_obj):
     configure_direct_bake(scene)
     if not obj.data.materials:
         material = bpy.data.materials.new("bake")
-        if bpy.app.version < (5, 0, 0):
+        if not versions.has("nodes_always"):
             material.use_nodes = True
         obj.data.materials.append(material)
     target = obj.data.color_attributes.new("cycles_bake", "FLOAT_COLOR", "POINT")

@@ -45,9 +45,9 @@ from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
-from .materials import NODES_ALWAYS, ensure_nodes, material_look, principled_node
+from .materials import ensure_nodes, material_look, principled_node
 from .properties import own_params
-from . import occluders
+from . import occluders, versions
 from .saved import Saved
 from .camera import camera_from_object, meshes_from_scene
 
@@ -67,15 +67,11 @@ def progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def eevee_id() -> str:
-    return "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"
-
-
 ENGINES = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH"}
 
 
 def engine_id(engine: str) -> str:
-    return eevee_id() if engine == "eevee" else ENGINES[engine]
+    return versions.eevee_engine() if engine == "eevee" else ENGINES[engine]
 
 
 # --------------------------------------------------------------------------- settings
@@ -188,7 +184,7 @@ def world_color(scene) -> tuple:
     if world is None:
         return (0.0, 0.0, 0.0)
     # Blender 5 worlds always use nodes (reading use_nodes is deprecated there)
-    tree = world.node_tree if NODES_ALWAYS or world.use_nodes else None
+    tree = world.node_tree if versions.has("nodes_always") or world.use_nodes else None
     for node in (tree.nodes if tree is not None else ()):
         if node.type == "BACKGROUND" and not node.inputs["Color"].is_linked:
             strength = float(node.inputs["Strength"].default_value)

@@ -47,10 +47,15 @@ _fits: dict = {}
 
 
 def _plain(value):
+    """A socket value as plain, hashable Python: a tuple of floats, a float, a bool (a
+    Boolean socket takes only True/False from Blender 5.2 on, where the Principled BSDF
+    gained one), or a string."""
+    if isinstance(value, (bool, str)):
+        return value
     try:
         return tuple(float(v) for v in value)
     except TypeError:
-        return float(value) if not isinstance(value, str) else value
+        return float(value)
 
 
 def bsdf_settings(bsdf) -> tuple:

@@ -58,7 +58,8 @@ from ..core import frequencies, ir, lighting
 from ..core.lighting import Light
 from ..core.models import Model
 from ..core.numerics import DEGENERATE_FACE_RELATIVE_AREA, SELF_HIT_RELATIVE_DISTANCE
-from . import nodes, occluders
+from . import nodes, occluders, versions
+from .sockets import MATH_INPUTS, XYZ, matrix_output, socket_in, socket_out
 
 SHARED_KIND = "gn_shared"
 LIGHT_GROUP_KIND = "gn_light"
@@ -473,14 +474,15 @@ def _columns(tree, matrix, location, frame, count=4):
     x, y = location
     split = _node(tree, "FunctionNodeSeparateMatrix", (x, y))
     split.parent = frame
-    _link(tree, matrix, split.inputs[0])
+    _link(tree, matrix, socket_in(split, "Matrix"))
     columns = []
     for column in range(count):
         combine = _node(tree, "ShaderNodeCombineXYZ", (x + 200, y - 120 * column))
         combine.parent = frame
         for row in range(3):
-            _link(tree, split.outputs[4 * column + row], combine.inputs[row])
-        columns.append(combine.outputs[0])
+            _link(tree, socket_out(split, matrix_output(column, row)),
+                  socket_in(combine, XYZ[row]))
+        columns.append(socket_out(combine, "Vector"))
     return columns
 
 
@@ -490,17 +492,18 @@ def _times(tree, columns, vector, translate: bool, location, label, frame):
     16 ms per million points here, against 3 ms for this (bpy 5.0.1). Returns the socket."""
     x, y = location
     components = _node(tree, "ShaderNodeSeparateXYZ", (x, y + 150))
-    _link(tree, vector, components.inputs[0])
+    _link(tree, vector, socket_in(components, "Vector"))
     made = [components]
     total = None
     for axis in range(3):
         scaled = _node(tree, "ShaderNodeVectorMath", (x + 200, y - 120 * axis),
                        operation="SCALE")
-        _link(tree, columns[axis], scaled.inputs[0])
-        _link(tree, components.outputs[axis], scaled.inputs["Scale"])
+        _link(tree, columns[axis], socket_in(scaled, "Vector"))
+        _link(tree, socket_out(components, XYZ[axis]), socket_in(scaled, "Scale"))
         made.append(scaled)
-        total = scaled.outputs[0] if total is None else _add(tree, total, scaled.outputs[0],
-                                                             (x + 400, y - 120 * axis), made)
+        product = socket_out(scaled, "Vector")
+        total = product if total is None else _add(tree, total, product,
+                                                   (x + 400, y - 120 * axis), made)
     if translate:
         total = _add(tree, total, columns[3], (x + 400, y - 400), made)
     total.node.label = label
@@ -522,24 +525,24 @@ def _is_rigid(tree, columns, location, frame):
         for j in range(i, 3):
             dot = _node(tree, "ShaderNodeVectorMath", (x, y - 60 * (3 * i + j)),
                         operation="DOT_PRODUCT")
-            _link(tree, columns[i], dot.inputs[0])
-            _link(tree, columns[j], dot.inputs[1])
+            _link(tree, columns[i], socket_in(dot, "Vector"))
+            _link(tree, columns[j], socket_in(dot, "Vector_001"))
             near = _node(tree, "ShaderNodeMath", (x + 200, y - 60 * (3 * i + j)),
                          operation="COMPARE")
-            _link(tree, dot.outputs["Value"], near.inputs[0])
-            near.inputs[1].default_value = 1.0 if i == j else 0.0
-            near.inputs[2].default_value = RIGID_TOLERANCE
+            _link(tree, socket_out(dot, "Value"), socket_in(near, "Value"))
+            socket_in(near, "Value_001").default_value = 1.0 if i == j else 0.0
+            socket_in(near, "Value_002").default_value = RIGID_TOLERANCE
             for node in (dot, near):
                 node.parent = frame
             if product is None:
-                product = near.outputs[0]
+                product = socket_out(near, "Value")
             else:
                 both = _node(tree, "ShaderNodeMath", (x + 400, y - 60 * (3 * i + j)),
                              operation="MULTIPLY")
                 both.parent = frame
-                _link(tree, product, both.inputs[0])
-                _link(tree, near.outputs[0], both.inputs[1])
-                product = both.outputs[0]
+                _link(tree, product, socket_in(both, "Value"))
+                _link(tree, socket_out(near, "Value"), socket_in(both, "Value_001"))
+                product = socket_out(both, "Value")
     product.node.label = "rigid: shade in object space"
     return product
 
@@ -551,7 +554,7 @@ def _switch(tree, rigid, world, local, location, label, input_type="VECTOR"):
     _link(tree, rigid, switch.inputs["Switch"])
     _link(tree, world, switch.inputs["False"])
     _link(tree, local, switch.inputs["True"])
-    return switch.outputs[0]
+    return socket_out(switch, "Output")
 
 
 _SWITCH_TYPES = {"VALUE": "FLOAT", "VECTOR": "VECTOR", "RGBA": "RGBA"}
@@ -559,10 +562,10 @@ _SWITCH_TYPES = {"VALUE": "FLOAT", "VECTOR": "VECTOR", "RGBA": "RGBA"}
 
 def _add(tree, a, b, location, made):
     node = _node(tree, "ShaderNodeVectorMath", location, operation="ADD")
-    _link(tree, a, node.inputs[0])
-    _link(tree, b, node.inputs[1])
+    _link(tree, a, socket_in(node, "Vector"))
+    _link(tree, b, socket_in(node, "Vector_001"))
     made.append(node)
-    return node.outputs[0]
+    return socket_out(node, "Vector")
 
 
 def _normal_source(tree, domain: str):
@@ -571,22 +574,22 @@ def _normal_source(tree, domain: str):
     if hasattr(normal, "legacy_corner_normals"):
         normal.legacy_corner_normals = False
     if domain != "CORNER" or corner_normals_native():
-        return normal.outputs[0]
+        return socket_out(normal, "Normal")
     # Blender 4.2: a sharp face's corners take its face normal, a smooth face's corners the
     # vertex normal. Exact for meshes whose faces are all flat or all smooth with no sharp
     # edge or custom normal; an approximation where smooth faces meet sharp edges.
     on_points = _node(tree, "GeometryNodeFieldOnDomain", (-1200, -150), "vertex normal",
                       domain="POINT", data_type="FLOAT_VECTOR")
-    _link(tree, normal.outputs[0], on_points.inputs[0])
+    _link(tree, socket_out(normal, "Normal"), socket_in(on_points, "Value"))
     sharp = _node(tree, "GeometryNodeInputNamedAttribute", (-1400, -450), "sharp_face",
                   data_type="BOOLEAN")
     sharp.inputs["Name"].default_value = "sharp_face"
     switch = _node(tree, "GeometryNodeSwitch", (-1000, -250), "corner normal (4.2)",
                    input_type="VECTOR")
     _link(tree, sharp.outputs["Attribute"], switch.inputs["Switch"])
-    _link(tree, on_points.outputs[0], switch.inputs["False"])
-    _link(tree, normal.outputs[0], switch.inputs["True"])
-    return switch.outputs[0]
+    _link(tree, socket_out(on_points, "Value"), switch.inputs["False"])
+    _link(tree, socket_out(normal, "Normal"), switch.inputs["True"])
+    return socket_out(switch, "Output")
 
 
 # --------------------------------------------------------------------------------------
@@ -600,7 +603,7 @@ SUN_RAY_LENGTH = 1e30
 def _math(tree, operation, a, b, location, label="", frame=None):
     """A Math node on sockets or numbers."""
     node = _node(tree, "ShaderNodeMath", location, label, operation=operation)
-    for socket, value in zip(node.inputs, (a, b)):
+    for socket, value in zip((socket_in(node, key) for key in MATH_INPUTS[:2]), (a, b)):
         if value is None:
             continue
         if isinstance(value, (int, float)):
@@ -608,20 +611,20 @@ def _math(tree, operation, a, b, location, label="", frame=None):
         else:
             _link(tree, value, socket)
     node.parent = frame
-    return node.outputs[0]
+    return socket_out(node, "Value")
 
 
-def _vector(tree, operation, a, b, location, label="", frame=None, output=0):
+def _vector(tree, operation, a, b, location, label="", frame=None, output="Vector"):
     """A Vector Math node on ``a`` and ``b`` (a socket, a Scale number, or None)."""
     node = _node(tree, "ShaderNodeVectorMath", location, label, operation=operation)
-    _link(tree, a, node.inputs[0])
+    _link(tree, a, socket_in(node, "Vector"))
     if b is not None:
         if isinstance(b, (int, float)):
-            node.inputs["Scale"].default_value = b
+            socket_in(node, "Scale").default_value = b
         else:
-            _link(tree, b, node.inputs[3] if operation == "SCALE" else node.inputs[1])
+            _link(tree, b, socket_in(node, "Scale" if operation == "SCALE" else "Vector_001"))
     node.parent = frame
-    return node.outputs[output]
+    return socket_out(node, output)
 
 
 #: At most this many other objects get a Raycast of their own (per light); the smaller
@@ -691,13 +694,14 @@ def ensure_caster_size_group():
 
     def build(tree, given, out):
         world = _times(tree, _columns(tree, given["Transform"], (-600, 0), None),
-                       _node(tree, "GeometryNodeInputPosition", (-300, 300)).outputs[0],
+                       socket_out(_node(tree, "GeometryNodeInputPosition", (-300, 300)),
+                                  "Position"),
                        True, (0, 0), "world position", None)
         absolute = _vector(tree, "ABSOLUTE", world, None, (600, 0))
         split = _node(tree, "ShaderNodeSeparateXYZ", (750, 0))
-        _link(tree, absolute, split.inputs[0])
-        most = _math(tree, "MAXIMUM", split.outputs[0], split.outputs[1], (900, 0))
-        most = _math(tree, "MAXIMUM", most, split.outputs[2], (1050, 0))
+        _link(tree, absolute, socket_in(split, "Vector"))
+        most = _math(tree, "MAXIMUM", socket_out(split, "X"), socket_out(split, "Y"), (900, 0))
+        most = _math(tree, "MAXIMUM", most, socket_out(split, "Z"), (1050, 0))
         statistic = _node(tree, "GeometryNodeAttributeStatistic", (1200, 0),
                           domain="POINT", data_type="FLOAT")
         _link(tree, given["Geometry"], statistic.inputs["Geometry"])
@@ -718,10 +722,10 @@ def ensure_shadow_ray_group():
     def build(tree, given, out):
         invert = _node(tree, "FunctionNodeInvertMatrix", (-600, -600))
         transpose = _node(tree, "FunctionNodeTransposeMatrix", (-450, -600))
-        _link(tree, given["Transform"], invert.inputs[0])
-        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
-        to_local = _columns(tree, invert.outputs["Matrix"], (-300, -600), None)
-        normal_out = _columns(tree, transpose.outputs[0], (-300, -1100), None, 3)
+        _link(tree, given["Transform"], socket_in(invert, "Matrix"))
+        _link(tree, socket_out(invert, "Matrix"), socket_in(transpose, "Matrix"))
+        to_local = _columns(tree, socket_out(invert, "Matrix"), (-300, -600), None)
+        normal_out = _columns(tree, socket_out(transpose, "Matrix"), (-300, -1100), None, 3)
         _link(tree, _caster_blocks(tree, given["Geometry"], to_local, normal_out,
                                    given["Start"], given["Direction"], given["Reach"],
                                    given["Min Distance"], (0, 0), None), out["Blocked"])
@@ -755,7 +759,7 @@ def _scene_scale(tree, casters, location, frame):
         size = _group_node(tree, ensure_caster_size_group(), (x, y - 200 * number),
                            "caster size", frame, geometry=caster.geometry,
                            transform=caster.transform)
-        largest = _math(tree, "MAXIMUM", size.outputs[0], largest, (x + 200, y - 200 * number),
+        largest = _math(tree, "MAXIMUM", socket_out(size, "Size"), largest, (x + 200, y - 200 * number),
                         frame=frame)
     return largest
 
@@ -799,8 +803,8 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
         dot = _node(tree, "ShaderNodeVectorMath", (cx + 200, cy - 150),
                     operation="DOT_PRODUCT")
         dot.parent = frame
-        _link(tree, along, dot.inputs[0])
-        _link(tree, cast.outputs["Hit Normal"], dot.inputs[1])
+        _link(tree, along, socket_in(dot, "Vector"))
+        _link(tree, cast.outputs["Hit Normal"], socket_in(dot, "Vector_001"))
         cosine = _math(tree, "ABSOLUTE", dot.outputs["Value"], None, (cx + 350, cy - 150),
                        frame=frame)
         height = _math(tree, "MULTIPLY", from_point, cosine, (cx + 500, cy), frame=frame)
@@ -850,7 +854,7 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
         direction = _vector(tree, "NORMALIZE", offset, None, (x + 150, y), frame=frame)
         reach = _math(tree, "MULTIPLY_ADD", min_distance, -2.0, (x + 300, y - 60),
                       frame=frame)
-        _link(tree, distance, reach.node.inputs[2])
+        _link(tree, distance, socket_in(reach.node, "Value_002"))
     step = _vector(tree, "SCALE", direction, min_distance, (x + 300, y), frame=frame)
     start = _vector(tree, "ADD", world_p, step, (x + 450, y), "shadow ray start",
                     frame=frame)
@@ -864,7 +868,7 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
             ray.inputs["Reach"].default_value = reach
         else:
             _link(tree, reach, ray.inputs["Reach"])
-        hit = ray.outputs[0]
+        hit = socket_out(ray, "Blocked")
         blocked = hit if blocked is None else _math(tree, "MAXIMUM", blocked, hit,
                                                     (x + 800, y - 200 * number), frame=frame)
     visible = _math(tree, "SUBTRACT", 1.0, blocked, (x + 1000, y), "visible", frame)
@@ -1026,17 +1030,21 @@ _UNCOPIED = frozenset({"rna_type", "name", "type", "is_active", "is_override_dat
 def _settings(modifier) -> dict:
     """A modifier's settings as a copy needs them: its writable RNA properties (pointers
     too: an Array's offset object, a Nodes modifier's group) and, for a Nodes modifier,
-    its inputs (ID properties)."""
+    its inputs (``versions.modifier_input_values``)."""
     found = {}
     for prop in modifier.bl_rna.properties:
         if prop.identifier in _UNCOPIED or prop.is_readonly or prop.type == "COLLECTION":
             continue
         value = getattr(modifier, prop.identifier)
         found[prop.identifier] = tuple(value) if getattr(prop, "is_array", False) else value
-    for key in modifier.keys() if modifier.type == "NODES" else ():
-        value = modifier[key]
-        found[f'["{key}"]'] = value.to_list() if hasattr(value, "to_list") else value
+    if modifier.type == "NODES":
+        for key, value in versions.modifier_input_values(modifier).items():
+            found[INPUT_PREFIX + key] = value
     return found
+
+
+#: How ``_settings`` names a Nodes modifier's input setting beside its RNA properties.
+INPUT_PREFIX = "input:"
 
 
 def _objects_read(modifier) -> list:
@@ -1068,8 +1076,8 @@ def sync_caster_stack(proxy, obj) -> bool:
         copy = proxy.modifiers.new(source.name, source.type)
         for name, value in _settings(source).items():
             try:
-                if name.startswith('["'):
-                    copy[name[2:-2]] = value
+                if name.startswith(INPUT_PREFIX):
+                    versions.set_modifier_input(copy, name[len(INPUT_PREFIX):], value)
                 else:
                     setattr(copy, name, value)
             except (AttributeError, TypeError, ValueError, RuntimeError):
@@ -1130,20 +1138,20 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                                                  "numpy pass (inverse transpose for normals)")
         self_object = _node(tree, "GeometryNodeSelfObject", (-1900, -100))
         info = _node(tree, "GeometryNodeObjectInfo", (-1750, -100), transform_space="ORIGINAL")
-        _link(tree, self_object.outputs[0], info.inputs["Object"])
+        _link(tree, socket_out(self_object, "Self Object"), info.inputs["Object"])
         position = _node(tree, "GeometryNodeInputPosition", (-1600, 0))
         invert = _node(tree, "FunctionNodeInvertMatrix", (-1750, -400))
         transpose = _node(tree, "FunctionNodeTransposeMatrix", (-1600, -400))
-        _link(tree, info.outputs["Transform"], invert.inputs[0])
-        _link(tree, invert.outputs["Matrix"], transpose.inputs[0])
+        _link(tree, info.outputs["Transform"], socket_in(invert, "Matrix"))
+        _link(tree, socket_out(invert, "Matrix"), socket_in(transpose, "Matrix"))
         for node in (self_object, info, position, invert, transpose):
             node.parent = frame
         world = _columns(tree, info.outputs["Transform"], (-1600, 300), frame)
-        normal_columns = _columns(tree, transpose.outputs[0], (-1600, -600), frame, 3)
+        normal_columns = _columns(tree, socket_out(transpose, "Matrix"), (-1600, -600), frame, 3)
         local = _columns(tree, invert.outputs["Matrix"], (-1600, -1000), frame)
         normal = _normal_source(tree, domain)
         rigid = _is_rigid(tree, world, (-1200, 800), frame)
-        world_p = _times(tree, world, position.outputs[0], True, (-1200, 200), "P (world)",
+        world_p = _times(tree, world, socket_out(position, "Position"), True, (-1200, 200), "P (world)",
                          frame)
         world_n = _times(tree, normal_columns, normal, False, (-1200, -300), "normal (world)",
                          frame)
@@ -1155,7 +1163,8 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
         shared = _node(tree, "GeometryNodeGroup", (-500, 200), f"{model.name}: shared")
         shared.node_tree = ensure_shared_group(model, kinds, view_w)
         view_socket = _view_vector(tree, view_mode, camera_position)
-        sources = {"P": _switch(tree, rigid, world_p, position.outputs[0], (-700, 100), "P"),
+        sources = {"P": _switch(tree, rigid, world_p, socket_out(position, "Position"),
+                                 (-700, 100), "P"),
                    "normal": _switch(tree, rigid, world_n, normal, (-700, -100), "normal")}
         if view_socket is not None:
             sources["view_vector"] = _switch(
@@ -1219,8 +1228,8 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                     other = _object_info(tree, occluder, proxy, "RELATIVE",
                                          (-1700, -2600 - 600 * len(separate) - 200 * number),
                                          shadow_frame)
-                    _link(tree, other.outputs["Geometry"], join.inputs[0])
-                casters.append(_Caster(join.outputs[0], info.outputs["Transform"]))
+                    _link(tree, other.outputs["Geometry"], socket_in(join, "Geometry"))
+                casters.append(_Caster(socket_out(join, "Geometry"), info.outputs["Transform"]))
             scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
             min_distance = _math(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                  (-100, -1500), "self-hit distance", shadow_frame)
@@ -1249,29 +1258,30 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                                    f"{light.name} x visibility")
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
                         operation="ADD")
-            _link(tree, total, add.inputs[0])
-            _link(tree, radiance, add.inputs[1])
-            total = add.outputs[0]
+            _link(tree, total, socket_in(add, "Vector"))
+            _link(tree, radiance, socket_in(add, "Vector_001"))
+            total = socket_out(add, "Vector")
         clamp = _node(tree, "ShaderNodeVectorMath", (150, 0), "max(colour, 0)",
                       operation="MAXIMUM")
-        _link(tree, total, clamp.inputs[0])
-        clamp.inputs[1].default_value = (0.0, 0.0, 0.0)
-        color = _black_where_bad(tree, clamp.outputs[0], position.outputs[0], normal,
+        _link(tree, total, socket_in(clamp, "Vector"))
+        socket_in(clamp, "Vector_001").default_value = (0.0, 0.0, 0.0)
+        color = _black_where_bad(tree, socket_out(clamp, "Vector"),
+                                 socket_out(position, "Position"), normal,
                                  group_in.outputs["Geometry"], frequency, (300, 0))
         if frequency == "flat":
             on_faces = _node(tree, "GeometryNodeFieldOnDomain", (150, 0),
                              "per face: centroid, true normal", domain="FACE",
                              data_type="FLOAT_COLOR")
-            _link(tree, color, on_faces.inputs[0])
-            color = on_faces.outputs[0]
+            _link(tree, color, socket_in(on_faces, "Value"))
+            color = socket_out(on_faces, "Value")
         # flat: one colour per face, stored per corner as the numpy pass stores it (a FACE
         # attribute is not a colour attribute: Workbench and the viewport could not show it)
         store = _node(tree, "GeometryNodeStoreNamedAttribute", (450, 300),
                       data_type="FLOAT_COLOR", domain="CORNER" if frequency == "flat" else domain)
         store.inputs["Name"].default_value = ATTRIBUTES[frequency]
         _link(tree, group_in.outputs["Geometry"], store.inputs["Geometry"])
-        _link(tree, color, next(s for s in store.inputs if s.name == "Value" and s.enabled))
-        _link(tree, store.outputs[0], group_out.inputs["Geometry"])
+        _link(tree, color, socket_in(store, "Value"))
+        _link(tree, socket_out(store, "Geometry"), group_out.inputs["Geometry"])
 
     names = ", ".join(o.name for o in light_objects) or "no lights"
     name = f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]} ({names})"[:63]
@@ -1292,13 +1302,13 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
 
     def vector(operation, a, b, dy):
         node = _node(tree, "ShaderNodeVectorMath", (x, y - dy), operation=operation)
-        _link(tree, a, node.inputs[0])
+        _link(tree, a, socket_in(node, "Vector"))
         if isinstance(b, tuple):
-            node.inputs[1].default_value = b
+            socket_in(node, "Vector_001").default_value = b
         elif b is not None:
-            _link(tree, b, node.inputs[1])
+            _link(tree, b, socket_in(node, "Vector_001"))
         made.append(node)
-        return node.outputs[1 if operation in ("DOT_PRODUCT", "LENGTH") else 0]
+        return socket_out(node, "Value" if operation in ("DOT_PRODUCT", "LENGTH") else "Vector")
 
     def math(operation, a, b, dy):
         out = _math(tree, operation, a, b, (x + 200, y - dy), frame=frame)
@@ -1311,15 +1321,14 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
     nan_if_bad = math("ADD", vector("DOT_PRODUCT", color, zero, 0),
                       vector("DOT_PRODUCT", vector("ADD", position, normal, 60), zero, 120), 60)
     good = math("COMPARE", nan_if_bad, 0.0, 120)  # NaN compares false
-    good.node.inputs[2].default_value = 0.0
+    socket_in(good.node, "Value_002").default_value = 0.0
     nonzero = _node(tree, "FunctionNodeCompare", (x, y - 180), "normal != 0",
                     data_type="VECTOR", mode="ELEMENT", operation="NOT_EQUAL")
-    sockets = {socket.identifier: socket for socket in nonzero.inputs}
-    _link(tree, normal, sockets["A_VEC3"])
-    sockets["B_VEC3"].default_value = zero
-    sockets["Epsilon"].default_value = 0.0
+    _link(tree, normal, socket_in(nonzero, "A"))  # the enabled (vector) A and B
+    socket_in(nonzero, "B").default_value = zero
+    socket_in(nonzero, "Epsilon").default_value = 0.0
     made.append(nonzero)
-    good = math("MULTIPLY", good, nonzero.outputs[0], 240)
+    good = math("MULTIPLY", good, socket_out(nonzero, "Result"), 240)
     if frequency == "flat":
         area = _node(tree, "GeometryNodeInputMeshFaceArea", (x, y - 300))
         box = _node(tree, "GeometryNodeBoundBox", (x, y - 400))
@@ -1328,18 +1337,21 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
         extent = _node(tree, "ShaderNodeSeparateXYZ", (x, y - 500))
         made.append(extent)
         _link(tree, vector("SUBTRACT", box.outputs["Max"], box.outputs["Min"], 450),
-              extent.inputs[0])
-        size = math("MAXIMUM", math("MAXIMUM", extent.outputs[0], extent.outputs[1], 450),
-                    extent.outputs[2], 500)
+              socket_in(extent, "Vector"))
+        size = math("MAXIMUM", math("MAXIMUM", socket_out(extent, "X"),
+                                     socket_out(extent, "Y"), 450),
+                    socket_out(extent, "Z"), 500)
         bound = math("MULTIPLY", math("MULTIPLY", size, size, 550),
                      DEGENERATE_FACE_RELATIVE_AREA, 600)
         bound = math("MAXIMUM", bound, 0.0, 620)  # a NaN extent (NaN corners) gives 0
         largest = _node(tree, "ShaderNodeSeparateXYZ", (x, y - 650))
         made.append(largest)
-        _link(tree, vector("ABSOLUTE", normal, None, 650), largest.inputs[0])
-        component = math("MAXIMUM", math("MAXIMUM", largest.outputs[0], largest.outputs[1],
-                                         650), largest.outputs[2], 700)
-        newell = math("MULTIPLY", math("MULTIPLY", area.outputs[0], 2.0, 750), component, 800)
+        _link(tree, vector("ABSOLUTE", normal, None, 650), socket_in(largest, "Vector"))
+        component = math("MAXIMUM", math("MAXIMUM", socket_out(largest, "X"),
+                                         socket_out(largest, "Y"), 650),
+                         socket_out(largest, "Z"), 700)
+        newell = math("MULTIPLY", math("MULTIPLY", socket_out(area, "Area"), 2.0, 750),
+                      component, 800)
         good = math("MULTIPLY", good, math("GREATER_THAN", newell, bound, 850), 850)
     for node in made:
         node.parent = frame
@@ -1348,7 +1360,7 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
     _link(tree, good, switch.inputs["Switch"])
     switch.inputs["False"].default_value = zero
     _link(tree, color, switch.inputs["True"])
-    return switch.outputs[0]
+    return socket_out(switch, "Output")
 
 
 def _falloff_switch(tree, falloff, model, instances, location):
@@ -1358,13 +1370,13 @@ def _falloff_switch(tree, falloff, model, instances, location):
     index = model.inputs["falloff"].choices.index(FAST_FALLOFF)
     same = _node(tree, "FunctionNodeCompare", (x - 150, y - 100), f"falloff is {FAST_FALLOFF}",
                  data_type="INT", operation="EQUAL")
-    _link(tree, falloff, same.inputs[2])  # the INT "A"
-    same.inputs[3].default_value = index  # the INT "B"
+    _link(tree, falloff, socket_in(same, "A"))  # the enabled (integer) A and B
+    socket_in(same, "B").default_value = index
     switch = _node(tree, "GeometryNodeSwitch", (x, y), "falloff", input_type="VECTOR")
-    _link(tree, same.outputs[0], switch.inputs["Switch"])
+    _link(tree, socket_out(same, "Result"), switch.inputs["Switch"])
     _link(tree, instances[0], switch.inputs["False"])
     _link(tree, instances[1], switch.inputs["True"])
-    return switch.outputs[0]
+    return socket_out(switch, "Output")
 
 
 def _view_vector(tree, view_mode, camera_position):
@@ -1373,13 +1385,13 @@ def _view_vector(tree, view_mode, camera_position):
     pass's fixed viewer, a constant."""
     if view_mode == "fixed":
         fixed = _node(tree, "ShaderNodeCombineXYZ", (-800, 400), "viewer: no camera")
-        for socket, value in zip(fixed.inputs, camera_position):
-            socket.default_value = value
-        return fixed.outputs[0]
+        for axis, value in zip(XYZ, camera_position):
+            socket_in(fixed, axis).default_value = value
+        return socket_out(fixed, "Vector")
     camera = _node(tree, "GeometryNodeInputActiveCamera", (-1000, 400))
     info = _node(tree, "GeometryNodeObjectInfo", (-800, 400), "viewer",
                  transform_space="ORIGINAL")
-    _link(tree, camera.outputs[0], info.inputs["Object"])
+    _link(tree, socket_out(camera, "Active Camera"), info.inputs["Object"])
     if view_mode == "perspective":
         return info.outputs["Location"]
     direction = _node(tree, "FunctionNodeTransformDirection", (-600, 400))
@@ -1387,8 +1399,8 @@ def _view_vector(tree, view_mode, camera_position):
     _link(tree, info.outputs["Transform"], direction.inputs["Transform"])
     unit = _node(tree, "ShaderNodeVectorMath", (-400, 400), "towards the camera",
                  operation="NORMALIZE")
-    _link(tree, direction.outputs[0], unit.inputs[0])
-    return unit.outputs[0]
+    _link(tree, socket_out(direction, "Direction"), socket_in(unit, "Vector"))
+    return socket_out(unit, "Vector")
 
 
 def lighting_kind(light_obj) -> str:
@@ -1433,6 +1445,8 @@ def _stored(value):
     """An input's value as stored (ID property floats are float32): comparable."""
     if hasattr(value, "to_list"):
         value = value.to_list()
+    elif hasattr(value, "__len__") and not isinstance(value, str):  # an RNA array (5.2+)
+        value = tuple(value)
     if isinstance(value, (list, tuple)):
         return tuple(float(np.float32(v)) for v in value)
     if isinstance(value, float):
@@ -1463,10 +1477,10 @@ def set_inputs(modifier, model: Model, resolved: dict) -> bool:
             value = int(value)
         else:
             value = float(value)
-        if _stored(modifier.get(item.identifier)) != _stored(value):
-            modifier[item.identifier] = value
+        if _stored(versions.modifier_input(modifier, item.identifier)) != _stored(value):
+            versions.set_modifier_input(modifier, item.identifier, value)
             changed = True
-    if changed:  # an ID property set from Python tags nothing: say the object changed
+    if changed:  # an input set from Python may tag nothing: say the object changed
         modifier.id_data.update_tag()
     return changed
 

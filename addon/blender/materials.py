@@ -35,7 +35,8 @@ import bpy
 
 from ..core import frequencies, ir, lighting, looks, models as model_files
 from ..core.models import Model
-from . import nodes, osl_shadows, scene as scene_io
+from . import nodes, osl_shadows, scene as scene_io, versions
+from .sockets import MATH_INPUTS, XYZ, socket_in, socket_out
 
 FREQUENCIES = frequencies.ALL
 #: Who computes the flat and gouraud colours: a Geometry Nodes modifier (live, no Python)
@@ -54,13 +55,11 @@ TRACED_KIND = "traced"
 
 
 
-#: Blender 5 materials always use nodes (``use_nodes`` is deprecated there).
-NODES_ALWAYS = bpy.app.version >= (5, 0, 0)
 
 
 def ensure_nodes(material) -> None:
     """Give a material its node tree (Blender before 5.0 makes one when asked)."""
-    if not NODES_ALWAYS and not material.use_nodes:
+    if not versions.has("nodes_always") and not material.use_nodes:
         material.use_nodes = True
 
 
@@ -90,7 +89,7 @@ def _driven_value(tree, name, location, driver_target):
     node = tree.nodes.new("ShaderNodeValue")
     node.name = node.label = name
     node.location = location
-    fcurve = node.outputs[0].driver_add("default_value")
+    fcurve = socket_out(node, "Value").driver_add("default_value")
     driver = fcurve.driver
     driver.type = "SUM"
     while driver.variables:
@@ -120,14 +119,14 @@ def _math(tree, operation, a, b=None, location=(0, 0), label=""):
     node.operation = operation
     node.location = location
     node.label = label
-    for socket, value in zip(node.inputs, (a, b)):
+    for socket, value in zip((socket_in(node, key) for key in MATH_INPUTS[:2]), (a, b)):
         if value is None:
             continue
         if isinstance(value, (int, float)):
             socket.default_value = float(value)
         else:
             tree.links.new(value, socket)
-    return node.outputs[0]
+    return socket_out(node, "Value")
 
 
 def _light_transform(tree, light_obj):
@@ -144,20 +143,20 @@ def _light_transform(tree, light_obj):
     euler = tree.nodes.new("ShaderNodeCombineXYZ")
     euler.location = (200, -300)
     for i in range(3):
-        tree.links.new(loc[i].outputs[0], position.inputs[i])
-        tree.links.new(rot[i].outputs[0], euler.inputs[i])
+        tree.links.new(socket_out(loc[i], "Value"), socket_in(position, XYZ[i]))
+        tree.links.new(socket_out(rot[i], "Value"), socket_in(euler, XYZ[i]))
     rotate = tree.nodes.new("ShaderNodeVectorRotate")
     rotate.rotation_type = "EULER_XYZ"
     rotate.location = (400, -300)
     rotate.inputs["Vector"].default_value = (0.0, 0.0, -1.0)
-    tree.links.new(euler.outputs[0], rotate.inputs["Rotation"])
+    tree.links.new(socket_out(euler, "Vector"), rotate.inputs["Rotation"])
     axis = tree.nodes.new("ShaderNodeVectorMath")
     axis.operation = "NORMALIZE"
     axis.location = (600, -300)
-    tree.links.new(rotate.outputs[0], axis.inputs[0])
+    tree.links.new(socket_out(rotate, "Vector"), socket_in(axis, "Vector"))
     for node in (*loc, *rot, position, euler, rotate, axis):
         node.parent = frame_transform
-    return position.outputs[0], axis.outputs[0]
+    return socket_out(position, "Vector"), socket_out(axis, "Vector")
 
 
 def _light_transform_geometry_nodes(tree, light_obj):
@@ -177,10 +176,10 @@ def _light_transform_geometry_nodes(tree, light_obj):
     axis = tree.nodes.new("ShaderNodeVectorMath")
     axis.operation = "NORMALIZE"
     axis.location = (450, -300)
-    tree.links.new(direction.outputs[0], axis.inputs[0])
+    tree.links.new(socket_out(direction, "Direction"), socket_in(axis, "Vector"))
     for node in (info, direction, axis):
         node.parent = frame_transform
-    return info.outputs["Location"], axis.outputs[0]
+    return info.outputs["Location"], socket_out(axis, "Vector")
 
 
 LIGHT_SETTINGS_KIND = "light_settings"
@@ -252,11 +251,11 @@ def ensure_light_rig(light_obj, rebuild=True, tree_type="ShaderNodeTree"):
     if kind == "SUN":
         towards = tree.nodes.new("ShaderNodeVectorMath")
         towards.operation = "SCALE"
-        towards.inputs[3].default_value = -1.0
+        socket_in(towards, "Scale").default_value = -1.0
         towards.location = (750, -200)
         towards.label = "towards the sun"
-        tree.links.new(axis, towards.inputs[0])
-        tree.links.new(towards.outputs[0], out.inputs["light_vector"])
+        tree.links.new(axis, socket_in(towards, "Vector"))
+        tree.links.new(socket_out(towards, "Vector"), out.inputs["light_vector"])
         out.inputs["light_w"].default_value = 0.0
     else:
         tree.links.new(position, out.inputs["light_vector"])
@@ -283,15 +282,15 @@ def ensure_light_rig(light_obj, rebuild=True, tree_type="ShaderNodeTree"):
     rgb = tree.nodes.new("ShaderNodeCombineXYZ")
     rgb.location = (250, -700)
     for i in range(3):
-        tree.links.new(color[i].outputs[0], rgb.inputs[i])
-    tree.links.new(energy.outputs[0], settings.inputs["energy"])
-    tree.links.new(rgb.outputs[0], settings.inputs["color"])
+        tree.links.new(socket_out(color[i], "Value"), socket_in(rgb, XYZ[i]))
+    tree.links.new(socket_out(energy, "Value"), settings.inputs["energy"])
+    tree.links.new(socket_out(rgb, "Vector"), settings.inputs["color"])
     tree.links.new(settings.outputs["light_color"], out.inputs["light_color"])
     driven = [energy, *color, rgb]
     if kind == "SPOT":
         for k, name in enumerate(("spot_size", "spot_blend")):
             value = _driven_value(tree, name, (250, -1000 - 80 * k), ("SINGLE_PROP", data, name))
-            tree.links.new(value.outputs[0], settings.inputs[name])
+            tree.links.new(socket_out(value, "Value"), settings.inputs[name])
             driven.append(value)
         for name in ("spot_cos_half_angle", "spot_smooth"):
             tree.links.new(settings.outputs[name], out.inputs[name])
@@ -333,15 +332,15 @@ def ensure_software_pass_group():
     mix = tree.nodes.new("ShaderNodeMix")
     mix.data_type = "RGBA"
     mix.location = (250, 0)
-    tree.links.new(inputs.outputs["gouraud"], nodes._by_id(mix.inputs, "Factor_Float"))
-    tree.links.new(attrs[0].outputs["Color"], nodes._by_id(mix.inputs, "A_Color"))
-    tree.links.new(attrs[1].outputs["Color"], nodes._by_id(mix.inputs, "B_Color"))
+    tree.links.new(inputs.outputs["gouraud"], socket_in(mix, "Factor_Float"))
+    tree.links.new(attrs[0].outputs["Color"], socket_in(mix, "A_Color"))
+    tree.links.new(attrs[1].outputs["Color"], socket_in(mix, "B_Color"))
     emission = tree.nodes.new("ShaderNodeEmission")
     emission.location = (450, 0)
-    tree.links.new(nodes._by_id(mix.outputs, "Result_Color"), emission.inputs["Color"])
+    tree.links.new(socket_out(mix, "Result_Color"), emission.inputs["Color"])
     output = tree.nodes.new("NodeGroupOutput")
     output.location = (650, 0)
-    tree.links.new(emission.outputs[0], output.inputs["Shader"])
+    tree.links.new(socket_out(emission, "Emission"), output.inputs["Shader"])
     group[nodes.ID_PROP] = "software_pass"
     group[nodes.KIND_PROP] = SOFTWARE_KIND
     group[nodes.VERSION_PROP] = version
@@ -357,7 +356,7 @@ def principled_node(material):
     before Blender 5 a material with Use Nodes off, which renders its viewport colour)."""
     if material is None or material.node_tree is None:
         return None
-    if not NODES_ALWAYS and not material.use_nodes:
+    if not versions.has("nodes_always") and not material.use_nodes:
         return None
     return next((n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
 
@@ -406,13 +405,18 @@ def params_from_material(model: Model, material) -> dict:
 def _parameter_node(tree, name, spec, value, location):
     if spec.type == "color":
         node = tree.nodes.new("ShaderNodeRGB")
-        node.outputs[0].default_value = (*value, 1.0)
+        socket_out(node, "Color").default_value = (*value, 1.0)
     else:
         node = tree.nodes.new("ShaderNodeValue")
-        node.outputs[0].default_value = float(spec.binding(value))
+        socket_out(node, "Value").default_value = float(spec.binding(value))
     node.name = node.label = name
     node.location = location
     return node
+
+
+def _parameter_output(node):
+    """The one output of a parameter node (``_parameter_node``: an RGB or a Value node)."""
+    return socket_out(node, "Color" if node.bl_idname == "ShaderNodeRGB" else "Value")
 
 
 def _lit_objects(scene):
@@ -439,7 +443,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         node.node_tree = ensure_software_pass_group()
         node.inputs["gouraud"].default_value = 1.0 if frequency == "gouraud" else 0.0
         output.location = (300, 0)
-        tree.links.new(node.outputs[0], output.inputs["Surface"])
+        tree.links.new(socket_out(node, "Shader"), output.inputs["Surface"])
         return material
 
     group = nodes.ensure_group(model)
@@ -460,7 +464,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         node.location = (0, -700 * index)
         node.label = f"{model.name}: {light.name}" if light else f"{model.name}: no light"
         for key, param in param_nodes.items():
-            tree.links.new(param.outputs[0], node.inputs[key])
+            tree.links.new(_parameter_output(param), node.inputs[key])
         tree.links.new(geometry.outputs["Position"], node.inputs["P"])
         tree.links.new(normal, node.inputs["normal"])
         tree.links.new(geometry.outputs["Incoming"], node.inputs["view_vector"])
@@ -485,20 +489,20 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
             add = tree.nodes.new("ShaderNodeVectorMath")
             add.operation = "ADD"
             add.location = (250, -700 * index)
-            tree.links.new(total, add.inputs[0])
-            tree.links.new(radiance, add.inputs[1])
-            total = add.outputs[0]
+            tree.links.new(total, socket_in(add, "Vector"))
+            tree.links.new(radiance, socket_in(add, "Vector_001"))
+            total = socket_out(add, "Vector")
     add = tree.nodes.new("ShaderNodeVectorMath")
     add.operation = "ADD"
     add.label = "+ ambient"
     add.location = (450, 0)
-    tree.links.new(total, add.inputs[0])
-    tree.links.new(first.outputs["Ambient"], add.inputs[1])
+    tree.links.new(total, socket_in(add, "Vector"))
+    tree.links.new(first.outputs["Ambient"], socket_in(add, "Vector_001"))
     emission = tree.nodes.new("ShaderNodeEmission")
     emission.location = (650, 0)
     emission.inputs["Strength"].default_value = 1.0
-    tree.links.new(add.outputs[0], emission.inputs["Color"])
-    surface = emission.outputs[0]
+    tree.links.new(socket_out(add, "Vector"), emission.inputs["Color"])
+    surface = socket_out(emission, "Emission")
     traced = model.traced
     if traced:
         weights = _traced_node(tree, model, param_nodes, geometry, normal, (300, 500))
@@ -568,7 +572,7 @@ def _traced_node(tree, model, param_nodes, geometry, normal, location):
     node.label = f"{model.name}: traced weights"
     for socket in node.inputs:
         if socket.name in param_nodes:
-            tree.links.new(param_nodes[socket.name].outputs[0], socket)
+            tree.links.new(_parameter_output(param_nodes[socket.name]), socket)
         elif socket.name == "P":
             tree.links.new(geometry.outputs["Position"], socket)
         elif socket.name == "normal":
@@ -596,9 +600,9 @@ def _add_shader(tree, surface, bsdf, location):
     """surface + bsdf, through an Add Shader node; returns its output."""
     add = tree.nodes.new("ShaderNodeAddShader")
     add.location = location
-    tree.links.new(surface, add.inputs[0])
-    tree.links.new(bsdf.outputs[0], add.inputs[1])
-    return add.outputs[0]
+    tree.links.new(surface, socket_in(add, "Shader"))
+    tree.links.new(socket_out(bsdf, "BSDF"), socket_in(add, "Shader_001"))
+    return socket_out(add, "Shader")
 
 
 def _add_traced(tree, weights, normal, surface, traced):
@@ -628,34 +632,34 @@ def _add_absorption(tree, model, weights, output):
     frame.label = "filter: T^d inside the medium (sigma = -ln T)"
     split = tree.nodes.new("ShaderNodeSeparateXYZ")
     split.location = (450, -450)
-    tree.links.new(weights.outputs["filter"], split.inputs[0])
+    tree.links.new(weights.outputs["filter"], socket_in(split, "Vector"))
     sigma = []
     for i in range(3):
-        log = _math(tree, "LOGARITHM", split.outputs[i], math.e, (600, -400 - 120 * i))
+        log = _math(tree, "LOGARITHM", socket_out(split, XYZ[i]), math.e, (600, -400 - 120 * i))
         sigma.append(_math(tree, "MULTIPLY", log, -1.0, (750, -400 - 120 * i)))
     density = _math(tree, "MAXIMUM", _math(tree, "MAXIMUM", sigma[0], sigma[1], (900, -400)),
                     sigma[2], (1050, -400), "density = max sigma")
     combined = tree.nodes.new("ShaderNodeCombineXYZ")
     combined.location = (900, -600)
     for i in range(3):
-        tree.links.new(sigma[i], combined.inputs[i])
+        tree.links.new(sigma[i], socket_in(combined, XYZ[i]))
     ratio = tree.nodes.new("ShaderNodeVectorMath")
     ratio.operation = "DIVIDE"
     ratio.location = (1050, -600)
-    tree.links.new(combined.outputs[0], ratio.inputs[0])
-    tree.links.new(density, ratio.inputs[1])
+    tree.links.new(socket_out(combined, "Vector"), socket_in(ratio, "Vector"))
+    tree.links.new(density, socket_in(ratio, "Vector_001"))
     color = tree.nodes.new("ShaderNodeVectorMath")
     color.operation = "SUBTRACT"
-    color.inputs[0].default_value = (1.0, 1.0, 1.0)
+    socket_in(color, "Vector").default_value = (1.0, 1.0, 1.0)
     color.location = (1200, -600)
-    tree.links.new(ratio.outputs[0], color.inputs[1])
+    tree.links.new(socket_out(ratio, "Vector"), socket_in(color, "Vector_001"))
     absorption = tree.nodes.new("ShaderNodeVolumeAbsorption")
     absorption.location = (1350, -450)
-    tree.links.new(color.outputs[0], absorption.inputs["Color"])
+    tree.links.new(socket_out(color, "Vector"), absorption.inputs["Color"])
     tree.links.new(density, absorption.inputs["Density"])
-    tree.links.new(absorption.outputs[0], output.inputs["Volume"])
+    tree.links.new(socket_out(absorption, "Volume"), output.inputs["Volume"])
     for node in (split, combined, ratio, color, absorption, density.node,
-                 *(s.node for s in sigma), *(s.node.inputs[0].links[0].from_node for s in sigma)):
+                 *(s.node for s in sigma), *(socket_in(s.node, "Value").links[0].from_node for s in sigma)):
         node.parent = frame
 
 

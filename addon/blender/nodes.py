@@ -41,6 +41,7 @@ import bpy
 
 from ..core import ir, lighting
 from ..core.models import Model
+from .sockets import MATH_INPUTS, VECTOR_MATH_INPUTS, XYZ, socket_in, socket_out
 
 #: Bump when the emitted node structure changes: every group is then rebuilt on next use.
 EMITTER_VERSION = 1
@@ -365,26 +366,26 @@ class TreeEmitter:
             # only the branch it takes, where a Mix would compute both at every point
             node = nodes.new("GeometryNodeSwitch")
             node.input_type = "FLOAT" if expr.type == ir.SCALAR else "VECTOR"
-            out = node.outputs[0]
+            out = socket_out(node, "Output")
         elif op == "select":
             node = nodes.new("ShaderNodeMix")
             node.data_type = "FLOAT" if expr.type == ir.SCALAR else "VECTOR"
             node.clamp_factor = False
-            out = _by_id(node.outputs, "Result_Float" if expr.type == ir.SCALAR else "Result_Vector")
+            out = socket_out(node, "Result_Float" if expr.type == ir.SCALAR else "Result_Vector")
         elif op == "combine":
             node = nodes.new("ShaderNodeCombineXYZ")
-            out = node.outputs[0]
+            out = socket_out(node, "Vector")
         elif wide:
             node = nodes.new("ShaderNodeVectorMath")
             operation = _VECTOR_MATH[op]
             if op == "mul" and any(a.type == ir.SCALAR for a in expr.args):
                 operation = "SCALE"
             node.operation = operation
-            out = node.outputs["Value" if expr.type == ir.SCALAR else "Vector"]
+            out = socket_out(node, "Value" if expr.type == ir.SCALAR else "Vector")
         else:
             node = nodes.new("ShaderNodeMath")
             node.operation = _MATH[op]
-            out = node.outputs[0]
+            out = socket_out(node, "Value")
         node.parent = frame
         node.width = NODE_WIDTH
         self.made[id(expr)] = out
@@ -394,32 +395,33 @@ class TreeEmitter:
         """The input sockets that take ``expr.args``, in order (and constants to set)."""
         op = expr.op
         if op == "select" and node.bl_idname == "GeometryNodeSwitch":
-            return [node.inputs["Switch"], node.inputs["True"], node.inputs["False"]]
+            return [socket_in(node, key) for key in ("Switch", "True", "False")]
         if op == "select":
             if expr.type == ir.SCALAR:
                 # Mix: Factor selects B at 1, A at 0; select(c, a, b) = c ? a : b
-                return [_by_id(node.inputs, i) for i in ("Factor_Float", "B_Float", "A_Float")]
-            return [_by_id(node.inputs, i) for i in ("Factor_Float", "B_Vector", "A_Vector")]
+                return [socket_in(node, i) for i in ("Factor_Float", "B_Float", "A_Float")]
+            return [socket_in(node, i) for i in ("Factor_Float", "B_Vector", "A_Vector")]
         if op == "combine":
-            return list(node.inputs[:3])
+            return [socket_in(node, axis) for axis in XYZ]
         if node.bl_idname == "ShaderNodeVectorMath":
             if node.operation == "SCALE":
+                vector, scale = socket_in(node, "Vector"), socket_in(node, "Scale")
                 if op == "neg":
-                    node.inputs[3].default_value = -1.0
-                    return [node.inputs[0]]
+                    scale.default_value = -1.0
+                    return [vector]
                 scalar_first = expr.args[0].type == ir.SCALAR
-                return [node.inputs[3], node.inputs[0]] if scalar_first else \
-                    [node.inputs[0], node.inputs[3]]
-            return list(node.inputs[:len(expr.args)])
+                return [scale, vector] if scalar_first else [vector, scale]
+            return [socket_in(node, key) for key in VECTOR_MATH_INPUTS[:len(expr.args)]]
+        first, second, third = (socket_in(node, key) for key in MATH_INPUTS)
         if op == "neg":
-            node.inputs[1].default_value = -1.0
-            return [node.inputs[0]]
+            second.default_value = -1.0
+            return [first]
         if op == "log":
-            node.inputs[1].default_value = math.e
-            return [node.inputs[0]]
+            second.default_value = math.e
+            return [first]
         if op == "eq":
-            node.inputs[2].default_value = 0.0
-        return list(node.inputs[:len(expr.args)])
+            third.default_value = 0.0  # Compare's epsilon: exactly equal
+        return [first, second, third][:len(expr.args)]
 
     def _link_args(self, expr: ir.Expr, term: int, frame):
         node = self.nodes[id(expr)]
@@ -427,16 +429,17 @@ class TreeEmitter:
         for arg, socket in zip(expr.args, targets):
             self._connect(arg, socket, term, frame)
         used = {s.identifier for s in targets}
+        if expr.op == "eq":
+            used.add("Value_002")  # the epsilon set above: shown
         for socket in node.inputs:
-            if socket.identifier not in used and socket.enabled and socket.name != "Scale" \
-                    and not (expr.op == "eq" and socket == node.inputs[2]):
+            if socket.identifier not in used and socket.enabled and socket.name != "Scale":
                 socket.hide = True
         if node.bl_idname == "ShaderNodeVectorMath":
             for socket in node.outputs:
                 if socket != self.made[id(expr)]:
                     socket.hide = True
             if node.operation != "SCALE":
-                node.inputs[3].hide = True
+                socket_in(node, "Scale").hide = True
 
     def _connect(self, arg: ir.Expr, socket, term, frame):
         if arg.op == "const":
@@ -460,11 +463,11 @@ class TreeEmitter:
         """``source != 0`` as a boolean (Blender converts a float to a boolean as > 0)."""
         compare = self.tree.nodes.new("FunctionNodeCompare")
         compare.data_type, compare.operation = "FLOAT", "NOT_EQUAL"
-        compare.inputs["B"].default_value = 0.0
-        compare.inputs["Epsilon"].default_value = 0.0
+        socket_in(compare, "B").default_value = 0.0
+        socket_in(compare, "Epsilon").default_value = 0.0
         compare.parent, compare.width, compare.label = beside.parent, NODE_WIDTH, "!= 0"
-        self.tree.links.new(source, compare.inputs["A"])
-        return compare.outputs[0]
+        self.tree.links.new(source, socket_in(compare, "A"))
+        return socket_out(compare, "Result")
 
     def _input_socket(self, name: str, term, frame):
         key = (term, name)
@@ -520,11 +523,6 @@ class TreeEmitter:
                 y -= height + FRAME_GAP
             x += band_width + FRAME_GAP
         _set_location(output, x, 0.0)
-
-
-def _by_id(sockets, identifier: str):
-    """A socket by identifier (collections index by name, and Mix has several 'A')."""
-    return next(s for s in sockets if s.identifier == identifier)
 
 
 # --------------------------------------------------------------------------------------

@@ -26,6 +26,8 @@ import sys
 
 import bpy
 
+from .sockets import socket_in, socket_out
+
 TEXT_NAME = "SM shadow visibility.osl"
 
 #: The distance along the ray below which OSL's trace() ignores hits (metres): without it
@@ -135,10 +137,11 @@ def ensure_group():
     visible.operation = "SUBTRACT"
     visible.label = "visibility = 1 - occlusion"
     visible.location = (250, 0)
-    visible.inputs[0].default_value = 1.0
-    visible.inputs[1].default_value = 0.0  # what a link from a script that does not run gives
-    group.links.new(script.outputs["Occlusion"], visible.inputs[1])
-    group.links.new(visible.outputs[0], outputs.inputs["Visibility"])
+    one, occlusion = socket_in(visible, "Value"), socket_in(visible, "Value_001")
+    one.default_value = 1.0
+    occlusion.default_value = 0.0  # what a link from a script that does not run gives
+    group.links.new(script.outputs["Occlusion"], occlusion)
+    group.links.new(socket_out(visible, "Value"), outputs.inputs["Visibility"])
     group[nodes.VERSION_PROP] = text.as_string()
     return group
 
@@ -161,9 +164,9 @@ def times_visibility(tree, rig_node, radiance, location):
     scale.operation = "SCALE"
     scale.label = "x visibility"
     scale.location = (location[0] + 200, location[1])
-    tree.links.new(radiance, scale.inputs[0])
-    tree.links.new(node.outputs["Visibility"], scale.inputs[3])
-    return scale.outputs[0], True
+    tree.links.new(radiance, socket_in(scale, "Vector"))
+    tree.links.new(node.outputs["Visibility"], socket_in(scale, "Scale"))
+    return socket_out(scale, "Vector"), True
 
 
 def uses_osl(scene) -> bool:

@@ -46,13 +46,6 @@ def _float_limits(spec) -> dict:
     return limits
 
 
-#: The bpy 4.2 *module* (the PyPI wheel, not Blender 4.2 itself) segfaults when the process
-#: exits once a PropertyGroup with an update callback was registered, also after unregister
-#: (docs/blender-notes.md). There the settings carry no callbacks: live mode then follows
-#: a parameter set from Python at the next depsgraph update instead of at once.
-UPDATE_CALLBACKS = bpy.app.version >= (4, 3) or bool(bpy.app.binary_path)
-
-
 def _changed(group, context):
     """Every setting's update: live mode re-shades what the change affects."""
     from . import live
@@ -60,7 +53,7 @@ def _changed(group, context):
     live.settings_changed(group, context)
 
 
-_UPDATE = {"update": _changed} if UPDATE_CALLBACKS else {}
+_UPDATE = {"update": _changed}
 
 
 def _property(spec):

@@ -18,6 +18,7 @@ import pytest
 from mathutils import Vector
 
 import addon.api as sm
+from addon.blender import versions
 from tests.blender.bake_util import configure_direct_bake
 
 TOLERANCE = 5e-4
@@ -33,7 +34,7 @@ def _bake_scene(kind):
     sphere = bpy.context.object
     bpy.ops.object.shade_smooth()
     material = bpy.data.materials.new("bake_diffuse")
-    if bpy.app.version < (5, 0, 0):  # 5.0 materials always use nodes (use_nodes deprecated)
+    if not versions.has("nodes_always"):
         material.use_nodes = True
     sphere.data.materials.append(material)
     data = bpy.data.lights.new("key", kind)

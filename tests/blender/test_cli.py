@@ -249,12 +249,12 @@ def test_render_job_is_made_once_and_frozen(tmp_path):
 
 
 def test_eevee_id_is_the_right_one_for_this_blender():
+    from addon.blender import versions
     from addon.blender.compare import engine_id
 
     scene = bpy.context.scene
     scene.render.engine = engine_id("eevee")  # raises TypeError for a wrong id
-    assert scene.render.engine == ("BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0)
-                                   else "BLENDER_EEVEE_NEXT")
+    assert scene.render.engine == versions.eevee_engine()
 
 
 # ------------------------------------------------------------------ shade

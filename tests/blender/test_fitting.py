@@ -11,15 +11,20 @@ bpy = pytest.importorskip("bpy")
 from addon import api  # noqa: E402
 from addon.blender import compare as bc  # noqa: E402
 from addon.blender import fitting as bfit  # noqa: E402
+from addon.blender import versions  # noqa: E402
 from addon.core import fitting, models  # noqa: E402
 
-SPECULAR = "Specular IOR Level" if bpy.app.version >= (4, 0, 0) else "Specular"
+SPECULAR = "Specular IOR Level"
+#: How far a Principled BSDF at Specular IOR Level 0 is from Lambert's formula (absolute,
+#: radiance; peak about 0.07 here): 8.6e-7 measured on 4.5; from 5.2 on Cycles renders it
+#: up to 1.03e-5 brighter (1.5e-4 of the peak, the same at every phase: docs/blender-notes.md).
+PRINCIPLED_AS_LAMBERT = 1e-5 if bpy.app.version < (5, 2, 0) else 2e-5
 BASE = (0.6, 0.3, 0.1)
 
 
 def principled(name, **inputs):
     material = bpy.data.materials.new(name)
-    if bpy.app.version < (5, 0, 0):
+    if not versions.has("nodes_always"):
         material.use_nodes = True
     bsdf = bfit.principled_of(material)
     for key, value in inputs.items():
@@ -36,12 +41,12 @@ def test_specular_level_zero_renders_as_lambert_and_the_fit_returns_base_color()
     assert not linked and len(samples) > 5000
     lambert = models.registry()["lambert"]
     exact = fitting.evaluate(lambert, lambert.resolve({"diffuse": BASE}), samples)
-    assert np.abs(exact - samples.target).max() < 1e-5  # Cycles' Diffuse BSDF, 1 sample
+    assert np.abs(exact - samples.target).max() < PRINCIPLED_AS_LAMBERT  # 1 sample
     scenes, objects = len(bpy.data.scenes), len(bpy.data.objects)
     result = bfit.fit_material(diffuse_only(), "lambert")
     assert (len(bpy.data.scenes), len(bpy.data.objects)) == (scenes, objects)
     assert np.allclose(result.params["diffuse"], BASE, rtol=0.01)
-    assert result.error_after < 1e-5 and result.matched
+    assert result.error_after < PRINCIPLED_AS_LAMBERT and result.matched
 
 
 @pytest.mark.slow
@@ -83,7 +88,7 @@ def test_api_fit_takes_objects_and_fills_params(registered):
     assert list(refit.fits) == ["diffuse only"]
     emission = bpy.data.materials.new("no principled")
     cube.data.materials.append(emission)
-    if bpy.app.version < (5, 0, 0):
+    if not versions.has("nodes_always"):
         emission.use_nodes = True
     tree = emission.node_tree
     tree.nodes.remove(next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"))

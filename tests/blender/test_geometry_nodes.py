@@ -18,6 +18,7 @@ import pytest
 
 import addon.api as sm
 from addon.blender import geometry_nodes as gn, materials, nodes
+from addon.blender.sockets import socket_in
 from addon.core import bundled, models
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 
@@ -89,11 +90,15 @@ def evaluated_colors(obj, frequency) -> np.ndarray:
 
 def numpy_colors(obj, model, frequency, params=None, shadows=None) -> np.ndarray:
     """The numpy pass's colours (``api.shade``, with the ``shadows`` choice), per element of
-    the GN attribute's domain (flat: per face); the attribute is removed again."""
+    the GN attribute's domain (flat: per face); the attribute is removed again, and the
+    active colour attribute given back (from 5.2 on, removing the active one leaves its
+    name active)."""
+    active = obj.data.color_attributes.active_color_name
     report = sm.shade([obj], model, frequency, params=params, shadows=shadows)
     assert report.ok and report.done, str(report)
     colors = attribute(obj.data, gn.ATTRIBUTES[frequency])
     obj.data.attributes.remove(obj.data.attributes[gn.ATTRIBUTES[frequency]])
+    obj.data.color_attributes.active_color_name = active
     return colors
 
 
@@ -532,7 +537,7 @@ def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
     sm.apply([grid], "lambert", "gouraud", shadows=True)
     tree = gn.our_modifiers(grid)[0].node_group
     (join,) = [n for n in tree.nodes if n.bl_idname == "GeometryNodeJoinGeometry"]
-    assert len(join.inputs[0].links) == 3  # five others: the two largest on their own
+    assert len(socket_in(join, "Geometry").links) == 3  # five others: the two largest on their own
     assert shadow_rays(grid) == 4 * 4  # itself, two, the joined three; four lights
     assert_shadows_agree(evaluated_colors(grid, "gouraud"), expected)
 

@@ -140,13 +140,13 @@ def test_starting_parameters_come_from_the_principled_bsdf():
     bsdf.inputs["IOR"].default_value = 1.45
     materials.apply([cube], "cook_torrance")
     tree = cube.material_slots[0].material.node_tree
-    assert tuple(tree.nodes["diffuse"].outputs[0].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
-    assert tree.nodes["roughness"].outputs[0].default_value == pytest.approx(0.25)
-    assert tree.nodes["ior"].outputs[0].default_value == pytest.approx(1.45)
+    assert tuple(tree.nodes["diffuse"].outputs["Color"].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
+    assert tree.nodes["roughness"].outputs["Value"].default_value == pytest.approx(0.25)
+    assert tree.nodes["ior"].outputs["Value"].default_value == pytest.approx(1.45)
     materials.apply([cube], "blinn_phong", params={"specular": (0.1, 0.1, 0.1)})
     tree = cube.material_slots[0].material.node_tree
-    assert tree.nodes["shininess"].outputs[0].default_value == pytest.approx(2 / 0.25 ** 2 - 2)
-    assert tuple(tree.nodes["diffuse"].outputs[0].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
+    assert tree.nodes["shininess"].outputs["Value"].default_value == pytest.approx(2 / 0.25 ** 2 - 2)
+    assert tuple(tree.nodes["diffuse"].outputs["Color"].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
 
 
 def test_blender_internal_starts_from_the_principled_bsdf():
@@ -158,7 +158,8 @@ def test_blender_internal_starts_from_the_principled_bsdf():
     bsdf.inputs["Specular IOR Level"].default_value = 0.3
     materials.apply([cube], "blender_internal")
     tree = cube.material_slots[0].material.node_tree
-    value = {n.name: n.outputs[0].default_value for n in tree.nodes
+    value = {n.name: n.outputs["Color" if n.bl_idname == "ShaderNodeRGB" else "Value"].default_value
+             for n in tree.nodes
              if n.bl_idname in ("ShaderNodeValue", "ShaderNodeRGB")}
     assert tuple(value["diffuse_color"])[:3] == pytest.approx((0.2, 0.4, 0.6))
     assert value["diffuse_intensity"] == 1.0

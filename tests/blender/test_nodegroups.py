@@ -18,7 +18,8 @@ import bpy
 import numpy as np
 import pytest
 
-from addon.blender import materials, nodes, scene as sm_scene
+from addon.blender import materials, nodes, scene as sm_scene, versions
+from addon.blender.sockets import socket_in, socket_out
 from addon.core import Light, bundled, lighting, shade_points
 
 RELATIVE_TOLERANCE = 1e-4
@@ -162,7 +163,7 @@ def build_scene(resolution=RESOLUTION, *, plane=True):
     settings.exr_codec = "NONE"
     if scene.world is None:
         scene.world = bpy.data.worlds.new("World")
-    if bpy.app.version < (5, 0, 0):  # always on in 5.0, where setting it is deprecated
+    if not versions.has("nodes_always"):
         scene.world.use_nodes = True
     background = next(n for n in scene.world.node_tree.nodes if n.type == "BACKGROUND")
     background.inputs["Color"].default_value = (0, 0, 0, 1)
@@ -255,18 +256,18 @@ def constant_material(model, lights, params=None, name="sm_test", normal_output=
         else:
             add = tree.nodes.new("ShaderNodeVectorMath")
             add.operation = "ADD"
-            tree.links.new(total, add.inputs[0])
-            tree.links.new(node.outputs["Radiance"], add.inputs[1])
-            total = add.outputs[0]
+            tree.links.new(total, socket_in(add, "Vector"))
+            tree.links.new(node.outputs["Radiance"], socket_in(add, "Vector_001"))
+            total = socket_out(add, "Vector")
     add = tree.nodes.new("ShaderNodeVectorMath")
     add.operation = "ADD"
-    tree.links.new(total, add.inputs[0])
-    tree.links.new(first.outputs["Ambient"], add.inputs[1])
+    tree.links.new(total, socket_in(add, "Vector"))
+    tree.links.new(first.outputs["Ambient"], socket_in(add, "Vector_001"))
     emission = tree.nodes.new("ShaderNodeEmission")
     emission.inputs["Strength"].default_value = 1.0
-    tree.links.new(add.outputs[0], emission.inputs["Color"])
+    tree.links.new(socket_out(add, "Vector"), emission.inputs["Color"])
     output = tree.nodes.new("ShaderNodeOutputMaterial")
-    tree.links.new(emission.outputs[0], output.inputs["Surface"])
+    tree.links.new(socket_out(emission, "Emission"), output.inputs["Surface"])
     return material
 
 
@@ -426,7 +427,7 @@ def test_lambert_equals_cycles_diffuse_bsdf(tmp_path):
     node.inputs["Color"].default_value = (*rho, 1.0)
     node.inputs["Roughness"].default_value = 0.0
     output = diffuse.node_tree.nodes["Material Output"]
-    diffuse.node_tree.links.new(node.outputs[0], output.inputs["Surface"])
+    diffuse.node_tree.links.new(node.outputs["BSDF"], output.inputs["Surface"])
     assign(objects, diffuse)
     scene = bpy.context.scene
     scene.cycles.max_bounces = 1
@@ -665,7 +666,7 @@ def test_reapplying_reuses_and_an_old_version_is_rebuilt_in_place():
     user = material.node_tree.nodes.new("ShaderNodeGroup")
     user.node_tree = group
     rgb = material.node_tree.nodes.new("ShaderNodeRGB")
-    material.node_tree.links.new(rgb.outputs[0], user.inputs["diffuse"])
+    material.node_tree.links.new(socket_out(rgb, "Color"), user.inputs["diffuse"])
     # Pretend it was made by an older add-on, with a node removed.
     group[nodes.VERSION_PROP] = "old"
     group.nodes.remove(next(n for n in group.nodes if n.bl_idname == "ShaderNodeMath"))
@@ -825,8 +826,7 @@ EEVEE_CONE_EDGE_TOLERANCE = 3e-2
 
 
 def eevee_engine_id() -> str:
-    items = bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
-    return "BLENDER_EEVEE_NEXT" if "BLENDER_EEVEE_NEXT" in items else "BLENDER_EEVEE"
+    return versions.eevee_engine()
 
 
 @pytest.mark.slow

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import addon
-from addon.blender import geometry_nodes, live, operators, properties
+from addon.blender import geometry_nodes, live, operators, properties, versions
 
 
 def select(*objects):
@@ -201,8 +201,6 @@ def test_live_mode_recomputes_exactly_the_affected_objects(scene):
     assert all(not r.done for r in live.flush())
 
 
-@pytest.mark.skipif(not properties.UPDATE_CALLBACKS,
-                    reason="the bpy 4.2 module crashes at exit with update callbacks: none there")
 def test_live_mode_follows_parameter_changes_made_from_python(scene):
     cube, sphere = scene.objects["Cube"], scene.objects["Sphere"]
     settings = scene.sm_settings
@@ -245,15 +243,12 @@ def test_live_mode_with_the_modifier_sets_inputs_and_rebuilds_only_for_new_light
     bpy.context.view_layer.update()
     assert live.flush() == [] and live._state["last_geometry_nodes"]["rebuilt"] == 0
     settings.params_lambert.diffuse = (0.1, 0.9, 0.1)  # an input, not the tree
-    if not properties.UPDATE_CALLBACKS:  # the 4.2 module: followed at the next update
-        scene.objects["Light"].location.x += 0.5
-        bpy.context.view_layer.update()
     live.flush()
     modifier = geometry_nodes.our_modifiers(cube)[0]
     assert live._state["last_geometry_nodes"] == {"inputs": 1, "rebuilt": 0}
     assert modifier.node_group == tree
     diffuse = next(i for i in tree.interface.items_tree if i.name == "diffuse")
-    assert tuple(modifier[diffuse.identifier])[:3] == pytest.approx((0.1, 0.9, 0.1))
+    assert tuple(versions.modifier_input(modifier, diffuse.identifier))[:3] == pytest.approx((0.1, 0.9, 0.1))
     data = bpy.data.lights.new("second", "SUN")  # a new light: the tree is rebuilt
     second = bpy.data.objects.new("second", data)
     scene.collection.objects.link(second)

@@ -408,11 +408,6 @@ def test_unchanged_object_is_cached_and_any_change_recomputes():
     positions = np.empty(len(obj.data.vertices) * 3, np.float32)  # bulk edit, no update()
     obj.data.attributes["position"].data.foreach_get("vector", positions)
     obj.data.attributes["position"].data.foreach_set("vector", positions * 1.1)
-    if bpy.app.version < (5, 0, 0):
-        # 4.2 neither tags nor re-evaluates a bulk write until mesh.update(): the evaluated
-        # mesh the user sees is unchanged, and so is the pass's result
-        assert _status(obj) == "cached"
-        obj.data.update()
     assert _status(obj) == "done"
 
     assert _status(obj, params={"diffuse": (0.5, 0.5, 0.5)}) == "done"  # a parameter

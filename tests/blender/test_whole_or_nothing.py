@@ -122,9 +122,9 @@ def test_a_geometry_nodes_instancer_is_skipped_saying_why(registered):
     instance = tree.nodes.new("GeometryNodeInstanceOnPoints")
     ico = tree.nodes.new("GeometryNodeMeshIcoSphere")
     out = tree.nodes.new("NodeGroupOutput")
-    tree.links.new(source.outputs[0], instance.inputs["Points"])
+    tree.links.new(source.outputs["Geometry"], instance.inputs["Points"])
     tree.links.new(ico.outputs["Mesh"], instance.inputs["Instance"])
-    tree.links.new(instance.outputs["Instances"], out.inputs[0])
+    tree.links.new(instance.outputs["Instances"], out.inputs["Geometry"])
     cube.modifiers.new("Instancer", "NODES").node_group = tree
     report = sm.shade([cube], "lambert", "gouraud")
     assert report["Cube"].status == "skipped"
