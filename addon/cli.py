@@ -316,7 +316,7 @@ def need_bpy(what: str):
             import bpy
     except ImportError:
         raise CliError(f"{what} needs Blender's bpy module: run it with the bpy wheel "
-                       f"(e.g. .venv-bpy5.0/bin/python -m addon ...) or as "
+                       f"(e.g. .venv-bpy5.3/bin/python -m addon ...) or as "
                        f"blender -b FILE -c {PROG} ...", 1) from None
     return bpy
 

@@ -2,7 +2,7 @@
 (five spheres, one per specular shader, two point lights) rendered by EEVEE and compared
 with the software pass per pixel. Not a test (about 35 s of shader compilation here).
 
-    .venv-bpy5.0/bin/python bench/bench_blender_internal_eevee.py [OUT_DIR]
+    .venv-bpy5.3/bin/python bench/bench_blender_internal_eevee.py [OUT_DIR]
 """
 
 import sys

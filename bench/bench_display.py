@@ -1,7 +1,7 @@
 """Benchmark of the sheet's display step: N linear images of W x H through a view transform,
 three ways side by side in one run.
 
-    .venv-bpy5.0/bin/python bench/bench_display.py [--size 320x240] [--count 19] [--view AgX]
+    .venv-bpy5.3/bin/python bench/bench_display.py [--size 320x240] [--count 19] [--view AgX]
 
 - Blender: ``addon.blender.colour.display`` (the images stacked into float Images, saved by
   ``Image.save_render`` as 8-bit PNG through the view, read back by Blender): what the

@@ -7,7 +7,7 @@ repeatedly for ``--seconds``, in ten bursts, and writes the best and the median 
 rate into the DOM (read back with --dump-dom). Headless Chromium here has no GPU: the canvas is drawn by the CPU, and the
 JavaScript (the emitted model code and the page's rasterizer) is what is measured.
 
-    .venv-bpy5.0/bin/python bench/bench_explorer.py [--seconds 2] [--models blinn_phong,cook_torrance]
+    .venv-bpy5.3/bin/python bench/bench_explorer.py [--seconds 2] [--models blinn_phong,cook_torrance]
 """
 
 from __future__ import annotations

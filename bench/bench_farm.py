@@ -1,6 +1,6 @@
 """Jobs on Dask (addon.farm) against the run in one process, side by side in one run.
 
-    .venv-bpy5.0/bin/python bench/bench_farm.py [--resolution 320x240] [--samples 16]
+    .venv-bpy5.3/bin/python bench/bench_farm.py [--resolution 320x240] [--samples 16]
 
 Prints, for the render job of the issue (6 models x 3 frequencies x 4 frames of
 sample_blends/lookdev.blend, software engine) and for the comparison sheet of the same file

@@ -3,7 +3,7 @@ direction set, and one Jacobian's p + 1 evaluations two ways side by side: one p
 the parameters as varying inputs (what the fit does) against a program compiled per
 parameter vector with the values folded in (what the software pass does for one setting).
 
-    .venv-bpy5.0/bin/python bench/bench_fit.py [--repeats 5] [--json]
+    .venv-bpy5.3/bin/python bench/bench_fit.py [--repeats 5] [--json]
 """
 
 import argparse

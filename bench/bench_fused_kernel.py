@@ -1,12 +1,12 @@
 """What a fused, compiled kernel would give the numpy pass: a measurement for a decision.
 
-    .venv-bpy5.0/bin/python bench/bench_fused_kernel.py [--numba-path DIR] [--cc gcc]
+    .venv-bpy5.3/bin/python bench/bench_fused_kernel.py [--numba-path DIR] [--cc gcc]
         [--march x86-64 x86-64-v3] [--points 1000000] [--repeat 7] [--json out.json]
 
 Neither numba nor a C compiler is a dependency of this project, and nothing else uses
 them. For numba, put it in a folder of its own, outside the venv and the extension:
 
-    .venv-bpy5.0/bin/python -m pip install --target /tmp/nb --no-deps numba==0.60.0 llvmlite==0.43.0
+    .venv-bpy5.3/bin/python -m pip install --target /tmp/nb --no-deps numba==0.60.0 llvmlite==0.43.0
 
 Issue 14's remaining targets (1M points: Lambert at most 2x the floor, Blinn-Phong with 4
 lights at most 5x) are bounded by numpy running one pass over memory per operation (see

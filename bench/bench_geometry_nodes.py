@@ -1,6 +1,6 @@
 """Benchmark the Geometry Nodes backend against the numpy pass and its floor, after a light moves.
 
-    .venv-bpy5.0/bin/python bench/bench_geometry_nodes.py [--sizes 10000 100000 1000000]
+    .venv-bpy5.3/bin/python bench/bench_geometry_nodes.py [--sizes 10000 100000 1000000]
         [--repeat 5] [--objects 2000] [--object-vertices 500]
         [--shadow-sizes 100000 1000000] [--occluder-triangles 50000] [--stages 1000000]
         [--json out.json]

@@ -1,7 +1,7 @@
 """Benchmark of the model node groups: node count, Cycles render time next to a Principled
 BSDF on the same scene, and EEVEE shader compile time.
 
-    .venv-bpy5.0/bin/python bench/bench_nodegroups.py [--no-eevee] [--size 128] [--samples 16]
+    .venv-bpy5.3/bin/python bench/bench_nodegroups.py [--no-eevee] [--size 128] [--samples 16]
 
 The scene is the test scene of tests/blender/test_nodegroups.py (a smooth sphere on a
 plane, orthographic camera) under a point light and a sun. Cycles: CPU, denoising off, the

@@ -1,7 +1,7 @@
 """What the panel's work costs: a live-mode update on a 100k-vertex mesh, and Apply / Revert
 on many objects, through the operators a user presses.
 
-    .venv-bpy5.0/bin/python bench/bench_panel.py [--vertices 100000] [--objects 100] [--json]
+    .venv-bpy5.3/bin/python bench/bench_panel.py [--vertices 100000] [--objects 100] [--json]
 
 Prints a table and, with --json, one JSON object. Best of --repeat runs for each number.
 """

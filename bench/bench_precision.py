@@ -1,6 +1,6 @@
 """float32 against float64 on many well-conditioned random points, per model.
 
-    .venv-bpy5.0/bin/python bench/bench_precision.py [--points 200000] [--json]
+    .venv-bpy5.3/bin/python bench/bench_precision.py [--points 200000] [--json]
 
 'Well-conditioned' is defined in tests/core/test_stability.py (no point near a kink of
 max(0, .), lights at least 0.1 away). Prints the largest and the 99.9th-percentile relative

@@ -6,7 +6,7 @@ rasterizer renders it at each frequency with Blinn-Phong; Cycles renders the sam
 Times are the best of ``--repeat`` runs (the machine is noisy); the ratio is Cycles'
 time over the rasterizer's. Prints a table and one JSON line.
 
-    .venv-bpy5.0/bin/python bench/bench_raster.py [--repeat 5] [--no-cycles]
+    .venv-bpy5.3/bin/python bench/bench_raster.py [--repeat 5] [--no-cycles]
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Benchmark the core's ray caster and what shadows add to the software pass (no Blender).
 
-    .venv-bpy5.0/bin/python bench/bench_raycast.py [--points 1000000] [--repeat 3]
+    .venv-bpy5.3/bin/python bench/bench_raycast.py [--points 1000000] [--repeat 3]
         [--sizes 10000 100000 1000000] [--json out.json]
 
 Side by side in one run:

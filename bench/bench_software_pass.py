@@ -1,6 +1,6 @@
 """Benchmark the software pass inside Blender against the floor, a Python loop and Cycles.
 
-    .venv-bpy5.0/bin/python bench/bench_software_pass.py [--sizes 10000 100000 1000000]
+    .venv-bpy5.3/bin/python bench/bench_software_pass.py [--sizes 10000 100000 1000000]
         [--repeat 5] [--bake-max 1000000] [--json out.json]
         [--scenes 1x1000000 100x10000 2000x500 1x10000] [--only-scenes]
 

@@ -2,7 +2,7 @@
 of a sample, against the per-pixel render of the same model at level 6. Prints the table,
 the Pareto front and ratios; writes the table, the data and the plots.
 
-    .venv-bpy5.0/bin/python bench/bench_time_vs_error.py [--output docs/images] [--sample NAME]
+    .venv-bpy5.3/bin/python bench/bench_time_vs_error.py [--output docs/images] [--sample NAME]
     python bench/bench_time_vs_error.py --plot-only docs/images/time_vs_error.json
         (any Python with matplotlib, see requirements/bench.txt: a second, matplotlib plot)
 

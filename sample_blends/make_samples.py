@@ -1,6 +1,6 @@
 """Regenerate every sample scene in this folder (run with the bpy module):
 
-    .venv-bpy4.2/bin/python sample_blends/make_samples.py [--only NAME]
+    .venv-bpy4.5/bin/python sample_blends/make_samples.py [--only NAME]
 
 Run it with Blender 4.2 LTS: files written by 5.0 do not open in 4.2, while 5.0 opens 4.2's.
 

@@ -35,7 +35,7 @@ import bpy
 
 from ..core import frequencies, ir, lighting, looks, models as model_files
 from ..core.models import Model
-from . import nodes, osl_shadows, scene as scene_io, versions
+from . import nodes, pixel_shadows, scene as scene_io, versions
 from .sockets import MATH_INPUTS, XYZ, socket_in, socket_out
 
 FREQUENCIES = frequencies.ALL
@@ -480,7 +480,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
                 tree.links.new(socket, node.inputs[socket.name])
         radiance = node.outputs["Radiance"]
         if light is not None and light.name in shadowed:  # this light's term x visibility
-            radiance, _ = osl_shadows.times_visibility(tree, rig, radiance,
+            radiance, _ = pixel_shadows.times_visibility(tree, rig, radiance,
                                                        (150, -700 * index - 200))
         if first is None:
             first = node
@@ -739,11 +739,11 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
     casting = [light.name for light in lights
                if (light.data.use_shadow if shadows is None else shadows)]
     shadowed = frozenset(casting) if frequency not in ATTRIBUTES else frozenset()
-    warnings = [osl_shadows.warning(scene)] if shadowed and osl_shadows.warning(scene) else []
+    warnings = [pixel_shadows.warning(scene)] if shadowed and pixel_shadows.warning(scene) else []
     casters = geometry_nodes.scene_casters(scene, geometry_nodes.shaded_names(
         scene, [o for o in objects if o.type == "MESH"])) if live and casting else None
     left_out = {}  # caster -> why the live colours cannot see it (geometry_nodes.Shadows)
-    osl_shadows.failures.clear()
+    pixel_shadows.failures.clear()
     for light in lights:  # once per call; every material below shares these rigs
         ensure_light_rig(light, rebuild=True,
                          tree_type=geometry_nodes.TREE if live else "ShaderNodeTree")
@@ -793,8 +793,8 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
         warnings.append(f"live flat and Gouraud colours: {caster} casts no shadow on "
                         f"{', '.join(receivers)} there (Bake Software Pass has it)")
     _remove_unused(replaced)
-    if osl_shadows.failures:
-        warnings.append(osl_shadows.NO_SOCKETS.format(", ".join(sorted(set(osl_shadows.failures)))))
+    if pixel_shadows.failures:
+        warnings.append(pixel_shadows.NO_SOCKETS.format(", ".join(sorted(set(pixel_shadows.failures)))))
     return {"materials": [m.name for m in made.values()],
             "lights": [light.name for light in lights], "shadowed": sorted(shadowed),
             "warnings": warnings, "skipped": skipped}

@@ -241,18 +241,17 @@ class OBJECT_OT_sm_ab_toggle(_SelectionOperator, bpy.types.Operator):
 
 
 class SCENE_OT_sm_enable_osl(bpy.types.Operator):
-    """Switch the scene to what the per-pixel shadow nodes need: Cycles on the CPU with
-    Open Shading Language (OSL does not run on the GPU)"""
+    """Switch the scene to what the per-pixel shadow nodes need: Cycles (from Blender 5.1,
+    whose Raycast node traces them), or Cycles on the CPU with Open Shading Language"""
 
     bl_idname = "scene.sm_enable_osl"
-    bl_label = "Enable OSL Shadows"
+    bl_label = "Enable Shadows"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        from . import osl_shadows
+        from . import pixel_shadows
 
-        osl_shadows.enable(context.scene)
-        self.report({"INFO"}, "Cycles, CPU, Open Shading Language: per-pixel shadows on")
+        self.report({"INFO"}, pixel_shadows.enable(context.scene))
         return {"FINISHED"}
 
 

@@ -15,7 +15,7 @@ so ``apply`` says so (docs/shadows.md has the engine table).
 
 The Cycles add-on creates a script node's sockets when the script is assigned, and only
 while the scene's engine is Cycles; in Blender 5.0 it needs the ``oslquery`` Python module,
-which the ``bpy`` wheel ships under ``bpy/<version>/python/lib/python3.11/site-packages``
+which the ``bpy`` wheel ships under ``bpy/<version>/python/lib/python3.X/site-packages``
 without putting it on ``sys.path`` (``ensure_oslquery`` does; Blender itself has it).
 """
 
@@ -182,7 +182,7 @@ def warning(scene) -> str:
         return ""
     return ("shadows per pixel need Cycles on the CPU with Open Shading Language (Render "
             "Properties > Shading System); without it the shadow nodes give no shadow. "
-            "Use 'Enable OSL Shadows' in the Shading Models panel to switch")
+            "Use 'Enable Shadows' in the Shading Models panel to switch")
 
 
 def enable(scene) -> None:

@@ -36,7 +36,7 @@ def draw_shading(layout, context):
     kind, text = scene_io.shadow_support(scene, settings.frequency)
     column.label(text=text, icon="CHECKMARK" if kind == "exact" else "INFO")
     if kind == "none" and scene.sm_settings.shadows != "OFF":
-        column.operator("scene.sm_enable_osl", icon="SHADING_RENDERED")
+        column.operator("scene.sm_enable_osl", icon="SHADING_RENDERED")  # Enable Shadows
 
     model = library.registry().models.get(settings.model)
     if model is not None:

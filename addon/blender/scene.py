@@ -7,6 +7,7 @@ import math
 import bpy
 
 from ..core import Light, View, frequencies
+from . import pixel_shadows
 
 #: Blender light type -> core light kind. Area lights are a point at their centre.
 LIGHT_KINDS = {"POINT": "POINT", "SUN": "SUN", "SPOT": "SPOT", "AREA": "AREA"}
@@ -193,9 +194,4 @@ def shadow_support(scene, frequency: str):
     scene's render engine: kind is 'exact' or 'none' (the table in docs/shadows.md)."""
     if frequency in frequencies.SOFTWARE:
         return "exact", "Shadows: exact (software pass, any engine)"
-    cycles = getattr(scene, "cycles", None)
-    if scene.render.engine == "CYCLES" and cycles is not None:
-        if cycles.shading_system and cycles.device == "CPU":
-            return "exact", "Shadows: exact (Cycles, OSL shadow rays)"
-        return "none", "Shadows: none (needs OSL on the CPU)"
-    return "none", "Shadows: none per pixel in this engine (Cycles with OSL only)"
+    return pixel_shadows.support(scene)

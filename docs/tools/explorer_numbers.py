@@ -1,7 +1,7 @@
 """Remake the numbers of docs/explorer.md: every bundled model's directional albedo and
 reciprocity (core.brdf, float64), the albedo curves as a PNG and the lobes at 45 degrees.
 
-    .venv-bpy5.0/bin/python docs/tools/explorer_numbers.py [--screenshot]
+    .venv-bpy5.3/bin/python docs/tools/explorer_numbers.py [--screenshot]
 
 Writes docs/explorer.json (the numbers tests/core/test_brdf.py pins), docs/images/
 explorer_albedo.png, docs/images/explorer_lobes.png, and the tables of docs/explorer.md

@@ -4,7 +4,7 @@ set), the time each fit takes (the Cycles measurement, once per material, apart)
 comparison sheet's RMSE over its pixels (lookdev.blend, per pixel) with the rule and with
 the fit.
 
-    .venv-bpy5.0/bin/python docs/tools/fit_table.py [--samples 32] > table.md
+    .venv-bpy5.3/bin/python docs/tools/fit_table.py [--samples 32] > table.md
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """Draw the Shading Models panel as text, from the panel's real draw() code.
 
-    .venv-bpy5.0/bin/python docs/tools/panel_sketch.py docs/panel.txt
+    .venv-bpy5.3/bin/python docs/tools/panel_sketch.py docs/panel.txt
 
 The bpy module has no window to take a screenshot of, so this records what draw_shading()
 asks the layout for (labels, properties with their current values, buttons) on the

@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
-VENV_PREFIX = ".venv-bpy5.0/bin/python "
+VENV_PREFIX = ".venv-bpy5.3/bin/python "
 
 
 def documented_commands():
@@ -57,7 +57,7 @@ def test_readme_panel_sketch_is_what_the_panel_draws():
 
 def benchmark_commands():
     text = (ROOT / "docs" / "benchmarks.md").read_text()
-    return re.findall(r"^\.venv-bpy5\.0/bin/python (bench/\S+\.py)", text, re.M)
+    return re.findall(r"^\.venv-bpy5\.3/bin/python (bench/\S+\.py)", text, re.M)
 
 
 @pytest.mark.parametrize("script", benchmark_commands())

@@ -1,10 +1,10 @@
-"""The panel's side of shadows: Apply per pixel in a scene without OSL says so (never
-switching silently), the panel names the shadows the engine gives and offers Enable OSL
-Shadows, which switches to Cycles on the CPU with OSL."""
+"""The panel's side of shadows: Apply per pixel in an engine without them says so (never
+switching silently), the panel names the shadows the engine gives and offers Enable
+Shadows, which switches to Cycles (before Blender 5.1: on the CPU with OSL)."""
 
 import bpy
 
-from addon.blender import scene as scene_io
+from addon.blender import pixel_shadows, scene as scene_io, versions
 
 from .test_operators import info_lines, scene, select  # noqa: F401  (the fixture)
 
@@ -15,19 +15,29 @@ def test_apply_says_when_per_pixel_shadows_need_osl_and_the_switch_is_offered(sc
     scene.sm_settings.frequency = "phong"
     select(cube)
     assert bpy.ops.object.sm_apply_model() == {"FINISHED"}
+    raycast = pixel_shadows.uses_raycast()
+    needs = "Cycles or EEVEE" if raycast else "Open Shading Language"
     lines = info_lines(capfd)
-    assert any("Open Shading Language" in line for line in lines), lines
+    assert any(needs in line for line in lines), lines
     assert scene.render.engine == "BLENDER_WORKBENCH"  # nothing switched behind the user
     kind, text = scene_io.shadow_support(scene, "phong")
-    assert kind == "none" and "Cycles with OSL" in text
+    assert kind == "none" and ("Cycles or EEVEE" if raycast else "Cycles with OSL") in text
     assert scene_io.shadow_support(scene, "gouraud")[0] == "exact"
+    scene.cycles.shading_system = False
     assert bpy.ops.scene.sm_enable_osl() == {"FINISHED"}
-    assert scene.render.engine == "CYCLES" and scene.cycles.shading_system
-    assert scene.cycles.device == "CPU"
-    assert scene_io.shadow_support(scene, "phong")[0] == "exact"
+    assert scene.render.engine == "CYCLES"
+    if not raycast:  # OSL runs on the CPU only
+        assert scene.cycles.shading_system and scene.cycles.device == "CPU"
+    kind, text = scene_io.shadow_support(scene, "phong")
+    assert kind == "exact" and ("Raycast" if raycast else "OSL") in text
     assert any("per-pixel shadows on" in line for line in info_lines(capfd))
+    if raycast:  # EEVEE: screen-space rays, said so
+        scene.render.engine = versions.eevee_engine()
+        assert scene_io.shadow_support(scene, "phong")[0] == "screen-space"
+        assert "screen-space" in pixel_shadows.warning(scene)
+        scene.render.engine = "CYCLES"
     # shadows off: nothing to say
     scene.sm_settings.shadows = "OFF"
-    scene.cycles.shading_system = False
+    scene.render.engine = "BLENDER_WORKBENCH"
     assert bpy.ops.object.sm_apply_model() == {"FINISHED"}
-    assert not any("Open Shading Language" in line for line in info_lines(capfd))
+    assert not any(needs in line for line in info_lines(capfd))

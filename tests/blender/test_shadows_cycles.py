@@ -1,5 +1,5 @@
-"""Per-pixel shadows of the node groups in Cycles (OSL, CPU, 1 sample, no denoiser): a UV
-sphere above a plane under a point light. Shadowed plane pixels are 0, lit ones equal the
+"""Per-pixel shadows of the node groups in Cycles (1 sample, no denoiser; the Raycast node
+from Blender 5.1, OSL on the CPU before): a UV sphere above a plane under a point light. Shadowed plane pixels are 0, lit ones equal the
 software rasterizer with the same shadows; the file saved and reopened without the
 extension and with scripts off renders the same."""
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender import osl_shadows
+from addon.blender import pixel_shadows
 from addon.blender.camera import camera_from_object, meshes_from_scene
 from addon.blender.scene import scene_lights
 from addon.core import bundled
@@ -44,7 +44,7 @@ def neighbours_all(mask):
     return out
 
 
-def test_osl_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
+def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
     plane, sphere, light = scene_with_sphere("point")
     scene = bpy.context.scene
     scene.world = None
@@ -56,10 +56,16 @@ def test_osl_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
     scene.cycles.shading_system = False
     report = sm.apply([plane, sphere], "lambert", "phong", PARAMS)
     assert report["shadowed"] == [light.name]
-    assert report["warnings"] and "Open Shading Language" in report["warnings"][0]
-    scene.cycles.shading_system = True
-    assert osl_shadows.warning(scene) == ""
-    image = cycles_image(scene, tmp_path / "osl.exr")
+    raycast = pixel_shadows.uses_raycast()
+    if raycast:  # no OSL needed: nothing to warn of
+        assert not report["warnings"], report["warnings"]
+        assert any(n.bl_idname == "ShaderNodeRaycast"
+                   for n in bpy.data.node_groups[pixel_shadows.RAYCAST_GROUP_NAME].nodes)
+    else:
+        assert report["warnings"] and "Open Shading Language" in report["warnings"][0]
+        scene.cycles.shading_system = True
+    assert pixel_shadows.warning(scene) == ""
+    image = cycles_image(scene, tmp_path / "shadowed.exr")
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
     meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
@@ -72,19 +78,22 @@ def test_osl_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
     assert dark.sum() > 20 and lit.sum() > 500
     assert np.abs(image[dark]).max() < 1e-6
     np.testing.assert_allclose(image[lit], frame.image[lit], rtol=1e-3)
-    # without shadows the same pixels are lit: the shadow came from the OSL node
+    # without shadows the same pixels are lit: the shadow came from the shadow node
     sm.apply([plane, sphere], "lambert", "phong", PARAMS, shadows=False)
     unshadowed = cycles_image(scene, tmp_path / "plain.exr")
     assert np.all(unshadowed[dark].max(axis=1) > 1e-3)
 
-    # OSL off: the shadow nodes do not run and must leave every light whole (not black,
-    # not half: a dropped script link reads its input's own value)
-    scene.cycles.shading_system = False
-    sm.apply([plane, sphere], "lambert", "phong", PARAMS)
-    # (the plain render ran through OSL, this one through SVM: float32 rounding apart)
-    np.testing.assert_allclose(cycles_image(scene, tmp_path / "svm.exr"), unshadowed,
-                               rtol=1e-5, atol=1e-6)
-    scene.cycles.shading_system = True
+    if not raycast:
+        # OSL off: the shadow nodes do not run and must leave every light whole (not
+        # black, not half: a dropped script link reads its input's own value)
+        scene.cycles.shading_system = False
+        sm.apply([plane, sphere], "lambert", "phong", PARAMS)
+        # (the plain render ran through OSL, this one through SVM: float32 rounding apart)
+        np.testing.assert_allclose(cycles_image(scene, tmp_path / "svm.exr"), unshadowed,
+                                   rtol=1e-5, atol=1e-6)
+        scene.cycles.shading_system = True
+    else:
+        sm.apply([plane, sphere], "lambert", "phong", PARAMS)
     path = tmp_path / "shadows.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     script = tmp_path / "render.py"

@@ -96,7 +96,7 @@ def test_every_bundled_model_is_in_the_table(pinned):
     listed = {r["model"] for r in pinned["rows"]}
     missing = [m.id for m in bundled() if m.id not in listed]
     assert not missing, (f"docs/explorer.md has no numbers for {missing}: run "
-                         ".venv-bpy5.0/bin/python docs/tools/explorer_numbers.py")
+                         ".venv-bpy5.3/bin/python docs/tools/explorer_numbers.py")
 
 
 def test_the_table_is_what_the_models_give_today(pinned):
