@@ -51,7 +51,8 @@ bench: .venv-bpy$(MAIN_BLENDER)/installed
 demo: .venv-bpy$(MAIN_BLENDER)/installed
 	.venv-bpy$(MAIN_BLENDER)/bin/python -m addon demo
 
-test: $(addprefix test-,$(BLENDERS))
+# Every venv first: a suite also opens, in a newer Blender, files the oldest one saved.
+test: $(addsuffix /installed,$(addprefix .venv-bpy,$(BLENDERS))) $(addprefix test-,$(BLENDERS))
 
 # One Blender version alone: make test-5.3, make test-4.5, ... (pytest options in PYTEST_ARGS).
 $(addprefix test-,$(BLENDERS)): test-%: .venv-bpy%/installed
