@@ -71,6 +71,16 @@ INSTALL_SCRIPT = textwrap.dedent("""
     steps["enabled_again"] = module in bpy.context.preferences.addons
     prefs = bpy.context.preferences.addons[module].preferences
     steps["default_model"] = prefs.default_model
+    # the panel's buttons, as a user presses them on the factory cube (selected, active)
+    cube = bpy.data.objects["Cube"]
+    settings = bpy.context.scene.sm_settings
+    for frequency in ("gouraud", "flat", "phong"):
+        settings.frequency = frequency
+        steps[f"apply_{frequency}"] = bpy.ops.object.sm_apply_model() == {"FINISHED"}
+    steps["modifier_after_phong"] = any(m.type == "NODES" for m in cube.modifiers)
+    steps["match"] = bpy.ops.object.sm_match_material() == {"FINISHED"}
+    steps["revert"] = bpy.ops.object.sm_revert() == {"FINISHED"}
+    steps["material_back"] = cube.material_slots[0].material.name == "Material"
     print("RESULT " + json.dumps(steps))
 """)
 
@@ -88,7 +98,9 @@ def test_install_enable_disable_enable(extension_zip, tmp_path):
     assert steps == {"enabled_after_install": True, "preferences_class": True,
                      "registered_twice": True, "disabled": True, "classes_gone": True,
                      "unregistered_twice": True, "enabled_again": True,
-                     "default_model": "blinn_phong"}
+                     "default_model": "blinn_phong", "apply_gouraud": True,
+                     "apply_flat": True, "apply_phong": True, "modifier_after_phong": False,
+                     "match": True, "revert": True, "material_back": True}
 
 
 def test_register_twice_and_unregister_after_failed_register(monkeypatch):
