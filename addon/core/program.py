@@ -598,12 +598,18 @@ class Program:
         for index, (op, args, target) in enumerate(self.steps):
             values = tuple(map(get, args))
             ufunc = np.sqrt if index in self.plain_sqrt else UFUNCS.get(op)
-            if ufunc is not None:  # out positional: half the call's overhead of out=
+            if ufunc is not None and ufunc not in _KEYWORD_OUT:
+                # out positional: half the call's overhead of out=
                 steps.append((ufunc, (*values, views[target])))
             else:
                 kernel = divide_nonnegative if index in self.nonnegative_div else KERNELS[op]
                 steps.append((kernel, (views[target], mask, *values)))
         return steps, [get(s) for s in self.outputs]
+
+
+#: numpy 2.4 deprecates a positional out for these two (a later numpy refuses it): they run
+#: as their KERNELS, with out= (operations.KERNELS["max"], ["min"]).
+_KEYWORD_OUT = (np.maximum, np.minimum)
 
 
 class _Workspace:
