@@ -21,7 +21,7 @@ it). The material that shows the attribute is the software pass's
     falloff variant, instanced once per light). One node per interned IR node. Model
     parameters are group inputs, fed by the modifier's inputs: a parameter change sets an
     input, never rebuilds the tree.
-``SM GN Light <light>`` (a light rig, ``materials.ensure_light_rig`` for Geometry Nodes)
+``SM GN Light <light>`` (a light rig, ``light_rigs.ensure_light_rig`` for Geometry Nodes)
     world location and -Z axis from an Object Info node, power, colour, spot size and blend
     from SUM drivers (no Python expression), the cone and intensity maths shared with the
     shader rigs.
@@ -58,8 +58,9 @@ from ..core import frequencies, ir, lighting
 from ..core.lighting import Light
 from ..core.models import Model
 from ..core.numerics import DEGENERATE_FACE_RELATIVE_AREA, SELF_HIT_RELATIVE_DISTANCE
-from . import nodes, occluders, versions
-from .sockets import MATH_INPUTS, XYZ, matrix_output, socket_in, socket_out
+from . import light_rigs, nodes, occluders, versions
+from .node_build import math_node
+from .sockets import XYZ, matrix_output, socket_in, socket_out
 
 SHARED_KIND = "gn_shared"
 LIGHT_GROUP_KIND = "gn_light"
@@ -600,20 +601,6 @@ def _normal_source(tree, domain: str):
 SUN_RAY_LENGTH = 1e30
 
 
-def _math(tree, operation, a, b, location, label="", frame=None):
-    """A Math node on sockets or numbers."""
-    node = _node(tree, "ShaderNodeMath", location, label, operation=operation)
-    for socket, value in zip((socket_in(node, key) for key in MATH_INPUTS[:2]), (a, b)):
-        if value is None:
-            continue
-        if isinstance(value, (int, float)):
-            socket.default_value = value
-        else:
-            _link(tree, value, socket)
-    node.parent = frame
-    return socket_out(node, "Value")
-
-
 def _vector(tree, operation, a, b, location, label="", frame=None, output="Vector"):
     """A Vector Math node on ``a`` and ``b`` (a socket, a Scale number, or None)."""
     node = _node(tree, "ShaderNodeVectorMath", location, label, operation=operation)
@@ -700,8 +687,8 @@ def ensure_caster_size_group():
         absolute = _vector(tree, "ABSOLUTE", world, None, (600, 0))
         split = _node(tree, "ShaderNodeSeparateXYZ", (750, 0))
         _link(tree, absolute, socket_in(split, "Vector"))
-        most = _math(tree, "MAXIMUM", socket_out(split, "X"), socket_out(split, "Y"), (900, 0))
-        most = _math(tree, "MAXIMUM", most, socket_out(split, "Z"), (1050, 0))
+        most = math_node(tree, "MAXIMUM", socket_out(split, "X"), socket_out(split, "Y"), (900, 0))
+        most = math_node(tree, "MAXIMUM", most, socket_out(split, "Z"), (1050, 0))
         statistic = _node(tree, "GeometryNodeAttributeStatistic", (1200, 0),
                           domain="POINT", data_type="FLOAT")
         _link(tree, given["Geometry"], statistic.inputs["Geometry"])
@@ -759,7 +746,7 @@ def _scene_scale(tree, casters, location, frame):
         size = _group_node(tree, ensure_caster_size_group(), (x, y - 200 * number),
                            "caster size", frame, geometry=caster.geometry,
                            transform=caster.transform)
-        largest = _math(tree, "MAXIMUM", socket_out(size, "Size"), largest, (x + 200, y - 200 * number),
+        largest = math_node(tree, "MAXIMUM", socket_out(size, "Size"), largest, (x + 200, y - 200 * number),
                         frame=frame)
     return largest
 
@@ -787,49 +774,49 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
     begin, remaining, going, blocked = min_distance, reach, None, None
     for number in range(SHADOW_RAY_CASTS):
         cx, cy = x + 900 + 1600 * number, y
-        length = _math(tree, "MULTIPLY", stretch, remaining, (cx - 150, cy - 150),
+        length = math_node(tree, "MULTIPLY", stretch, remaining, (cx - 150, cy - 150),
                        frame=frame)
         if going is not None:  # only where the previous hit did not count
-            length = _math(tree, "MULTIPLY", length, going, (cx - 150, cy - 250), frame=frame)
+            length = math_node(tree, "MULTIPLY", length, going, (cx - 150, cy - 250), frame=frame)
         cast = _node(tree, "GeometryNodeRaycast", (cx, cy), "shadow ray")
         cast.parent = frame
         _link(tree, geometry, cast.inputs["Target Geometry"])
         _link(tree, source, cast.inputs["Source Position"])
         _link(tree, along, cast.inputs["Ray Direction"])
         _link(tree, length, cast.inputs["Ray Length"])
-        t = _math(tree, "DIVIDE", cast.outputs["Hit Distance"], stretch, (cx + 200, cy),
+        t = math_node(tree, "DIVIDE", cast.outputs["Hit Distance"], stretch, (cx + 200, cy),
                   frame=frame)
-        from_point = _math(tree, "ADD", t, begin, (cx + 350, cy), frame=frame)
+        from_point = math_node(tree, "ADD", t, begin, (cx + 350, cy), frame=frame)
         dot = _node(tree, "ShaderNodeVectorMath", (cx + 200, cy - 150),
                     operation="DOT_PRODUCT")
         dot.parent = frame
         _link(tree, along, socket_in(dot, "Vector"))
         _link(tree, cast.outputs["Hit Normal"], socket_in(dot, "Vector_001"))
-        cosine = _math(tree, "ABSOLUTE", dot.outputs["Value"], None, (cx + 350, cy - 150),
+        cosine = math_node(tree, "ABSOLUTE", dot.outputs["Value"], None, (cx + 350, cy - 150),
                        frame=frame)
-        height = _math(tree, "MULTIPLY", from_point, cosine, (cx + 500, cy), frame=frame)
+        height = math_node(tree, "MULTIPLY", from_point, cosine, (cx + 500, cy), frame=frame)
         normal = _times(tree, normal_out, cast.outputs["Hit Normal"], False,
                         (cx + 200, cy - 300), "hit normal (world)", frame)
         scale = _vector(tree, "LENGTH", normal, None, (cx + 800, cy - 300), frame=frame,
                         output="Value")
-        near = _math(tree, "MULTIPLY", scale, min_distance, (cx + 950, cy - 300),
+        near = math_node(tree, "MULTIPLY", scale, min_distance, (cx + 950, cy - 300),
                      frame=frame)
-        beyond = _math(tree, "GREATER_THAN", height, near, (cx + 1100, cy),
+        beyond = math_node(tree, "GREATER_THAN", height, near, (cx + 1100, cy),
                        "beyond the self-hit distance", frame)
-        counts = _math(tree, "MULTIPLY", cast.outputs["Is Hit"], beyond, (cx + 1250, cy),
+        counts = math_node(tree, "MULTIPLY", cast.outputs["Is Hit"], beyond, (cx + 1250, cy),
                        frame=frame)
-        blocked = counts if blocked is None else _math(tree, "MAXIMUM", blocked, counts,
+        blocked = counts if blocked is None else math_node(tree, "MAXIMUM", blocked, counts,
                                                        (cx + 1400, cy), frame=frame)
         if number + 1 == SHADOW_RAY_CASTS:
             break
-        going = _math(tree, "SUBTRACT", cast.outputs["Is Hit"], counts, (cx + 1250, cy - 150),
+        going = math_node(tree, "SUBTRACT", cast.outputs["Is Hit"], counts, (cx + 1250, cy - 150),
                       "hit rejected: go on", frame)
         step = _vector(tree, "SCALE", along, min_distance, (cx + 200, cy - 500), frame=frame)
         source = _vector(tree, "ADD", cast.outputs["Hit Position"], step, (cx + 350, cy - 500),
                          frame=frame)
-        begin = _math(tree, "ADD", from_point, min_distance, (cx + 500, cy - 500), frame=frame)
-        end = _math(tree, "ADD", reach, min_distance, (cx + 500, cy - 600), frame=frame)
-        remaining = _math(tree, "MAXIMUM", _math(tree, "SUBTRACT", end, begin,
+        begin = math_node(tree, "ADD", from_point, min_distance, (cx + 500, cy - 500), frame=frame)
+        end = math_node(tree, "ADD", reach, min_distance, (cx + 500, cy - 600), frame=frame)
+        remaining = math_node(tree, "MAXIMUM", math_node(tree, "SUBTRACT", end, begin,
                                                  (cx + 650, cy - 600), frame=frame),
                           0.0, (cx + 800, cy - 600), frame=frame)
     return blocked
@@ -852,7 +839,7 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
         distance = _vector(tree, "LENGTH", offset, None, (x + 150, y - 60), frame=frame,
                            output="Value")
         direction = _vector(tree, "NORMALIZE", offset, None, (x + 150, y), frame=frame)
-        reach = _math(tree, "MULTIPLY_ADD", min_distance, -2.0, (x + 300, y - 60),
+        reach = math_node(tree, "MULTIPLY_ADD", min_distance, -2.0, (x + 300, y - 60),
                       frame=frame)
         _link(tree, distance, socket_in(reach.node, "Value_002"))
     step = _vector(tree, "SCALE", direction, min_distance, (x + 300, y), frame=frame)
@@ -869,9 +856,9 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
         else:
             _link(tree, reach, ray.inputs["Reach"])
         hit = socket_out(ray, "Blocked")
-        blocked = hit if blocked is None else _math(tree, "MAXIMUM", blocked, hit,
+        blocked = hit if blocked is None else math_node(tree, "MAXIMUM", blocked, hit,
                                                     (x + 800, y - 200 * number), frame=frame)
-    visible = _math(tree, "SUBTRACT", 1.0, blocked, (x + 1000, y), "visible", frame)
+    visible = math_node(tree, "SUBTRACT", 1.0, blocked, (x + 1000, y), "visible", frame)
     return visible
 
 
@@ -1112,8 +1099,6 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                          shadows: Shadows | None = None):
     """The modifier's tree: world-space geometry, rigs, the shading group, shadow rays,
     the store."""
-    from . import materials
-
     light_objects = list(light_objects)
     kinds = [lighting_kind(o) for o in light_objects]
     uses_view = reads_view(model)
@@ -1231,12 +1216,12 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                     _link(tree, other.outputs["Geometry"], socket_in(join, "Geometry"))
                 casters.append(_Caster(socket_out(join, "Geometry"), info.outputs["Transform"]))
             scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
-            min_distance = _math(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
+            min_distance = math_node(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                  (-100, -1500), "self-hit distance", shadow_frame)
         for index, light in enumerate(light_objects):
             y = -250 - 300 * index
             rig = _node(tree, "GeometryNodeGroup", (-500, y), light.name)
-            rig.node_tree = materials.ensure_light_rig(light, rebuild=False, tree_type=TREE)
+            rig.node_tree = light_rigs.ensure_light_rig(light, rebuild=False, tree_type=TREE)
             instances = []
             for number, falloff in enumerate(variants(model, kinds[index])):
                 one = _node(tree, "GeometryNodeGroup", (-250, y - 150 * number),
@@ -1311,7 +1296,7 @@ def _black_where_bad(tree, color, position, normal, geometry, frequency, locatio
         return socket_out(node, "Value" if operation in ("DOT_PRODUCT", "LENGTH") else "Vector")
 
     def math(operation, a, b, dy):
-        out = _math(tree, operation, a, b, (x + 200, y - dy), frame=frame)
+        out = math_node(tree, operation, a, b, (x + 200, y - dy), frame=frame)
         return out
 
     zero = (0.0, 0.0, 0.0)
