@@ -8,7 +8,7 @@ modules in ``addon.blender``, which ``register()`` loads (imported there, not he
 
 #: The add-on's module name as Blender knows it (``bl_ext.<repo>.shading_models`` when
 #: installed as an extension); preferences are keyed by it.
-ADDON_PACKAGE = __package__.rpartition(".")[0] or __package__
+from .blender.package import ADDON_PACKAGE  # noqa: E402, F401
 
 _registered = []
 

@@ -13,7 +13,7 @@ import zlib
 
 import bpy
 
-from .. import ADDON_PACKAGE
+from .package import ADDON_PACKAGE
 from ..core import models
 
 PREFERENCES_SOURCE = "preferences"

@@ -113,7 +113,6 @@ def _on_timer():
 
 def flush(scene=None):
     """Run the pending live pass now. Returns its ShadeReports (one per model group)."""
-    from .operators import _settings_groups
     from . import software_pass
 
     scene = scene or bpy.context.scene
@@ -124,7 +123,7 @@ def flush(scene=None):
     targets = [o for o in live_objects(scene) if everything or o.name in pending]
     started = time.perf_counter()
     reports = []
-    for model, frequency, params, objs in _settings_groups(targets, scene):
+    for model, frequency, params, objs in properties.settings_groups(targets, scene):
         reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene,
                                            shadows=properties.shadows_choice(scene)))
     _state["last_geometry_nodes"] = _refresh_geometry_nodes(scene, pending, everything)
@@ -145,11 +144,10 @@ def geometry_nodes_objects(scene):
 def _refresh_geometry_nodes(scene, pending, everything) -> dict:
     """Inputs set / objects re-applied, summed over the settings groups."""
     from . import materials
-    from .operators import _settings_groups
 
     total = {"inputs": 0, "rebuilt": 0}
     targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
-    for model, frequency, params, objs in _settings_groups(targets, scene):
+    for model, frequency, params, objs in properties.settings_groups(targets, scene):
         done = materials.refresh_live(objs, model, frequency, params, scene=scene,
                                       shadows=properties.shadows_choice(scene))
         for key in total:
@@ -204,11 +202,15 @@ HANDLERS = (
 def register():
     for name, handler in HANDLERS:
         app_handlers.add(name, handler)
+    if settings_changed not in properties.SETTINGS_LISTENERS:
+        properties.SETTINGS_LISTENERS.append(settings_changed)
 
 
 def unregister():
     for name, handler in HANDLERS:
         app_handlers.remove(name, handler)
+    if settings_changed in properties.SETTINGS_LISTENERS:
+        properties.SETTINGS_LISTENERS.remove(settings_changed)
     if bpy.app.timers.is_registered(_on_timer):
         bpy.app.timers.unregister(_on_timer)
     _state["timer"] = False

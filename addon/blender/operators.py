@@ -38,20 +38,6 @@ def _poll_selection(cls, context) -> bool:
     return True
 
 
-def _settings_groups(objects, scene):
-    """Objects grouped by the (model, frequency, parameters) their settings ask for."""
-    groups: dict = {}
-    for obj in objects:
-        settings = properties.effective(obj, scene)
-        model = library.registry().models.get(settings.model)
-        if model is None:
-            continue
-        params = properties.params_of(settings, model)
-        key = (model.id, settings.frequency, tuple(sorted(params.items())))
-        groups.setdefault(key, (model, settings.frequency, params, []))[3].append(obj)
-    return list(groups.values())
-
-
 def _skipped_text(others: int, extra: list) -> str:
     parts = []
     if others:
@@ -66,7 +52,7 @@ def apply_settings(objects, scene):
     from . import materials
 
     applied, problems = 0, []
-    for model, frequency, params, objs in _settings_groups(objects, scene):
+    for model, frequency, params, objs in properties.settings_groups(objects, scene):
         result = materials.apply(objs, model, frequency, params, scene=scene,
                                  shadows=properties.shadows_choice(scene))
         problems += result.get("warnings", [])

@@ -2,7 +2,7 @@
 
 import bpy
 
-from .. import ADDON_PACKAGE
+from .package import ADDON_PACKAGE
 from .properties import FREQUENCIES
 
 

@@ -46,11 +46,29 @@ def _float_limits(spec) -> dict:
     return limits
 
 
-def _changed(group, context):
-    """Every setting's update: live mode re-shades what the change affects."""
-    from . import live
+#: Called with (settings group, context) when any setting changes: live mode listens
+#: (``live.register``) and re-shades what the change affects.
+SETTINGS_LISTENERS: list = []
 
-    live.settings_changed(group, context)
+
+def _changed(group, context):
+    """Every setting's update: tell the listeners."""
+    for listener in list(SETTINGS_LISTENERS):
+        listener(group, context)
+
+
+def settings_groups(objects, scene):
+    """Objects grouped by the (model, frequency, parameters) their settings ask for."""
+    groups: dict = {}
+    for obj in objects:
+        settings = effective(obj, scene)
+        model = library.registry().models.get(settings.model)
+        if model is None:
+            continue
+        params = params_of(settings, model)
+        key = (model.id, settings.frequency, tuple(sorted(params.items())))
+        groups.setdefault(key, (model, settings.frequency, params, []))[3].append(obj)
+    return list(groups.values())
 
 
 _UPDATE = {"update": _changed}
