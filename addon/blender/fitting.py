@@ -307,7 +307,7 @@ def materials_of(objects_or_material) -> tuple:
     found, skipped = {}, []
     for obj in scene_io.usable_or_raise(objects_or_material):
         slots = [s.material for s in getattr(obj, "material_slots", [])]
-        originals = [mats._original_of(m)[0] for m in slots if m is not None]
+        originals = [mats.original_of(m)[0] for m in slots if m is not None]
         if not originals:
             skipped.append((obj.name, "has no material"))
         for material in originals:

@@ -395,7 +395,7 @@ def _ensure(kind: str, key: str, name: str, model: Model, build):
 
 
 def _parameter_sockets(model: Model) -> list:
-    return [("INPUT", name, nodes._socket_type(spec)) for name, spec in model.inputs.items()]
+    return [("INPUT", name, nodes.socket_type(spec)) for name, spec in model.inputs.items()]
 
 
 _FIELD_SOCKETS = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
@@ -411,13 +411,13 @@ def _plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
         # floats) between two of them is a conversion per point, twice (about 1 ms per
         # million points each way); parameters keep their Color sockets (single values)
         wanted = [("OUTPUT", n, _FIELD_SOCKETS[e.type]) for n, e in p.outputs.items()]
-        wanted += [("INPUT", n, nodes._socket_type(model.inputs[n]) if n in model.inputs
+        wanted += [("INPUT", n, nodes.socket_type(model.inputs[n]) if n in model.inputs
                     else _FIELD_SOCKETS[t]) for n, t in p.inputs.items()]
-        sockets = nodes._sync_interface(group, wanted)
+        sockets = nodes.sync_interface(group, wanted)
         for in_out, socket_name, _ in wanted:
             item = sockets[(in_out, socket_name)]
             if in_out == "INPUT" and socket_name in model.inputs:
-                nodes._configure_input(item, model.inputs[socket_name])
+                nodes.configure_input(item, model.inputs[socket_name])
             elif in_out == "INPUT":
                 item.description = nodes.PRELUDE_SOCKETS.get(
                     socket_name, "a value every light reads, computed once per point")
@@ -664,7 +664,7 @@ def _ensure_static(kind: str, name: str, sockets, build):
         return group
     if group is None:
         group = bpy.data.node_groups.new(name, TREE)
-    nodes._sync_interface(group, sockets)
+    nodes.sync_interface(group, sockets)
     group.nodes.clear()
     build(group, _node(group, "NodeGroupInput", (-800, 0)).outputs,
           _node(group, "NodeGroupOutput", (3600, 0)).inputs)
@@ -1110,9 +1110,9 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
     def build(tree):
         wanted = [("OUTPUT", "Geometry", "NodeSocketGeometry"),
                   ("INPUT", "Geometry", "NodeSocketGeometry")] + _parameter_sockets(model)
-        sockets = nodes._sync_interface(tree, wanted)
+        sockets = nodes.sync_interface(tree, wanted)
         for name, spec in model.inputs.items():
-            nodes._configure_input(sockets[("INPUT", name)], spec)
+            nodes.configure_input(sockets[("INPUT", name)], spec)
         if tree.animation_data:
             tree.animation_data_clear()
         tree.nodes.clear()

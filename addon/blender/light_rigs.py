@@ -128,10 +128,10 @@ def ensure_light_settings_group(tree_type="ShaderNodeTree"):
     terms = [(name, expr, (lines[formula.lines[name] - 1].strip() if formula.lines.get(name)
                            else name)[:63]) for name, expr in formula.names.items()]
     plan = nodes.GroupPlan(outputs, terms, dict(lighting.LIGHT_SETTINGS_INPUTS))
-    wanted = [("OUTPUT", name, nodes._SOCKET_TYPES[expr.type]) for name, expr in outputs.items()]
-    wanted += [("INPUT", name, nodes._SOCKET_TYPES[t])
+    wanted = [("OUTPUT", name, nodes.SOCKET_TYPES[expr.type]) for name, expr in outputs.items()]
+    wanted += [("INPUT", name, nodes.SOCKET_TYPES[t])
                for name, t in lighting.LIGHT_SETTINGS_INPUTS.items()]
-    nodes._sync_interface(group, wanted)
+    nodes.sync_interface(group, wanted)
     group.nodes.clear()
     nodes.TreeEmitter(group, plan).emit()
     group[nodes.ID_PROP] = "lighting"
@@ -165,7 +165,7 @@ def ensure_light_rig(light_obj, rebuild=True, tree_type="ShaderNodeTree"):
     if group.animation_data:
         group.animation_data_clear()
     group.nodes.clear()
-    nodes._sync_interface(group, [("OUTPUT", n, t) for n, t in RIG_OUTPUTS.items()])
+    nodes.sync_interface(group, [("OUTPUT", n, t) for n, t in RIG_OUTPUTS.items()])
     tree, data, kind = group, light_obj.data, light_obj.data.type
     out = tree.nodes.new("NodeGroupOutput")
     out.location = (900, 0)

@@ -67,7 +67,7 @@ def _is_generated(material) -> bool:
     return material is not None and material.get(GENERATED_PROP) is not None
 
 
-def _original_of(material):
+def original_of(material):
     """(original material or None, True) for a generated material; (material, False) else."""
     if _is_generated(material):
         return material.get(ORIGINAL_PROP), True
@@ -85,7 +85,7 @@ def ensure_software_pass_group():
         return group
     if group is None:
         group = bpy.data.node_groups.new("SM Software Pass", "ShaderNodeTree")
-    sockets = nodes._sync_interface(group, [("OUTPUT", "Shader", "NodeSocketShader"),
+    sockets = nodes.sync_interface(group, [("OUTPUT", "Shader", "NodeSocketShader"),
                                             ("INPUT", "gouraud", "NodeSocketFloat")])
     sockets[("INPUT", "gouraud")].min_value = 0.0
     sockets[("INPUT", "gouraud")].max_value = 1.0
@@ -299,17 +299,17 @@ def ensure_traced_group(model: Model):
         group = bpy.data.node_groups.new(f"SM {model.name} Traced", "ShaderNodeTree")
     outputs = model.traced
     formula = model.traced_terms
-    wanted = [("OUTPUT", key, nodes._SOCKET_TYPES[expr.type]) for key, expr in outputs.items()]
+    wanted = [("OUTPUT", key, nodes.SOCKET_TYPES[expr.type]) for key, expr in outputs.items()]
     used = ir.inputs_of(list(outputs.values()))
     ordered = [n for n in list(model.inputs) + list(nodes.PRELUDE_SOCKETS) if n in used]
     for name in ordered:
         spec = model.inputs.get(name)
-        socket_type = nodes._socket_type(spec) if spec else nodes._SOCKET_TYPES[used[name]]
+        socket_type = nodes.socket_type(spec) if spec else nodes.SOCKET_TYPES[used[name]]
         wanted.append(("INPUT", name, socket_type))
-    sockets = nodes._sync_interface(group, wanted)
+    sockets = nodes.sync_interface(group, wanted)
     for name in ordered:
         if name in model.inputs:
-            nodes._configure_input(sockets[("INPUT", name)], model.inputs[name])
+            nodes.configure_input(sockets[("INPUT", name)], model.inputs[name])
         else:
             sockets[("INPUT", name)].description = nodes.PRELUDE_SOCKETS.get(name, "")
             if name in ("P", "normal"):
@@ -463,7 +463,7 @@ def _validated_starts(objects, model, params) -> dict:
         if _why_not_applicable(obj):
             continue
         for slot in obj.material_slots:
-            original, _ = _original_of(slot.material)
+            original, _ = original_of(slot.material)
             key = original.name_full if original is not None else None
             if key in starts:
                 continue
@@ -535,7 +535,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             obj[ADDED_SLOTS_PROP] = obj.get(ADDED_SLOTS_PROP, 0) + 1
         for slot in obj.material_slots:
             current = slot.material
-            original, was_generated = _original_of(current)
+            original, was_generated = original_of(current)
             key = original.name_full if original is not None else None
             if was_generated and current.name_full in {m.name_full for m in made.values()}:
                 continue  # already done in this call (a shared mesh or material)
@@ -554,7 +554,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
                 replaced.add(current.name_full)
             slot.material = generated
         if live:
-            first, _ = _original_of(obj.material_slots[0].material)
+            first, _ = original_of(obj.material_slots[0].material)
             _, setup = geometry_nodes.apply_to_object(
                 obj, model, frequency, starts[first.name_full if first is not None else None],
                 lights, scene, shadows, casters)
@@ -592,7 +592,7 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
         current = _is_generated(obj.material_slots[0].material) if obj.material_slots else False
         if current and geometry_nodes.is_current(obj, model, frequency, lights, scene,
                                                   shadows, casters):
-            first, _ = _original_of(obj.material_slots[0].material)
+            first, _ = original_of(obj.material_slots[0].material)
             geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model,
                                       starts[first.name_full if first is not None else None])
             fresh.append(obj)

@@ -79,7 +79,7 @@ NODE_WIDTH = 150.0
 FRAME_GAP = 80.0
 ROW_GAP = 30.0
 
-_SOCKET_TYPES = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
+SOCKET_TYPES = {ir.SCALAR: "NodeSocketFloat", ir.VECTOR: "NodeSocketVector",
                  ir.COLOR: "NodeSocketColor"}
 
 _MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVIDE",
@@ -184,7 +184,7 @@ def ensure_group(model: Model):
     return group
 
 
-def _sync_interface(tree, wanted: list) -> dict:
+def sync_interface(tree, wanted: list) -> dict:
     """Make ``tree``'s interface hold exactly ``wanted`` = [(in_out, name, socket_type)],
     in order, keeping matching sockets (so links into group nodes survive a rebuild).
     Returns (in_out, name) -> interface socket."""
@@ -214,7 +214,7 @@ def _sync_interface(tree, wanted: list) -> dict:
     return sockets
 
 
-def _configure_input(item, spec) -> None:
+def configure_input(item, spec) -> None:
     """Default, range and tooltip of a model parameter's socket."""
     description = spec.description
     if spec.type == "color":
@@ -241,7 +241,7 @@ def _configure_input(item, spec) -> None:
     item.description = description[:255]
 
 
-def _socket_type(spec) -> str:
+def socket_type(spec) -> str:
     return {"color": "NodeSocketColor", "float": "NodeSocketFloat", "bool": "NodeSocketBool",
             "enum": "NodeSocketInt", "int": "NodeSocketInt"}[spec.type]
 
@@ -251,12 +251,12 @@ def build_group(group, model: Model) -> None:
     p = plan(model)
     wanted = [("OUTPUT", "Radiance", "NodeSocketColor"), ("OUTPUT", "Ambient", "NodeSocketColor")]
     for name, spec in model.inputs.items():
-        wanted.append(("INPUT", name, _socket_type(spec)))
+        wanted.append(("INPUT", name, socket_type(spec)))
     for name in PRELUDE_SOCKETS:
-        wanted.append(("INPUT", name, _SOCKET_TYPES[lighting.PRELUDE_INPUTS[name]]))
-    sockets = _sync_interface(group, wanted)
+        wanted.append(("INPUT", name, SOCKET_TYPES[lighting.PRELUDE_INPUTS[name]]))
+    sockets = sync_interface(group, wanted)
     for name, spec in model.inputs.items():
-        _configure_input(sockets[("INPUT", name)], spec)
+        configure_input(sockets[("INPUT", name)], spec)
     for name, tip in PRELUDE_SOCKETS.items():
         item = sockets[("INPUT", name)]
         item.description = tip

@@ -112,7 +112,7 @@ def ensure_group():
         group[nodes.ID_PROP] = GROUP_NAME
         group[nodes.KIND_PROP] = GROUP_KIND
     group.nodes.clear()
-    nodes._sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
+    nodes.sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
                                   ("INPUT", "light_vector", "NodeSocketVector"),
                                   ("INPUT", "light_w", "NodeSocketFloat")])
     ensure_oslquery()

@@ -113,7 +113,7 @@ def ensure_raycast_group():
         group[nodes.ID_PROP] = RAYCAST_GROUP_NAME
         group[nodes.KIND_PROP] = RAYCAST_GROUP_KIND
     group.nodes.clear()
-    nodes._sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
+    nodes.sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
                                   ("INPUT", "light_vector", "NodeSocketVector"),
                                   ("INPUT", "light_w", "NodeSocketFloat")])
     made = _RaycastBuilder(group)

@@ -48,7 +48,7 @@ from . import ir, lighting, primitives
 from .lighting import Light
 from .models import Model
 from .program import Lowering, Program
-from .raster import Camera, Mesh, _pixel_normals, rasterize
+from .raster import Camera, Mesh, pixel_normals, rasterize
 from .shading import substitute
 
 #: A fit whose relative RMSE is above this is reported as not matching the material.
@@ -122,7 +122,7 @@ class DirectionSet:
         mesh = Mesh(positions.astype(np.float64), corner_verts, face_offsets,
                     vertex_normals=np.asarray(normals, np.float64))
         surface = rasterize([mesh], self.camera())
-        normals = surface.image(_pixel_normals(surface, [mesh]))
+        normals = surface.image(pixel_normals(surface, [mesh]))
         return surface.coverage, np.asarray(normals, np.float64)
 
 

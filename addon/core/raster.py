@@ -626,7 +626,7 @@ def _frequency(frequency: str) -> str:
     return name
 
 
-def _pixel_normals(surface: Surface, meshes) -> np.ndarray:
+def pixel_normals(surface: Surface, meshes) -> np.ndarray:
     normals = [np.asarray(m.normals_at_corners(), np.float64) for m in meshes]
     per_corner = np.concatenate(normals) if normals else np.zeros((0, 3))
     unit, _ = geometry.unitize(surface.interpolate(per_corner))
@@ -692,7 +692,7 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
 
     normals = None
     if frequency == "phong" and surface.count:
-        normals = _pixel_normals(surface, meshes)
+        normals = pixel_normals(surface, meshes)
         positions = surface.positions().astype(np.float32)
         result = shadows.shade(shadow_caster, need_model(), positions,
                                normals.astype(np.float32), lights, view)
@@ -742,7 +742,7 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
     if not buffers:
         return image
     if normals is None:
-        normals = _pixel_normals(surface, meshes)
+        normals = pixel_normals(surface, meshes)
     ids = np.stack([surface.face, surface.mesh], 1)
     id_image = surface.image(ids, -1, np.int32)
     return Frame(image=image, coverage=surface.coverage,

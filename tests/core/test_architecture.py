@@ -98,3 +98,134 @@ def test_the_check_sees_lazy_and_relative_imports():
     assert _add_on_layer("addon.ADDON_PACKAGE") is None  # the package's own constant
     glue = _imports(ADDON / "blender" / "probe.py", "from ..core import ir\nfrom . import nodes\n")
     assert {"addon.core.ir", "addon.blender.nodes"} <= glue
+
+
+# -- the import graph: no cycles, no private names across modules ------------------------
+
+def _module_name(path: Path) -> str:
+    parts = ("addon",) + path.relative_to(ADDON).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {_module_name(p): p for p in FILES}
+
+
+def _edges(path: Path, source: str | None = None) -> dict:
+    """{module of the add-on this file imports: the names it takes from it}. ``from P
+    import x`` is an edge to P.x where that is a module, else to P (taking x); lazy imports
+    inside functions count."""
+    package = ("addon",) + path.relative_to(ADDON).parent.parts
+    source = path.read_text(encoding="utf-8") if source is None else source
+    found: dict = {}
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in MODULES:
+                    found.setdefault(alias.name, set())
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                module = ".".join(package[:len(package) - node.level + 1]
+                                  + ((node.module,) if node.module else ()))
+            else:
+                module = node.module or ""
+            for alias in node.names:
+                full = f"{module}.{alias.name}"
+                if full in MODULES:
+                    found.setdefault(full, set())
+                elif module in MODULES:
+                    found.setdefault(module, set()).add(alias.name)
+    return found
+
+
+def _cycles(graph: dict) -> list:
+    """The strongly connected components of more than one module (Tarjan), sorted."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(found)
+
+
+GRAPH = {name: set(_edges(path)) - {name} for name, path in MODULES.items()}
+
+
+def test_no_import_cycle_among_the_add_ons_modules():
+    cycles = _cycles(GRAPH)
+    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
+def test_the_cycle_check_finds_a_cycle_through_a_lazy_import():
+    # program imports operations; a lazy import back, inside a function, closes a cycle
+    assert "addon.core.operations" in GRAPH["addon.core.program"]
+    lazy = _edges(ADDON / "core" / "operations.py", "def f():\n    from . import program\n")
+    assert lazy == {"addon.core.program": set()}
+    graph = {k: set(v) for k, v in GRAPH.items()}
+    graph["addon.core.operations"] |= set(lazy)
+    assert any({"addon.core.operations", "addon.core.program"} <= set(c)
+               for c in _cycles(graph))
+
+
+def _private_uses(path: Path, source: str | None = None) -> list:
+    """Private names (``_x``) this file takes from another module of the add-on: imported
+    by name, or read as ``module._x`` off an imported module."""
+    source = path.read_text(encoding="utf-8") if source is None else source
+    used = [f"{module}.{name}" for module, names in _edges(path, source).items()
+            for name in names if name.startswith("_") and not name.startswith("__")]
+    package = ("addon",) + path.relative_to(ADDON).parent.parts
+    bound = {}  # local name -> add-on module it is bound to
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = ".".join(package[:len(package) - node.level + 1]
+                            + ((node.module,) if node.module else ())) if node.level \
+                else (node.module or "")
+            for alias in node.names:
+                if f"{base}.{alias.name}" in MODULES:
+                    bound[alias.asname or alias.name] = f"{base}.{alias.name}"
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in MODULES and alias.asname:
+                    bound[alias.asname] = alias.name
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                and node.value.id in bound and node.attr.startswith("_") \
+                and not node.attr.startswith("__"):
+            used.append(f"{bound[node.value.id]}.{node.attr}")
+    return sorted(set(used))
+
+
+def test_the_private_check_sees_imports_and_attributes():
+    probe = ADDON / "blender" / "probe.py"
+    assert _private_uses(probe, "from . import nodes\nnodes._sync_interface(1)\n") == \
+        ["addon.blender.nodes._sync_interface"]
+    assert _private_uses(probe, "from ..core.raster import _pixel_normals\n") == \
+        ["addon.core.raster._pixel_normals"]
+    assert _private_uses(probe, "from . import nodes\nnodes.__name__\n") == []
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ADDON)))
+def test_no_private_name_is_used_from_another_module(path):
+    private = _private_uses(path)
+    assert not private, f"uses private names {private}: make them public or move them"
