@@ -27,19 +27,16 @@ import time
 import bpy
 from bpy.app.handlers import persistent
 
-from ..core import frequencies
 from . import app_handlers, handlers, library, preferences, properties
 
 THROTTLE = 0.1  # seconds between live passes
-SOFTWARE_ATTRIBUTES = {name: f for f, name in frequencies.ATTRIBUTES.items()}
 
 _state = {"pending": set(), "everything": False, "rendering": False, "timer": False,
           "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None}
 
 
 def vertex_limit() -> int:
-    prefs = preferences.current()
-    return int(prefs.live_vertex_limit) if prefs is not None else 200_000
+    return preferences.live_vertex_limit()
 
 
 def live_objects(scene):

@@ -13,6 +13,16 @@ def current():
     return getattr(addon, "preferences", None)
 
 
+#: Meshes with more vertices are not re-shaded live (the preference's default).
+LIVE_VERTEX_LIMIT = 200_000
+
+
+def live_vertex_limit() -> int:
+    """The Live Vertex Limit preference (LIVE_VERTEX_LIMIT where there are no preferences)."""
+    prefs = current()
+    return int(prefs.live_vertex_limit) if prefs is not None else LIVE_VERTEX_LIMIT
+
+
 def pass_threads() -> int:
     """The Numpy Pass Threads preference (1 where there are no preferences)."""
     prefs = current()
@@ -54,7 +64,7 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
         name="Live Mode in New Scenes", default=False,
         description="Start new scenes with live mode on")
     live_vertex_limit: bpy.props.IntProperty(
-        name="Live Vertex Limit", default=200_000, min=0,
+        name="Live Vertex Limit", default=LIVE_VERTEX_LIMIT, min=0,
         description="Meshes with more vertices are not re-shaded live (bake them instead)")
     pass_threads: bpy.props.IntProperty(
         name="Numpy Pass Threads", default=1, min=1, max=16,
