@@ -39,7 +39,8 @@ def _all_lights():
 def test_applied_material_matches_numpy_under_every_light_kind(tmp_path, model_id):
     objects = harness.build_scene()
     _all_lights()
-    materials.apply(objects, model_id, "phong")
+    # the formula under each light kind, unshadowed (per-pixel shadows: test_shadows_cycles)
+    materials.apply(objects, model_id, "phong", shadows=False)
     lights = harness.lights_of_scene()
     image = harness.render(tmp_path / "applied.exr")
     result = harness.compare(bundled()[model_id], image, lights, driven=True)
@@ -51,7 +52,7 @@ def test_applied_material_matches_numpy_under_every_light_kind(tmp_path, model_i
 def test_moving_and_recoloring_a_light_updates_the_render_through_drivers(tmp_path):
     objects = harness.build_scene()
     harness.rig("SPOT")
-    materials.apply(objects, "blinn_phong", "phong")
+    materials.apply(objects, "blinn_phong", "phong", shadows=False)
     spot = bpy.data.objects["spot"]
     spot.location = (1.5, -2.5, 3.0)
     spot.rotation_euler[2] += 0.3
@@ -283,7 +284,7 @@ def test_saved_file_renders_in_a_fresh_blender_without_the_addon(tmp_path):
     objects = harness.build_scene()
     harness.rig("SPOT")
     harness.rig("SUN")
-    materials.apply(objects, "blinn_phong")
+    materials.apply(objects, "blinn_phong", shadows=False)
     blend = tmp_path / "farm.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     exr = tmp_path / "farm.exr"

@@ -841,7 +841,7 @@ def test_eevee_compiles_the_groups_and_agrees(tmp_path):
     scene.render.engine = eevee_engine_id()
     scene.eevee.taa_render_samples = 1
     scene.render.filter_size = 0.0 if hasattr(scene.render, "filter_size") else None
-    materials.apply(objects, "blinn_phong")
+    materials.apply(objects, "blinn_phong", shadows=False)
     lights = lights_of_scene()
     started = time.perf_counter()
     image = render(tmp_path / "eevee.exr")

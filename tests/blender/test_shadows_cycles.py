@@ -44,8 +44,9 @@ def neighbours_all(mask):
     return out
 
 
-def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
-    plane, sphere, light = scene_with_sphere("point")
+@pytest.mark.parametrize("kind", ["point", "sun", "spot"])
+def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path, kind):
+    plane, sphere, light = scene_with_sphere(kind)
     scene = bpy.context.scene
     scene.world = None
     camera = bpy.data.objects["Camera"]
@@ -70,10 +71,14 @@ def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
     lights, _ = scene_lights(scene)
-    frame = render(meshes, camera_from_object(camera, scene), bundled()["lambert"], lights,
+    view = camera_from_object(camera, scene)
+    frame = render(meshes, view, bundled()["lambert"], lights,
                    PARAMS, "phong", buffers=True, shadow_caster=caster_of(meshes))
+    unshadowed_frame = render(meshes, view, bundled()["lambert"], lights, PARAMS, "phong")
     on_plane = neighbours_all(frame.mesh == [m.name for m in meshes].index(plane.name))
-    dark = neighbours_all(frame.image.max(axis=2) == 0) & on_plane
+    # in the shadow: black with shadows, lit without (a spot's cone leaves black of its own)
+    dark = neighbours_all((frame.image.max(axis=2) == 0)
+                          & (unshadowed_frame.max(axis=2) > 1e-3)) & on_plane
     lit = neighbours_all(frame.image.max(axis=2) > 1e-3) & on_plane
     assert dark.sum() > 20 and lit.sum() > 500
     assert np.abs(image[dark]).max() < 1e-6
