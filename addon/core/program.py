@@ -3,8 +3,14 @@
 Lowering splits every vector and color into three scalar components and folds as it goes:
 constants are computed at once (in float64), ``x*0``, ``x+0``, ``x*1``, ``select`` with a
 constant condition and integer powers are simplified, and equal subexpressions are shared.
-Parameters and light data are bound as constants *before* lowering, so a zero specular
-color leaves no half vector in the program: it is never reachable from the outputs.
+A model's parameters are *traced constants* (:class:`Known`): they fold exactly as
+constants do, so a zero specular color leaves no half vector in the program (it is never
+reachable from the outputs), but the program remembers how each folded constant was
+computed from them and which of their values its shape depends on (its ``guards``: a
+coefficient is zero, an exponent is 32, a condition is true). A new value that passes
+the guards runs the same program with its constants recomputed (``Program.admits``):
+what lowering would have built for it, so a parameter change compiles nothing and gives
+the colors a new compile would, bit for bit.
 
 The program's operations are then run over cache-sized chunks of points, each into a
 reused buffer (``out=``), so temporaries stay in cache instead of streaming through memory.
@@ -12,6 +18,8 @@ reused buffer (``out=``), so temporaries stay in cache instead of streaming thro
 
 from __future__ import annotations
 
+import math
+import operator
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -65,6 +73,140 @@ def _fixed(value) -> bool:
     return isinstance(value, float) or value.fixed
 
 
+class Known(float):
+    """A constant of a :class:`Trace`: an input's value (a model's parameter) or one
+    computed from such values while lowering. It is a float, so lowering folds and
+    simplifies it as any constant; it also records how it was made (``recipe``) and every
+    comparison made of it (the trace's guards), which is all lowering decides from a value.
+    Arithmetic on it gives Knowns; a conversion to int (which would bake the value in
+    unguarded) raises."""
+
+    __slots__ = ("recipe", "trace")
+    __hash__ = float.__hash__
+
+    def _compare(self, other, op):
+        if not isinstance(other, (float, int)):
+            return NotImplemented
+        return self.trace.compare(op, self, other)
+
+    def __eq__(self, other):
+        return self._compare(other, "eq")
+
+    def __ne__(self, other):
+        return self._compare(other, "ne")
+
+    def __lt__(self, other):
+        return self._compare(other, "lt")
+
+    def __le__(self, other):
+        return self._compare(other, "le")
+
+    def __gt__(self, other):
+        return self._compare(other, "gt")
+
+    def __ge__(self, other):
+        return self._compare(other, "ge")
+
+    def __bool__(self):
+        return self.trace.compare("ne", self, 0.0)
+
+    def _arithmetic(self, op, a, b):
+        if not all(isinstance(v, (float, int)) for v in (a, b)):
+            return NotImplemented
+        if op == "div" and float(b) == 0.0:
+            raise ZeroDivisionError("float division by zero")
+        return self.trace.make(op, tuple(v if isinstance(v, Known) else float(v) for v in (a, b)))
+
+    def __add__(self, other):
+        return self._arithmetic("add", self, other)
+
+    def __radd__(self, other):
+        return self._arithmetic("add", other, self)
+
+    def __sub__(self, other):
+        return self._arithmetic("sub", self, other)
+
+    def __rsub__(self, other):
+        return self._arithmetic("sub", other, self)
+
+    def __mul__(self, other):
+        return self._arithmetic("mul", self, other)
+
+    def __rmul__(self, other):
+        return self._arithmetic("mul", other, self)
+
+    def __truediv__(self, other):
+        return self._arithmetic("div", self, other)
+
+    def __rtruediv__(self, other):
+        return self._arithmetic("div", other, self)
+
+    def __neg__(self):
+        return self.trace.make("neg", (self,))
+
+    def __pos__(self):
+        return self
+
+    def __abs__(self):
+        return self.trace.make("abs", (self,))
+
+    def _unguarded(self, *_):
+        raise TypeError("a traced constant cannot become an int unguarded; compare it "
+                        "(Known.trace.compare) instead")
+
+    __int__ = __trunc__ = __floor__ = __ceil__ = __round__ = __index__ = _unguarded
+
+
+_COMPARISONS = {"eq": operator.eq, "ne": operator.ne, "lt": operator.lt, "le": operator.le,
+                "gt": operator.gt, "ge": operator.ge}
+
+
+class Trace:
+    """The traced constants of one compile (shared by the lowerings ``compile_shortest``
+    tries): their inputs' leaves, what was computed from them (hash-consed, so the
+    lowerings share it) and the guards: every comparison of a Known, with its outcome.
+    A program built from the trace is valid for any input values whose guards come out
+    the same (``Program.admits``)."""
+
+    def __init__(self, values: dict):
+        """values: input name -> float, or a tuple of floats (a vector or color)."""
+        self.values = values
+        self.guards: dict = {}  # (op, a, b) key -> (op, a, b, outcome)
+        self._made: dict = {}
+        self._leaves: dict = {}
+
+    def leaves(self, name: str) -> tuple:
+        """The input's components as Knowns (the same objects on every call)."""
+        found = self._leaves.get(name)
+        if found is None:
+            value = self.values[name]
+            components = tuple(value) if isinstance(value, (tuple, list)) else (value,)
+            found = self._leaves[name] = tuple(
+                self._known(float(c), ("input", name, i)) for i, c in enumerate(components))
+        return found
+
+    def _known(self, value: float, recipe: tuple) -> Known:
+        known = Known(value)
+        known.recipe, known.trace = recipe, self
+        return known
+
+    def make(self, op: str, args: tuple) -> Known:
+        """``op`` of floats and Knowns, computed as folding computes it (``scalar_value``)."""
+        key = (op, *((id(a), True) if isinstance(a, Known) else (float(a), False) for a in args))
+        known = self._made.get(key)
+        if known is None:
+            value = scalar_value(op, *(float(a) for a in args))
+            known = self._made[key] = self._known(value, ("op", op, args))
+        return known
+
+    def compare(self, op: str, a, b) -> bool:
+        outcome = _COMPARISONS[op](float(a), float(b))
+        key = (op, *((id(v), True) if isinstance(v, Known) else (float(v), False) for v in (a, b)))
+        if key not in self.guards:
+            self.guards[key] = (op, a, b, outcome)
+        return outcome
+
+
 Scalar = "float | Node"
 
 
@@ -107,17 +249,21 @@ class Lowering(Components):
     uniform: input name -> number of components, or per component None or a float: these
         become :class:`Uniform` nodes (the floats constants: a placement's exact zeros,
         which fold as before).
+    trace: a :class:`Trace`: its inputs become :class:`Known` constants (fold as bindings
+        do, recomputed when the program runs; see the module docstring).
     Any other input is an error (it names what is missing).
     """
 
     def __init__(self, bindings: dict | None = None, varying: dict[str, int] | None = None,
-                 unit: tuple = (), rewrites=None, uniform: dict[str, int] | None = None):
+                 unit: tuple = (), rewrites=None, uniform: dict[str, int] | None = None,
+                 trace: Trace | None = None):
         """unit: names of varying vectors known to be unit length already (Blender's
         normals): normalizing them is the identity, so it costs nothing.
         rewrites: which of the algebraic rewrites of ``REWRITES`` to apply (default: the
         first of ``REWRITE_SETS``)."""
         self.rewrites = REWRITE_SETS[0] if rewrites is None else frozenset(rewrites)
         self.bindings = bindings or {}
+        self.trace = trace
         self.varying = varying or {}
         self._memo: dict[int, tuple] = {}
         self._keep: list = []  # keeps memoised Exprs alive, so their ids stay unique
@@ -136,12 +282,16 @@ class Lowering(Components):
     # -- scalar construction with folding ------------------------------------------------
     def op(self, op: str, *args):
         if all(isinstance(a, float) for a in args):
+            if self.trace is not None and any(isinstance(a, Known) for a in args):
+                return self.trace.make(op, args)
             return scalar_value(op, *args)
         simplified = self._simplify(op, args)
         if simplified is not None:
             return simplified
+        # a Known keys as its value: it is shared with an equal constant as a float would
+        # be, the equality then a guard of the trace
         key = (op, *(a if isinstance(a, float) else id(a) for a in args),
-               *(type(a) is float for a in args))
+               *(isinstance(a, float) for a in args))
         node = self._interned.get(key)
         if node is None:
             node = self._interned[key] = Node(op, args)
@@ -269,8 +419,17 @@ class Lowering(Components):
             # x^p is exactly 1 for x > 0 (in float64 too) and 0 for x = 0. Said so here
             # because p itself would round to 0 in float32, and 0^0 is 1.
             return self.op("gt", base, 0.0)
-        if exponent == int(exponent) and 0 < exponent <= MAX_INTEGER_POWER:
-            n, result, square = int(exponent), None, base
+        whole = math.floor(float(exponent)) if math.isfinite(exponent) else None
+        if isinstance(exponent, Known):
+            # guarded: that it is an integer, and then which one (the shape depends on it)
+            integral = exponent == exponent.trace.make("floor", (exponent,))
+            if integral:
+                integral = exponent == (float(whole) if whole is not None else float(exponent))
+                integral = integral and whole is not None
+        else:
+            integral = whole is not None and exponent == whole
+        if integral and 0 < exponent <= MAX_INTEGER_POWER:
+            n, result, square = whole, None, base
             while n:  # square-and-multiply
                 if n & 1:
                     result = square if result is None else self.op("mul", result, square)
@@ -298,6 +457,8 @@ class Lowering(Components):
 
     def _input(self, node) -> tuple:
         name = node.value
+        if self.trace is not None and name in self.trace.values:
+            return self.trace.leaves(name)
         if name in self.bindings:
             value = self.bindings[name]
             if node.type == SCALAR:
@@ -369,14 +530,20 @@ def _common_factor(v):
     return s, tuple(rest)
 
 
-def compile_shortest(lower, rewrite_sets=REWRITE_SETS) -> "Program":
+def compile_shortest(lower, rewrite_sets=REWRITE_SETS, trace: Trace | None = None
+                     ) -> "Program":
     """The shortest Program among ``lower(rewrites)`` for each rewrite set (``lower`` returns
-    the output components lowered with a fresh Lowering of those rewrites)."""
+    the output components lowered with a fresh Lowering of those rewrites). trace: the
+    Trace those lowerings share: the program keeps the guards of all of them, so a value
+    that passes them would also have chosen the same rewrite set."""
     best = None
     for rewrites in rewrite_sets:
-        program = Program.compile(lower(rewrites))
+        program = Program.compile(lower(rewrites), trace)
         if best is None or len(program.steps) < len(best.steps):
             best = program
+    if trace is not None:
+        best.bind_guards(trace)
+        best._known_slots = {}  # ids of the trace's Knowns: not to outlive them
     return best
 
 
@@ -416,9 +583,15 @@ class Program:
     #: indices of the outputs that cannot be negative (``_never_negative``: a clamp at 0
     #: changes nothing there)
     never_negative: frozenset = frozenset()
+    #: what the program's shape assumed of its traced constants (:class:`Trace`): (op,
+    #: slot, slot or float, outcome) each; see ``admits``
+    guards: tuple = ()
 
     @classmethod
-    def compile(cls, components) -> "Program":
+    def compile(cls, components, trace: Trace | None = None) -> "Program":
+        """The program of the output components. trace: the Trace their Knowns came from
+        (each Known becomes a uniform, computed once per run as folding computed it; the
+        guards are bound too)."""
         nodes = reachable(components)
         last_use: dict[int, int] = {}
         for index, node in enumerate(nodes):
@@ -431,11 +604,12 @@ class Program:
         slot_of: dict[int, object] = {}
         free: list[int] = []
         program = cls()
+        program._known_slots = {}
         varying = set()
 
         def slot(value):
             if isinstance(value, float):
-                return value
+                return program._known_slot(value) if isinstance(value, Known) else value
             return slot_of[id(value)]
 
         for index, node in enumerate(nodes):
@@ -472,7 +646,45 @@ class Program:
         program.never_negative = frozenset(i for i, c in enumerate(components)
                                            if _never_negative(c))
         program.varying = tuple(sorted(varying))
+        if trace is not None:
+            program.bind_guards(trace)
         return program
+
+    def _known_slot(self, known: Known) -> tuple:
+        """A Known's uniform slot ('u', index): an input, or a step computed from those
+        before it (its recipe's arguments first)."""
+        slots = self._known_slots
+        found = slots.get(id(known))
+        if found is not None:
+            return found
+        for k in walk([known], _recipe_operands):  # (a long sum's recipe is deep)
+            if id(k) in slots:
+                continue
+            recipe = k.recipe
+            if recipe[0] == "input":
+                self.uniform_inputs += ((self.uniforms, recipe[1], recipe[2]),)
+            else:
+                args = tuple(slots[id(a)] if isinstance(a, Known) else a for a in recipe[2])
+                self.uniform_steps.append((recipe[1], args, self.uniforms))
+            slots[id(k)] = ("u", self.uniforms)
+            self.uniforms += 1
+        return slots[id(known)]
+
+    def bind_guards(self, trace: Trace) -> None:
+        """Take every guard of ``trace`` (its Knowns computed by the uniform steps too)."""
+        slot = lambda v: self._known_slot(v) if isinstance(v, Known) else float(v)  # noqa: E731
+        self.guards = tuple((op, slot(a), slot(b), outcome)
+                            for op, a, b, outcome in trace.guards.values())
+
+    def admits(self, values) -> bool:
+        """True when ``values`` (``uniform_values``) pass every guard: the program is then
+        what lowering would build for them."""
+        for op, a, b, outcome in self.guards:
+            x = values[a[1]] if type(a) is tuple else a
+            y = values[b[1]] if type(b) is tuple else b
+            if _COMPARISONS[op](x, y) != outcome:
+                return False
+        return True
 
     def uniform_values(self, uniforms: dict | None, dtype=None):
         """The program's uniform values (float64) for ``uniforms``: name -> a float or a
@@ -497,7 +709,7 @@ class Program:
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,
             on_chunk=None, rows: bool = False, uniforms: dict | None = None,
-            threads: int = 1) -> np.ndarray:
+            threads: int = 1, values: list | None = None) -> np.ndarray:
         """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``,
         or with ``rows`` (k, count): one contiguous row per component.
 
@@ -516,6 +728,8 @@ class Program:
 
         uniforms: the values of the program's :class:`Uniform` inputs (``uniform_values``),
         rounded once to ``dtype`` into the workspace, where the bound steps read them.
+        values: ``uniform_values(uniforms)`` when the caller has it already (it checked
+        the guards with it).
 
         threads: up to this many threads each run a contiguous share of the chunks, in a
         workspace of its own (numpy lets go of the GIL inside each operation); the results
@@ -535,7 +749,11 @@ class Program:
         spaces = [_workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
         uniform_outputs = ()  # as plain floats (of dtype's rounding), once per run
         if self.uniforms:
-            values = self.uniform_values(uniforms, dtype)
+            if values is None:
+                values = self.uniform_values(uniforms, dtype)
+            else:
+                with np.errstate(all="ignore"):  # as uniform_values rounds: inf quietly
+                    values = np.array(values, dtype)
             for space in spaces:
                 space.uniforms[:] = values
             uniform_outputs = [(column, float(spaces[0].uniforms[s[1]]))
@@ -689,6 +907,12 @@ def _never_negative(value, depth: int = 0) -> bool:
     if op == "max":
         return any(_never_negative(a, depth + 1) for a in args)
     return False
+
+
+def _recipe_operands(known: Known) -> tuple:
+    """The Knowns a Known was computed from."""
+    recipe = known.recipe
+    return () if recipe[0] == "input" else tuple(a for a in recipe[2] if isinstance(a, Known))
 
 
 def _operands(node) -> tuple:

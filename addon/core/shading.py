@@ -8,8 +8,12 @@ float64 on request through ``dtype``):
 The model and its parameters come bound as a :class:`~.looks.Look` (validated once, where
 it is made); the public entry points also take a model and a ``params`` dict and bind them
 there. Every model's formula is specialised for the look, lights and view (constants
-folded, zero terms dropped), compiled once into a :class:`~.program.Program` and run over
-all points in chunks. Output colors are linear radiance, always finite and >= 0: a point
+folded, zero terms dropped), compiled into a :class:`~.program.Program` and run over all
+points in chunks. A program is kept per *structure* (model, lights' kinds, the view's
+kind, the placement's exact zeros) with the parameters traced (``program.Trace``): a
+new parameter value that keeps the program's shape (the same zero coefficients, the same
+integer exponent, the same branches) runs it again with its constants recomputed, and
+compiles nothing. Output colors are linear radiance, always finite and >= 0: a point
 with a non-finite position or normal, a zero normal, or a non-finite result is black and
 counted in ``ShadeResult.bad``.
 """
@@ -26,10 +30,18 @@ from . import geometry, ir, lighting
 from .lighting import Light, View
 from .looks import Look, bind
 from .numerics import DEFAULT_CHUNK
-from .program import Lowering, Program, compile_shortest
+from .program import Lowering, Program, Trace, compile_shortest
 
 VARYING = {"P": 3, "normal": 3}
+#: Structures kept (model, lights' kinds, frequency's options, ...), most recently used
+#: first: a scene has a few (the pass's, each spot group's, the shadows' per-light terms);
+#: 64 is what the cache held before structures, of programs of at most a few thousand
+#: steps each.
 _PROGRAM_CACHE_SIZE = 64
+#: Programs kept per structure, one per shape its parameters' values gave (a zero
+#: coefficient or not, an integer exponent, a branch): a slider dragged through a few
+#: shapes finds each again; a fifth evicts the least recently used.
+_VARIANTS = 4
 
 
 @dataclass
@@ -87,21 +99,24 @@ def _described(light: Light) -> tuple:
     return (light.kind, light.power, light.color, light.spot_size, light.spot_blend)
 
 
-def _shared_bindings(look: Look, view: View | None, placed: bool = True) -> dict:
+def _shared_bindings(look: Look, view: View | None, placed: bool = True,
+                     traced: bool = False) -> dict:
     """view None: the view direction varies per point (the varying ``view_vector``, unit,
     towards the viewer, with view_w = 0), as for the hits of traced rays. placed False:
-    the viewer's placement is left an input (a uniform, see ``placement``)."""
+    the viewer's placement is left an input (a uniform, see ``placement``). traced: the
+    look's parameters are left inputs too (bound as a ``program.Trace`` when lowering)."""
     view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
     if not placed:
         view_values = {k: v for k, v in view_values.items() if k not in lighting.VIEW_PLACEMENT}
-    return {**look.bindings(), **view_values}
+    return view_values if traced else {**look.bindings(), **view_values}
 
 
 def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
-                          placed: bool = True) -> ir.Expr:
+                          placed: bool = True, traced: bool = False) -> ir.Expr:
     """One light's term of the shading (no ambient), as a color expression. placed False:
-    the light's and viewer's placement are inputs (``placement_input(name, index)``)."""
-    values = {**_shared_bindings(look, view, placed), **lighting.light_bindings(light)}
+    the light's and viewer's placement are inputs (``placement_input(name, index)``).
+    traced: the look's parameters are inputs (see ``_shared_bindings``)."""
+    values = {**_shared_bindings(look, view, placed, traced), **lighting.light_bindings(light)}
     if placed:
         return substitute(look.model.radiance, values)
     for name in lighting.LIGHT_PLACEMENT:
@@ -112,26 +127,28 @@ def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
                                       for name in lighting.LIGHT_PLACEMENT if name in types})[0]
 
 
-def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True
-                        ) -> ir.Expr:
+def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True,
+                        traced: bool = False) -> ir.Expr:
     """The whole shading of one point as one color expression: ambient + sum over lights.
 
     shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
     (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
     only place where shadows enter the shading; ambient is never multiplied.
     placed: False leaves the lights' and viewer's placement as inputs (``placement``).
+    traced: the look's parameters are left inputs too.
     """
-    total = substitute(look.model.ambient, _shared_bindings(look, view, placed))
+    total = substitute(look.model.ambient, _shared_bindings(look, view, placed, traced))
     for index, light in enumerate(lights):
-        term = light_term_expression(look, light, view, index, placed)
+        term = light_term_expression(look, light, view, index, placed, traced)
         if index in shadowed:
             term = ir.make("mul", term, ir.inp(visibility_input(index), ir.SCALAR))
         total = ir.make("add", total, term)
     return total
 
 
-#: key -> (the Model the program was made for, the program)
-_programs: "OrderedDict[tuple, tuple[object, Program]]" = OrderedDict()
+#: structure key -> [(the Model its programs were made for, a program), ...] (its variants,
+#: most recently used last); see _PROGRAM_CACHE_SIZE and _VARIANTS
+_programs: "OrderedDict[tuple, list]" = OrderedDict()
 
 
 def compile_program(look: Look, lights, view: View) -> Program:
@@ -139,15 +156,24 @@ def compile_program(look: Look, lights, view: View) -> Program:
     return _cached_program(look, tuple(lights), view, with_normal_length=False)
 
 
-def _cached_program(look: Look, lights, view, *, with_normal_length,
-                    unit_normals=False, shadowed=(), term_of=None, uniforms=None) -> Program:
-    """compile_program, optionally with one more output: the normal's squared length
-    (already computed by normalize, so it costs no operation), which is how shade_points
-    finds zero normals without another pass over the points. shadowed: see
-    radiance_expression. term_of: a light index: the program of that light's term alone.
-    view None: the view direction is the varying ``view_vector``. uniforms: ``placement``
-    of these lights (or of ``lights[term_of]``) and view, when the caller has it already
-    (it runs the program with it)."""
+def _cached_program(look: Look, lights, view, **options) -> Program:
+    """The program of ``_program`` (tests and benchmarks count its steps)."""
+    return _program(look, lights, view, **options)[0]
+
+
+def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False,
+             shadowed=(), term_of=None, uniforms=None) -> tuple:
+    """(program, its uniform values): compile_program, optionally with one more output:
+    the normal's squared length (already computed by normalize, so it costs no
+    operation), which is how shade_points finds zero normals without another pass over
+    the points. shadowed: see radiance_expression. term_of: a light index: the program of
+    that light's term alone. view None: the view direction is the varying
+    ``view_vector``. uniforms: ``placement`` of these lights (or of ``lights[term_of]``)
+    and view, when the caller has it already.
+
+    The look's parameters are traced (``program.Trace``): a program compiled for other
+    values of this structure is reused when the new values pass its guards, its
+    constants computed from them (the values returned, for ``Program.run``)."""
     shadowed = tuple(sorted(shadowed))
     if uniforms is None:
         uniforms = placement(lights if term_of is None else lights[term_of:term_of + 1], view)
@@ -155,33 +181,50 @@ def _cached_program(look: Look, lights, view, *, with_normal_length,
     # or orthographic view), which fold as constants
     zeros = {name: tuple(0.0 if c == 0 else None for c in value)
              for name, value in uniforms.items()}
-    key = (look, tuple(map(_described, lights)), None if view is None else view.orthographic,
-           with_normal_length, unit_normals, shadowed, term_of, tuple(zeros.values()))
-    cached = _programs.get(key)
-    if cached is not None and cached[0] is look.model:  # not a reloaded model of the same id
+    model = look.model
+    key = (model.id, model.path, model.radiance, model.ambient, tuple(map(_described, lights)),
+           None if view is None else view.orthographic, with_normal_length, unit_normals,
+           shadowed, term_of, tuple(zeros.values()))
+    parameters = look.bindings()
+    inputs = {**uniforms, **parameters}
+    variants = _programs.get(key)
+    if variants is not None:
         _programs.move_to_end(key)
-        return cached[1]
+        for index in range(len(variants) - 1, -1, -1):
+            made_for, program = variants[index]
+            if made_for is not model:  # a reloaded model of the same id and formula
+                continue
+            values = program.uniform_values(inputs)
+            if program.admits(values):
+                variants.append(variants.pop(index))
+                return program, values
     if term_of is None:
-        expression = radiance_expression(look, lights, view, shadowed, placed=False)
+        expression = radiance_expression(look, lights, view, shadowed, placed=False, traced=True)
     else:
-        expression = light_term_expression(look, lights[term_of], view, 0, placed=False)
+        expression = light_term_expression(look, lights[term_of], view, 0, placed=False,
+                                           traced=True)
     varying = {**VARYING, **{visibility_input(i): 1 for i in shadowed},
                **({"view_vector": 3} if view is None else {})}
+    trace = Trace(parameters)
 
     def lower(rewrites):
         lowering = Lowering(varying=varying, unit=("normal",) if unit_normals else (),
-                            rewrites=rewrites, uniform=zeros)
+                            rewrites=rewrites, uniform=zeros, trace=trace)
         components = list(lowering.lower(expression))
         if with_normal_length:
             normal = ir.inp("normal", ir.VECTOR)
             components += lowering.lower(ir.make("dot", normal, normal))
         return components
 
-    program = compile_shortest(lower)
-    _programs[key] = (look.model, program)
-    if len(_programs) > _PROGRAM_CACHE_SIZE:
-        _programs.popitem(last=False)
-    return program
+    program = compile_shortest(lower, trace=trace)
+    if variants is None:
+        variants = _programs[key] = []
+        if len(_programs) > _PROGRAM_CACHE_SIZE:
+            _programs.popitem(last=False)
+    variants.append((model, program))
+    if len(variants) > _VARIANTS:
+        del variants[0]
+    return program, program.uniform_values(inputs)
 
 
 def _as_points(name: str, array, dtype, rows: bool = False) -> np.ndarray:
@@ -222,9 +265,8 @@ def light_term_nonzero(look, positions, normals, light: Light, view: View = View
     look = bind(look, params)
     inputs, view = _varying_inputs(positions, normals, view, view_directions, dtype)
     count = len(inputs["P"])
-    uniforms = placement((light,), view)
-    program = _cached_program(look, (light,), view, with_normal_length=False,
-                              unit_normals=unit_normals, term_of=0, uniforms=uniforms)
+    program, values = _program(look, (light,), view, with_normal_length=False,
+                               unit_normals=unit_normals, term_of=0)
     needed = np.empty(count, bool)
 
     def store(start, stop, values):
@@ -233,7 +275,7 @@ def light_term_nonzero(look, positions, normals, light: Light, view: View = View
         for v in values:
             part |= (v != 0) if isinstance(v, np.ndarray) else bool(v != 0)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store, uniforms=uniforms)
+    program.run(inputs, count, dtype, chunk, on_chunk=store, values=values)
     return needed
 
 
@@ -298,9 +340,8 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         new_index = sum(1 for light in lights[:index] if light.contributes)
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
-    uniforms = placement(used, view)
-    program = _cached_program(look, tuple(used), view, with_normal_length=True,
-                              unit_normals=unit_normals, shadowed=shadowed, uniforms=uniforms)
+    program, values = _program(look, tuple(used), view, with_normal_length=True,
+                               unit_normals=unit_normals, shadowed=shadowed)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -336,7 +377,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             chunk_colors[~good] = 0
             bad_rows.append(np.flatnonzero(~good) + start)
 
-    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, uniforms=uniforms,
+    program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, values=values,
                 threads=threads)
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
@@ -349,7 +390,9 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
 #: Up to this many spots are culled point by point (2^k groups at most).
 MAX_CULLED_SPOTS = 16
 
-_vanishes_without_light: dict = {}
+#: look -> bool, most recently used last, at most _PROGRAM_CACHE_SIZE (one look per
+#: parameter value: unbounded, a dragged slider grew it without end)
+_vanishes_without_light: "OrderedDict[Look, bool]" = OrderedDict()
 
 
 _frame_invariant: dict = {}
@@ -380,13 +423,17 @@ def radiance_vanishes_without_light(look: Look) -> bool:
     model: radiance is a multiple of E), so a light can be left out where it gives no
     light. Checked once per look by folding."""
     found = _vanishes_without_light.get(look)
-    if found is None:
+    if found is not None:
+        _vanishes_without_light.move_to_end(look)
+    else:
         probe = Light("POINT", 1.0, position=(0.0, 0.0, 1.0))
         values = {**look.bindings(), **lighting.view_bindings(View()),
                   **lighting.light_bindings(probe), "light_color": (0.0, 0.0, 0.0)}
         components = Lowering(varying=VARYING).lower(substitute(look.model.radiance, values))
         found = _vanishes_without_light[look] = all(isinstance(c, float) and c == 0.0
                                                     for c in components)
+        if len(_vanishes_without_light) > _PROGRAM_CACHE_SIZE:
+            _vanishes_without_light.popitem(last=False)
     return found
 
 
@@ -495,6 +542,11 @@ def shade_flat(look, positions, corner_verts, face_offsets, lights=(),
     return shade_points(look, centroids, normals, lights, view, dtype=dtype, **options)
 
 
+#: (look, expressions) -> (the Model, (program, widths)): the traced rays' weights, most
+#: recently used last, at most _PROGRAM_CACHE_SIZE
+_expression_programs: "OrderedDict[tuple, tuple]" = OrderedDict()
+
+
 def evaluate_expressions(look, exprs, positions, normals, view_directions,
                          params: dict | None = None, *, dtype=np.float32) -> list:
     """Model expressions without lights (e.g. the weights of ``[formula.traced]``) at n
@@ -502,8 +554,10 @@ def evaluate_expressions(look, exprs, positions, normals, view_directions,
     look: a Look, or a model with its ``params``."""
     look = bind(look, params)
     inputs, _ = _varying_inputs(positions, normals, None, view_directions, dtype)
-    key = ("expressions", look, tuple(exprs))
-    cached = _programs.get(key)
+    key = (look, tuple(exprs))
+    cached = _expression_programs.get(key)
+    if cached is not None:
+        _expression_programs.move_to_end(key)
     if cached is None or cached[0] is not look.model:
         shared = _shared_bindings(look, None)
         lowering = Lowering(varying={**VARYING, "view_vector": 3})
@@ -512,9 +566,9 @@ def evaluate_expressions(look, exprs, positions, normals, view_directions,
             lowered = lowering.lower(substitute(expr, shared))
             components += lowered
             widths.append(len(lowered))
-        cached = _programs[key] = (look.model, (Program.compile(components), widths))
-        if len(_programs) > _PROGRAM_CACHE_SIZE:
-            _programs.popitem(last=False)
+        cached = _expression_programs[key] = (look.model, (Program.compile(components), widths))
+        if len(_expression_programs) > _PROGRAM_CACHE_SIZE:
+            _expression_programs.popitem(last=False)
     program, widths = cached[1]
     out = program.run(inputs, len(inputs["P"]), dtype)
     split = np.cumsum([0, *widths])
