@@ -1,9 +1,15 @@
 """The fit's cost (no Blender): per model, a fit to the model's own rendering over the
 direction set, and one Jacobian's p + 1 evaluations two ways side by side: one program with
-the parameters as varying inputs (what the fit does) against a program compiled per
-parameter vector with the values folded in (what the software pass does for one setting).
+the parameters as run-time inputs (what the fit does) against a program compiled per
+parameter vector with the values folded in.
 
-    .venv-bpy5.0/bin/python bench/bench_fit.py [--repeats 5] [--json]
+    .venv-bpy5.3/bin/python bench/bench_fit.py [--repeats 5] [--json]
+    .venv-bpy5.3/bin/python bench/bench_fit.py --material [--rounds 3]
+
+--material: every bundled model fitted to one glossy material (Cook-Torrance's rendering,
+specular 0.6, roughness 0.2, IOR 1.6, over the direction set, as a Principled BSDF's
+measurement would be), the fit's wall time per model, the median of --rounds (run it from
+another tree of the project for a "before": it imports the core next to it).
 """
 
 import argparse
@@ -35,11 +41,34 @@ def best(function, repeats):
     return min(times)
 
 
+def material_fits(rounds: int) -> None:
+    registry = models.registry()
+    samples = fitting.synthetic_samples(registry["cook_torrance"], {
+        "specular": (0.6, 0.6, 0.6), "roughness": 0.2, "ior": 1.6})
+    print(f"numpy {np.__version__}; every model fitted to Cook-Torrance (specular 0.6, "
+          f"roughness 0.2, IOR 1.6), {len(samples)} samples; median of {rounds} rounds")
+    print("| model | fit (s) | evaluations | relative RMSE after |")
+    print("|---|---:|---:|---:|")
+    for model in models.bundled():
+        times, result = [], None
+        for _ in range(rounds):
+            start = time.perf_counter()
+            result = fitting.fit(model, samples, {})
+            times.append(time.perf_counter() - start)
+        print(f"| {model.id} | {sorted(times)[len(times) // 2]:.2f} | {result.evaluations} | "
+              f"{result.error_after:.4f} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--material", action="store_true")
+    ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
+    if args.material:
+        material_fits(args.rounds)
+        return
     registry = models.registry()
     rows = []
     for model_id, truth in CASES.items():

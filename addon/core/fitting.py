@@ -31,8 +31,11 @@ Only the inputs the per-light formula reads are fitted (an ambient term is added
 scene, not per light, so it is held at its start value), and ``fixed`` ones are held.
 
 The model is evaluated by the numpy backend (``program.Lowering`` and ``Program``) in
-float64, with the fitted parameters as varying inputs, so one compiled program serves every
-parameter vector of a fit (folding them in as constants would compile a program per vector).
+float64, with the fitted parameters as run-time uniforms, so one compiled program per
+choice serves every parameter vector and every subset of the samples (folding them in as
+constants would compile a program per vector), and what reads only parameters runs once
+per vector, not per sample. A fitted input the program does not read (a falloff under the
+sun) has a zero derivative: its column of the Jacobian is not evaluated.
 """
 
 from __future__ import annotations
@@ -213,46 +216,63 @@ def _float_inputs(model: Model, names) -> list:
     return [n for n in names if model.inputs[n].type in ("float", "color", "int")]
 
 
+def _fit_program(model: Model, resolved: dict, free: list, light: float) -> Program:
+    """The model's radiance under the direction set's sun (of irradiance ``light``) and
+    orthographic view, the inputs ``free`` run-time uniforms, the others folded."""
+    constants = {name: model.inputs[name].binding(value) for name, value in resolved.items()
+                 if name not in free}
+    sun = lighting.light_bindings(Light("SUN", light))
+    sun.pop("light_vector")
+    constants.update(sun)
+    constants["view_w"] = 0.0
+    expr = ir.make("add", substitute(model.ambient, constants),
+                   substitute(model.radiance, constants))
+    widths = {name: 3 if model.inputs[name].type == "color" else 1 for name in free}
+    lowering = Lowering(varying=_GEOMETRY, uniform=widths)
+    return Program.compile(list(lowering.lower(expr)))
+
+
 class _Evaluator:
     """The model's radiance for one choice of enums and bools, the float inputs ``free``
-    left varying: one compiled program for every parameter vector."""
+    uniforms: one compiled program for every parameter vector (``program``: one made by
+    ``_fit_program`` for the same model, choice and light, to share it between subsets of
+    the samples)."""
 
-    def __init__(self, model: Model, resolved: dict, free: list, samples: Samples):
+    def __init__(self, model: Model, resolved: dict, free: list, samples: Samples,
+                 program: Program | None = None):
         self.model, self.free, self.samples = model, list(free), samples
-        constants = {name: model.inputs[name].binding(value) for name, value in resolved.items()
-                     if name not in self.free}
-        sun = lighting.light_bindings(Light("SUN", samples.light))
-        sun.pop("light_vector")
-        constants.update(sun)
-        constants["view_w"] = 0.0
-        expr = ir.make("add", substitute(model.ambient, constants),
-                       substitute(model.radiance, constants))
-        widths = {name: 3 if model.inputs[name].type == "color" else 1 for name in self.free}
-        lowering = Lowering(varying={**_GEOMETRY, **widths})
-        self.program = Program.compile(list(lowering.lower(expr)))
-        self.widths = widths
-        self.size = sum(widths.values())
+        self.program = program if program is not None else _fit_program(
+            model, resolved, self.free, samples.light)
+        self.widths = {name: 3 if model.inputs[name].type == "color" else 1 for name in self.free}
+        self.size = sum(self.widths.values())
+        read = {name for _, name, _ in self.program.uniform_inputs}
+        #: (size,) bool: the coordinates of inputs the program does not read (their
+        #: derivative is exactly 0)
+        self.inert = np.array([name not in read for name in self.free
+                               for _ in range(self.widths[name])], bool)
+        n = len(samples)
+        geometry = {"normal": samples.normals, "light_vector": samples.to_light,
+                    "view_vector": samples.to_view, "P": np.broadcast_to(np.zeros(3), (n, 3))}
+        self._geometry = {name: geometry[name] for name in self.program.varying}
 
     def __call__(self, vectors: np.ndarray) -> np.ndarray:
         """vectors (k, size) float64 parameter vectors -> radiance (k, n, 3) float64.
 
-        One program run per vector, the geometry as it is and each parameter broadcast
-        (never copied out per sample): measured faster than one run over k tiled copies
-        (bench/bench_fit.py)."""
+        One program run per vector, the parameters its uniforms: measured faster than one
+        run over k tiled copies (bench/bench_fit.py), and than the parameters as varying
+        inputs broadcast over the samples (every parameter staged per chunk, and what reads
+        only parameters computed per sample)."""
         vectors = np.atleast_2d(np.asarray(vectors, np.float64))
-        s = self.samples
-        n = len(s)
-        geometry = {"normal": s.normals, "light_vector": s.to_light, "view_vector": s.to_view,
-                    "P": np.broadcast_to(np.zeros(3), (n, 3))}
+        n = len(self.samples)
         out = np.empty((len(vectors), n, 3))
         for k, vector in enumerate(vectors):
-            inputs, column = dict(geometry), 0
+            uniforms, column = {}, 0
             for name in self.free:
                 width = self.widths[name]
-                inputs[name] = np.broadcast_to(vector[column:column + width], (n, width))
+                uniforms[name] = tuple(vector[column:column + width]) if width > 1 \
+                    else float(vector[column])
                 column += width
-            values = self.program.run({name: inputs[name] for name in self.program.varying},
-                                      n, np.float64)[:, :3]
+            values = self.program.run(self._geometry, n, np.float64, uniforms=uniforms)[:, :3]
             out[k] = np.where(np.isfinite(values), np.maximum(values, 0.0), 0.0)
         return out
 
@@ -337,15 +357,37 @@ class LMResult:
     evaluations: int
 
 
+#: OpenBLAS runs a product of m x n x k at most this on one thread (interface/gemm.c:
+#: SMP_THRESHOLD_MIN 65536 x GEMM_MULTITHREAD_THRESHOLD 4); above it on its pool, whose
+#: threads spin for cores: on this shared 2-core machine one 19 x 27930 Gram product took
+#: 0.9 ms alone and 5-110 ms with the other core busy, against 0.6 ms in blocks below it
+_BLAS_ONE_THREAD = 262144
+
+
+def _normal_equations(JT, r):
+    """(J^T r, J^T J) of the Jacobian's transpose JT (p, m) and the residuals r (m,), summed
+    over blocks of samples small enough for BLAS to stay on the calling thread."""
+    p, m = JT.shape
+    block = max(64, _BLAS_ONE_THREAD // max(p * p, 1))
+    g, A = np.zeros(p), np.zeros((p, p))
+    for start in range(0, m, block):
+        part = JT[:, start:start + block]
+        g += part @ r[start:start + block]
+        A += part @ part.T
+    return g, A
+
+
 def levenberg_marquardt(residuals, x0, lower, upper, *, jacobian=None,
                         max_iterations: int = MAX_ITERATIONS, step: float = DIFFERENCE_STEP,
-                        relative_decrease: float = RELATIVE_DECREASE) -> LMResult:
+                        relative_decrease: float = RELATIVE_DECREASE, inert=None) -> LMResult:
     """Minimise |r(x)|^2 within lower <= x <= upper (projected, damped Gauss-Newton).
 
     residuals : r(X) for X (k, p) parameter vectors -> (k, m) residuals (evaluated in one
         call, so the forward-difference Jacobian is one call of p + 1 vectors).
     jacobian : optional J(x) -> (m, p); by forward differences otherwise (stepping inward
         at an upper bound).
+    inert : optional (p,) bool, coordinates r does not depend on: their column of the
+        differences is 0 without evaluating r (what evaluating would give, exactly).
     Every accepted step lowers the cost, so the result is never worse than x0 (clipped).
     """
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
@@ -360,15 +402,18 @@ def levenberg_marquardt(residuals, x0, lower, upper, *, jacobian=None,
         if p == 0 or cost == 0.0:
             break
         if jacobian is not None:
-            J = np.asarray(jacobian(x), float)
+            JT = np.ascontiguousarray(np.asarray(jacobian(x), float).T)
         else:
             h = step * np.maximum(1.0, np.abs(x))
             h = np.where(x + h > upper, -h, h)
-            probes = x[None] + np.diag(h)
-            J = ((residuals(probes) - r[None]) / h[:, None]).T
-            evaluations += p
-        g = J.T @ r
-        A = J.T @ J
+            active = np.ones(p, bool) if inert is None else ~np.asarray(inert, bool)
+            JT = np.zeros((p, r.size))  # the Jacobian's transpose, C-contiguous: numpy 2's
+            # matmul of a transposed (F-ordered) operand takes a loop 40x slower than BLAS
+            if active.any():
+                probes = (x[None] + np.diag(h))[active]
+                JT[active] = (residuals(probes) - r[None]) / h[active, None]
+            evaluations += int(active.sum())
+        g, A = _normal_equations(JT, r)
         # a coordinate held at a bound by a gradient pushing it out does not move
         held = ((x <= lower) & (g > 0)) | ((x >= upper) & (g < 0))
         moving = ~held & (np.diag(A) > 0)
@@ -496,12 +541,15 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
     def error_of(prediction):
         return relative_rmse(prediction, samples)
 
-    evaluators = {}
+    evaluators, programs = {}, {}
 
     def evaluator(choice, over=samples):
         key = (tuple(choice.items()), id(over))
         if key not in evaluators:
-            evaluators[key] = _Evaluator(model, {**rule, **choice}, floats, over)
+            if key[0] not in programs:  # one program per choice, for every subset
+                programs[key[0]] = _fit_program(model, {**rule, **choice}, floats, over.light)
+            evaluators[key] = _Evaluator(model, {**rule, **choice}, floats, over,
+                                         programs[key[0]])
         return evaluators[key]
 
     def residuals_of(choice, over):
@@ -512,6 +560,7 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
         def residuals(U):
             values = evaluate_choice(bounds.to_model(U))
             return ((values - target) * weights).reshape(len(U), len(over) * 3)
+        residuals.inert = evaluate_choice.inert
         return residuals
 
     rule_choice = {name: rule[name] for name in choices}
@@ -535,9 +584,10 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
     runs = []  # [cost, choice, start index, LMResult], in the order tried
 
     def short_run(choice, index):
-        result = levenberg_marquardt(residuals_of(choice, screen), starts[index], bounds.lower,
-                                     bounds.upper,
-                                     max_iterations=min(SHORT_ITERATIONS, max_iterations))
+        residuals = residuals_of(choice, screen)
+        result = levenberg_marquardt(residuals, starts[index], bounds.lower, bounds.upper,
+                                     max_iterations=min(SHORT_ITERATIONS, max_iterations),
+                                     inert=residuals.inert)
         runs.append([result.cost, choice, index, result])
         return result.evaluations
 
@@ -554,8 +604,9 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
     for run in refined:
         if not floats:
             continue
-        result = levenberg_marquardt(residuals_of(run[1], samples), run[3].x, bounds.lower,
-                                     bounds.upper, max_iterations=max_iterations)
+        residuals = residuals_of(run[1], samples)
+        result = levenberg_marquardt(residuals, run[3].x, bounds.lower, bounds.upper,
+                                     max_iterations=max_iterations, inert=residuals.inert)
         total_evaluations += result.evaluations
         run[0], run[3] = result.cost, result
     # the best; of (nearly) equal ones the first tried, so the rule's choice wins a tie
