@@ -597,10 +597,17 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
         if progress is not None:
             progress(f"{model.id}: tried "
                      f"{', '.join(f'{k}={v}' for k, v in choice.items()) or 'its inputs'}")
-    for run in sorted(runs, key=lambda run: run[0])[:SCREENED_CHOICES]:
+    # costs within float64 rounding of an exact fit rank equal (sorted() keeps the order
+    # tried, the rule's choice first): see ``exact`` below
+    screen_exact = 1e-24 * float(np.sum(screen.weights[:, None] * screen.target ** 2))
+
+    def rank(run):
+        return max(run[0], screen_exact)
+
+    for run in sorted(runs, key=rank)[:SCREENED_CHOICES]:
         for index in range(1, len(starts)):
             total_evaluations += short_run(run[1], index)
-    refined = sorted(runs, key=lambda run: run[0])[:REFINED_RUNS]
+    refined = sorted(runs, key=rank)[:REFINED_RUNS]
     for run in refined:
         if not floats:
             continue
@@ -611,7 +618,12 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
         run[0], run[3] = result.cost, result
     # the best; of (nearly) equal ones the first tried, so the rule's choice wins a tie
     lowest = min((run[0] for run in refined), default=0.0)
-    best = next((run for run in runs if run in refined and run[0] <= lowest * (1 + 1e-6) + 1e-300),
+    # exact ties too: two choices that both fit to float64 rounding (relative RMSE 1e-12,
+    # e.g. Cook-Torrance's two normalizations, one specular 4x the other) differ in their
+    # last bits only by the order of their operations, which is no reason to leave the rule
+    exact = 1e-24 * float(np.sum(samples.weights[:, None] * samples.target ** 2))
+    best = next((run for run in runs
+                 if run in refined and run[0] <= lowest * (1 + 1e-6) + exact + 1e-300),
                 None)
     if best is None:  # nothing to vary: the fit is the rule
         params, after = rule, before
