@@ -18,8 +18,17 @@ interleaved, minimum of --repeat rounds, side by side in one run:
   moved      one light moved a little, then shade() with the cache on: every object is
              shaded again (live mode's case; the lights' placement is a run-time uniform
              of the compiled program, so nothing compiles again)
+  changed    shade() with the cache on and new parameters every call (a dragged slider, a
+             fit: the diffuse colour, and Blinn-Phong's shininess, fractional), changed /
+             floor beside pass / floor (the parameters unchanged)
   cached     shade() of the unchanged objects; pass / cached
-and the operations per point of every bundled model (1 and 4 point lights, unit normals).
+and a stage profile of the last round's pass and changed pass (ms summed over the objects:
+read, transform, compile, formula, store and checks, write, and Blender's evaluate,
+depsgraph and sync), and the operations per point of every bundled model (1 and 4 point
+lights, unit normals).
+
+--memory N: resident memory (RSS) of N shade() calls of one 8k-vertex sphere, Blinn-Phong
+Gouraud, each with a new shininess and diffuse colour, after 100, then every N/4 calls.
 
 Single meshes (--sizes):
 
@@ -349,6 +358,56 @@ def floor_scene(objects):
     view_layer.update()
 
 
+#: The parameters a dragged slider gives on call i (a new value every call; Blinn-Phong's
+#: shininess fractional, as a slider's values are)
+def changed_params(model: str, i: int) -> dict:
+    diffuse = (0.5, 0.4 + 1e-5 * (i % 1000), 0.3)
+    if model == "blinn_phong":
+        return {"diffuse": diffuse, "shininess": 20.0 + 0.013 * (i % 1000) + 0.005}
+    return {"diffuse": diffuse}
+
+
+STAGES = ("read", "transform", "compile", "formula", "store", "write", "evaluate",
+          "depsgraph", "sync")
+
+
+def stage_profile(reports) -> dict:
+    """ms per stage (see STAGES) of a pass, summed over its objects, the median over the
+    rounds' reports."""
+    rounds = []
+    for report in reports:
+        steps = dict(report.timings)
+        for entry in report.objects:
+            for key, value in entry.timings.items():
+                steps[key] = steps.get(key, 0.0) + value
+        rounds.append(steps)
+    return {k: round(float(np.median([steps.get(k, 0.0) for steps in rounds])) * 1e3, 3)
+            for k in STAGES}
+
+
+def memory_run(calls: int) -> dict:
+    """RSS (MB) after 100 calls and then every calls/4 of shade() with new parameters."""
+    def rss_mb():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * 4096 / 2 ** 20
+    reset(4)
+    obj = sphere(8000)
+    marks, rows = {100, *range(calls // 4, calls + 1, calls // 4)}, {}
+    started = time.perf_counter()
+    for i in range(1, calls + 1):
+        software_pass.shade(obj, "blinn_phong", "gouraud", params=changed_params("blinn_phong", i),
+                            shadows=SHADOWS)
+        if i in marks:
+            rows[i] = rss_mb()
+    seconds = (time.perf_counter() - started) / calls
+    base = rows[100]
+    print(f"memory: {calls} shade() calls, one {len(obj.data.vertices)}-vertex sphere, "
+          f"Blinn-Phong Gouraud, new parameters each call, {seconds * 1e3:.2f} ms a call")
+    for i, mb in sorted(rows.items()):
+        print(f"  after {i:5d}: RSS {mb:8.1f} MB ({mb - base:+.1f} MB against after 100)")
+    return {"calls": calls, "ms_per_call": seconds * 1e3, "rss_mb": rows}
+
+
 def run_scene(count, vertices, args):
     row = {"objects": count, "target_vertices": vertices}
     for model, lights in (("lambert", 1), ("blinn_phong", 4)):
@@ -366,9 +425,18 @@ def run_scene(count, vertices, args):
             for obj, buffer in zip(objects, buffers):
                 floor_reused(obj.data, buffer)
 
-        reports = []
+        reports, changed_reports = [], []
         moved = [o for o in bpy.context.scene.objects if o.type == "LIGHT"][0]
         step = [0.01]
+        calls = [0]
+
+        def change_and_shade():
+            calls[0] += 1
+            changed_reports.append(software_pass.shade(
+                objects, model, "gouraud", params=changed_params(model, calls[0]),
+                shadows=SHADOWS))
+
+        change_and_shade()  # the changed parameters' shape compiles once, here
 
         def move_and_shade():
             step[0] = -step[0]  # back and forth, so the scene stays the same
@@ -383,6 +451,7 @@ def run_scene(count, vertices, args):
             "threads": lambda: software_pass.shade(objects, model, "gouraud", use_cache=False,
                                                    shadows=SHADOWS, threads=2),
             "moved": move_and_shade,
+            "changed": change_and_shade,
             "cached": lambda: software_pass.shade(objects, model, "gouraud", shadows=SHADOWS),
         }
         times = {name: [] for name in cases}
@@ -404,6 +473,10 @@ def run_scene(count, vertices, args):
             for key, value in entry.timings.items():
                 steps[key] = steps.get(key, 0.0) + value
         row[model] = {**best_of, "over_floor": best_of["pass"] / best_of["floor"],
+                      "changed_over_floor": best_of["changed"] / best_of["floor"],
+                      "cached_vs_changed": best_of["changed"] / best_of["cached"],
+                      "stages_pass": stage_profile(reports),
+                      "stages_changed": stage_profile(changed_reports[1:]),
                       "over_b2b": best_of["pass"] / best_of["b2b"],
                       "threads_speedup": best_of["pass"] / best_of["threads"],
                       "cache_speedup": best_of["pass"] / best_of["cached"],
@@ -414,26 +487,33 @@ def run_scene(count, vertices, args):
 
 def scenes_table(rows):
     lines = [" | ".join(f"{h:>11}" for h in (
-        "scene", "model", "floor ms", "b2b ms", "pass ms", "x floor", "x b2b", "2 thr ms",
-        "x thr", "moved ms", "cached ms", "x faster", "ops/point"))]
+        "scene", "model", "floor ms", "b2b ms", "pass ms", "x floor", "changed ms",
+        "x floor", "x b2b", "2 thr ms", "x thr", "moved ms", "cached ms", "x faster",
+        "ops/point"))]
     for r in rows:
         for model, label in (("lambert", "Lambert 1"), ("blinn_phong", "B-Phong 4")):
             m = r[model]
             lines.append(" | ".join(f"{c:>11}" for c in (
                 f"{r['objects']}x{r['vertices']}", label, f"{m['floor'] * 1e3:.2f}",
                 f"{m['b2b'] * 1e3:.2f}", f"{m['pass'] * 1e3:.2f}", f"{m['over_floor']:.2f}",
+                f"{m['changed'] * 1e3:.2f}", f"{m['changed_over_floor']:.2f}",
                 f"{m['over_b2b']:.2f}", f"{m['threads'] * 1e3:.2f}",
                 f"{m['threads_speedup']:.2f}", f"{m['moved'] * 1e3:.2f}",
                 f"{m['cached'] * 1e3:.3f}",
                 f"{m['cache_speedup']:.0f}", m["operations"])))
     lines.append("(minimum of the rounds; x floor = pass / floor that writes the attribute "
-                 "after the same depsgraph update; x b2b = pass / back-to-back recompute "
+                 "after the same depsgraph update; changed = the pass with new parameters "
+                 "every call; x b2b = pass / back-to-back recompute "
                  "floor; x thr = pass / the pass on 2 threads; moved = one light moved, "
                  "then the pass; x faster = full pass / re-shade of the unchanged objects)")
+    lines.append("stage profile, ms summed over objects, median of the rounds: "
+                 + ", ".join(STAGES))
     for r in rows:
         for model in ("lambert", "blinn_phong"):
-            lines.append(f"  {r['objects']}x{r['vertices']} {model} steps, ms summed over "
-                         f"objects: {r[model]['steps_ms']}")
+            for case in ("pass", "changed"):
+                stages = r[model][f"stages_{case}"]
+                lines.append(f"  {r['objects']}x{r['vertices']} {model:11s} {case:8s} "
+                             + " ".join(f"{stages[k]:8.3f}" for k in STAGES))
     return "\n".join(lines)
 
 
@@ -468,7 +548,16 @@ def main(argv=None):
                         help="COUNTxVERTICES scenes of many objects")
     parser.add_argument("--only-scenes", action="store_true",
                         help="only the scenes of many objects and the operation counts")
+    parser.add_argument("--memory", type=int, default=0,
+                        help="only the resident memory of this many shade() calls with "
+                             "new parameters each")
     args = parser.parse_args(argv)
+    if args.memory:
+        print(f"bpy {bpy.app.version_string}, numpy {np.__version__}")
+        result = memory_run(args.memory)
+        if args.json:
+            Path(args.json).write_text(json.dumps(result, indent=1))
+        return
     scenes = [run_scene(*map(int, text.split("x")), args) for text in args.scenes]
     operations, operations_text = operations_table()
     rows = [] if args.only_scenes else [run_size(n, args) for n in args.sizes]

@@ -264,7 +264,8 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
     The core leaves each spot light out at the points outside its cone (``cull_spots``).
     Returns (rgba (n, 4) float32, bad (k,) int: points made black per object, notes: per
     object a list of (light, reason) for the spots it was dropped at, operations (k,) int:
-    per point of the largest program that shaded some of the object's points). With a
+    per point of the largest program that shaded some of the object's points, the core's
+    timings: compile, formula, store). With a
     caster, each casting light's term is multiplied by its shadow rays' visibility
     (``_visibility``), each light's taken from ``visibility_cache`` where it and the
     points are unchanged.
@@ -293,7 +294,7 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
         for j in np.flatnonzero(missed):
             notes[j].append((lights[index].name, f"outside its cone at {missed[j]} of "
                                                  f"{offsets[j + 1] - offsets[j]} points"))
-    return rgba, bad, notes, operations
+    return rgba, bad, notes, operations, result.timings
 
 
 # --------------------------------------------------------------------------------------
@@ -521,13 +522,15 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
 
 def _fill(group, offsets, shaded, transformed, seconds, lights, light_notes, caster, space):
     """Each job's colors (a view of the batch's buffer) and report from one core call."""
-    rgba, bad, notes, operations = shaded
+    rgba, bad, notes, operations, core = shaded
     total = max(int(offsets[-1]), 1)
     for j, job in enumerate(group):
         share = job.count / total
         report = job.report
         report.timings["transform"] = transformed * share
         report.timings["shade"] = seconds * share
+        for step, spent in core.items():  # the shade's parts: compile, formula, store
+            report.timings[step] = spent * share
         if caster is not None:  # the shade time includes the shadow rays
             report.timings["shadows"] = seconds * share
             report.shadow_rays = job.count * sum(light.casts_shadow for light in lights)

@@ -228,8 +228,9 @@ def _safe_log(out, mask, a):
 
 
 def _power(out, mask, a, b):
-    if isinstance(b, np.generic):
-        fractional = b != int(b)
+    if isinstance(b, np.generic) or b.size == 1:  # a constant, or a run's uniform
+        b = b if isinstance(b, np.generic) else b.reshape(-1)[0]
+        fractional = bool(b != np.floor(b))  # as the array case: inf is not, NaN is
         if fractional:
             np.less(a, 0, out=mask)
     else:

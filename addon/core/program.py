@@ -805,8 +805,9 @@ class Program:
 
         def get(s):
             if isinstance(s, tuple):
-                if s[0] == "u":  # a (1,) view: broadcast like a scalar, set per run
-                    return uniforms[s[1]:s[1] + 1]
+                if s[0] == "u":  # a 0-d view, set per run: a ufunc takes it as fast as a
+                    # scalar (a (1,) view: 1.4x slower per multiply of 32k on numpy 2.3)
+                    return uniforms[s[1]:s[1] + 1].reshape(())
                 return staging[s[1]][s[2], :n]
             if isinstance(s, float):
                 return dtype.type(s)

@@ -21,6 +21,7 @@ counted in ``ShadeResult.bad``.
 from __future__ import annotations
 
 import math
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -53,6 +54,9 @@ class ShadeResult:
     groups: ((m,) int64 rows, or None for all, operations) per program that shaded points.
     outside: {index into lights: (n,) bool} the points outside each spot's cone, left out
     of its light (``shade_points(cull_spots=True)``; else empty).
+    timings: seconds of 'compile' (finding or compiling the program and its uniform
+    values), 'formula' (the program's steps and staging) and 'store' (clamp, the bad-point
+    checks, the write into the output buffer), summed over groups.
     """
 
     colors: np.ndarray
@@ -63,6 +67,7 @@ class ShadeResult:
     bad_rows: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     groups: list = field(default_factory=list)
     outside: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
 
 
 def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
@@ -340,8 +345,11 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         new_index = sum(1 for light in lights[:index] if light.contributes)
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
+    started = time.perf_counter()
     program, values = _program(look, tuple(used), view, with_normal_length=True,
                                unit_normals=unit_normals, shadowed=shadowed)
+    compiled = time.perf_counter()
+    stored = [0.0]  # seconds in store (with threads: summed over them, for a profile only)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -355,6 +363,11 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
 
     def store(start, stop, values):
         """Per chunk, in cache: clamp at 0, store, and make bad points black."""
+        begun = time.perf_counter()
+        _store(start, stop, values)
+        stored[0] += time.perf_counter() - begun
+
+    def _store(start, stop, values):
         rgb = values[:3]
         distinct = {id(v): (v, column) for column, v in enumerate(rgb)
                     if isinstance(v, np.ndarray)}.values()
@@ -379,10 +392,13 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
 
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, values=values,
                 threads=threads)
+    finished = time.perf_counter()
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
+    timings = {"compile": compiled - started,
+               "formula": max(finished - compiled - stored[0], 0.0), "store": stored[0]}
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
-                       operations, bad, groups=[(None, operations)])
+                       operations, bad, groups=[(None, operations)], timings=timings)
 
 
 # -- spot lights, point by point -------------------------------------------------------
@@ -485,7 +501,7 @@ def _shade_groups(look, positions, normals, lights, view, groups, outside, *, dt
                "threads": threads}
     count = np.shape(positions)[1 if rows else 0]
     colors = None
-    bad_rows, ran = [], []
+    bad_rows, ran, timings = [], [], {}
     for points, subset in groups:
         chosen = [lights[i] for i in subset]
         if points is None:
@@ -505,11 +521,14 @@ def _shade_groups(look, positions, normals, lights, view, groups, outside, *, dt
             bad = points[result.bad_rows]
         bad_rows.append(bad)
         ran.append((points, result.operations))
+        for step, seconds in result.timings.items():
+            timings[step] = timings.get(step, 0.0) + seconds
     bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
     used = [light for light in lights if light.contributes]
     return ShadeResult(colors, len(bad), [light.name for light in used],
                        [light.name for light in lights if not light.contributes],
-                       max(ops for _, ops in ran), bad, groups=ran, outside=outside)
+                       max(ops for _, ops in ran), bad, groups=ran, outside=outside,
+                       timings=timings)
 
 
 def shade_gouraud(look, positions, vertex_normals, lights=(), view: View = View(),
