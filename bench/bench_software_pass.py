@@ -28,7 +28,8 @@ depsgraph and sync), and the operations per point of every bundled model (1 and 
 lights, unit normals).
 
 --memory N: resident memory (RSS) of N shade() calls of one 8k-vertex sphere, Blinn-Phong
-Gouraud, each with a new shininess and diffuse colour, after 100, then every N/4 calls.
+Gouraud, 4 point lights casting shadows (the scene's default), each call with a new
+shininess and diffuse colour, after 100, then every N/4 calls.
 
 Single meshes (--sizes):
 
@@ -361,9 +362,9 @@ def floor_scene(objects):
 #: The parameters a dragged slider gives on call i (a new value every call; Blinn-Phong's
 #: shininess fractional, as a slider's values are)
 def changed_params(model: str, i: int) -> dict:
-    diffuse = (0.5, 0.4 + 1e-5 * (i % 1000), 0.3)
+    diffuse = (0.5, 0.4 + 1e-5 * i, 0.3)
     if model == "blinn_phong":
-        return {"diffuse": diffuse, "shininess": 20.0 + 0.013 * (i % 1000) + 0.005}
+        return {"diffuse": diffuse, "shininess": 20.0 + 0.0071 * i + 0.0031}
     return {"diffuse": diffuse}
 
 
@@ -395,14 +396,16 @@ def memory_run(calls: int) -> dict:
     marks, rows = {100, *range(calls // 4, calls + 1, calls // 4)}, {}
     started = time.perf_counter()
     for i in range(1, calls + 1):
-        software_pass.shade(obj, "blinn_phong", "gouraud", params=changed_params("blinn_phong", i),
-                            shadows=SHADOWS)
+        # shadows as the scene has them (each light casts): the shadow rays' cache is the
+        # one that grew with every value
+        software_pass.shade(obj, "blinn_phong", "gouraud", params=changed_params("blinn_phong", i))
         if i in marks:
             rows[i] = rss_mb()
     seconds = (time.perf_counter() - started) / calls
     base = rows[100]
     print(f"memory: {calls} shade() calls, one {len(obj.data.vertices)}-vertex sphere, "
-          f"Blinn-Phong Gouraud, new parameters each call, {seconds * 1e3:.2f} ms a call")
+          f"Blinn-Phong Gouraud, 4 lights casting shadows, new parameters each call, "
+          f"{seconds * 1e3:.2f} ms a call")
     for i, mb in sorted(rows.items()):
         print(f"  after {i:5d}: RSS {mb:8.1f} MB ({mb - base:+.1f} MB against after 100)")
     return {"calls": calls, "ms_per_call": seconds * 1e3, "rss_mb": rows}

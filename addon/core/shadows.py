@@ -54,9 +54,12 @@ def light_visibility(caster: RayCaster, points, light: Light, rows=None) -> np.n
 class VisibilityCache:
     """Visibility arrays of earlier calls, least recently used first out, at most
     ``max_bytes`` of them. A hit needs the same caster object, the same light, and points,
-    normals, model, parameters and view equal to the earlier call's (the arrays are
-    compared by a digest of their bytes: about 1 ms per 100k points, against about 0.3 s
-    of shadow rays for them)."""
+    normals, model and view equal to the earlier call's (the arrays are compared by a
+    digest of their bytes: about 1 ms per 100k points, against about 0.3 s of shadow rays
+    for them). Not the parameters: an entry keeps which points were traced (those where
+    the light's term was not zero) and serves other parameters whose term needs no other
+    point (see ``visibility``), so a dragged slider keeps one entry per light instead of
+    one per value (which grew memory by the visibility's size on every value)."""
 
     def __init__(self, max_bytes: int = 256 << 20):
         self.max_bytes = max_bytes
@@ -73,21 +76,29 @@ class VisibilityCache:
         self.hits += 1
         return entry[1]
 
-    def put(self, key, caster, values: np.ndarray) -> None:
-        if values.nbytes > self.max_bytes:
+    def put(self, key, caster, values) -> None:
+        """values: an array, or a tuple whose arrays count towards the budget."""
+        size = _nbytes(values)
+        if size > self.max_bytes:
             return
         old = self._entries.pop(key, None)
         if old is not None:
-            self._bytes -= old[1].nbytes
+            self._bytes -= _nbytes(old[1])
         self._entries[key] = (caster, values)
-        self._bytes += values.nbytes
+        self._bytes += size
         while self._bytes > self.max_bytes:
             _, (_, dropped) = self._entries.popitem(last=False)
-            self._bytes -= dropped.nbytes
+            self._bytes -= _nbytes(dropped)
 
     def clear(self) -> None:
         self._entries.clear()
         self._bytes = 0
+
+
+def _nbytes(values) -> int:
+    if isinstance(values, tuple):
+        return sum(v.nbytes for v in values if isinstance(v, np.ndarray))
+    return values.nbytes
 
 
 def _digest(*arrays) -> bytes:
@@ -123,26 +134,38 @@ def visibility(caster: RayCaster | None, look, points, normals, lights, view: Vi
     for index, light in enumerate(lights):
         if not light.casts_shadow or not light.contributes:
             continue
-        key = None
+        key = needed = None
         if cache is not None:
             if common is None:  # what every light's visibility depends on besides the light
-                common = (_digest(points, normals, view_directions), look, view, unit_normals)
+                model = look.model
+                common = (_digest(points, normals, view_directions),
+                          (model.id, model.path, model.radiance, model.ambient), view,
+                          unit_normals)
             key = (common, light)
             found = cache.get(key, caster)
             if found is not None:
-                out[index] = found
-                if stats is not None:
-                    stats["reused"] = stats.get("reused", 0) + len(points)
-                    stats["points"] = stats.get("points", 0) + len(points)
-                continue
-        needed = shading.light_term_nonzero(look, points, normals, light, view,
-                                            unit_normals=unit_normals,
-                                            view_directions=view_directions)
+                values, traced, traced_for = found
+                if traced_for != look:  # other parameters: do they need a point not traced?
+                    needed = shading.light_term_nonzero(look, points, normals, light, view,
+                                                        unit_normals=unit_normals,
+                                                        view_directions=view_directions)
+                if needed is None or not np.any(needed > traced):
+                    # where a term is exactly 0 its visibility multiplies nothing: the
+                    # colours are those of a fresh trace, bit for bit
+                    out[index] = values
+                    if stats is not None:
+                        stats["reused"] = stats.get("reused", 0) + len(points)
+                        stats["points"] = stats.get("points", 0) + len(points)
+                    continue
+        if needed is None:
+            needed = shading.light_term_nonzero(look, points, normals, light, view,
+                                                unit_normals=unit_normals,
+                                                view_directions=view_directions)
         rows = np.flatnonzero(needed)
         out[index] = light_visibility(caster, points, light, rows)
         if key is not None:
             out[index].flags.writeable = False  # shared with the cache
-            cache.put(key, caster, out[index])
+            cache.put(key, caster, (out[index], needed, look))
         if stats is not None:
             stats["rays"] = stats.get("rays", 0) + len(rows)
             stats["points"] = stats.get("points", 0) + len(points)

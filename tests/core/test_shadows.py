@@ -146,15 +146,33 @@ def test_the_cache_checks_points_parameters_and_casters_and_keeps_to_its_budget(
     light = [LIGHTS["point"]]
     cache = VisibilityCache()
     visibility(caster, model, points, normals, light, VIEW, cache=cache)
+    # other parameters whose term needs the same points reuse the entry (one per light, not
+    # per value); a black look traced no point, so the next one traces again: both as fresh
+    black = {"diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0)}
+    for params, reused in (({"shininess": 5.0}, True), (black, True), (None, True)):
+        stats = {}
+        got = visibility(caster, model, points, normals, light, VIEW, params, cache=cache,
+                         stats=stats)
+        assert ("reused" in stats) is reused, params
+        fresh = visibility(caster, model, points, normals, light, VIEW, params)
+        colors = [shade_points(model, points, normals, light, VIEW, params,
+                               visibility=v).colors for v in (got, fresh)]
+        np.testing.assert_array_equal(*colors)
+    assert len(cache._entries) == 1
+    dark = VisibilityCache()
+    visibility(caster, model, points, normals, light, VIEW, black, cache=dark)
+    stats = {}
+    visibility(caster, model, points, normals, light, VIEW, cache=dark, stats=stats)
+    assert "reused" not in stats and stats["rays"] > 0
     for changed in ({"points": points + np.float32([0, 0, 0.5])},
-                    {"params": {"shininess": 5.0}},
                     {"caster": RayCaster(scene["all_vertices"], scene["triangles"])}):
         stats = {}
         args = {"points": points, "params": None, "caster": caster, **changed}
         visibility(args["caster"], model, args["points"], normals, light, VIEW, args["params"],
                    cache=cache, stats=stats)
         assert "reused" not in stats and stats["rays"] > 0, changed
-    small = VisibilityCache(max_bytes=points.shape[0] * 4 * 2)  # two lights' arrays
+    # two lights' entries: each a float32 visibility and a bool mask of the traced points
+    small = VisibilityCache(max_bytes=points.shape[0] * (4 + 1) * 2)
     visibility(caster, model, points, normals, list(LIGHTS.values()), VIEW, cache=small)
     assert small._bytes <= small.max_bytes and len(small._entries) == 2
 
