@@ -406,9 +406,9 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
 #: Up to this many spots are culled point by point (2^k groups at most).
 MAX_CULLED_SPOTS = 16
 
-#: look -> bool, most recently used last, at most _PROGRAM_CACHE_SIZE (one look per
-#: parameter value: unbounded, a dragged slider grew it without end)
-_vanishes_without_light: "OrderedDict[Look, bool]" = OrderedDict()
+#: model key -> [(model, guards, bool), ...]: as _programs, at most _PROGRAM_CACHE_SIZE
+#: models and _VARIANTS shapes each (it was keyed by look, one entry per value, unbounded)
+_vanishes_without_light: "OrderedDict[tuple, list]" = OrderedDict()
 
 
 _frame_invariant: dict = {}
@@ -437,19 +437,35 @@ def frame_invariant(model) -> bool:
 def radiance_vanishes_without_light(look: Look) -> bool:
     """True when a light of zero color contributes exactly zero (it does for every bundled
     model: radiance is a multiple of E), so a light can be left out where it gives no
-    light. Checked once per look by folding."""
-    found = _vanishes_without_light.get(look)
-    if found is not None:
-        _vanishes_without_light.move_to_end(look)
-    else:
-        probe = Light("POINT", 1.0, position=(0.0, 0.0, 1.0))
-        values = {**look.bindings(), **lighting.view_bindings(View()),
-                  **lighting.light_bindings(probe), "light_color": (0.0, 0.0, 0.0)}
-        components = Lowering(varying=VARYING).lower(substitute(look.model.radiance, values))
-        found = _vanishes_without_light[look] = all(isinstance(c, float) and c == 0.0
-                                                    for c in components)
+    light. Checked by folding, the parameters traced: once per model and shape of its
+    parameters (``program.Trace``), not per value."""
+    model = look.model
+    key = (model.id, model.path, model.radiance, model.ambient)
+    parameters = look.bindings()
+    variants = _vanishes_without_light.get(key)
+    if variants is not None:
+        _vanishes_without_light.move_to_end(key)
+        for made_for, check, found in variants:
+            if made_for is model and check.admits(check.uniform_values(parameters)):
+                return found
+    probe = Light("POINT", 1.0, position=(0.0, 0.0, 1.0))
+    values = {**lighting.view_bindings(View()), **lighting.light_bindings(probe),
+              "light_color": (0.0, 0.0, 0.0)}
+    trace = Trace(parameters)
+    components = Lowering(varying=VARYING, trace=trace).lower(
+        substitute(model.radiance, values))
+    found = all(isinstance(c, float) and c == 0.0 for c in components)
+    # a program of no steps that holds the guards: what the answer assumed of the values
+    check = Program()
+    check._known_slots = {}
+    check.bind_guards(trace)
+    if variants is None:
+        variants = _vanishes_without_light[key] = []
         if len(_vanishes_without_light) > _PROGRAM_CACHE_SIZE:
             _vanishes_without_light.popitem(last=False)
+    variants.append((model, check, found))
+    if len(variants) > _VARIANTS:
+        del variants[0]
     return found
 
 

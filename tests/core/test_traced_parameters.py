@@ -221,3 +221,42 @@ def test_a_known_folds_as_its_value_and_records_what_was_asked_of_it():
     zero = trace.leaves("c")[0]
     assert not zero
     assert [g for g in trace.guards.values() if g[1] is zero] == [("ne", zero, 0.0, False)]
+
+
+GLOWING = '''id = "glowing"
+name = "Glowing"
+
+[inputs.base]
+type = "color"
+default = [0.5, 0.5, 0.5]
+min = 0.0
+max = 1.0
+
+[inputs.glow]
+type = "float"
+default = 0.0
+min = 0.0
+max = 1.0
+
+[formula]
+per_light = """
+radiance = base * max(dot(N, L), 0) * E + glow
+"""
+'''
+
+
+def test_whether_a_black_light_gives_nothing_follows_the_parameters_shape(tmp_path):
+    """A glow added per light does not vanish without light; without the glow (exactly 0)
+    it does. Checked per shape of the parameters, as the programs are: a new value of the
+    same shape folds nothing again (the folded answer, per look, is the reference)."""
+    (tmp_path / "glowing.toml").write_text(GLOWING)
+    from addon.core.models import BUNDLED_MODELS, load_models
+    model = load_models(BUNDLED_MODELS, tmp_path)["glowing"]
+    shading._vanishes_without_light.clear()
+    answers = [shading.radiance_vanishes_without_light(Look(model, {"glow": glow}))
+               for glow in (0.0, 0.5, 0.25, 0.0)]
+    assert answers == [True, False, False, True]
+    assert len(shading._vanishes_without_light) == 1
+    assert len(next(iter(shading._vanishes_without_light.values()))) == 2  # two shapes
+    for model in bundled():
+        assert shading.radiance_vanishes_without_light(Look(model, _nudged(model, 1.3)))
