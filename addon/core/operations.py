@@ -232,7 +232,16 @@ def _power(out, mask, a, b):
         b = b if isinstance(b, np.generic) else b.reshape(-1)[0]
         fractional = bool(b != np.floor(b))  # as the array case: inf is not, NaN is
         if fractional:
+            # a^b = exp(b log a) for a >= 0 (log 0 = -inf gives 0 for b > 0 and inf for
+            # b < 0, as pow does; a < 0 is masked to 0 below): numpy's float32 pow is a
+            # scalar loop, 14 ns a point on numpy 1.26 and 8 on 2.3 against 3 and 2.4 for
+            # the three vectorized passes, within a few ulps of b log a of pow's value
             np.less(a, 0, out=mask)
+            np.log(a, out=out)
+            np.multiply(out, b, out=out)
+            np.exp(out, out=out)
+            np.copyto(out, _POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
+            return
     else:
         fractional = True
         np.logical_and(np.less(a, 0), b != np.floor(b), out=mask)
