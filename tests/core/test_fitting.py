@@ -94,3 +94,47 @@ def test_only_per_light_inputs_are_fitted_and_idle_choices_are_held(registry):
     if "falloff" in result.fitted:  # a falloff changes nothing under a sun: never tried
         assert result.params["falloff"] == lambert.resolve({})["falloff"]
         assert all(choice == {} or set(choice) <= {"falloff"} for choice, _ in result.runs)
+
+
+def test_one_program_per_choice_serves_every_vector_and_both_sample_sets(registry,
+                                                                          monkeypatch):
+    """The fit compiles one program per choice of enums and bools it evaluates, never one
+    per parameter vector or per subset of the samples; a coordinate the program does not
+    read (a falloff coefficient under the sun) is never evaluated."""
+    model = registry["blinn_phong"]
+    samples = fitting.synthetic_samples(model, {"specular": (0.2, 0.2, 0.2), "shininess": 40.0})
+    made = []
+    original = fitting._fit_program
+
+    def counting(model, resolved, free, light):
+        made.append(tuple(resolved[n] for n in fitting._choice_inputs(
+            model, fitting.fitted_inputs(model))))
+        return original(model, resolved, free, light)
+
+    monkeypatch.setattr(fitting, "_fit_program", counting)
+    evaluated = []
+    lm = fitting.levenberg_marquardt
+
+    def watching(residuals, *args, **kwargs):
+        run = []
+        evaluated.append(run)
+
+        def recorded(U):
+            run.append(np.array(U))
+            return residuals(U)
+        return lm(recorded, *args, **kwargs)
+
+    monkeypatch.setattr(fitting, "levenberg_marquardt", watching)
+    result = fitting.fit(model, samples, {})
+    assert result.error_after < 1e-6
+    assert len(made) == len(set(made)) >= 1  # each choice compiled once
+    assert result.evaluations > 10 * len(made)
+    floats = fitting._float_inputs(model, fitting.fitted_inputs(model))
+    columns = [name for name in floats for _ in range(3 if model.inputs[name].type == "color"
+                                                      else 1)]
+    assert any(name.startswith("falloff_") for name in columns)
+    for run in evaluated:
+        probes = np.concatenate(run)
+        for k, name in enumerate(columns):
+            if name.startswith("falloff_"):  # not read under the sun: never off its start
+                assert np.all(probes[:, k] == probes[0, k]), name
