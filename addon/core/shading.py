@@ -34,10 +34,10 @@ from .numerics import DEFAULT_CHUNK
 from .program import Lowering, Program, Trace, compile_shortest
 
 VARYING = {"P": 3, "normal": 3}
-#: Structures kept (model, lights' kinds, frequency's options, ...), most recently used
-#: first: a scene has a few (the pass's, each spot group's, the shadows' per-light terms);
-#: 64 is what the cache held before structures, of programs of at most a few thousand
-#: steps each.
+#: Structures kept (model, lights, the view's kind, the normals' options, ...), the least
+#: recently used evicted first: a scene has a few (the pass's, each spot group's, the
+#: shadows' per-light terms); 64 is what the cache held before structures, of programs of
+#: at most a few thousand steps each.
 _PROGRAM_CACHE_SIZE = 64
 #: Programs kept per structure, one per shape its parameters' values gave (a zero
 #: coefficient or not, an integer exponent, a branch): a slider dragged through a few
