@@ -27,14 +27,12 @@ import bpy
 import numpy as np
 
 from ..core import models as model_files
-from ..core.console import stdout_to_stderr
-from ..core.imageio import staged, write_png, write_text
+from ..core.imageio import write_png, write_text
 from ..core.lobes import LOBE_ANGLES, lobe_curves
 from ..core.metrics import error_metrics, heat_map
 from ..core.plots import polar_plot_image, polar_svg
 from ..core.report import report_html, report_json
 from ..core.sheet import compose_sheet
-from ..core import interrupts
 from ..core import looks
 from ..core.looks import Look
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
@@ -45,10 +43,11 @@ from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
 from .colour import set_output_format  # noqa: F401  (bc.set_output_format)
-from .materials import ensure_nodes, material_look, principled_node
+from .materials import material_look
 from .properties import own_params
 from . import occluders, versions
 from .saved import Saved
+from .still_render import EXACT_CYCLES, reference_material, render_still  # noqa: F401
 from .camera import camera_from_object, meshes_from_scene
 
 #: The reference's samples per pixel. 128 takes about 17 s for the lookdev sample on 2 CPU
@@ -75,20 +74,6 @@ def engine_id(engine: str) -> str:
 
 
 # --------------------------------------------------------------------------- settings
-
-def render_still(scene, path) -> None:
-    """Render the scene's current frame with its engine and write ``path`` atomically."""
-    with staged(path) as inner:
-        saved = Saved()
-        try:
-            saved.set(scene.render, "filepath", str(inner))
-            saved.set(scene.render, "use_file_extension", False)
-            with stdout_to_stderr():
-                bpy.ops.render.render(write_still=True, scene=scene.name)
-            interrupts.check()  # a Ctrl+C inside the render ended it early: keep nothing
-        finally:
-            saved.restore()
-
 
 # --------------------------------------------------------------------------- the scene
 
@@ -232,17 +217,6 @@ def software_render(data: SceneData, model, frequency: str, extra_params=None,
 
 # --------------------------------------------------------------------------- reference
 
-def reference_material(look: dict, name: str):
-    material = bpy.data.materials.new(name)
-    ensure_nodes(material)
-    bsdf = principled_node(material)
-    bsdf.inputs["Base Color"].default_value = (*look["base_color"], 1.0)
-    bsdf.inputs["Roughness"].default_value = look["roughness"]
-    bsdf.inputs["IOR"].default_value = look["ior"]
-    bsdf.inputs["Metallic"].default_value = 0.0
-    return material
-
-
 #: The comparison's references: what Cycles renders the chosen objects with.
 REFERENCES = {
     "direct": "direct light only (bounces 0), each light casting as the cells' shadows do",
@@ -279,10 +253,7 @@ def render_reference(data: SceneData, samples: int = REFERENCE_SAMPLES, referenc
                     slot.material = material
         saved.set(scene.render, "engine", "CYCLES")
         cycles = scene.cycles
-        for name, value in (("device", "CPU"), ("samples", int(samples)),
-                            ("use_denoising", False), ("use_adaptive_sampling", False),
-                            ("filter_width", 0.01), ("sample_clamp_direct", 0.0),
-                            ("sample_clamp_indirect", 0.0)):
+        for name, value in (*EXACT_CYCLES, ("samples", int(samples))):
             saved.set(cycles, name, value)
         if reference == "direct":
             saved.set(cycles, "max_bounces", 0)

@@ -29,7 +29,8 @@ from ..core.console import captured_output
 from ..core import models as model_files
 from . import mesh_io
 from .colour import set_output_format
-from .compare import render_still
+from ..core.looks import params_from_look
+from .still_render import EXACT_CYCLES, reference_material, render_still
 from .materials import ensure_nodes, principled_node as principled_of
 from .saved import Saved
 
@@ -142,10 +143,8 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
         render.film_transparent = True
         scene.view_settings.view_transform = "Standard"
         cycles = scene.cycles
-        for name, value in (("device", "CPU"), ("samples", 1), ("use_denoising", False),
-                            ("use_adaptive_sampling", False), ("filter_width", 0.01),
-                            ("seed", 0), ("use_animated_seed", False), ("max_bounces", 0),
-                            ("sample_clamp_direct", 0.0), ("sample_clamp_indirect", 0.0)):
+        for name, value in (*EXACT_CYCLES, ("samples", 1), ("seed", 0),
+                            ("use_animated_seed", False), ("max_bounces", 0)):
             setattr(cycles, name, value)
         saved = Saved()
         set_output_format(saved, scene, "OPEN_EXR")
@@ -237,9 +236,7 @@ def progress_steps(model, dset=fitting.DirectionSet()) -> int:
 def look_params(model, look: dict, extra=None) -> dict:
     """The fitted parameters of ``model`` for a comparison look (the reference's Principled
     BSDF from Base Color, Roughness and IOR), the user's ``extra`` ones held fixed; the
-    start is the comparison's rule (``compare.params_from_look``)."""
-    from .compare import params_from_look, reference_material
-
+    start is the comparison's rule (``core.looks.params_from_look``)."""
     fixed = {k: v for k, v in (extra or {}).items() if k in model.inputs}
     material = reference_material(look, "sm_fit_look")
     try:
