@@ -306,8 +306,9 @@ def materials_of(objects_or_material) -> tuple:
         return [objects_or_material], []
     found, skipped = {}, []
     for obj in scene_io.usable_or_raise(objects_or_material):
-        slots = [s.material for s in getattr(obj, "material_slots", [])]
-        originals = [mats.original_of(m)[0] for m in slots if m is not None]
+        slots = range(len(getattr(obj, "material_slots", [])))
+        originals = [mats.original_material(obj, i) for i in slots
+                     if obj.material_slots[i].material is not None]
         if not originals:
             skipped.append((obj.name, "has no material"))
         for material in originals:
@@ -332,10 +333,21 @@ def fit(objects_or_material, model, *, frequency: str = "phong", params_fixed=No
     if params_fixed:
         model.resolve(params_fixed)
     found, skipped = materials_of(objects_or_material)
-    fits = {}
+    fitted = []
     for material in found:
         if principled_of(material) is None:
             skipped.append((material.name, "has no Principled BSDF"))
             continue
+        # every material's starting rule checked before the first render (a NaN Roughness
+        # is refused naming its material, not after six Cycles renders of the others)
+        start = mats.params_from_material(model, material)
+        start.update(params_fixed or {})
+        try:
+            model.resolve(start)
+        except ValueError as exc:
+            raise ValueError(f"material {material.name}: {exc}; nothing was rendered") from None
+        fitted.append(material)
+    fits = {}
+    for material in fitted:
         fits[material.name] = fit_material(material, model, fixed=params_fixed, report=report)
     return FitReport(model.id, frequency, fits, skipped)

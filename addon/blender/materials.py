@@ -10,13 +10,19 @@ and rotation (TRANSFORMS variables) and its data's energy, color, spot size and 
 the viewport and a farm renders the file with script auto-run off. The light's *type* is
 baked in: adding, deleting or retyping a light is picked up when the model is applied again.
 
-What is kept for revert lives in the file, so it survives save and reopen:
-  generated material  ``sm_generated`` (model id), ``sm_frequency``, ``sm_original`` (an ID
-                      pointer to the slot's own material; absent when the slot was empty)
-  object              ``sm_added_slots``: how many slots apply added to an object that had none
+What is kept for revert lives in the file, so it survives save and reopen: the *record*
+``sm_applied`` on the owner of each slot (the object for an object-linked slot, else its
+mesh or curve data): for each slot apply filled, ID pointers to the generated material and
+to the slot's own material (absent when the slot was empty), and how many empty slots apply
+added. Ownership comes from that record only: a slot's material is ours when it *is* the
+material the record names for that slot (the same datablock, not a name): a copy of a
+generated material, a renamed one put in the slot, or a user's material carrying our custom
+properties (``sm_generated``, ``sm_original``, which a generated material still carries for
+information) is the user's, never emptied or deleted. The record is validated when read:
+an entry that is not pointers to materials is ignored, never trusted or raised on.
 Applying on top of a generated material starts again from *its* original, so applying
 twice, or another model, then reverting, still gives the originals back. Generated materials
-that nothing uses any more are removed; so are light rigs no material uses.
+in a record that nothing uses any more are removed; so are light rigs no material uses.
 
 Starting parameters come from the slot's own material, through ``core.looks`` (the one
 mapping, shared with the comparison sheet): a Principled BSDF's Base Color is ``diffuse``,
@@ -31,6 +37,7 @@ from __future__ import annotations
 import math
 
 import bpy
+import idprop
 
 from ..core import frequencies, ir, lighting, looks, models as model_files
 from ..core.models import Model
@@ -48,7 +55,8 @@ ATTRIBUTES = frequencies.ATTRIBUTES
 GENERATED_PROP = "sm_generated"
 FREQUENCY_PROP = "sm_frequency"
 ORIGINAL_PROP = "sm_original"
-ADDED_SLOTS_PROP = "sm_added_slots"
+ADDED_SLOTS_PROP = "sm_added_slots"  # files of earlier versions; no longer read
+RECORD_PROP = "sm_applied"
 
 SOFTWARE_KIND = "software_pass"
 TRACED_KIND = "traced"
@@ -64,14 +72,91 @@ def ensure_nodes(material) -> None:
 
 
 def _is_generated(material) -> bool:
+    """The material carries our model id: information for the user (and the tests), never
+    ownership (a copy carries it too): ownership is ``_ours``."""
     return material is not None and material.get(GENERATED_PROP) is not None
 
 
-def original_of(material):
-    """(original material or None, True) for a generated material; (material, False) else."""
-    if _is_generated(material):
-        return material.get(ORIGINAL_PROP), True
-    return material, False
+# --------------------------------------------------------------------------------------
+# The record of what apply made: the only source of ownership
+# --------------------------------------------------------------------------------------
+
+def _slot_owner(obj, index):
+    """The ID whose material list holds slot ``index``: the object (link 'OBJECT') or its
+    data."""
+    return obj if obj.material_slots[index].link == "OBJECT" else obj.data
+
+
+def _record(owner) -> dict:
+    """The validated record on ``owner``: {'slots': {index: (generated, original or None)},
+    'added': n}. Entries that are not what apply writes (pointers to materials, a
+    non-negative whole number) are left out: a file can carry anything here."""
+    found = {"slots": {}, "added": 0}
+    record = owner.get(RECORD_PROP) if owner is not None else None
+    if not isinstance(record, idprop.types.IDPropertyGroup):
+        return found
+    slots = record.get("slots")
+    if isinstance(slots, idprop.types.IDPropertyGroup):
+        for key, entry in slots.items():
+            if not (key.isdigit() and isinstance(entry, idprop.types.IDPropertyGroup)):
+                continue
+            generated, original = entry.get("generated"), entry.get("original")
+            if isinstance(generated, bpy.types.Material) and (
+                    original is None or isinstance(original, bpy.types.Material)) \
+                    and generated != original:
+                found["slots"][int(key)] = (generated, original)
+    added = record.get("added")
+    if isinstance(added, int) and not isinstance(added, bool) and added > 0:
+        found["added"] = added
+    return found
+
+
+def _write_record(owner, slots=None, added=None) -> None:
+    """Set entries of ``owner``'s record: slots {index: (generated, original) or None to
+    drop}, added (a count); an empty record is removed."""
+    current = _record(owner)
+    for index, entry in (slots or {}).items():
+        if entry is None:
+            current["slots"].pop(index, None)
+        else:
+            current["slots"][index] = entry
+    if added is not None:
+        current["added"] = added
+    if not current["slots"] and not current["added"]:
+        if owner.get(RECORD_PROP) is not None:
+            del owner[RECORD_PROP]
+        return
+    entries = {}
+    for index, (generated, original) in current["slots"].items():
+        entries[str(index)] = {"generated": generated,
+                               **({"original": original} if original is not None else {})}
+    owner[RECORD_PROP] = {"slots": entries, "added": current["added"]}
+
+
+def _ours(obj, index):
+    """(generated, original or None) when slot ``index`` of ``obj`` holds the very material
+    the record says apply made for it; else None (the slot's material is the user's)."""
+    slot = obj.material_slots[index]
+    entry = _record(_slot_owner(obj, index))["slots"].get(index)
+    if entry is None or slot.material is None or slot.material != entry[0]:
+        return None
+    return entry
+
+
+def original_material(obj, index):
+    """The user's material behind slot ``index``: the recorded original when the slot holds
+    our generated material, else the slot's own material (None for an empty slot)."""
+    entry = _ours(obj, index)
+    return entry[1] if entry is not None else obj.material_slots[index].material
+
+
+def _original_of_slot(obj, index):
+    """(original material or None, True) for a slot holding our generated material;
+    (its material, False) else."""
+    entry = _ours(obj, index)
+    if entry is not None:
+        return entry[1], True
+    return obj.material_slots[index].material, False
 
 
 # --------------------------------------------------------------------------------------
@@ -462,8 +547,8 @@ def _validated_starts(objects, model, params) -> dict:
     for obj in objects:
         if _why_not_applicable(obj):
             continue
-        for slot in obj.material_slots:
-            original, _ = original_of(slot.material)
+        for index in range(len(obj.material_slots)):
+            original, _ = _original_of_slot(obj, index)
             key = original.name_full if original is not None else None
             if key in starts:
                 continue
@@ -532,10 +617,10 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             geometry_nodes.remove_from_object(obj)
         if len(obj.material_slots) == 0:
             obj.data.materials.append(None)
-            obj[ADDED_SLOTS_PROP] = obj.get(ADDED_SLOTS_PROP, 0) + 1
-        for slot in obj.material_slots:
+            _write_record(obj.data, added=_record(obj.data)["added"] + 1)
+        for index, slot in enumerate(obj.material_slots):
             current = slot.material
-            original, was_generated = original_of(current)
+            original, was_generated = _original_of_slot(obj, index)
             key = original.name_full if original is not None else None
             if was_generated and current.name_full in {m.name_full for m in made.values()}:
                 continue  # already done in this call (a shared mesh or material)
@@ -553,8 +638,9 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             if was_generated:
                 replaced.add(current.name_full)
             slot.material = generated
+            _write_record(_slot_owner(obj, index), slots={index: (generated, original)})
         if live:
-            first, _ = original_of(obj.material_slots[0].material)
+            first, _ = _original_of_slot(obj, 0)
             _, setup = geometry_nodes.apply_to_object(
                 obj, model, frequency, starts[first.name_full if first is not None else None],
                 lights, scene, shadows, casters)
@@ -589,10 +675,10 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
         light.data.use_shadow if shadows is None else shadows for light in lights) else None
     stale, fresh = [], []
     for obj in objects:
-        current = _is_generated(obj.material_slots[0].material) if obj.material_slots else False
+        current = _ours(obj, 0) is not None if obj.material_slots else False
         if current and geometry_nodes.is_current(obj, model, frequency, lights, scene,
                                                   shadows, casters):
-            first, _ = original_of(obj.material_slots[0].material)
+            first, _ = _original_of_slot(obj, 0)
             geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model,
                                       starts[first.name_full if first is not None else None])
             fresh.append(obj)
@@ -605,41 +691,53 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
 
 def revert(objects) -> dict:
     """Put back the material every slot had before ``apply`` (also after save and reopen);
-    remove the slots apply added; remove generated materials nothing uses any more."""
+    remove the slots apply added; remove generated materials nothing uses any more.
+    Ownership is the record's (``_ours``): a slot whose material is not the one apply put
+    there (the user replaced it, with a copy of ours or anything else) is left as it is and
+    listed in 'kept'. Returns {'restored': slots, 'kept': [(object, slot, material)]}."""
     from . import geometry_nodes
 
-    restored, replaced = 0, set()
+    restored, replaced, kept = 0, set(), []
     for obj in scene_io.usable_or_raise(objects):
         geometry_nodes.remove_from_object(obj)
         if not _slots_capable(obj):
             continue
-        for slot in obj.material_slots:
-            current = slot.material
-            if not _is_generated(current):
+        for index, slot in enumerate(obj.material_slots):
+            owner = _slot_owner(obj, index)
+            entry = _record(owner)["slots"].get(index)
+            if entry is None:
                 continue
-            replaced.add(current.name_full)
-            slot.material = current.get(ORIGINAL_PROP)
-            restored += 1
-        added = int(obj.get(ADDED_SLOTS_PROP, 0))
-        if added and obj.data.library is None:
-            mats = obj.data.materials
+            generated, original = entry
+            if slot.material is not None and slot.material == generated:
+                slot.material = original
+                restored += 1
+            elif slot.material is not None:  # the user's choice since apply: theirs
+                kept.append((obj.name, index, slot.material.name))
+            replaced.add(generated.name_full)  # ours: removed below if nothing uses it
+            _write_record(owner, slots={index: None})
+        data = obj.data
+        added = _record(data)["added"] if data.library is None else 0
+        if added:
+            mats = data.materials
             if len(mats) <= added and all(m is None for m in mats):
                 mats.clear()  # (pop leaves the object's own slot count behind; clear does not)
             else:
                 for _ in range(min(added, len(mats))):
                     if mats[-1] is None:
                         mats.pop()
-            del obj[ADDED_SLOTS_PROP]
+            _write_record(data, added=0)
     _remove_unused(replaced)
-    return {"restored": restored}
+    return {"restored": restored, "kept": kept}
 
 
 def _remove_unused(names) -> None:
-    """Remove generated materials among ``names`` that nothing uses, then every node group of
-    ours (model groups, light rigs) that nothing uses: Blender would keep them until save."""
+    """Remove the generated materials among ``names`` (only ever names taken from our
+    records) that nothing uses, then every node group of ours (model groups, light rigs)
+    that nothing uses: Blender would keep them until save, and drop them on save (an
+    unused datablock without a fake user is not saved)."""
     for name in names:
         material = bpy.data.materials.get(name)
-        if material is not None and _is_generated(material) and material.users == 0:
+        if material is not None and material.users == 0 and not material.use_fake_user:
             bpy.data.materials.remove(material)
     unused = True
     while unused:  # a group inside a removed group has no user left: go round again
@@ -653,4 +751,11 @@ def _remove_unused(names) -> None:
 
 
 def generated_materials():
-    return [m for m in bpy.data.materials if _is_generated(m)]
+    """The generated materials in the slots of this file's objects, by our records."""
+    found = {}
+    for obj in bpy.data.objects:
+        for index in range(len(obj.material_slots) if _slots_capable(obj) else 0):
+            entry = _ours(obj, index)
+            if entry is not None:
+                found.setdefault(entry[0].name_full, entry[0])
+    return list(found.values())

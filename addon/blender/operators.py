@@ -278,7 +278,8 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
         if model is None:
             self.report({"ERROR"}, f"unknown model {settings.model!r}")
             return {"CANCELLED"}
-        material = materials.original_of(obj.active_material)[0]
+        material = (materials.original_material(obj, obj.active_material_index)
+                    if obj.material_slots else None)
         wm = context.window_manager
         steps = [0]
 

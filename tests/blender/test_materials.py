@@ -341,3 +341,70 @@ def test_light_rigs_are_built_once_per_apply_and_shared(monkeypatch):
     (rig,) = [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
     targets = {v.targets[0].id for d in rig.animation_data.drivers for v in d.driver.variables}
     assert new in targets or new.data in targets
+
+
+# --------------------------------------------------------------------------------------
+# Ownership: only what apply's record names is ours, never a name or a property
+# --------------------------------------------------------------------------------------
+
+def _cube_with(material_name="Skin"):
+    cube = bpy.data.objects["Cube"]
+    material = bpy.data.materials.new(material_name)
+    cube.material_slots[0].material = material
+    return cube, material
+
+
+def test_a_renamed_copy_of_a_generated_material_in_the_slot_is_the_users():
+    cube, skin = _cube_with()
+    materials.apply([cube], "lambert")
+    generated = cube.material_slots[0].material
+    generated_name = generated.name
+    tweaked = generated.copy()  # carries sm_generated and sm_original, as Blender copies
+    tweaked.name = "MyTweaked"
+    assert tweaked.get(materials.GENERATED_PROP) is not None
+    cube.material_slots[0].material = tweaked
+    report = materials.revert([cube])
+    assert cube.material_slots[0].material == bpy.data.materials["MyTweaked"]
+    assert report == {"restored": 0, "kept": [("Cube", 0, "MyTweaked")]}
+    assert "Skin" in bpy.data.materials  # the original is not ours to remove either
+    assert generated_name not in bpy.data.materials  # ours, and unused: gone
+    assert materials.RECORD_PROP not in cube.data  # the record is spent
+
+
+def test_a_user_material_carrying_our_properties_is_never_emptied_or_deleted():
+    cube, skin = _cube_with()
+    skin[materials.GENERATED_PROP] = "lambert"  # as a handed-over .blend may have it
+    skin[materials.ORIGINAL_PROP] = "not a material"
+    assert materials.revert([cube]) == {"restored": 0, "kept": []}
+    assert cube.material_slots[0].material == skin and "Skin" in bpy.data.materials
+    materials.apply([cube], "phong")  # no AttributeError: Skin is the slot's own material
+    assert cube.material_slots[0].material != skin
+    assert materials.revert([cube])["restored"] == 1
+    assert cube.material_slots[0].material == bpy.data.materials["Skin"]
+
+
+@pytest.mark.parametrize("record", [
+    "a string", {"slots": {"0": {"generated": "Skin"}}, "added": "3"},
+    {"slots": {"zero": {"generated": None}}, "added": -1},
+])
+def test_a_record_that_is_not_ours_is_ignored(record):
+    """A file can carry anything under our record's name: what is not pointers to materials
+    (and a whole count) is not trusted, and nothing is raised on it."""
+    cube, skin = _cube_with()
+    cube.data[materials.RECORD_PROP] = record
+    slots = len(cube.material_slots)
+    assert materials.revert([cube])["restored"] == 0
+    assert cube.material_slots[0].material == skin and len(cube.material_slots) == slots
+    assert "Skin" in bpy.data.materials
+
+
+def test_a_slot_the_user_changed_back_by_hand_is_left_as_it_is():
+    """The record names the generated material by pointer: a slot that no longer holds it
+    is the user's (kept, reported); the generated material, unused, goes."""
+    cube, skin = _cube_with()
+    materials.apply([cube], "lambert")
+    generated = cube.material_slots[0].material
+    assert materials._ours(cube, 0) == (generated, skin)
+    cube.material_slots[0].material = skin  # the user put theirs back by hand
+    assert materials.revert([cube]) == {"restored": 0, "kept": [("Cube", 0, "Skin")]}
+    assert cube.material_slots[0].material == skin and "Skin" in bpy.data.materials
