@@ -64,11 +64,15 @@ def meshes_from_scene(scene, depsgraph, view_layer=None) -> list:
         if instance.is_instance and not instance.show_self:
             continue
         matrix = _matrix(instance.matrix_world)
+        if obj.type == "MESH" and len(obj.data.polygons) == 0:
+            continue  # no faces to render (a mesh of no vertices has no position attribute)
         if obj.type == "MESH":
             arrays = mesh_io.read_mesh(obj.data)
         else:
             temporary = obj.to_mesh()
             try:
+                if len(temporary.polygons) == 0:
+                    continue  # an empty text or curve (the finally clears the mesh)
                 arrays = mesh_io.read_mesh(temporary)
             finally:
                 obj.to_mesh_clear()

@@ -35,7 +35,7 @@ import bpy
 from ..core import frequencies, geometry, models as model_files, shading
 from ..core import shadows as core_shadows
 from ..core.looks import Look
-from ..core.transform import Transform
+from ..core.transform import Transform, degenerate_reason
 from . import occluders
 from . import handlers, mesh_io, preferences, scene as scene_io
 
@@ -232,8 +232,9 @@ def _world_transform(matrix) -> Transform:
     ``mathutils`` (under 1 us an object; numpy's ``linalg`` took 10-30 us for the same)."""
     linear = matrix.to_3x3()
     world = Transform(matrix, inverse=linear.inverted_safe(), determinant=linear.determinant())
-    if world.degenerate:
-        raise Skip("its transform has zero scale on some axis (nothing to shade)")
+    if world.degenerate:  # the real cause: zero, not finite, or beyond float32
+        raise Skip(degenerate_reason(matrix)
+                   or "its transform has zero scale on some axis (nothing to shade)")
     return world
 
 

@@ -21,6 +21,11 @@ BYTES_PER_CELL_PIXEL = 40
 #: Per face of a subdivided mesh while it is shaded and rendered (measured ~1.5 KB at
 #: level 5 of a 128-face sphere).
 BYTES_PER_FACE = 1600
+#: Per face corner of the scene's meshes (evaluated, modifiers applied) while a job holds
+#: them: Blender's own mesh, the world-space copy, normals and the rasterizer's triangles.
+#: Measured: a 250k and a 1M quad grid (1M and 4M corners) at 64x48, peak 0.93 -> 2.39 GB
+#: (render) and 1.04 -> 2.49 GB (compare, one cell): 488 and 493 bytes a corner.
+BYTES_PER_CORNER = 512
 #: The default budget: this fraction of the memory available when the job starts.
 DEFAULT_FRACTION = 0.5
 
@@ -46,20 +51,24 @@ def available_bytes() -> int:
 
 def budget_bytes(max_gigabytes: float | None = None) -> int:
     """The budget: ``max_gigabytes`` when given, else DEFAULT_FRACTION of what is available."""
-    if max_gigabytes is not None:
+    if max_gigabytes is not None:  # finite and bounded: checked by the command line
         return int(max_gigabytes * 1024**3)
     return int(available_bytes() * DEFAULT_FRACTION)
 
 
-def render_bytes(width: int, height: int, cells: int = 0) -> int:
-    """One render of width x height at a time, plus ``cells`` images kept for a sheet."""
+def render_bytes(width: int, height: int, cells: int = 0, corners: int = 0) -> int:
+    """One render of width x height at a time, plus ``cells`` images kept for a sheet, of
+    a scene whose meshes have ``corners`` face corners in all."""
     pixels = int(width) * int(height)
-    return BASE_BYTES + pixels * (BYTES_PER_PIXEL + cells * BYTES_PER_CELL_PIXEL)
+    return (BASE_BYTES + pixels * (BYTES_PER_PIXEL + cells * BYTES_PER_CELL_PIXEL)
+            + int(corners) * BYTES_PER_CORNER)
 
 
-def subdivision_bytes(faces: int, level: int) -> int:
-    """A mesh of ``faces`` faces subdivided ``level`` times (each level makes 4 of each)."""
-    return BASE_BYTES + int(faces) * 4 ** int(level) * BYTES_PER_FACE
+def subdivision_bytes(faces: int, level: int, corners: int = 0) -> int:
+    """A mesh of ``faces`` faces subdivided ``level`` times (each level makes 4 of each),
+    in a scene whose meshes have ``corners`` face corners in all."""
+    return (BASE_BYTES + int(faces) * 4 ** int(level) * BYTES_PER_FACE
+            + int(corners) * BYTES_PER_CORNER)
 
 
 def gigabytes(n: int) -> str:

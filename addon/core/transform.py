@@ -40,6 +40,29 @@ DEGENERATE_DETERMINANT = 1e-30
 _IDENTITY3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 
 
+#: The largest float32: Blender's matrices are float32, so a transform whose determinant
+#: is beyond this (a scale of about 7e12 on every axis) overflows in Blender's own maths.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def degenerate_reason(matrix) -> str:
+    """Why an object with this world matrix ((4, 4) or (3, 3)) cannot be shaded or
+    rendered, or "" when it can: not finite, too large for single precision, or a zero
+    scale on some axis. The one wording for every command and the API."""
+    linear = np.asarray(matrix, np.float64)[:3, :3]
+    if not np.all(np.isfinite(linear)):
+        return "its transform is not finite (NaN or infinity in its matrix)"
+    with np.errstate(over="ignore", invalid="ignore"):
+        det = abs(float(np.linalg.det(linear)))
+    if not math.isfinite(det) or det > FLOAT32_MAX:
+        scale = float(np.max(np.linalg.norm(linear, axis=0)))
+        return (f"its transform is too large for single precision (scale {scale:.3g}; "
+                "Blender's float32 maths overflows)")
+    if det < DEGENERATE_DETERMINANT:
+        return "its transform has zero scale on some axis (nothing to shade)"
+    return ""
+
+
 class Transform:
     """One world transform. Attributes:
 
