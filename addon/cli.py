@@ -41,10 +41,14 @@ import numpy as np
 
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
 from .core import interrupts
-from .core.frequencies import ALIASES as FREQUENCY_ALIASES, FLAT_NORMAL, RENDERED
+from .core.frequencies import RENDERED
 from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
+from .jobs import (MAX_OUTPUTS, MAX_SAMPLES, MAX_WORKERS, PROG, SHADOW_CHOICES, CliError, as_type,
+                   check_memory, check_view_transform, need_bpy, number, object_names,
+                   open_file, parse_frequencies, parse_levels, parse_models, parse_params,
+                   progress, render_job, scene_parts, shade_file, whole, writable_folder)
+from . import jobs
 
-PROG = "shading_models"
 REPO = Path(__file__).resolve().parents[1]
 SAMPLES = REPO / "sample_blends"
 MAIN_SAMPLE = SAMPLES / "lookdev.blend"
@@ -55,22 +59,8 @@ ENGINES = ("software", "cycles", "eevee", "workbench")
 #: The reference's samples per pixel (blender.compare.REFERENCE_SAMPLES; that module needs
 #: bpy): about 17 s of Cycles for the lookdev sample here, so the main command takes ~20 s.
 REFERENCE_SAMPLES = 128
-#: A render job writing more files than this asks for --yes (a typo in --frames is common).
-MAX_OUTPUTS = 10_000
 #: Subdivision levels bench accepts (each level is 4x the faces).
 MAX_LEVEL = 10
-
-
-class CliError(Exception):
-    """One line for the user, and the exit code (2: bad usage, 1: failed)."""
-
-    def __init__(self, message: str, code: int = 2):
-        super().__init__(message)
-        self.code = code
-
-
-def progress(message: str) -> None:
-    print(message, file=sys.stderr, flush=True)
 
 
 # --------------------------------------------------------------------------- shade-sphere, models
@@ -136,236 +126,6 @@ def _models(args) -> int:
     return 0
 
 
-# --------------------------------------------------------------------------- validation
-
-def _split(values) -> list:
-    """'a,b' 'c' -> ['a', 'b', 'c'] (lists may be given comma-separated or repeated)."""
-    out = []
-    for value in values or []:
-        out.extend(v.strip() for v in str(value).split(",") if v.strip())
-    return out
-
-
-def parse_models(values, default=None) -> list:
-    registry = model_files.registry()
-    names = _split(values) or list(default or [m.id for m in registry])
-    if names == ["all"]:
-        names = [m.id for m in registry]
-    return _known_once(names, [m.id for m in registry], "model", "--models")
-
-
-def parse_frequencies(values, valid=RENDER_FREQUENCIES, default=RENDER_FREQUENCIES) -> list:
-    names = [FREQUENCY_ALIASES.get(n, n) for n in _split(values)] or list(default)
-    return _known_once(names, valid, "frequency", "--frequencies")
-
-
-def _known_once(names, valid, kind: str, option: str) -> list:
-    """``names`` if each is one of ``valid`` and none is given twice; else a CliError."""
-    unknown = [n for n in names if n not in valid]
-    if unknown:
-        plural = "frequencies" if kind == "frequency" else f"{kind}s"
-        raise CliError(f"unknown {kind} {', '.join(map(repr, unknown))} "
-                       f"(valid {plural}: {', '.join(valid)})")
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-        raise CliError(f"{option}: {', '.join(map(repr, twice))} given more than once")
-    return names
-
-
-def _value(text: str):
-    lowered = text.strip().lower()
-    if lowered in ("true", "yes", "on"):
-        return True
-    if lowered in ("false", "no", "off"):
-        return False
-    parts = [p for p in re.split(r"[,\s]+", text.strip()) if p]
-    try:
-        numbers = [float(p) for p in parts]
-    except ValueError:
-        return text.strip()
-    return numbers[0] if len(numbers) == 1 else tuple(numbers)
-
-
-def parse_params(values, models) -> dict:
-    """--param NAME=VALUE (repeatable): numbers, colours 'r,g,b', true/false or a choice,
-    checked against every chosen model that has that parameter."""
-    registry = model_files.registry()
-    params = {}
-    for item in values or []:
-        name, sep, text = item.partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise CliError(f"--param {item!r}: expected NAME=VALUE, e.g. shininess=64")
-        owners = [registry[m] for m in models if name in registry[m].inputs]
-        if not owners:
-            raise CliError(f"--param {name}: none of the models {', '.join(models)} has a "
-                           f"parameter {name!r}")
-        value = _value(text)
-        for model in owners:
-            try:
-                model.inputs[name].validate(value)
-            except (TypeError, ValueError) as exc:
-                raise CliError(f"--param {name}={text}: {exc}") from None
-        params[name] = value
-    return params
-
-
-def parse_resolution(text):
-    if text is None:
-        return None
-    match = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not match or not (0 < int(match[1]) <= 16384 and 0 < int(match[2]) <= 16384):
-        raise CliError(f"--resolution {text!r}: expected WIDTHxHEIGHT, e.g. 640x480")
-    return int(match[1]), int(match[2])
-
-
-def parse_frames(text):
-    if text is None:
-        return None
-    match = re.fullmatch(r"\s*(-?\d+)\s*(?:[-:]\s*(-?\d+)\s*)?", text)
-    if not match:
-        raise CliError(f"--frames {text!r}: expected a frame or a range, e.g. 1-24")
-    start = int(match[1])
-    end = int(match[2]) if match[2] is not None else start
-    if end < start:
-        raise CliError(f"--frames {text!r}: the range ends before it starts")
-    return list(range(start, end + 1))
-
-
-def parse_levels(text):
-    match = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", text or "")
-    if not match:
-        raise CliError(f"--levels {text!r}: expected a level or a range, e.g. 0-5")
-    start = int(match[1])
-    end = int(match[2]) if match[2] is not None else start
-    if end < start or end > 7:
-        raise CliError(f"--levels {text!r}: levels go from 0 to at most 7")
-    return list(range(start, end + 1))
-
-
-def positive(kind):
-    def check(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"{text!r} must be positive")
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{text!r} must be finite")
-        return value
-    return check
-
-
-def within(low, high, kind=float):
-    """An argparse type: a number in [low, high] (NaN and infinities refused)."""
-    def check(text):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not low <= value <= high:  # also false for NaN
-            raise argparse.ArgumentTypeError(f"{text!r} must be within [{low}, {high}]")
-        return value
-    return check
-
-
-def check_memory(estimate: int, args, what: str) -> None:
-    """Refuse (exit 2, with the estimate) a job whose memory estimate exceeds the budget."""
-    try:
-        budget.check(estimate, budget.budget_bytes(args.max_memory), what,
-                     "give --max-memory GB to raise it" if args.max_memory is None
-                     else "--max-memory")
-    except budget.OverBudget as exc:
-        raise CliError(str(exc)) from None
-
-
-#: Folders this run created, removed again (when still empty) if the run fails.
-_created_folders: list = []
-
-
-def _remove_created_folders() -> None:
-    for folder in sorted(set(_created_folders), key=lambda p: len(p.parts), reverse=True):
-        try:
-            folder.rmdir()  # only if empty: a complete file is never removed
-        except OSError:
-            pass
-    _created_folders.clear()
-
-
-def writable_folder(path) -> Path:
-    """Create ``path`` (a folder) if needed and check a file can be made in it."""
-    path = Path(path)
-    try:
-        missing = [p for p in (path, *path.parents) if not p.exists()]
-        path.mkdir(parents=True, exist_ok=True)
-        _created_folders.extend(missing)
-        probe = path / f".sm_probe_{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise CliError(f"cannot write to {path}: {exc.strerror or exc}", 1) from None
-    return path
-
-
-# --------------------------------------------------------------------------- file and scene
-
-def need_bpy(what: str):
-    try:
-        with interrupts.deferred():  # Ctrl+C inside Blender's start-up breaks it
-            import bpy
-    except ImportError:
-        raise CliError(f"{what} needs Blender's bpy module: run it with the bpy wheel "
-                       f"(e.g. .venv-bpy5.3/bin/python -m addon ...) or as "
-                       f"blender -b FILE -c {PROG} ...", 1) from None
-    return bpy
-
-
-def open_file(path, default=None):
-    """Open the .blend ``path``; with none given, keep the file Blender has open (blender -b
-    FILE -c ...) or open ``default``. Returns (scene, label)."""
-    need_bpy("this command")
-    from .blender import files
-
-    current = files.current_path()
-    if path is None and current is not None:
-        return files.current_scene(), current.name
-    if path is None and default is None:
-        raise CliError(f"give a .blend file (or run as blender -b FILE -c {PROG} ...)")
-    path = Path(path if path is not None else default)
-    if path.is_dir():
-        raise CliError(f"{path} is a folder: give a .blend file")
-    if not path.is_file():
-        raise CliError(f"no such file: {path}")
-    try:
-        return files.open_file(path), path.name
-    except files.Failed as exc:
-        raise CliError(str(exc), 1) from None
-
-
-def scene_parts(args, scene):
-    """(objects, camera) of the job's --objects and --camera in ``scene``; --resolution, when
-    given, becomes the scene's (addon.blender.job_scene)."""
-    resolution = parse_resolution(getattr(args, "resolution", None))
-    from .blender import job_scene
-
-    try:
-        return job_scene.scene_parts(scene, _split(args.objects), getattr(args, "camera", None),
-                                     resolution)
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
-
-
-def check_view_transform(args, scene) -> None:
-    """--view-transform must be one of this Blender's for the scene's display (exit 2)."""
-    from .blender import job_scene
-
-    try:
-        job_scene.check_view_transform(scene, getattr(args, "view_transform", None))
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
-
-
 def _print_json(report) -> None:
     from .core.report import report_json
 
@@ -398,9 +158,12 @@ def _compare(args) -> int:
     objects, camera = scene_parts(args, scene)
     from .blender import compare as bc, job_scene
 
+    jobs.check_looks(objects, models, params)
     width, height = job_scene.resolution(scene)
-    check_memory(budget.render_bytes(width, height, cells=len(models) * len(frequencies) + 1),
-                 args, f"a {width}x{height} comparison of {len(models) * len(frequencies)} cells")
+    check_memory(budget.render_bytes(width, height, cells=len(models) * len(frequencies) + 1,
+                                     corners=job_scene.scene_corners(scene)),
+                 args, f"a {width}x{height} comparison of {len(models) * len(frequencies)} "
+                       "cells")
     check_view_transform(args, scene)
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
 
@@ -452,13 +215,13 @@ def _fit(args) -> int:
         model = model_files.registry()[args.model]
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    params = parse_params(args.param, [model])
+    params = parse_params(args.param, [model.id])
     scene, label = open_file(args.file)
     from .blender import compare as bc
     from .blender import fitting
 
     try:
-        objects = bc.pick_objects(scene, _split(args.objects))
+        objects = bc.pick_objects(scene, object_names(args))
         report = fitting.fit(objects, model, params_fixed=params or None,
                              report=progress if not args.quiet else None)
     except ValueError as exc:
@@ -479,88 +242,6 @@ def _fit(args) -> int:
 
 
 # --------------------------------------------------------------------------- render
-
-OUTPUT_TOKENS = ("model", "frequency", "engine", "frame")
-#: A plain format spec: fill/align and a width of at most two digits ({frame:04d}, {model:>8}).
-_PLAIN_SPEC = re.compile(r"(?:.?[<>^])?0?\d{0,2}d?")
-
-
-def _check_tokens(pattern: str) -> None:
-    """Only the documented tokens, no attribute or index access, plain specs only."""
-    usage = (f"(tokens: {{model}}, {{frequency}}, {{engine}}, {{frame}} with a plain width "
-             "such as {frame:04d}, or # for the frame)")
-    try:
-        fields = list(string.Formatter().parse(pattern))
-    except ValueError as exc:
-        raise CliError(f"--output {pattern!r}: {exc} {usage}") from None
-    for _, name, spec, conversion in fields:
-        if name is None:
-            continue
-        if name not in OUTPUT_TOKENS or conversion or not _PLAIN_SPEC.fullmatch(spec or ""):
-            shown = "{" + name + (f"!{conversion}" if conversion else "") + \
-                    (f":{spec}" if spec else "") + "}"
-            raise CliError(f"--output {pattern!r}: {shown} is not allowed {usage}")
-        if spec and spec.endswith("d") and name != "frame":
-            raise CliError(f"--output {pattern!r}: {{{name}:{spec}}} is not a number {usage}")
-
-
-def _output_path(pattern: str, **tokens) -> Path:
-    """One output's path; ``pattern`` was checked once by ``_check_tokens``."""
-    frame = tokens["frame"]
-    text = re.sub(r"#+", lambda m: f"{frame:0{len(m.group())}d}", pattern)
-    return Path(text.format(**tokens))
-
-
-def _check_pattern(pattern, models, frequencies, frames, engine):
-    suffix = Path(pattern).suffix.lower()
-    if suffix not in (".png", ".exr"):
-        raise CliError(f"--output {pattern!r}: the file name must end in .png or .exr")
-    names = {_output_path(pattern, model=m, frequency=f, engine=engine, frame=t)
-             for m in models for f in frequencies for t in frames}
-    if len(names) < len(models) * len(frequencies) * len(frames):
-        raise CliError(f"--output {pattern!r}: several renders would share a file name; "
-                       "put {model}, {frequency} and # (the frame) in the pattern")
-    return suffix
-
-
-def render_job(args):
-    """Check a render job and open its scene (nothing is rendered): the job as
-    ``addon.blender.render.RenderJob``. A farm worker calls this for its one cell, the
-    client for the whole job."""
-    need_bpy(args.command)
-    models = parse_models(args.models, default=["blinn_phong"])
-    valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
-    frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
-    params = parse_params(args.param, models)
-    _check_tokens(args.output)
-    scene, label = open_file(args.file)
-    frames = parse_frames(args.frames) or [scene.frame_current]
-    objects, camera = scene_parts(args, scene)
-    from .blender import job_scene
-    from .blender.render import RenderJob
-
-    width, height = job_scene.resolution(scene)
-    check_memory(budget.render_bytes(width, height), args, f"a {width}x{height} render")
-    outputs = len(models) * len(frequencies) * len(frames)
-    if outputs > MAX_OUTPUTS and not args.yes:
-        raise CliError(f"this job would write {outputs} files (models x frequencies x "
-                       f"frames); more than {MAX_OUTPUTS} needs --yes")
-    check_view_transform(args, scene)
-    suffix = _check_pattern(args.output, models, frequencies, frames, args.engine)
-    say = progress if not args.quiet else (lambda message: None)
-    job = RenderJob(scene=scene, objects=objects, models=models, frequencies=frequencies,
-                    frames=frames, engine=args.engine,
-                    path_for=functools.partial(_output_path, args.output), suffix=suffix,
-                    samples=args.samples, params=params, camera=camera,
-                    view_transform=args.view_transform,
-                    shadows=SHADOW_CHOICES[getattr(args, "shadows", "scene")], report=say,
-                    label=label)
-    say(f"render: {outputs} file(s): {len(models)} model(s) x {len(frequencies)} "
-        f"frequency(ies) x {len(frames)} frame(s), {width}x{height}, engine {args.engine}")
-    for folder in {job.path(m, f, t).parent for t, m, f in job.cells()}:
-        writable_folder(folder if str(folder) else ".")
-    return job
-
 
 def _render(args) -> int:
     job = render_job(args)
@@ -596,57 +277,39 @@ def _shade(args) -> int:
     twice = sorted({f for f in files if files.count(f) > 1})
     if twice:
         raise CliError(f"{', '.join(map(repr, twice))} given more than once")
-    for name in files:  # every file checked before any is shaded
-        if name is not None and not Path(name).exists():
-            raise CliError(f"no such file: {name}")
+    # Every file checked completely (it opens, its objects, something to shade, its target
+    # writable) before any is shaded: a bad second file leaves the first one untouched.
+    for name in files:
+        try:
+            jobs.shade_target(args, name)
+        except CliError as exc:
+            if len(files) > 1:
+                raise CliError(f"{name}: {exc}; no file was shaded", exc.code) from None
+            raise
     say = progress if not args.quiet else (lambda m: None)
     if on_farm(args):
         reports = farm_module().shade(args, files, say)
     else:
-        reports = [shade_file(args, name) for name in files]
+        reports = []
+        for name in files:  # a failure now (a save) is that file's row; the others go on
+            try:
+                reports.append(shade_file(args, name))
+            except CliError as exc:
+                if len(files) == 1:
+                    raise
+                reports.append({"file": Path(name).name, "error": str(exc)})
     if args.json:
         _print_json(reports[0] if len(reports) == 1 else {"files": reports})
     else:
         for entry in reports:
             if entry.get("error"):
-                print(f"{entry['file']}: FAILED: {entry['error']}")
+                print(f"{entry['file']}: FAILED (not saved): {entry['error']}")
             else:
                 print(entry.pop("summary", ""))
                 print(f"Saved {entry['saved']}")
     ok = [e for e in reports if not e.get("error")
           and any(o["status"] in ("done", "cached") for o in e["objects"])]
     return 0 if len(ok) == len(reports) else 1
-
-
-def shade_file(args, path) -> dict:
-    """The software pass on one file's meshes, then the file saved (over itself or to
-    --output): the report of that file (as --json prints it, with 'summary' text)."""
-    models = parse_models([args.model])
-    frequency = parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)[0]
-    params = parse_params(args.param, models)
-    scene, label = open_file(path)
-    from .blender import files
-
-    target = Path(args.output) if args.output else files.current_path()
-    if target.suffix != ".blend":
-        raise CliError(f"--output {str(target)!r}: the file name must end in .blend")
-    writable_folder(target.parent)
-    objects, _ = scene_parts(args, scene)
-    try:
-        from .blender import shade_job
-    except ImportError as exc:
-        raise CliError(f"the software pass is not available: {exc}", 1) from None
-    try:
-        result = shade_job.shade_and_save(scene, objects, models[0], frequency, target,
-                                          params=params, shadows=SHADOW_CHOICES[args.shadows])
-    except files.Failed as exc:
-        raise CliError(str(exc), 1) from None
-    report = {"file": label, "saved": str(target), "model": models[0],
-              "frequency": frequency, "objects": shade_job.report_of(result),
-              "warnings": list(getattr(result, "warnings", []))}
-    if not args.json:
-        report["summary"] = str(result)
-    return report
 
 
 # --------------------------------------------------------------------------- bench
@@ -659,8 +322,6 @@ def _bench(args) -> int:
     frequencies = parse_frequencies(args.frequencies)
     params = parse_params(args.param, models)
     levels = parse_levels(args.levels)
-    if args.max_error is not None and not (args.max_error > 0 and math.isfinite(args.max_error)):
-        raise CliError(f"--max-error {args.max_error}: must be a positive finite number")
     scene, label = open_file(args.file, BENCH_SAMPLE if args.file is None else None)
     objects, camera = scene_parts(args, scene)
     from .blender import compare as bc, job_scene
@@ -671,7 +332,7 @@ def _bench(args) -> int:
     deepest = max(levels[-1] + 1 if args.reference_level is None else args.reference_level,
                   levels[-1])
     faces = job_scene.face_count(objects)
-    check_memory(budget.subdivision_bytes(faces, deepest), args,
+    check_memory(budget.subdivision_bytes(faces, deepest, job_scene.scene_corners(scene)), args,
                  f"subdividing {faces} faces {deepest} times")
     out = writable_folder(args.output)  # only now: a failure above leaves no folder behind
 
@@ -732,10 +393,6 @@ def pick_line(pick) -> str:
 
 # --------------------------------------------------------------------------- the parser
 
-#: --shadows on the command line -> the API's shadows choice
-SHADOW_CHOICES = {"scene": None, "on": True, "off": False}
-
-
 def _shadows_option(sub):
     sub.add_argument("--shadows", choices=tuple(SHADOW_CHOICES), default="scene",
                      help="scene: each light's Cast Shadow and each object's shadow "
@@ -779,25 +436,45 @@ def _farm_options(sub, cell):
                       help=f"run each {cell} as a task on a running Dask scheduler, e.g. "
                            "tcp://farm:8786 (workers need the files at the same paths: "
                            "docs/farm.md)")
-    farm.add_argument("--workers", type=within(1, 256, int), metavar="N",
-                      help=f"run each {cell} as a task on N local worker processes")
+    farm.add_argument("--workers", type=as_type(whole, 1, MAX_WORKERS), metavar="N",
+                      help=f"run each {cell} as a task on N local worker processes (their "
+                           "scheduler listens on 127.0.0.1 only)")
 
 
 def _common(sub, file_help="the .blend file", nargs="?"):
     sub.add_argument("file", nargs=nargs, help=file_help)
     sub.add_argument("--objects", action="append", metavar="NAMES",
                      help="mesh objects, comma-separated (default: every renderable mesh)")
+    sub.add_argument("--object", action="append", metavar="NAME",
+                     help="one mesh object by its exact name, commas and spaces included "
+                          "(repeatable; with or instead of --objects)")
     sub.add_argument("--param", action="append", metavar="NAME=VALUE",
                      help="a model parameter, e.g. shininess=64 or diffuse=0.8,0.2,0.1")
     sub.add_argument("--json", action="store_true", help="print a machine-readable report")
     sub.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    sub.add_argument("--max-memory", type=positive(float), metavar="GB",
-                     help=f"memory budget of the job (default: {budget.DEFAULT_FRACTION:.0%} "
-                          "of the memory available when it starts)")
+    # argparse %-formats help texts: a literal percent sign is written %%
+    sub.add_argument("--max-memory", type=as_type(number, 0.0, jobs.MAX_MEMORY_GB,
+                                                  above_low=True), metavar="GB",
+                     help=f"memory budget of the job (default: "
+                          f"{budget.DEFAULT_FRACTION * 100:.0f}%% of the memory available "
+                          "when it starts)")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line (argparse prints the usage too): the command,
+    the option and what is wrong, exit 2."""
+
+    def error(self, message):
+        # "argument --samples: '0': expected ..." -> "--samples '0': expected ...", the
+        # wording of every other bad number (jobs.whole, jobs.number)
+        message = re.sub(r"^argument (\S+?)(?:/\S+)?: (?=')", r"\1 ", message)
+        command = self.prog.removeprefix(PROG).strip()
+        raise CliError(f"{command + ': ' if command else ''}{message} "
+                       f"(see {self.prog} --help)")
 
 
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(
+    top = _Parser(
         prog=PROG, description="Classic shading models, headless. With no arguments: the "
                                "comparison sheet of sample_blends/lookdev.blend into out/.")
     top.add_argument("--models-dir", action="append", metavar="DIR", default=[],
@@ -811,7 +488,8 @@ def parser() -> argparse.ArgumentParser:
     compare.add_argument("--models", action="append", help="model ids (default: all)")
     compare.add_argument("--frequencies", action="append",
                          help="flat, gouraud, phong (per pixel); default: all three")
-    compare.add_argument("--samples", type=positive(int), default=REFERENCE_SAMPLES,
+    compare.add_argument("--samples", type=as_type(whole, 1, MAX_SAMPLES),
+                         default=REFERENCE_SAMPLES,
                          help=f"Cycles samples per pixel of the reference (default "
                               f"{REFERENCE_SAMPLES})")
     compare.add_argument("--resolution", metavar="WxH", help="override the scene's resolution")
@@ -825,7 +503,7 @@ def parser() -> argparse.ArgumentParser:
     compare.add_argument("--fit", action="store_true",
                          help="each cell uses the model's parameters fitted to the object's "
                               "look as Cycles renders it, not the starting rule's")
-    compare.add_argument("--incidence", type=within(0.0, 90.0), default=45.0,
+    compare.add_argument("--incidence", type=as_type(number, 0.0, 90.0), default=45.0,
                          help="angle of incidence of the polar lobe plot, degrees (default 45)")
     compare.add_argument("--output", default=str(MAIN_OUTPUT), help="output folder (default out/)")
     _farm_options(compare, "cell and the reference")
@@ -844,9 +522,12 @@ def parser() -> argparse.ArgumentParser:
                              "engines; default phong")
     render.add_argument("--engine", choices=ENGINES, default="software")
     render.add_argument("--resolution", metavar="WxH")
-    render.add_argument("--samples", type=positive(int), help="Cycles / EEVEE samples")
+    render.add_argument("--samples", type=as_type(whole, 1, MAX_SAMPLES),
+                        help=f"Cycles / EEVEE samples (1 to {MAX_SAMPLES})")
     render.add_argument("--camera", help="camera object (default: the scene's)")
-    render.add_argument("--frames", metavar="A-B", help="frame or range (default: current)")
+    render.add_argument("--frames", metavar="A-B",
+                        help=f"frame or range within Blender's {jobs.FRAME_MIN} to "
+                             f"{jobs.FRAME_MAX} (default: the current frame)")
     render.add_argument("--view-transform", help="for PNG output (default: the scene's colour "
                         "management; EXR is always linear)")
     render.add_argument("--yes", action="store_true",
@@ -875,10 +556,12 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--models", action="append", help="model ids (default: all)")
     bench.add_argument("--frequencies", action="append")
     bench.add_argument("--levels", default="0-5", help="Subdivision Surface levels (0-5)")
-    bench.add_argument("--reference-level", type=within(0, MAX_LEVEL, int),
+    bench.add_argument("--reference-level", type=as_type(whole, 0, MAX_LEVEL),
                        help="level of the per-pixel reference (default: highest level + 1)")
-    bench.add_argument("--repeats", type=positive(int), default=3, help="best of N timings")
-    bench.add_argument("--max-error", type=float, metavar="E",
+    bench.add_argument("--repeats", type=as_type(whole, 1, jobs.MAX_REPEATS), default=3,
+                       help="best of N timings")
+    bench.add_argument("--max-error", type=as_type(number, 0.0, math.inf, above_low=True),
+                       metavar="E",
                        help="pick, per object, the cheapest setting with RMSE under E")
     bench.add_argument("--resolution", metavar="WxH")
     bench.add_argument("--camera")
@@ -933,12 +616,12 @@ def use_models_dirs(folders) -> None:
 
 
 def _main(argv) -> int:
-    _created_folders.clear()
+    jobs.created_folders.clear()
     with interrupts.handled():
         code = _run(argv)
     if code:
-        _remove_created_folders()
-    _created_folders.clear()
+        jobs.remove_created_folders()
+    jobs.created_folders.clear()
     return code
 
 
@@ -951,8 +634,7 @@ def _run(argv) -> int:
         except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
             return int(exc.code or 0)
         if not hasattr(args, "run"):
-            parser().print_usage(sys.stderr)
-            return 2
+            raise CliError(f"give a command (see {PROG} --help)")
         use_models_dirs(args.models_dir)
         check_farm_options(args)
         return args.run(args)

@@ -77,15 +77,21 @@ def engine_id(engine: str) -> str:
 # --------------------------------------------------------------------------- settings
 
 def render_still(scene, path) -> None:
-    """Render the scene's current frame with its engine and write ``path`` atomically."""
+    """Render the scene's current frame with its engine and write ``path`` atomically.
+
+    Ctrl+C during the render is held (``interrupts.deferred``) and raised when it returns,
+    with nothing kept: raised inside Cycles' Python callback it would be printed as a
+    traceback, end the render early as if it had finished (a partial image) and leak
+    Blender's memory. The bpy module gives no way to stop the render itself (no break flag,
+    no cancel hook reachable from Python), so the command stops when this render ends."""
     with staged(path) as inner:
         saved = Saved()
         try:
             saved.set(scene.render, "filepath", str(inner))
             saved.set(scene.render, "use_file_extension", False)
-            with stdout_to_stderr():
+            with interrupts.deferred(), stdout_to_stderr():
                 bpy.ops.render.render(write_still=True, scene=scene.name)
-            interrupts.check()  # a Ctrl+C inside the render ended it early: keep nothing
+            interrupts.check()  # a Ctrl+C swallowed inside the render: keep nothing
         finally:
             saved.restore()
 

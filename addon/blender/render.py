@@ -39,7 +39,7 @@ class RenderJob:
     objects: tuple               # its mesh objects that are rendered
     models: tuple                # model ids
     frequencies: tuple           # flat, gouraud, phong (and flat_normal for Blender's engines)
-    frames: tuple                # frame numbers
+    frames: tuple                # frame numbers (a tuple, or a range kept as one)
     engine: str                  # software, cycles, eevee or workbench
     path_for: Callable[..., Path]  # the output naming: (model=, frequency=, engine=, frame=)
     suffix: str                  # ".png" or ".exr", the pattern's
@@ -53,7 +53,8 @@ class RenderJob:
 
     def __post_init__(self):  # the job's own lists cannot change either: tuples, read-only params
         for name in ("objects", "models", "frequencies", "frames"):
-            object.__setattr__(self, name, tuple(getattr(self, name)))
+            value = getattr(self, name)  # a range of frames stays one: counted, not built
+            object.__setattr__(self, name, value if isinstance(value, range) else tuple(value))
         object.__setattr__(self, "params", MappingProxyType(dict(self.params or {})))
 
     def cells(self) -> list:

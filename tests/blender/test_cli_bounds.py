@@ -57,14 +57,14 @@ def test_max_memory_lowers_the_budget_and_compare_creates_nothing(capfd, tmp_pat
 
 
 @pytest.mark.parametrize("level, message", [
-    ("99", "--reference-level: '99' must be within [0, 10]"),
-    ("-5", "--reference-level: '-5' must be within [0, 10]"),
+    ("99", "--reference-level '99': expected a whole number from 0 to 10"),
+    ("-5", "--reference-level '-5': expected a whole number from 0 to 10"),
     ("10", "subdividing 128 faces 10 times needs about"),
 ])
 def test_bench_reference_level_is_bounded(capfd, tmp_path, level, message):
-    code, out, err = call(capfd, "bench", "--time-vs-error", SMALL, "--models", "lambert",
-                          "--reference-level", level, "--output", tmp_path / "b")
-    assert code == 2 and message in err, err
+    line = one_line(capfd, 2, "bench", "--time-vs-error", SMALL, "--models", "lambert",
+                    "--reference-level", level, "--output", tmp_path / "b")
+    assert message in line, line
     assert not (tmp_path / "b").exists()
 
 
@@ -98,8 +98,9 @@ def test_infinite_or_huge_parameters_are_exit_2_and_write_nothing(capfd, tmp_pat
 
 @pytest.mark.parametrize("angle", ["inf", "nan", "-1", "91"])
 def test_compare_incidence_must_be_an_angle(capfd, tmp_path, angle):
-    code, _, err = call(capfd, "compare", SMALL, "--incidence", angle, "--output", tmp_path / "c")
-    assert code == 2 and "--incidence" in err and "must be within [0.0, 90.0]" in err
+    line = one_line(capfd, 2, "compare", SMALL, "--incidence", angle, "--output",
+                    tmp_path / "c")
+    assert f"--incidence '{angle}': expected a finite number within [0, 90]" in line, line
     assert not (tmp_path / "c").exists()
 
 
