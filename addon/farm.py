@@ -4,9 +4,9 @@ Blender (the bpy module), with a fresh copy of the file opened for every task.
 
     render    a task per file written: model x frequency x frame
     compare   a task per software cell and one for the Cycles reference; each writes its
-              linear image into <output>/parts/ and the client assembles the sheet, the HTML
-              and the JSON with the same function as a run in one process
-              (``blender.compare.assemble``), then removes parts/
+              linear image into a folder made for the job (<output>/.parts.XXXX.tmp) and the
+              client assembles the sheet, the HTML and the JSON with the same function as
+              a run in one process (``blender.compare.assemble``), then removes that folder
     shade     a task per .blend file (the software pass, the file saved)
 
 The client validates the whole job first (the same code as without a farm), then submits
@@ -37,6 +37,7 @@ import logging
 import os
 import shutil
 import socket
+import tempfile
 import threading
 import time
 import uuid
@@ -45,7 +46,7 @@ from pathlib import Path
 import distributed
 import numpy as np
 
-from . import cli
+from . import jobs
 from .core.console import stdout_to_stderr
 from .core.imageio import exr_rgba, read_exr, write_exr
 from .core import models as model_files
@@ -79,10 +80,10 @@ def run_task(task: dict) -> dict:
         start, bpy = time.perf_counter(), None
         try:
             _wheel_first()
-            bpy = cli.need_bpy(f"a {task['kind']} task")
+            bpy = jobs.need_bpy(f"a {task['kind']} task")
             _use_models_dirs(task["args"].models_dir)
             result = _RUNNERS[task["kind"]](task)
-        except cli.CliError as exc:
+        except jobs.CliError as exc:
             result = {"error": str(exc)}
         except (ValueError, KeyError, OSError, RuntimeError) as exc:
             lines = str(exc).strip().splitlines()
@@ -125,18 +126,18 @@ def _render_task(task) -> dict:
     """One file: the job of the task's one cell, made as the client made the whole job."""
     from .blender import render as br
 
-    return {"row": br.render_jobs(cli.render_job(task["args"]))[0]}
+    return {"row": br.render_jobs(jobs.render_job(task["args"]))[0]}
 
 
 def _compare_task(task) -> dict:
     from .blender import compare as bc
 
     args = task["args"]
-    models = bc.resolve_models(cli.parse_models(args.models))
-    frequencies = cli.parse_frequencies(args.frequencies)
-    params = cli.parse_params(args.param, [m.id for m in models])
-    scene, _ = cli.open_file(args.file)
-    objects, camera = cli.scene_parts(args, scene)
+    models = bc.resolve_models(jobs.parse_models(args.models))
+    frequencies = jobs.parse_frequencies(args.frequencies)
+    params = jobs.parse_params(args.param, [m.id for m in models])
+    scene, _ = jobs.open_file(args.file)
+    objects, camera = jobs.scene_parts(args, scene)
     data = bc.SceneData(scene, objects, camera)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
@@ -150,7 +151,7 @@ def _compare_task(task) -> dict:
 
 
 def _shade_task(task) -> dict:
-    return {"report": cli.shade_file(task["args"], task["file"])}
+    return {"report": jobs.shade_file(task["args"], task["file"])}
 
 
 _RUNNERS = {"render": _render_task, "cell": _compare_task, "reference": _compare_task,
@@ -170,17 +171,50 @@ def connect(args, say):
         client = distributed.Client(cluster)
         client.register_plugin(LeaveInterruptsToTheClient())
     else:
-        try:
-            client = distributed.Client(args.scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise cli.CliError(f"--scheduler {args.scheduler}: cannot connect: "
-                               f"{str(exc).splitlines()[0] if str(exc) else exc}", 1) from None
+        if not args.scheduler.startswith(("tls://", "inproc://")) and \
+                not _loopback(args.scheduler):
+            say(f"farm: warning: {args.scheduler} is not encrypted or authenticated: anyone "
+                "who can reach its port can run code on its workers; use tls:// with "
+                "certificates (docs/farm.md)")
+        client = _client(args.scheduler)
     try:
         yield client
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+#: Dask's settings for a client's TLS certificates, as environment variables.
+TLS_VARIABLES = ("DASK_DISTRIBUTED__COMM__TLS__CA_FILE",
+                 "DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT",
+                 "DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY")
+
+
+def _client(address):
+    """A Client of the scheduler at ``address``; a refusal (no certificates for tls://,
+    a tcp:// client to a TLS scheduler, a wrong certificate, nothing listening) is one
+    CliError line with what to do."""
+    try:
+        return distributed.Client(address, timeout="10s")
+    except TypeError as exc:  # Dask's way of saying tls:// without certificates
+        if "ssl_context" not in str(exc):
+            raise
+        raise jobs.CliError(f"--scheduler {address}: refused: this client has no TLS "
+                            f"certificates; set {', '.join(TLS_VARIABLES)} "
+                            "(docs/farm.md)", 1) from None
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        hint = ("" if address.startswith("tls://") else
+                " (a scheduler that requires TLS refuses tcp://: give tls:// and the "
+                "certificates, docs/farm.md)")
+        raise jobs.CliError(f"--scheduler {address}: cannot connect: {reason}{hint}",
+                            1) from None
+
+
+def _loopback(address: str) -> bool:
+    host = address.partition("://")[2].rpartition(":")[0].strip("[]")
+    return host in ("127.0.0.1", "localhost", "::1")
 
 
 class LeaveInterruptsToTheClient(distributed.WorkerPlugin):
@@ -199,7 +233,9 @@ def local_cluster(workers: int):
     when they die), whose scheduler gives a task to another worker ALLOWED_FAILURES times."""
     return distributed.LocalCluster(
         n_workers=workers, threads_per_worker=1, processes=True,
-        dashboard_address="127.0.0.1:0",  # a free port: several jobs may run at once
+        # loopback only: Dask runs what it is sent, so the job's own scheduler and workers
+        # must not be reachable from the network (their ports are free ones)
+        host="127.0.0.1", dashboard_address="127.0.0.1:0",
         silence_logs=logging.CRITICAL,
         scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES, "dashboard": False})
 
@@ -324,7 +360,18 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
     data = bc.SceneData(scene, objects, camera)
     if not data.meshes:
         raise ValueError("none of the chosen objects has geometry to render")
-    parts = cli.writable_folder(out / "parts")
+    # The parts go to a folder made fresh for this job (a unique name; a folder of the
+    # user's called parts/ is never touched): removed after the assembly, as it is ours.
+    parts = Path(tempfile.mkdtemp(prefix=".parts.", suffix=".tmp", dir=out))
+    try:
+        return _compare_in(args, data, parts, models, frequencies, params, out, label, say)
+    finally:
+        shutil.rmtree(parts, ignore_errors=True)
+
+
+def _compare_in(args, data, parts, models, frequencies, params, out, label, say) -> dict:
+    from .blender import compare as bc
+
     tasks = [{"kind": "reference", "name": "reference", "args": task_args(args),
               "part": str(parts / "reference.exr")}]
     for model in models:
@@ -365,7 +412,6 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
                         "tasks": len(tasks), "failures": failures,
                         "task_seconds": sum(r.get("task_seconds", 0.0) for r in results)}})
     say(f"farm: sheet, HTML and JSON assembled in {time.perf_counter() - start:.2f} s")
-    shutil.rmtree(parts, ignore_errors=True)
     return report
 
 
@@ -373,13 +419,13 @@ def shade(args, files, say) -> list:
     """``shade`` on the farm: a task per file; the reports in the order of ``files``."""
     import bpy
 
-    models = cli.parse_models([args.model])  # bad usage is refused before any task
-    cli.parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)
-    cli.parse_params(args.param, models)
+    models = jobs.parse_models([args.model])  # bad usage is refused before any task
+    jobs.parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)
+    jobs.parse_params(args.param, models)
     if files == [None]:
         if not bpy.data.filepath:
-            raise cli.CliError(f"give a .blend file (or run as blender -b FILE -c "
-                               f"{cli.PROG} ...)")
+            raise jobs.CliError(f"give a .blend file (or run as blender -b FILE -c "
+                               f"{jobs.PROG} ...)")
         files = [bpy.data.filepath]
     tasks = [{"kind": "shade", "name": Path(f).name, "file": str(Path(f).resolve()),
               "args": task_args(args)} for f in files]
