@@ -222,6 +222,7 @@ def _fit(args) -> int:
 
     try:
         objects = bc.pick_objects(scene, object_names(args))
+        jobs.check_looks(objects, [model], params)  # a NaN Roughness: before any render
         report = fitting.fit(objects, model, params_fixed=params or None,
                              report=progress if not args.quiet else None)
     except ValueError as exc:

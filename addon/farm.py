@@ -48,7 +48,7 @@ import numpy as np
 
 from . import jobs
 from .core.console import stdout_to_stderr
-from .core.imageio import exr_rgba, read_exr, write_exr
+from .core.imageio import exr_rgba, read_exr, temporary_prefix, write_exr
 from .core import models as model_files
 from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
 
@@ -321,7 +321,7 @@ def remove_temporaries(paths) -> None:
     """Remove the temporary names (``.NAME.*.tmp``, files or folders) next to ``paths``
     that atomic writes leave when their process is killed mid-write."""
     for path in map(Path, paths):
-        pattern = f".{glob.escape(path.name)}.*.tmp"
+        pattern = f"{glob.escape(temporary_prefix(path.name))}*.tmp"
         for junk in path.parent.glob(pattern) if path.parent.is_dir() else ():
             if junk.is_dir():
                 shutil.rmtree(junk, ignore_errors=True)

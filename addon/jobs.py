@@ -312,7 +312,7 @@ def open_file(path, default=None):
         raise CliError(str(exc), 1) from None
 
 
-def scene_parts(args, scene, say=None):
+def scene_parts(args, scene, say=None, keep_skipped=False):
     """(objects, camera) of the job's --objects / --object and --camera in ``scene``;
     --resolution, when given, becomes the scene's (addon.blender.job_scene). Objects with
     nothing to render (no faces, a degenerate transform) are left out with a warning line
@@ -322,13 +322,14 @@ def scene_parts(args, scene, say=None):
 
     try:
         objects, camera, skipped = job_scene.scene_parts(
-            scene, object_names(args), getattr(args, "camera", None), resolution)
+            scene, object_names(args), getattr(args, "camera", None), resolution,
+            keep_skipped)
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if say is None:
         say = progress if not getattr(args, "quiet", False) else (lambda m: None)
     for name, why in skipped:
-        say(f"warning: {name}: skipped ({why})")
+        say(f"warning: {name}: skipped: {why}")
     return objects, camera
 
 
@@ -503,7 +504,7 @@ def shade_target(args, path):
     target = Path(args.output) if args.output else files.current_path()
     if target.suffix != ".blend":
         raise CliError(f"--output {str(target)!r}: the file name must end in .blend")
-    objects, _ = scene_parts(args, scene, say=lambda m: None)
+    objects, _ = scene_parts(args, scene, say=lambda m: None, keep_skipped=True)
     writable_folder(target.parent)
     return models, frequency, params, scene, label, objects, target
 

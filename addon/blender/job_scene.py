@@ -20,18 +20,20 @@ def skip_reason(obj, depsgraph) -> str:
         return reason
     mesh = obj.evaluated_get(depsgraph).data if obj.type == "MESH" else None
     if mesh is not None and len(mesh.vertices) == 0:
-        return "its mesh has no vertices (nothing to render)"
+        return "its mesh has no vertices: nothing to render"
     if mesh is not None and len(mesh.polygons) == 0:
-        return "its mesh has no faces (nothing to render)"
+        return "its mesh has no faces: nothing to render"
     return ""
 
 
-def scene_parts(scene, object_names=(), camera_name=None, resolution=None) -> tuple:
+def scene_parts(scene, object_names=(), camera_name=None, resolution=None,
+                keep_skipped=False) -> tuple:
     """(objects, camera, skipped): the named meshes (every renderable mesh when none are
     named) that have something to render, the named camera object (None: the scene's,
     which must exist), and [(name, why)] of the chosen objects left out (skip_reason).
-    None left is a ValueError naming each and why. ``resolution`` (W, H) replaces the
-    scene's, at 100 %."""
+    None left is a ValueError naming each and why. keep_skipped: the objects still hold
+    the skipped ones (``shade``: the software pass reports each itself). ``resolution``
+    (W, H) replaces the scene's, at 100 %."""
     chosen = bc.pick_objects(scene, list(object_names))
     camera = None
     if camera_name:
@@ -46,6 +48,8 @@ def scene_parts(scene, object_names=(), camera_name=None, resolution=None) -> tu
     reasons = [(obj, skip_reason(obj, depsgraph)) for obj in chosen]
     objects = [obj for obj, why in reasons if not why]
     skipped = [(obj.name, why) for obj, why in reasons if why]
+    if objects and keep_skipped:
+        objects = chosen
     if not objects:
         raise ValueError("nothing to render: " + "; ".join(f"{name}: {why}"
                                                            for name, why in skipped))

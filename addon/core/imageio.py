@@ -27,12 +27,28 @@ import numpy as np
 
 # --------------------------------------------------------------------------- files
 
+#: A file name's limit on every filesystem here (NAME_MAX, bytes), and what mkstemp and
+#: mkdtemp add to a prefix: 8 random characters and the ".tmp" suffix.
+NAME_MAX = 255
+_RANDOM_AND_SUFFIX = 8 + len(".tmp")
+
+
+def temporary_prefix(name: str) -> str:
+    """The prefix of a temporary name for ``name`` (".NAME."), shortened so the whole
+    temporary name fits NAME_MAX even when ``name`` itself is 255 bytes long (cut on a
+    character boundary). Every temporary name is made from it and found by it."""
+    room = NAME_MAX - _RANDOM_AND_SUFFIX - 2  # the two dots
+    shortened = name.encode("utf-8", "surrogateescape")[:room].decode("utf-8", "ignore")
+    return f".{shortened}."
+
+
 def atomic_write(path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder + os.replace.
     Raises OSError (unwritable folder, ...) with nothing left behind."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    handle, temporary = tempfile.mkstemp(prefix=temporary_prefix(path.name), suffix=".tmp",
+                                         dir=folder)
     try:
         with os.fdopen(handle, "wb") as stream:
             stream.write(data)
@@ -64,7 +80,7 @@ def staged(path):
     the block succeeds the file is renamed onto ``path`` (os.replace), and the temporary
     folder is removed whatever happens."""
     path = Path(path)
-    folder = tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp",
+    folder = tempfile.mkdtemp(prefix=temporary_prefix(path.name), suffix=".tmp",
                               dir=path.parent if str(path.parent) else ".")
     try:
         inner = Path(folder) / path.name

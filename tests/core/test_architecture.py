@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ADDON = Path(__file__).resolve().parents[2] / "addon"
-OUTER = {"api", "cli", "farm", "command", "__init__", "__main__"}
+OUTER = {"api", "cli", "jobs", "farm", "command", "__init__", "__main__"}
 #: Modules outside the add-on that only the Blender glue (and the outer layer) may use.
 BLENDER_ONLY = {"bpy", "mathutils", "bmesh", "gpu", "bl_math", "idprop", "bpy_extras"}
 FARM_ONLY = {"distributed", "dask"}
@@ -229,3 +229,10 @@ def test_the_private_check_sees_imports_and_attributes():
 def test_no_private_name_is_used_from_another_module(path):
     private = _private_uses(path)
     assert not private, f"uses private names {private}: make them public or move them"
+
+
+def test_the_farm_does_not_import_the_command_line():
+    """cli imports farm (lazily, for --workers / --scheduler); farm takes what it needs
+    from jobs, so there is no cycle between the two."""
+    assert not {n for n in _imports(ADDON / "farm.py") if n.startswith("addon.cli")}
+    assert "addon.jobs" in _imports(ADDON / "farm.py")
