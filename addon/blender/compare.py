@@ -27,7 +27,7 @@ import bpy
 import numpy as np
 
 from ..core import models as model_files
-from ..core.console import stdout_to_stderr
+from ..core.console import captured_output
 from ..core.imageio import staged, write_png, write_text
 from ..core.lobes import LOBE_ANGLES, lobe_curves
 from ..core.metrics import error_metrics, heat_map
@@ -89,8 +89,12 @@ def render_still(scene, path) -> None:
         try:
             saved.set(scene.render, "filepath", str(inner))
             saved.set(scene.render, "use_file_extension", False)
-            with interrupts.deferred(), stdout_to_stderr():
-                bpy.ops.render.render(write_still=True, scene=scene.name)
+            try:
+                with interrupts.deferred(), captured_output() as blender_said:
+                    bpy.ops.render.render(write_still=True, scene=scene.name)
+            finally:  # Blender's lines ("Saved: ...") go to stderr, unless interrupted:
+                if not interrupts.requested():  # then "interrupted" is the one line
+                    sys.stderr.write(blender_said.text)
             interrupts.check()  # a Ctrl+C swallowed inside the render: keep nothing
         finally:
             saved.restore()

@@ -389,3 +389,35 @@ def test_api_fit_refuses_a_nan_roughness_before_any_render(monkeypatch):
     monkeypatch.setattr(fitting, "measure", lambda *a, **k: pytest.fail("rendered"))
     with pytest.raises(ValueError, match="material Bad: .*nan; nothing was rendered"):
         api.fit([bpy.data.objects["LowPolySphere"]], "phong")
+
+
+# ------------------------------------------------------------------ Ctrl+C (case 13)
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_cycles_render_is_one_line(tmp_path):
+    """A real SIGINT while the comparison's Cycles reference renders: exit 1, one line on
+    stderr, nothing from inside Cycles, no output folder. The bpy module cannot stop the
+    render (docs/limits.md), so the command stops when it ends: a small one here."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "addon", "compare", str(REPO / "sample_blends" / "lookdev.blend"),
+         "--models", "lambert", "--frequencies", "flat", "--samples", "256", "--resolution",
+         "96x72", "--output", str(out)],
+        cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)}, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    for line in process.stderr:
+        if line.startswith("reference: Cycles"):  # the render starts right after this line
+            process.send_signal(signal.SIGINT)
+            break
+    rest = process.stderr.read()
+    process.wait(timeout=300)
+    assert process.returncode == 1, rest
+    assert [line for line in rest.splitlines() if line.strip()] == \
+        ["shading_models: interrupted"], rest
+    assert not out.exists()
