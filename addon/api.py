@@ -95,7 +95,11 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows
 def revert(objects) -> dict:
     """Put back exactly the material every slot had before ``apply`` (also after the file
     was saved and reopened), remove our Geometry Nodes modifiers, and remove the generated
-    materials and node groups nothing uses. ``objects`` as for ``apply``. Returns {'restored': number of slots}."""
+    materials and node groups nothing uses. What is ours comes from the record ``apply``
+    keeps in the file (docs/limits.md, Ownership): a slot whose material is not the one
+    apply put there (a renamed copy of ours, a material of the user's carrying our
+    properties) is left as it is. ``objects`` as for ``apply``. Returns {'restored':
+    number of slots, 'kept': [(object name, slot index, material name)] left as they are}."""
     from .blender import materials
 
     return materials.revert(objects)
