@@ -330,6 +330,7 @@ def _bench(args) -> int:
     from .core.plots import error_time_plot
     from .core.report import report_json
 
+    jobs.check_looks(objects, models, params)  # a NaN Roughness: before any render
     deepest = max(levels[-1] + 1 if args.reference_level is None else args.reference_level,
                   levels[-1])
     faces = job_scene.face_count(objects)

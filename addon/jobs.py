@@ -399,9 +399,8 @@ def _check_pattern(pattern, held, models, frequencies, frames, engine):
              for m in models for f in frequencies for t in frames}
     if len(names) < len(models) * len(frequencies) * len(frames):
         raise CliError(clash)
-    too_long = [p for p in (next(iter(names)),) if any(len(part.encode()) > 255
-                                                       for part in p.parts)]
-    if too_long:
+    if any(len(part.encode("utf-8", "surrogateescape")) > 255 for p in names
+           for part in p.parts):
         raise CliError(f"--output {pattern!r}: a file or folder name longer than 255 bytes")
     return suffix
 
@@ -446,10 +445,12 @@ def render_job(args):
                     label=label)
     say(f"render: {outputs} file(s): {len(models)} model(s) x {len(frequencies)} "
         f"frequency(ies) x {len(frames)} frame(s), {width}x{height}, engine {args.engine}")
-    folders = {job.path(m, f, t).parent for t in (frames[0], frames[-1])
-               for m in models for f in frequencies}
-    if "frame" in held and len(frames) > 2 and len(frames) * len(folders) <= NAMES_CHECKED:
-        folders = {job.path(m, f, t).parent for t, m, f in job.cells()}
+    folder_part = str(Path(args.output).parent)
+    if "{" in folder_part or "#" in folder_part:  # folders per cell: each made (one pass)
+        folders = {job.path(m, f, t).parent for t in frames for m in models
+                   for f in frequencies}
+    else:
+        folders = {Path(folder_part)}
     for folder in folders:
         writable_folder(folder if str(folder) else ".")
     return job

@@ -331,8 +331,8 @@ def test_bad_parameter_values(tmp_path):
                        tmp_path / "same.png"), 2, "share a file name")
     one_line_error(run("bench", "--time-vs-error", blend, "--levels", "9", "--output", tmp_path),
                    2, "--levels")
-    bad = run("compare", "--samples", "0")
-    assert bad.returncode == 2 and "must be positive" in bad.stderr
+    one_line_error(run("compare", "--samples", "0"), 2,
+                   "--samples '0': expected a whole number from 1 to 16777216")
     assert files_in(tmp_path) == []
 
 

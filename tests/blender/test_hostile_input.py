@@ -296,7 +296,8 @@ def _nan_roughness():
 
 @pytest.mark.parametrize("command", [
     ["render"], ["render", "--engine", "cycles", "--samples", "1"],
-    ["compare", "--samples", "1"], ["fit", "--model", "phong"]])
+    ["compare", "--samples", "1"], ["fit", "--model", "phong"],
+    ["bench", "--time-vs-error", "--levels", "0", "--repeats", "1"]])
 def test_a_nan_roughness_names_object_material_and_input(capfd, tmp_path, command):
     path = saved_scene(tmp_path / "nan.blend", _nan_roughness)
     output = [] if command[0] == "fit" else ["--output", tmp_path / "out" / "r.png"]
