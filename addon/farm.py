@@ -318,10 +318,12 @@ def _first_line(exc) -> str:
 
 
 def remove_temporaries(paths) -> None:
-    """Remove the temporary names (``.NAME.*.tmp``, files or folders) next to ``paths``
-    that atomic writes leave when their process is killed mid-write."""
+    """Remove the temporary names (``.NAME.xxxxxxxx.tmp``, files or folders) next to
+    ``paths`` that atomic writes leave when their process is killed mid-write. Only names
+    of exactly that form (tempfile's 8 random characters) match: a file of the user's
+    such as ``.sheet.png.backup.tmp`` is not ours and stays."""
     for path in map(Path, paths):
-        pattern = f"{glob.escape(temporary_prefix(path.name))}*.tmp"
+        pattern = f"{glob.escape(temporary_prefix(path.name))}{'[a-z0-9_]' * 8}.tmp"
         for junk in path.parent.glob(pattern) if path.parent.is_dir() else ():
             if junk.is_dir():
                 shutil.rmtree(junk, ignore_errors=True)

@@ -151,3 +151,19 @@ def test_a_job_runs_on_a_tls_scheduler_and_a_client_without_certificates_is_refu
     (line,) = our_lines(plain.stderr)
     assert "cannot connect" in line and "requires TLS refuses tcp://" in line, line
     assert not (tmp_path / "no").exists()
+
+
+def test_only_our_temporary_names_are_removed(tmp_path):
+    """What a worker killed mid-write leaves (tempfile's names, a file and a folder) goes;
+    a file of the user's that merely looks similar stays."""
+    import tempfile
+
+    from addon.core.imageio import temporary_prefix
+
+    out = tmp_path / ("n" * 251 + ".png")  # the longest name: its prefix is shortened
+    tempfile.mkstemp(prefix=temporary_prefix(out.name), suffix=".tmp", dir=tmp_path)
+    tempfile.mkdtemp(prefix=temporary_prefix(out.name), suffix=".tmp", dir=tmp_path)
+    mine = tmp_path / f"{temporary_prefix(out.name)}backup.tmp"  # same prefix, not 8 chars
+    mine.write_text("the user's")
+    farm.remove_temporaries([out])
+    assert [p.name for p in tmp_path.iterdir()] == [mine.name]
