@@ -27,12 +27,9 @@ This module parses and checks the input and dispatches; the work in Blender is i
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import math
-import os
 import re
-import string
 import sys
 import time
 from pathlib import Path

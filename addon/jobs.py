@@ -456,28 +456,19 @@ def render_job(args):
     return job
 
 
-#: A look's values and the Principled BSDF inputs they are read from (for messages).
-LOOK_INPUTS = {"base_color": "Base Color", "roughness": "Roughness", "ior": "IOR",
-               "specular": "Specular IOR Level", "specular_tint": "Specular Tint"}
-
-
 def check_looks(objects, models, params) -> None:
     """Every object's look gives every model valid parameters, before any render: a NaN
     Roughness is one line naming the object, the material and the input (exit 2)."""
-    from .blender import compare as bc
+    from .blender import compare as bc, materials
 
     registry = model_files.registry()
     for obj in objects:
         look = bc.look_of(obj)
         where = f"{obj.name}, material {look['material']}" if look.get("material") \
             else obj.name
-        for key, label in LOOK_INPUTS.items():
-            value = look.get(key)
-            values = value if isinstance(value, (tuple, list)) else (value,)
-            if value is not None and not all(isinstance(v, (int, float)) and math.isfinite(v)
-                                             for v in values):
-                raise CliError(f"{where}: its Principled BSDF's {label} is not finite "
-                               f"({value!r}); nothing was rendered")
+        problem = materials.look_problem(look)
+        if problem:
+            raise CliError(f"{where}: {problem}; nothing was rendered")
         for model in models:
             model = registry[model] if isinstance(model, str) else model
             try:

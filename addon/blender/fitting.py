@@ -345,7 +345,8 @@ def fit(objects_or_material, model, *, frequency: str = "phong", params_fixed=No
         try:
             model.resolve(start)
         except ValueError as exc:
-            raise ValueError(f"material {material.name}: {exc}; nothing was rendered") from None
+            cause = mats.look_problem(mats.material_look(material)) or str(exc)
+            raise ValueError(f"material {material.name}: {cause}; nothing was rendered") from None
         fitted.append(material)
     fits = {}
     for material in fitted:

@@ -234,6 +234,24 @@ def principled_look(bsdf) -> dict:
     return look
 
 
+#: A look's values and the Principled BSDF inputs they are read from (for messages).
+LOOK_INPUTS = {"base_color": "Base Color", "roughness": "Roughness", "ior": "IOR",
+               "specular": "Specular IOR Level", "specular_tint": "Specular Tint"}
+
+
+def look_problem(look) -> str:
+    """What is wrong with a look read from a material (a NaN or infinite input, named as
+    the Principled BSDF names it), or "": the real cause, before a model's range check
+    reports it as, say, a shininess of nan."""
+    for key, label in LOOK_INPUTS.items():
+        value = (look or {}).get(key)
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        if value is not None and not all(isinstance(v, (int, float)) and math.isfinite(v)
+                                         for v in values):
+            return f"its Principled BSDF's {label} is not finite ({value!r})"
+    return ""
+
+
 def material_look(material) -> dict | None:
     """A material's look (``core.looks``): its Principled BSDF's, or for a material without
     one its viewport colour and roughness (IOR and specular then stay the model's); None
@@ -557,8 +575,9 @@ def _validated_starts(objects, model, params) -> dict:
             try:
                 starts[key] = model.resolve(start)
             except ValueError as exc:
-                raise ValueError(f"{obj.name}, material {original.name}: {exc}; nothing was "
-                                 "changed") from None
+                cause = look_problem(material_look(original)) or str(exc)
+                raise ValueError(f"{obj.name}, material {original.name}: {cause}; nothing "
+                                 "was changed") from None
     return starts
 
 

@@ -388,8 +388,21 @@ def test_api_fit_refuses_a_nan_roughness_before_any_render(monkeypatch):
     bpy.ops.wm.open_mainfile(filepath=str(SMALL), load_ui=False)
     _nan_roughness()
     monkeypatch.setattr(fitting, "measure", lambda *a, **k: pytest.fail("rendered"))
-    with pytest.raises(ValueError, match="material Bad: .*nan; nothing was rendered"):
+    with pytest.raises(ValueError, match="material Bad: its Principled BSDF's Roughness is "
+                                         r"not finite \(nan\); nothing was rendered"):
         api.fit([bpy.data.objects["LowPolySphere"]], "phong")
+
+
+def test_api_apply_names_object_material_and_input_and_changes_nothing():
+    from addon import api
+
+    bpy.ops.wm.open_mainfile(filepath=str(SMALL), load_ui=False)
+    _nan_roughness()
+    sphere = bpy.data.objects["LowPolySphere"]
+    with pytest.raises(ValueError, match="LowPolySphere, material Bad: its Principled "
+                                         r"BSDF's Roughness is not finite \(nan\); nothing"):
+        api.apply([sphere], "blinn_phong")
+    assert sphere.material_slots[0].material.name == "Bad"
 
 
 # ------------------------------------------------------------------ Ctrl+C (case 13)
