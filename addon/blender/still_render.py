@@ -5,10 +5,12 @@ material a look stands for, and the render itself written atomically. Used by
 
 from __future__ import annotations
 
+import sys
+
 import bpy
 
 from ..core import interrupts
-from ..core.console import stdout_to_stderr
+from ..core.console import captured_output
 from ..core.imageio import staged
 from .materials import ensure_nodes, principled_node
 from .saved import Saved
@@ -22,15 +24,25 @@ EXACT_CYCLES = (("device", "CPU"), ("use_denoising", False), ("use_adaptive_samp
 
 
 def render_still(scene, path) -> None:
-    """Render the scene's current frame with its engine and write ``path`` atomically."""
+    """Render the scene's current frame with its engine and write ``path`` atomically.
+
+    Ctrl+C during the render is held (``interrupts.deferred``) and raised when it returns,
+    with nothing kept: raised inside Cycles' Python callback it would be printed as a
+    traceback, end the render early as if it had finished (a partial image) and leak
+    Blender's memory. The bpy module gives no way to stop the render itself (no break flag,
+    no cancel hook reachable from Python), so the command stops when this render ends."""
     with staged(path) as inner:
         saved = Saved()
         try:
             saved.set(scene.render, "filepath", str(inner))
             saved.set(scene.render, "use_file_extension", False)
-            with stdout_to_stderr():
-                bpy.ops.render.render(write_still=True, scene=scene.name)
-            interrupts.check()  # a Ctrl+C inside the render ended it early: keep nothing
+            try:
+                with interrupts.deferred(), captured_output() as blender_said:
+                    bpy.ops.render.render(write_still=True, scene=scene.name)
+            finally:  # Blender's lines ("Saved: ...") go to stderr, unless interrupted:
+                if not interrupts.requested():  # then "interrupted" is the one line
+                    sys.stderr.write(blender_said.text)
+            interrupts.check()  # a Ctrl+C swallowed inside the render: keep nothing
         finally:
             saved.restore()
 
