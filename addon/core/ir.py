@@ -23,8 +23,8 @@ import math
 import weakref
 from dataclasses import dataclass
 
-from .operations import COLOR, SCALAR, TYPES, VECTOR  # the IR's types too: ir.SCALAR, ...
-from .operations import OPERATIONS, SCALAR_OPERATIONS, Components, walk
+from .operations import COLOR, COLORBAND, SCALAR, TYPES, VECTOR  # the IR's types too: ir.SCALAR, ...
+from .operations import MAX_COLORBAND_STOPS, OPERATIONS, SCALAR_OPERATIONS, Components, walk
 
 
 #: Limits on formula text, checked on the syntax tree before any IR is built, so a hostile
@@ -78,6 +78,8 @@ class Expr:
 def const(value, type_: str = SCALAR) -> Expr:
     if type_ == SCALAR:
         return Expr("const", SCALAR, (), float(value))
+    if type_ == COLORBAND:  # the stops, each (position, r, g, b, a)
+        return Expr("const", COLORBAND, (), tuple(tuple(float(v) for v in stop) for stop in value))
     return Expr("const", type_, (), tuple(float(v) for v in value))
 
 
@@ -161,6 +163,18 @@ def make(op: str, *args: Expr) -> Expr:
         for a in args:
             _need(op, a, SCALAR)
         type_ = VECTOR
+    elif op == "luminance":
+        _need(op, args[0], COLOR)
+        type_ = SCALAR
+    elif op in ("colorband", "colorband_alpha"):
+        _need(op, args[0], COLORBAND)
+        for a in args[1:]:
+            _need(op, a, SCALAR)
+        type_ = COLOR if op == "colorband" else SCALAR
+    elif op == "ramp_blend":
+        for a, wanted in zip(args, (SCALAR, COLOR, SCALAR, COLOR)):
+            _need(op, a, wanted)
+        type_ = COLOR
     else:  # pragma: no cover - OPERATIONS and this table are kept in step
         raise KeyError(op)
     if op == "select" and args[0].is_const:  # a known choice: only its branch remains
@@ -282,6 +296,13 @@ FUNCTIONS = {
     "mix": (3, _mix),
     "smoothstep": (3, _smoothstep),
     "vec3": (3, lambda x, y, z: make("combine", x, y, z)),
+    # Blender Internal's ramps (operations.Components.colorband / ramp_blend): a colour
+    # band input, its interpolation (a choice input) and where to read it
+    "ramp": (3, lambda band, interpolation, x: make("colorband", band, interpolation, x)),
+    "ramp_alpha": (3, lambda band, interpolation, x: make("colorband_alpha", band,
+                                                          interpolation, x)),
+    "ramp_blend": (4, lambda mode, base, fac, color: make("ramp_blend", mode, base, fac, color)),
+    "luminance": (1, lambda c: make("luminance", c)),
 }
 
 

@@ -12,6 +12,13 @@ Built-ins a model's ``per_light`` formula reads (computed by ``lighting.PRELUDE`
 The ``ambient`` expression reads the inputs and N, V, P. The result of ``per_light`` is the
 name ``radiance`` (a color): one light's contribution. Lights are summed; ambient is
 added once.
+
+An optional ``result`` formula says how the lights' sums become the point's colour when
+that is not simply their sum plus ambient (Blender Internal's Result ramps act once, on the
+summed diffuse and specular): it reads ``sum_<name>`` (any name per_light assigns, summed
+over the lights), ``ambient_light`` (the ambient expression's value), the inputs and N, V,
+P, and assigns ``radiance``. Without it, radiance = sum_radiance + ambient_light. Only the
+numpy backend reads it so far; the others sum ``radiance`` and add ``ambient``.
 """
 
 from __future__ import annotations
@@ -75,6 +82,9 @@ class Model:
     #: ior, filter; the node backend wires them into Cycles' BSDFs, the numpy pass ignores them.
     traced: dict = field(default_factory=dict)
     traced_terms: ir.Formula | None = None  # the named terms those expressions use
+    #: The ``result`` formula's radiance (None: the lights' sum plus ambient) and its terms.
+    result: ir.Expr | None = None
+    result_terms: ir.Formula | None = None
     #: The file's text as parsed: the node groups label their terms with its lines and
     #: version themselves by its hash, without reading the file again.
     text: str = field(default="", repr=False, compare=False)
@@ -102,7 +112,8 @@ class Model:
         if used is None:
             constants = {n: ir.const(s.binding(s.validate(v)))
                          for (n, s), v in zip(enums.items(), key)}
-            roots = [self.radiance, self.ambient, *self.traced.values()]
+            roots = [self.radiance, self.ambient, *self.traced.values(),
+                     *([self.result] if self.result is not None else [])]
             read = ir.inputs_of(ir.replace_inputs(roots, constants))
             used = self._used[key] = frozenset(
                 n for n in self.inputs if n in read or n in enums)
@@ -275,6 +286,7 @@ def parse_model(text: str, path="<model>") -> Model:
         raise ModelError(path, f"ambient must be a color, not a {ambient.type}", ambient_line)
 
     traced, traced_terms = _parse_traced(path, text, formula, input_exprs, enums)
+    result, result_terms = _parse_result(path, text, formula, terms, input_exprs, enums)
 
     known = {"id", "name", "year", "summary", "source", "notes", "inputs", "formula"}
     extra = sorted(set(data) - known)
@@ -284,7 +296,39 @@ def parse_model(text: str, path="<model>") -> Model:
                  ambient=ambient, terms=terms, path=str(path), year=data.get("year"),
                  summary=str(data.get("summary", "")), source=str(data.get("source", "")),
                  notes=str(data.get("notes", "")), traced=traced, traced_terms=traced_terms,
-                 text=text)
+                 result=result, result_terms=result_terms, text=text)
+
+
+def summed_input(name: str) -> str:
+    """The name the ``result`` formula reads a per_light term's sum over the lights by."""
+    return f"sum_{name}"
+
+
+AMBIENT_LIGHT = "ambient_light"  # the name ``result`` reads the ambient expression by
+
+
+def _parse_result(path, text: str, formula: dict, terms: ir.Formula, input_exprs: dict,
+                  enums: dict):
+    """The optional ``result`` formula (see the module docstring): (radiance Expr, its
+    Formula), or (None, None). Raises ModelError with the line."""
+    if "result" not in formula:
+        return None, None
+    line = _line_of(text, r"^[ \t]*result\s*=")
+    if not isinstance(formula["result"], str):
+        raise ModelError(path, "result must be formula text", line)
+    scope = {**input_exprs, **{b: lighting.builtin(b) for b in AMBIENT_BUILTINS},
+             **{summed_input(n): ir.inp(summed_input(n), e.type) for n, e in terms.names.items()},
+             AMBIENT_LIGHT: ir.inp(AMBIENT_LIGHT, ir.COLOR)}
+    parser = ir.FormulaParser(scope, enums, source=str(path),
+                              line_offset=_formula_line(text, "result"))
+    try:
+        parsed = parser.parse(formula["result"])
+    except ir.FormulaError as exc:
+        raise ModelError(path, exc.message, exc.line) from None
+    radiance = parsed.names.get("radiance")
+    if radiance is None or radiance.type != ir.COLOR:
+        raise ModelError(path, "result must assign 'radiance' (a color)", line)
+    return radiance, parsed
 
 
 def _parse_traced(path, text: str, formula: dict, input_exprs: dict, enums: dict):

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry, ir, lighting
+from . import geometry, ir, lighting, models
 from .lighting import Light, View
 from .looks import Look, bind
 from .numerics import DEFAULT_CHUNK
@@ -117,16 +117,19 @@ def _shared_bindings(look: Look, view: View | None, placed: bool = True,
 
 
 def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
-                          placed: bool = True, traced: bool = False) -> ir.Expr:
+                          placed: bool = True, traced: bool = False,
+                          term: ir.Expr | None = None) -> ir.Expr:
     """One light's term of the shading (no ambient), as a color expression. placed False:
     the light's and viewer's placement are inputs (``placement_input(name, index)``).
-    traced: the look's parameters are inputs (see ``_shared_bindings``)."""
+    traced: the look's parameters are inputs (see ``_shared_bindings``). term: which of
+    the model's per_light terms (default: its radiance)."""
+    term = look.model.radiance if term is None else term
     values = {**_shared_bindings(look, view, placed, traced), **lighting.light_bindings(light)}
     if placed:
-        return substitute(look.model.radiance, values)
+        return substitute(term, values)
     for name in lighting.LIGHT_PLACEMENT:
         del values[name]
-    term = substitute(look.model.radiance, values)
+    term = substitute(term, values)
     types = ir.inputs_of([term])
     return ir.replace_inputs([term], {name: ir.inp(placement_input(name, index), types[name])
                                       for name in lighting.LIGHT_PLACEMENT if name in types})[0]
@@ -142,12 +145,31 @@ def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: boo
     placed: False leaves the lights' and viewer's placement as inputs (``placement``).
     traced: the look's parameters are left inputs too.
     """
-    total = substitute(look.model.ambient, _shared_bindings(look, view, placed, traced))
+    model = look.model
+    shared = _shared_bindings(look, view, placed, traced)
+    ambient = substitute(model.ambient, shared)
+    if model.result is None:
+        return _light_sum(look, lights, view, shadowed, placed, traced, model.radiance, ambient)
+    # The model's result formula, fed the sums over the lights of the terms it reads
+    result = substitute(model.result, shared)
+    read = ir.inputs_of([result])
+    sums = {models.AMBIENT_LIGHT: ambient}
+    for name, term in model.terms.names.items():
+        if models.summed_input(name) in read:
+            zero = ir.const(0.0) if term.type == ir.SCALAR else ir.const((0.0,) * 3, term.type)
+            sums[models.summed_input(name)] = _light_sum(look, lights, view, shadowed, placed,
+                                                         traced, term, zero)
+    return ir.replace_inputs([result], sums)[0]
+
+
+def _light_sum(look, lights, view, shadowed, placed, traced, term, total):
+    """``total`` plus the per-light ``term`` of every light (times its visibility where
+    shadowed)."""
     for index, light in enumerate(lights):
-        term = light_term_expression(look, light, view, index, placed, traced)
+        value = light_term_expression(look, light, view, index, placed, traced, term)
         if index in shadowed:
-            term = ir.make("mul", term, ir.inp(visibility_input(index), ir.SCALAR))
-        total = ir.make("add", total, term)
+            value = ir.make("mul", value, ir.inp(visibility_input(index), ir.SCALAR))
+        total = ir.make("add", total, value)
     return total
 
 

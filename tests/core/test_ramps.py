@@ -1,0 +1,247 @@
+"""Blender Internal's ramps against an independent float64 restatement of 2.79's C
+(tests/core/bi_reference.py): the colour band (every interpolation, 1 and 32 stops, stops
+at equal positions) and the 18 blend modes as IR operations, on floats (folding) and on
+arrays (the numpy backend, float64 and float32); then the ``blender_internal`` model with
+its ramps on, every input kind of the diffuse and the specular ramp, within 1e-5 of the
+peak."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from addon.core import bundled, ir, operations, shade_points
+from addon.core.program import Lowering, Program
+from tests.core import bi_reference as bi
+from tests.core import reference
+from tests.core.test_blender_internal import LIGHTS, NORMALS, POSITIONS, VIEW, float32_of_peak
+
+F32 = np.float32
+
+
+def _f32(values):
+    """Numbers float32 holds exactly, so a comparison with a stop's position cannot fall
+    the other way in the float32 pass than in the float64 restatement."""
+    return [float(F32(v)) for v in values]
+
+
+def _band(positions, seed):
+    rng = np.random.default_rng(seed)
+    return tuple((p, tuple(_f32(rng.uniform(0, 1, 4)))) for p in sorted(_f32(positions)))
+
+
+BANDS = {
+    "one stop": _band([0.4], 1),
+    "default": ((0.0, (0.0, 0.0, 0.0, 0.0)), (1.0, (1.0, 1.0, 1.0, 1.0))),
+    "inside": _band([0.25, 0.7], 2),
+    "equal positions": _band([0.2, 0.5, 0.5, 0.5, 0.85], 3),
+    "ends equal": _band([0.0, 0.0, 0.6, 1.0, 1.0], 4),
+    "32 stops": _band(np.random.default_rng(5).uniform(0, 1, 32), 5),
+}
+#: Where the band is read: beyond both ends, between and exactly at every stop position.
+XS = sorted(set(_f32(np.linspace(-0.3, 1.3, 321))) | {p for b in BANDS.values() for p, _ in b})
+
+
+def _stops(band):
+    return tuple((p, *rgba) for p, rgba in band)
+
+
+def _lowered(expr, varying):
+    lowering = Lowering(varying=varying)
+    return Program.compile(lowering.lower(expr))
+
+
+@pytest.mark.parametrize("band", BANDS, ids=list(BANDS))
+@pytest.mark.parametrize("interpolation", operations.COLORBAND_INTERPOLATIONS)
+def test_colorband_matches_do_colorband(band, interpolation):
+    stops = _stops(BANDS[band])
+    want = np.array([bi.do_colorband(BANDS[band], interpolation, x) for x in XS])
+    index = float(operations.COLORBAND_INTERPOLATIONS.index(interpolation))
+    # on floats: what folding computes
+    folded = np.array([operations.Components().colorband(stops, index, x) for x in XS])
+    assert np.abs(folded - want).max() <= 1e-12
+    # on arrays: the IR operations, lowered and run by the numpy backend
+    band_expr = ir.const(stops, ir.COLORBAND)
+    x = ir.inp("x", ir.SCALAR)
+    exprs = [ir.make("colorband", band_expr, ir.const(index), x),
+             ir.make("colorband_alpha", band_expr, ir.const(index), x)]
+    combined = ir.make("combine", *(ir.make("mul", ir.const(1.0), e) for e in [exprs[1]] * 3))
+    for dtype, tolerance in ((np.float64, 1e-12), (F32, 2e-6)):
+        columns = []
+        for expr in (exprs[0], combined):
+            program = _lowered(expr, {"x": 1})
+            columns.append(program.run({"x": np.array(XS, dtype)[:, None]}, len(XS), dtype))
+        got = np.column_stack([columns[0], columns[1][:, 0]])
+        assert np.abs(got - want).max() <= tolerance, (dtype.__name__, interpolation)
+
+
+def test_colorband_with_a_varying_interpolation_selects_each():
+    """The interpolation as a run-time value (a node socket, a slider): every branch is
+    built and the index selects it, with the same values as when it is known."""
+    stops = _stops(BANDS["equal positions"])
+    band_expr = ir.const(stops, ir.COLORBAND)
+    expr = ir.make("colorband", band_expr, ir.inp("k", ir.SCALAR), ir.inp("x", ir.SCALAR))
+    program = _lowered(expr, {"k": 1, "x": 1})
+    xs = np.array(XS)[:, None]
+    for k, name in enumerate(operations.COLORBAND_INTERPOLATIONS):
+        got = program.run({"k": np.full_like(xs, k), "x": xs}, len(xs), np.float64)
+        want = np.array([bi.do_colorband(BANDS["equal positions"], name, x)[:3] for x in XS])
+        assert np.abs(got - want).max() <= 1e-12, name
+
+
+def _blend_cases():
+    """(base, fac, colour): random colours with greys, zeros, ones and halves among them
+    (each mode's branches: a zero channel for Divide and Dodge, grey for the HSV modes,
+    0.5 for Overlay and Linear Light), every fac from 0 to 1."""
+    rng = np.random.default_rng(11)
+    special = [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.5, 0.5, 0.5), (0.3, 0.3, 0.3),
+               (0.5, 0.2, 0.0), (0.0, 0.9, 0.4), (0.2, 0.2, 0.7), (0.8, 0.1, 0.8)]
+    colours = special + [tuple(_f32(rng.uniform(0, 1, 3))) for _ in range(24)]
+    facs = (0.0, 0.25, 0.7, 1.0)
+    return [(b, f, c) for b, c in itertools.product(colours, colours[:16]) for f in facs]
+
+
+BLEND_CASES = _blend_cases()
+
+
+@pytest.mark.parametrize("mode", operations.RAMP_BLEND_MODES)
+def test_ramp_blend_matches_2_79(mode):
+    index = float(operations.RAMP_BLEND_MODES.index(mode))
+    want = np.array([bi.ramp_blend(mode, b, f, c) for b, f, c in BLEND_CASES])
+    folded = np.array([operations.Components().ramp_blend(index, b, f, c)
+                       for b, f, c in BLEND_CASES])
+    assert np.abs(folded - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
+    expr = ir.make("ramp_blend", ir.const(index), ir.inp("base", ir.COLOR),
+                   ir.inp("fac", ir.SCALAR), ir.inp("col", ir.COLOR))
+    program = _lowered(expr, {"base": 3, "fac": 1, "col": 3})
+    for dtype, tolerance in ((np.float64, 1e-12), (F32, 1e-6)):
+        inputs = {"base": np.array([b for b, _, _ in BLEND_CASES], dtype),
+                  "fac": np.array([[f] for _, f, _ in BLEND_CASES], dtype),
+                  "col": np.array([c for _, _, c in BLEND_CASES], dtype)}
+        got = program.run(inputs, len(BLEND_CASES), dtype)
+        error = np.abs(got - want) / np.maximum(1.0, np.abs(want))  # Divide: r / small c
+        assert error.max() <= tolerance, (mode, dtype.__name__)
+
+
+def test_ramp_blend_leaves_base_unchanged_at_fac_zero_except_lighten():
+    """fac 0 is 'no change' for every mode but Lighten, which keeps max(0 * c, r) = r for
+    r >= 0 too, and Value / Saturation, which round trip through HSV."""
+    for mode in operations.RAMP_BLEND_MODES:
+        index = float(operations.RAMP_BLEND_MODES.index(mode))
+        for base, _, colour in BLEND_CASES[::4]:
+            got = operations.Components().ramp_blend(index, base, 0.0, colour)
+            assert got == pytest.approx(base, abs=1e-6), mode
+
+
+def test_luminance_is_rec709():
+    value = ir.make("luminance", ir.const((0.2, 0.5, 0.9), ir.COLOR))
+    assert value.value == pytest.approx(bi.luminance((0.2, 0.5, 0.9)), rel=1e-15)
+
+
+def test_choices_are_in_the_operations_order():
+    """The model's choice inputs hand the operations an index: same order, both places."""
+    model = bundled()["blender_internal"]
+    for which in ("diffuse", "specular"):
+        assert model.inputs[f"{which}_ramp_interpolation"].choices == \
+            operations.COLORBAND_INTERPOLATIONS
+        assert model.inputs[f"{which}_ramp_blend"].choices == operations.RAMP_BLEND_MODES
+        assert model.inputs[f"{which}_ramp_interpolation"].choices == bi.INTERPOLATIONS
+        assert model.inputs[f"{which}_ramp_blend"].choices == bi.BLENDS
+
+
+def test_a_band_is_validated_and_sorted():
+    spec = bundled()["blender_internal"].inputs["diffuse_ramp"]
+    assert spec.validate([[0.7, [1, 0, 0, 1]], [0.2, [0, 1, 0, 1]], [0.7, [0, 0, 1, 1]]]) == (
+        (0.2, (0.0, 1.0, 0.0, 1.0)), (0.7, (1.0, 0.0, 0.0, 1.0)), (0.7, (0.0, 0.0, 1.0, 1.0)))
+    for bad in ([], [[0.5, [1, 1, 1]]], [[1.5, [1, 1, 1, 1]]], [[0.5, [1, 2, 1, 1]]],
+                [[0.5, [1, 1, 1, 1]]] * 33, "red", [[0.5]]):
+        with pytest.raises(ValueError):
+            spec.validate(bad)
+
+
+# --------------------------------------------------------------------------------------
+# The model with its ramps
+# --------------------------------------------------------------------------------------
+
+def expected(params):
+    """shade_lamp_loop of the restatement at every point, (n, 3) float64."""
+    p = bundled()["blender_internal"].resolve(params)
+    V = reference.view_vector(VIEW, POSITIONS)
+    incident = [reference.incident(light, POSITIONS) for light in LIGHTS]
+    out = np.zeros((len(POSITIONS), 3))
+    for i in range(len(POSITIONS)):
+        lights = [(tuple(L[i]), tuple(E[i])) for L, E in incident]
+        out[i] = bi.shade_lamp_loop(p, tuple(NORMALS[i]), lights, tuple(V[i]))
+    return out
+
+
+def _worst(params, dtype):
+    want = expected(params)
+    got = shade_points(bundled()["blender_internal"], POSITIONS, NORMALS, LIGHTS, VIEW,
+                       params, dtype=dtype)
+    assert got.bad == 0
+    peak = float(np.abs(want).max())
+    return float(np.abs(got.colors.astype(np.float64) - want).max()) / peak, peak
+
+
+TOON = {"diffuse_ramp": [[0.0, [0.05, 0.05, 0.2, 1.0]], [0.35, [0.3, 0.3, 0.8, 1.0]],
+                         [0.7, [0.9, 0.9, 1.0, 1.0]]],
+        "specular_ramp": [[0.0, [0.0, 0.0, 0.0, 0.0]], [0.6, [1.0, 1.0, 0.8, 1.0]]],
+        "diffuse_color": (0.9, 0.6, 0.3), "specular_color": (0.7, 0.8, 1.0),
+        "specular_hardness": 30, "world_ambient": (0.01, 0.02, 0.03)}
+
+INPUTS = ("shader", "energy", "normal", "result")
+
+
+@pytest.mark.parametrize("which", ["diffuse", "specular"])
+@pytest.mark.parametrize("kind", INPUTS)
+@pytest.mark.parametrize("interpolation", operations.COLORBAND_INTERPOLATIONS)
+def test_each_input_and_interpolation(which, kind, interpolation):
+    params = {**TOON, f"use_{which}_ramp": True, f"{which}_ramp_input": kind,
+              f"{which}_ramp_interpolation": interpolation}
+    without = dict(params, **{f"use_{which}_ramp": False})
+    assert np.abs(expected(params) - expected(without)).max() > 1e-3  # the ramp matters
+    for dtype in (np.float64, F32):
+        worst, _ = _worst(params, dtype)
+        limit = 1e-12 if dtype is np.float64 else float32_of_peak(params)
+        assert worst <= limit, (dtype.__name__, worst)
+
+
+@pytest.mark.parametrize("mode", operations.RAMP_BLEND_MODES)
+def test_each_blend_mode_on_both_ramps(mode):
+    params = {**TOON, "use_diffuse_ramp": True, "use_specular_ramp": True,
+              "diffuse_ramp_blend": mode, "specular_ramp_blend": mode,
+              "diffuse_ramp_input": "normal", "specular_ramp_input": "shader",
+              "diffuse_ramp_factor": 0.6}
+    for dtype in (np.float64, F32):
+        worst, _ = _worst(params, dtype)
+        limit = 1e-12 if dtype is np.float64 else float32_of_peak(params)
+        assert worst <= limit, (mode, dtype.__name__, worst)
+
+
+@pytest.mark.parametrize("band", ["one stop", "equal positions", "32 stops"])
+def test_bands_of_one_and_32_stops_and_equal_positions(band):
+    stops = [[p, list(rgba)] for p, rgba in BANDS[band]]
+    for interpolation in ("linear", "constant", "b_spline"):
+        params = {**TOON, "use_diffuse_ramp": True, "use_specular_ramp": True,
+                  "diffuse_ramp": stops, "specular_ramp": stops,
+                  "diffuse_ramp_interpolation": interpolation,
+                  "specular_ramp_interpolation": interpolation, "diffuse_ramp_factor": 0.8,
+                  "specular_ramp_input": "normal", "specular_ramp_blend": "add"}
+        for dtype in (np.float64, F32):
+            worst, _ = _worst(params, dtype)
+            limit = 1e-12 if dtype is np.float64 else float32_of_peak(params)
+            assert worst <= limit, (interpolation, dtype.__name__, worst)
+
+
+def test_ramps_off_compute_no_band():
+    """With the ramps off (the default) the program is the plain shaders' program."""
+    from addon.core.looks import Look
+    from addon.core.shading import compile_program
+
+    model = bundled()["blender_internal"]
+    plain = compile_program(Look(model, {}), LIGHTS[:1], VIEW)
+    band_unused = compile_program(Look(model, {"diffuse_ramp": TOON["diffuse_ramp"],
+                                               "diffuse_ramp_blend": "hue"}), LIGHTS[:1], VIEW)
+    ramped = compile_program(Look(model, {"use_diffuse_ramp": True}), LIGHTS[:1], VIEW)
+    assert len(plain.steps) == len(band_unused.steps) < len(ramped.steps)
