@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import brdf, geometry, primitives
+from . import brdf, geometry, ir, primitives
 from .imageio import write_text
 from .js_backend import JS_RUNTIME, JsBackendError, emit, input_layout
 from .lobes import LOBE_ANGLES, LUMINANCE
@@ -56,7 +56,12 @@ def model_entry(model) -> dict:
     """What the page knows of one model: its description, the parameters its directional
     form reads (with their specs) and the emitted JavaScript."""
     radiance, ambient = brdf.directional(model)
-    names = brdf.parameter_inputs(model)
+    # A colour band is a table, not a slider's number: the page shades with the band's
+    # default (it has no band editor yet), bound here as a constant.
+    bands = {n: ir.const(s.binding(s.default), ir.COLORBAND) for n, s in model.inputs.items()
+             if s.type == "colorband"}
+    radiance, ambient = ir.replace_inputs([radiance, ambient], bands)
+    names = [n for n in brdf.parameter_inputs(model) if n not in bands]
     parameters = {n: model.inputs[n].ir_type for n in names}
     code = emit([radiance, ambient], parameters, brdf.DIRECTION_INPUTS)
     inputs = []

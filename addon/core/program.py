@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .numerics import MAX_INTEGER_POWER, NEGLIGIBLE_EXPONENT
-from .operations import (KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative, scalar_value,
-                         scalar_value_quiet, walk)
+from .operations import (COLORBAND, KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative,
+                         scalar_value, scalar_value_quiet, walk)
 
 
 class Node:
@@ -463,6 +463,8 @@ class Lowering(Components):
             value = self.bindings[name]
             if node.type == SCALAR:
                 return (float(value),)
+            if node.type == COLORBAND:  # a constant table: its stops, as the operations read it
+                return tuple(tuple(float(v) for v in stop) for stop in value)
             return tuple(float(v) for v in value)
         if name in self._vars:
             return self._vars[name]

@@ -258,10 +258,13 @@ def test_used_inputs_follow_the_chosen_shaders(choices, shown, hidden):
 
 
 def test_every_input_of_every_model_is_used_by_some_choice():
+    """Each choice of each enum in turn, the others at their defaults: the product of all
+    choices is 19 million with the ramps' inputs and blend modes, and no input here needs
+    two choices changed at once to be read."""
     for model in bundled():
         enums = [n for n, s in model.inputs.items() if s.type == "enum"]
-        combos = itertools.product(*(model.inputs[n].choices for n in enums))
-        used = set().union(*(model.used_inputs(dict(zip(enums, c))) for c in combos))
+        combos = [{name: choice} for name in enums for choice in model.inputs[name].choices]
+        used = set().union(*(model.used_inputs(c) for c in combos))
         assert used == set(model.inputs), (model.id, set(model.inputs) - used)
 
 
