@@ -245,3 +245,57 @@ def test_ramps_off_compute_no_band():
                                                "diffuse_ramp_blend": "hue"}), LIGHTS[:1], VIEW)
     ramped = compile_program(Look(model, {"use_diffuse_ramp": True}), LIGHTS[:1], VIEW)
     assert len(plain.steps) == len(band_unused.steps) < len(ramped.steps)
+
+
+# --------------------------------------------------------------------------------------
+# The JavaScript backend: the same operations, lowered by the numpy backend's Lowering
+# --------------------------------------------------------------------------------------
+
+def test_javascript_runs_the_band_and_every_blend_mode_as_2_79(tmp_path):
+    """Every interpolation on a band with equal positions and every blend mode, emitted by
+    js_backend and run by Node.js, against the C restatement (float64 both)."""
+    import json
+    import shutil
+    import subprocess
+
+    from addon.core.js_backend import JS_RUNTIME, emit
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("Node.js is not installed")
+    band = BANDS["equal positions"]
+    band_expr = ir.const(_stops(band), ir.COLORBAND)
+    x, base, fac = ir.inp("x", ir.SCALAR), ir.inp("base", ir.COLOR), ir.inp("fac", ir.SCALAR)
+    outputs, wanted = [], []
+    cases = [(xv, b, f) for xv in XS[::7] for b, f, _ in BLEND_CASES[::97]]
+    for k, interpolation in enumerate(operations.COLORBAND_INTERPOLATIONS):
+        for m, mode in enumerate(operations.RAMP_BLEND_MODES[k::5]):
+            mode_index = operations.RAMP_BLEND_MODES.index(mode)
+            colour = ir.make("colorband", band_expr, ir.const(float(k)), x)
+            alpha = ir.make("colorband_alpha", band_expr, ir.const(float(k)), x)
+            outputs.append(ir.make("ramp_blend", ir.const(float(mode_index)), base,
+                                   ir.make("mul", alpha, fac), colour))
+            wanted.append((interpolation, mode))
+    code = emit(outputs, {}, {"x": ir.SCALAR, "base": ir.COLOR, "fac": ir.SCALAR})
+    script = tmp_path / "ramps.js"
+    script.write_text(JS_RUNTIME + f"""
+const prepare = {code['prepare']};
+const shade = {code['shade']};
+const u = prepare([]);
+const cases = {json.dumps(cases)};
+const rows = cases.map(([x, b, f]) => {{
+  const out = new Array({3 * len(outputs)}).fill(0);
+  shade(u, [x, b[0], b[1], b[2], f], out);
+  return out;
+}});
+console.log(JSON.stringify(rows));
+""")
+    rows = json.loads(subprocess.run([node, str(script)], capture_output=True, text=True,
+                                     check=True).stdout)
+    worst = 0.0
+    for (xv, b, f), row in zip(cases, rows):
+        for j, (interpolation, mode) in enumerate(wanted):
+            col = bi.do_colorband(band, interpolation, xv)
+            want = bi.ramp_blend(mode, b, col[3] * f, col)
+            worst = max(worst, max(abs(g - w) for g, w in zip(row[3 * j:3 * j + 3], want)))
+    assert worst <= 1e-12
