@@ -23,6 +23,7 @@ numpy backend reads it so far; the others sum ``radiance`` and add ``ambient``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -500,12 +501,53 @@ _registry: Registry | None = None
 
 def registry() -> Registry:
     """Every model the extension offers: bundled first, then the user's folders. A user file
-    that fails is in ``errors``; it never stops the others (nor the bundled ones) loading."""
+    that fails is in ``errors``; it never stops the others (nor the bundled ones) loading.
+    Each model in the form ``without_colorbands`` gives: the Blender side (the panel's
+    properties, the shader and Geometry Nodes groups, the CLI's parameters) cannot carry a
+    colour band yet; ``bundled()`` has the full models (the numpy and JavaScript backends)."""
     global _registry
     if _registry is None:
         folders = [BUNDLED_MODELS, *(f for fs in _user_folders.values() for f in fs)]
-        _registry = load_models(*dict.fromkeys(str(f) for f in folders))
+        loaded = load_models(*dict.fromkeys(str(f) for f in folders))
+        _registry = Registry({i: without_colorbands(m) for i, m in loaded.models.items()},
+                             loaded.errors)
     return _registry
+
+
+def without_colorbands(model: Model) -> Model:
+    """``model`` with its colour bands taken out, as the backends that cannot carry one yet
+    build it: every colour-band input ``x`` is bound at its default together with its
+    companions (by 2.79's naming: the bool ``use_x``, bound off, and every input ``x_*``,
+    at its default) and removed from the inputs; the formulas are folded, so no colour-band
+    operation remains and the shading is the model's with its ramps off. A model without a
+    band is returned as it is."""
+    bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
+    if not bands:
+        return model
+    bound = {}
+    for band in bands:
+        for name, spec in model.inputs.items():
+            if name == band or name.startswith(band + "_"):
+                bound[name] = spec.default
+            elif name == "use_" + band:
+                bound[name] = False
+    constants = {n: ir.const(model.inputs[n].binding(model.inputs[n].validate(v)),
+                             model.inputs[n].ir_type) for n, v in bound.items()}
+
+    def folded(formula):
+        if formula is None:
+            return None
+        names = dict(zip(formula.names, ir.replace_inputs(list(formula.names.values()), constants)))
+        return ir.Formula(names, dict(formula.lines))
+
+    radiance, ambient, *traced = ir.replace_inputs(
+        [model.radiance, model.ambient, *model.traced.values()], constants)
+    result = None if model.result is None else ir.replace_inputs([model.result], constants)[0]
+    return dataclasses.replace(
+        model, inputs={n: s for n, s in model.inputs.items() if n not in bound},
+        radiance=radiance, ambient=ambient, terms=folded(model.terms),
+        traced=dict(zip(model.traced, traced)), traced_terms=folded(model.traced_terms),
+        result=result, result_terms=folded(model.result_terms), _used={})
 
 
 def reject(model_id: str, error: ModelError) -> None:
