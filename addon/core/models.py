@@ -483,13 +483,27 @@ def load_models(*folders) -> Registry:
 _bundled: Registry | None = None
 
 
-def bundled() -> Registry:
+def bundled(*, colorbands: bool = False) -> Registry:
     """The bundled models only, loaded once (for references and tests: the product reads
-    ``registry()``, which has the user's models too)."""
+    ``registry()``, which has the user's models too). As ``registry()``, each in the form
+    ``without_colorbands`` gives; ``colorbands=True``: the full models, bands and all (what
+    the numpy and JavaScript backends can run; nothing offers them to users yet)."""
     global _bundled
     if _bundled is None:
         _bundled = load_models()
-    return _bundled
+    return _bundled if colorbands else _without_colorbands(_bundled)
+
+
+_forms: dict[int, tuple] = {}  # id of a registry -> (it, its models without colour bands)
+
+
+def _without_colorbands(loaded: Registry) -> Registry:
+    cached = _forms.get(id(loaded))
+    if cached is None or cached[0] is not loaded:
+        form = Registry({i: without_colorbands(m) for i, m in loaded.models.items()},
+                        loaded.errors)
+        cached = _forms[id(loaded)] = (loaded, form)
+    return cached[1]
 
 
 # The one registry the panel, the API, the CLI and the comparison read: the bundled models,
@@ -504,13 +518,12 @@ def registry() -> Registry:
     that fails is in ``errors``; it never stops the others (nor the bundled ones) loading.
     Each model in the form ``without_colorbands`` gives: the Blender side (the panel's
     properties, the shader and Geometry Nodes groups, the CLI's parameters) cannot carry a
-    colour band yet; ``bundled()`` has the full models (the numpy and JavaScript backends)."""
+    colour band yet; ``bundled(colorbands=True)`` has the full models (the numpy and
+    JavaScript backends run them)."""
     global _registry
     if _registry is None:
         folders = [BUNDLED_MODELS, *(f for fs in _user_folders.values() for f in fs)]
-        loaded = load_models(*dict.fromkeys(str(f) for f in folders))
-        _registry = Registry({i: without_colorbands(m) for i, m in loaded.models.items()},
-                             loaded.errors)
+        _registry = _without_colorbands(load_models(*dict.fromkeys(str(f) for f in folders)))
     return _registry
 
 

@@ -24,7 +24,7 @@ def float32_of_peak(params: dict) -> float:
     Gaussian in acos(n.h)^2 ~ 2 (1 - n.h)) and 1 / alpha^2 for WardIso. Above k = 64 the
     float32 pass is held to 1e-5 of the peak times k / 64 (measured: 1.0e-5 at hardness 510
     for Phong, 1.3e-5 at 255 for Blinn, 1.5e-5 for WardIso at slope 0.1)."""
-    p = bundled()["blender_internal"].resolve(params)
+    p = bundled(colorbands=True)["blender_internal"].resolve(params)
     hard, kind = p["specular_hardness"], p["specular_shader"]
     if kind == "blinn":
         width = math.sqrt(1 / hard) if hard < 100 else 10 / hard

@@ -140,7 +140,7 @@ def test_luminance_is_rec709():
 
 def test_choices_are_in_the_operations_order():
     """The model's choice inputs hand the operations an index: same order, both places."""
-    model = bundled()["blender_internal"]
+    model = bundled(colorbands=True)["blender_internal"]
     for which in ("diffuse", "specular"):
         assert model.inputs[f"{which}_ramp_interpolation"].choices == \
             operations.COLORBAND_INTERPOLATIONS
@@ -150,7 +150,7 @@ def test_choices_are_in_the_operations_order():
 
 
 def test_a_band_is_validated_and_sorted():
-    spec = bundled()["blender_internal"].inputs["diffuse_ramp"]
+    spec = bundled(colorbands=True)["blender_internal"].inputs["diffuse_ramp"]
     assert spec.validate([[0.7, [1, 0, 0, 1]], [0.2, [0, 1, 0, 1]], [0.7, [0, 0, 1, 1]]]) == (
         (0.2, (0.0, 1.0, 0.0, 1.0)), (0.7, (1.0, 0.0, 0.0, 1.0)), (0.7, (0.0, 0.0, 1.0, 1.0)))
     for bad in ([], [[0.5, [1, 1, 1]]], [[1.5, [1, 1, 1, 1]]], [[0.5, [1, 2, 1, 1]]],
@@ -165,7 +165,7 @@ def test_a_band_is_validated_and_sorted():
 
 def expected(params):
     """shade_lamp_loop of the restatement at every point, (n, 3) float64."""
-    p = bundled()["blender_internal"].resolve(params)
+    p = bundled(colorbands=True)["blender_internal"].resolve(params)
     V = reference.view_vector(VIEW, POSITIONS)
     incident = [reference.incident(light, POSITIONS) for light in LIGHTS]
     out = np.zeros((len(POSITIONS), 3))
@@ -177,7 +177,7 @@ def expected(params):
 
 def _worst(params, dtype):
     want = expected(params)
-    got = shade_points(bundled()["blender_internal"], POSITIONS, NORMALS, LIGHTS, VIEW,
+    got = shade_points(bundled(colorbands=True)["blender_internal"], POSITIONS, NORMALS, LIGHTS, VIEW,
                        params, dtype=dtype)
     assert got.bad == 0
     peak = float(np.abs(want).max())
@@ -239,7 +239,7 @@ def test_ramps_off_compute_no_band():
     from addon.core.looks import Look
     from addon.core.shading import compile_program
 
-    model = bundled()["blender_internal"]
+    model = bundled(colorbands=True)["blender_internal"]
     plain = compile_program(Look(model, {}), LIGHTS[:1], VIEW)
     band_unused = compile_program(Look(model, {"diffuse_ramp": TOON["diffuse_ramp"],
                                                "diffuse_ramp_blend": "hue"}), LIGHTS[:1], VIEW)
