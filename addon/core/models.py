@@ -556,9 +556,27 @@ def without_colorbands(model: Model) -> Model:
     radiance, ambient, *traced = ir.replace_inputs(
         [model.radiance, model.ambient, *model.traced.values()], constants)
     result = None if model.result is None else ir.replace_inputs([model.result], constants)[0]
+    terms = folded(model.terms)
+    # Only the terms that still compute a part of the shading, each with some operation no
+    # earlier term (the prelude's first) has: the node groups frame each term by its own.
+    needed = {id(n) for n in ir.walk([radiance, ambient])}
+
+    def own(expr, owned):
+        return {id(n) for n in ir.walk([expr])
+                if id(n) in needed and n.op not in ("const", "input")} - owned
+
+    owned, kept = set(), {}
+    for expr in lighting.prelude().names.values():
+        owned |= own(expr, owned)
+    for name, expr in terms.names.items():
+        members = own(expr, owned)
+        if members:
+            kept[name] = expr
+            owned |= members
+    terms = ir.Formula(kept, {n: terms.lines[n] for n in kept if n in terms.lines})
     return dataclasses.replace(
         model, inputs={n: s for n, s in model.inputs.items() if n not in bound},
-        radiance=radiance, ambient=ambient, terms=folded(model.terms),
+        radiance=radiance, ambient=ambient, terms=terms,
         traced=dict(zip(model.traced, traced)), traced_terms=folded(model.traced_terms),
         result=result, result_terms=folded(model.result_terms), _used={})
 
