@@ -243,9 +243,14 @@ class Components:
     # -- 2.79's colour band (texture.c do_colorband, key.c key_curve_position_weights) ----
     def _choose(self, index, branches):
         """The branch ``index`` picks: at once when the index is known (a float, as a bound
-        choice is), else a select over every branch, compared with each choice's index."""
+        choice is; compared, never converted to int, so a traced parameter records the
+        choice among its guards), else a select over every branch, compared with each
+        choice's index. An index of no branch takes the last, as the select does."""
         if isinstance(index, float):
-            return branches[min(max(int(index), 0), len(branches) - 1)]()
+            for k in range(len(branches) - 1):
+                if index == float(k):
+                    return branches[k]()
+            return branches[-1]()
         o, chosen = self.op, branches[-1]()
         for k in range(len(branches) - 2, -1, -1):
             branch = branches[k]()

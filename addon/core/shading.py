@@ -113,7 +113,14 @@ def _shared_bindings(look: Look, view: View | None, placed: bool = True,
     view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
     if not placed:
         view_values = {k: v for k, v in view_values.items() if k not in lighting.VIEW_PLACEMENT}
-    return view_values if traced else {**look.bindings(), **view_values}
+    return {**_bands(look), **view_values} if traced else {**look.bindings(), **view_values}
+
+
+def _bands(look: Look) -> dict:
+    """The look's colour bands (``inputs`` type colorband): tables, not numbers a trace can
+    follow, so they are bound as constants and a different band is another structure."""
+    inputs = look.model.inputs
+    return {n: v for n, v in look.bindings().items() if inputs[n].type == "colorband"}
 
 
 def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
@@ -211,8 +218,8 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
     model = look.model
     key = (model.id, model.path, model.radiance, model.ambient, tuple(map(_described, lights)),
            None if view is None else view.orthographic, with_normal_length, unit_normals,
-           shadowed, term_of, tuple(zeros.values()))
-    parameters = look.bindings()
+           shadowed, term_of, tuple(zeros.values()), tuple(_bands(look).items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
     inputs = {**uniforms, **parameters}
     variants = _programs.get(key)
     if variants is not None:
@@ -462,8 +469,8 @@ def radiance_vanishes_without_light(look: Look) -> bool:
     light. Checked by folding, the parameters traced: once per model and shape of its
     parameters (``program.Trace``), not per value."""
     model = look.model
-    key = (model.id, model.path, model.radiance, model.ambient)
-    parameters = look.bindings()
+    key = (model.id, model.path, model.radiance, model.ambient, tuple(_bands(look).items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
     variants = _vanishes_without_light.get(key)
     if variants is not None:
         _vanishes_without_light.move_to_end(key)
