@@ -299,3 +299,38 @@ console.log(JSON.stringify(rows));
             want = bi.ramp_blend(mode, b, col[3] * f, col)
             worst = max(worst, max(abs(g - w) for g, w in zip(row[3 * j:3 * j + 3], want)))
     assert worst <= 1e-12
+
+
+def test_the_rasterizer_shades_each_pixel_with_the_ramps_as_2_79():
+    """Per pixel: the rasterizer's image of a sphere with a three-band toon diffuse ramp
+    (constant) and a Result specular ramp, against the restatement at each pixel's
+    interpolated position and normal."""
+    from addon.core.raster import render
+    from tests.core.test_raster import sphere_scene
+
+    mesh, camera, _, lights = sphere_scene()
+    model = bundled(colorbands=True)["blender_internal"]
+    params = {**TOON, "use_diffuse_ramp": True, "diffuse_ramp_interpolation": "constant",
+              "use_specular_ramp": True, "specular_ramp_input": "result",
+              "specular_ramp_blend": "multiply"}
+    frame = render([mesh], camera, model, lights, params, frequency="phong", buffers=True)
+    covered = frame.coverage
+    positions, normals = frame.position[covered], frame.normal[covered]
+    p = model.resolve(params)
+    view = camera.view()
+    V = reference.view_vector(view, positions.astype(np.float64))
+    incident = [reference.incident(light, positions.astype(np.float64)) for light in lights]
+    want = np.array([bi.shade_lamp_loop(p, tuple(reference.unit(normals[i:i + 1].astype(
+        np.float64))[0]), [(tuple(L[i]), tuple(E[i])) for L, E in incident], tuple(V[i]))
+        for i in range(len(positions))])
+    got = frame.image[covered].astype(np.float64)
+    peak = np.abs(want).max()
+    # float32 positions and normals put a pixel whose diffuse shader lies within rounding
+    # of a band's step on either side: those pixels are counted, not compared
+    levels = np.array([0.35, 0.7])
+    D = np.array([np.dot(reference.unit(normals[i:i + 1].astype(np.float64))[0], incident[0][0][i])
+                  for i in range(len(positions))])
+    near_step = (np.abs(D[:, None] - levels[None, :]) < 1e-5).any(axis=1)
+    assert near_step.sum() <= 3 and len(positions) > 1000
+    assert np.abs(got - want)[~near_step].max() <= 1e-5 * peak
+    assert len({tuple(np.round(c, 3)) for c in want}) > 10  # bands and a highlight, not flat
