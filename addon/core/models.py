@@ -253,6 +253,12 @@ def parse_model(text: str, path="<model>") -> Model:
     inputs = {name: _parse_input(path, text, name, table) for name, table in raw_inputs.items()}
     for name, spec in lighting.COMMON_INPUTS.items():
         inputs.setdefault(name, spec)
+    for name, spec in inputs.items():  # see without_colorbands: the switch folds a band away
+        switch = inputs.get("use_" + name)
+        if spec.type == "colorband" and (switch is None or switch.type != "bool"):
+            raise ModelError(path, f"input '{name}': a colour band needs a bool input "
+                                   f"'use_{name}' that switches it on",
+                             _line_of(text, rf"^[ \t]*\[inputs\.{re.escape(name)}\]"))
     input_exprs = {name: ir.inp(name, spec.ir_type) for name, spec in inputs.items()}
     enums = {name: list(spec.choices) for name, spec in inputs.items() if spec.type == "enum"}
 
@@ -500,8 +506,12 @@ _forms: dict[int, tuple] = {}  # id of a registry -> (it, its models without col
 def _without_colorbands(loaded: Registry) -> Registry:
     cached = _forms.get(id(loaded))
     if cached is None or cached[0] is not loaded:
-        form = Registry({i: without_colorbands(m) for i, m in loaded.models.items()},
-                        loaded.errors)
+        form = Registry({}, list(loaded.errors))
+        for model_id, model in loaded.models.items():
+            try:
+                form.models[model_id] = without_colorbands(model)
+            except ModelError as exc:  # one model's band must not stop the others
+                form.errors.append(exc)
         cached = _forms[id(loaded)] = (loaded, form)
     return cached[1]
 
@@ -527,13 +537,17 @@ def registry() -> Registry:
     return _registry
 
 
+COLORBAND_OPERATIONS = frozenset({"colorband", "colorband_alpha"})
+
+
 def without_colorbands(model: Model) -> Model:
     """``model`` with its colour bands taken out, as the backends that cannot carry one yet
     build it: every colour-band input ``x`` is bound at its default together with its
     companions (by 2.79's naming: the bool ``use_x``, bound off, and every input ``x_*``,
     at its default) and removed from the inputs; the formulas are folded, so no colour-band
-    operation remains and the shading is the model's with its ramps off. A model without a
-    band is returned as it is."""
+    operation remains and the shading is the model's with its ramps off (ModelError if one
+    does: the formula reads a band with its switch off). A model without a band is
+    returned as it is."""
     bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
     if not bands:
         return model
@@ -556,6 +570,11 @@ def without_colorbands(model: Model) -> Model:
     radiance, ambient, *traced = ir.replace_inputs(
         [model.radiance, model.ambient, *model.traced.values()], constants)
     result = None if model.result is None else ir.replace_inputs([model.result], constants)[0]
+    left = {n.op for n in ir.walk([radiance, ambient, *traced])} & COLORBAND_OPERATIONS
+    if left:
+        raise ModelError(model.path, f"reads its colour band with {', '.join(f'use_{b}' for b in bands)} "
+                                     "off: the node groups cannot carry a band yet, so a band "
+                                     "must be read only where its switch is on")
     terms = folded(model.terms)
     # Only the terms that still compute a part of the shading, each with some operation no
     # earlier term (the prelude's first) has: the node groups frame each term by its own.

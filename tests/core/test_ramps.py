@@ -334,3 +334,50 @@ def test_the_rasterizer_shades_each_pixel_with_the_ramps_as_2_79():
     assert near_step.sum() <= 3 and len(positions) > 1000
     assert np.abs(got - want)[~near_step].max() <= 1e-5 * peak
     assert len({tuple(np.round(c, 3)) for c in want}) > 10  # bands and a highlight, not flat
+
+
+def test_a_result_ramp_below_zero_is_clamped_by_the_pass():
+    """A Result ramp blends the sum itself, after 2.79's clamp of the sums: Subtract can take
+    the combined colour below 0, which 2.79 kept (and showed black); the pass's colours are
+    >= 0 by contract, so there it is 0. Elsewhere the two agree."""
+    params = {**TOON, "use_diffuse_ramp": True, "diffuse_ramp_input": "result",
+              "diffuse_ramp_blend": "subtract", "diffuse_ramp_factor": 0.5,
+              "diffuse_ramp": [[0.0, [1.0, 0.2, 0.0, 1.0]]]}
+    want = expected(params)
+    assert want.min() < -0.1
+    got = shade_points(bundled(colorbands=True)["blender_internal"], POSITIONS, NORMALS, LIGHTS,
+                       VIEW, params, dtype=F32).colors
+    assert np.abs(got - np.maximum(want, 0)).max() <= 1e-5 * np.abs(want).max()
+
+
+def test_a_band_without_its_switch_is_refused_with_its_line():
+    from addon.core.models import ModelError, parse_model
+
+    text = '''id = "banded"
+name = "Banded"
+
+[inputs.tint]
+type = "colorband"
+default = [[0.0, [1.0, 1.0, 1.0, 1.0]]]
+
+[inputs.tint_interpolation]
+type = "enum"
+choices = ["ease", "cardinal", "linear", "b_spline", "constant"]
+default = "linear"
+
+[formula]
+per_light = "radiance = ramp(tint, tint_interpolation, dot(N, L)) * E"
+'''
+    with pytest.raises(ModelError, match="use_tint") as caught:
+        parse_model(text, "banded.toml")
+    assert caught.value.line == 4
+    switched = text.replace("[formula]", '[inputs.use_tint]\ntype = "bool"\ndefault = true\n\n[formula]')
+    from addon.core.models import without_colorbands
+
+    with pytest.raises(ModelError, match="use_tint"):  # read whether or not it is on
+        without_colorbands(parse_model(switched, "banded.toml"))
+    gated = switched.replace("ramp(tint, tint_interpolation, dot(N, L)) * E",
+                             "ramp(tint, tint_interpolation, dot(N, L)) * E if use_tint else E")
+    offered = without_colorbands(parse_model(gated, "banded.toml"))
+    assert not {"tint", "tint_interpolation", "use_tint"} & set(offered.inputs)
+    assert not {n.op for n in ir.walk([offered.radiance])} & {"colorband", "colorband_alpha"}
