@@ -23,7 +23,7 @@ import math
 import weakref
 from dataclasses import dataclass
 
-from .operations import COLOR, COLORBAND, SCALAR, TYPES, VECTOR  # the IR's types too: ir.SCALAR, ...
+from .operations import COLOR, COLORBAND, SCALAR, TYPES, VECTOR  # the IR's types: ir.SCALAR, ...
 from .operations import MAX_COLORBAND_STOPS, OPERATIONS, SCALAR_OPERATIONS, Components, walk
 
 

@@ -572,9 +572,10 @@ def without_colorbands(model: Model) -> Model:
     result = None if model.result is None else ir.replace_inputs([model.result], constants)[0]
     left = {n.op for n in ir.walk([radiance, ambient, *traced])} & COLORBAND_OPERATIONS
     if left:
-        raise ModelError(model.path, f"reads its colour band with {', '.join(f'use_{b}' for b in bands)} "
-                                     "off: the node groups cannot carry a band yet, so a band "
-                                     "must be read only where its switch is on")
+        switches = ", ".join(f"use_{b}" for b in bands)
+        raise ModelError(model.path, f"reads its colour band with {switches} off: the node "
+                                     "groups cannot carry a band yet, so a band must be read "
+                                     "only where its switch is on")
     terms = folded(model.terms)
     # Only the terms that still compute a part of the shading, each with some operation no
     # earlier term (the prelude's first) has: the node groups frame each term by its own.

@@ -81,9 +81,11 @@ def _mix_errors():
             mix.data_type = "RGBA"
             mix.blend_type = blend_type
             mix.clamp_result = False
-            tree.links.new(_attribute(tree, mesh, "fac", facs, "FLOAT"), _by_id(mix.inputs, "Factor_Float"))
-            tree.links.new(_attribute(tree, mesh, "a", bases, "FLOAT_COLOR"), _by_id(mix.inputs, "A_Color"))
-            tree.links.new(_attribute(tree, mesh, "b", colours, "FLOAT_COLOR"), _by_id(mix.inputs, "B_Color"))
+            for name, values, kind, identifier in (("fac", facs, "FLOAT", "Factor_Float"),
+                                                   ("a", bases, "FLOAT_COLOR", "A_Color"),
+                                                   ("b", colours, "FLOAT_COLOR", "B_Color")):
+                tree.links.new(_attribute(tree, mesh, name, values, kind),
+                               _by_id(mix.inputs, identifier))
             return _by_id(mix.outputs, "Result_Color")
 
         got = _evaluate(len(BLEND_CASES), build)

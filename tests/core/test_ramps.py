@@ -345,8 +345,8 @@ def test_a_result_ramp_below_zero_is_clamped_by_the_pass():
               "diffuse_ramp": [[0.0, [1.0, 0.2, 0.0, 1.0]]]}
     want = expected(params)
     assert want.min() < -0.1
-    got = shade_points(bundled(colorbands=True)["blender_internal"], POSITIONS, NORMALS, LIGHTS,
-                       VIEW, params, dtype=F32).colors
+    model = bundled(colorbands=True)["blender_internal"]
+    got = shade_points(model, POSITIONS, NORMALS, LIGHTS, VIEW, params, dtype=F32).colors
     assert np.abs(got - np.maximum(want, 0)).max() <= 1e-5 * np.abs(want).max()
 
 
@@ -371,7 +371,8 @@ per_light = "radiance = ramp(tint, tint_interpolation, dot(N, L)) * E"
     with pytest.raises(ModelError, match="use_tint") as caught:
         parse_model(text, "banded.toml")
     assert caught.value.line == 4
-    switched = text.replace("[formula]", '[inputs.use_tint]\ntype = "bool"\ndefault = true\n\n[formula]')
+    switch = '[inputs.use_tint]\ntype = "bool"\ndefault = true\n\n'
+    switched = text.replace("[formula]", switch + "[formula]")
     from addon.core.models import without_colorbands
 
     with pytest.raises(ModelError, match="use_tint"):  # read whether or not it is on
