@@ -10,7 +10,10 @@ counts. Objects the viewport's depsgraph leaves out (hidden in the viewport) are
 
 Triangles: each face as a fan from its first corner (mesh_io's fast arrays); a mesh with
 faces of more than 4 corners uses Blender's own triangulation (``loop_triangles``, a slower
-read), so a concave n-gon casts the shadow it renders with.
+read), so a concave n-gon casts the shadow it renders with. Each triangle keeps the id of
+its face, and each object (not an instance) its first face (``RayCaster.parts``, by the
+object's name), for the own-face rule: a shaded face is never its own occluder
+(``core.shadows.own_faces``).
 
 Cache: the key lists every caster instance's original object and mesh, their geometry
 versions (the depsgraph's updates, ``handlers``) and its world matrix, so a moved, edited,
@@ -64,22 +67,28 @@ def _instances(depsgraph):
         key = (original.as_pointer(), handlers.geometry_version(original),
                handlers.geometry_version(data) if data is not None else 0,
                handlers.geometry_version(owner), tuple(matrix.ravel()))
-        yield obj, matrix, key
+        yield obj, matrix, key, parent is None
 
 
-def _triangles_of(mesh) -> np.ndarray:
-    """(t, 3) int64 vertex indices of the mesh's triangles (see the module doc)."""
+def _triangles_of(mesh):
+    """((t, 3) int64 vertex indices of the mesh's triangles (see the module doc), (t,)
+    int64 the face of each)."""
     face_offsets = mesh_io.read_face_offsets(mesh)
     if len(face_offsets) > 1 and np.diff(face_offsets).max() > 4:
         out = np.empty(len(mesh.loop_triangles) * 3, np.int32)
         mesh.loop_triangles.foreach_get("vertices", out)
-        return out.reshape(-1, 3).astype(np.int64)
-    return triangulate(mesh_io.read_corner_verts(mesh), face_offsets)
+        faces = np.empty(len(mesh.loop_triangles), np.int32)
+        mesh.loop_triangle_polygons.foreach_get("value", faces)
+        return out.reshape(-1, 3).astype(np.int64), faces.astype(np.int64)
+    faces = np.repeat(np.arange(len(face_offsets) - 1, dtype=np.int64),
+                      np.diff(face_offsets) - 2)
+    return triangulate(mesh_io.read_corner_verts(mesh), face_offsets), faces
 
 
 def _gather(depsgraph, instances):
-    vertices, triangles, offset = [], [], 0
-    for obj, matrix, _ in instances:
+    """(vertices, triangles, faces, parts) for the RayCaster (module doc)."""
+    vertices, triangles, faces, parts, offset, first = [], [], [], {}, 0, 0
+    for obj, matrix, _, own in instances:
         if obj.type == "MESH":
             mesh, temporary = obj.data, False
         else:
@@ -88,25 +97,32 @@ def _gather(depsgraph, instances):
             if mesh is None or len(mesh.polygons) == 0:
                 continue
             positions = mesh_io.read_positions(mesh).astype(np.float64)
-            tris = _triangles_of(mesh)
+            tris, tri_faces = _triangles_of(mesh)
+            count = len(mesh.polygons)
         finally:
             if temporary:
                 obj.to_mesh_clear()
         vertices.append(positions @ matrix[:3, :3].T + matrix[:3, 3])
         triangles.append(tris + offset)
+        faces.append(tri_faces + first)
+        if own:  # an instance is never the shaded object itself
+            parts[obj.original.name] = (first, count)
         offset += len(positions)
+        first += count
     if not vertices:
-        return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
-    return np.concatenate(vertices), np.concatenate(triangles)
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int64), None, {}
+    return (np.concatenate(vertices), np.concatenate(triangles), np.concatenate(faces),
+            parts)
 
 
 def scene_caster(depsgraph):
     """(RayCaster, version) of the depsgraph's shadow casters; cached (module doc)."""
     instances = list(_instances(depsgraph))
-    key = (handlers.epoch(), tuple(part for _, _, part in instances))
+    key = (handlers.epoch(), tuple(part for _, _, part, _ in instances))
     if key != _state["key"] or _state["caster"] is None:
-        vertices, triangles = _gather(depsgraph, instances)
+        vertices, triangles, faces, parts = _gather(depsgraph, instances)
         visibility_cache.clear()  # its entries belong to the old caster
-        _state.update(key=key, caster=RayCaster(vertices, triangles),
+        _state.update(key=key, caster=RayCaster(vertices, triangles, faces=faces,
+                                                parts=parts),
                       version=_state["version"] + 1)
     return _state["caster"], _state["version"]

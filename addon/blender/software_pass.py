@@ -35,6 +35,7 @@ import bpy
 from ..core import frequencies, geometry, models as model_files, shading
 from ..core import shadows as core_shadows
 from ..core.looks import Look
+from ..core.raycast import OwnFaces
 from ..core.transform import Transform, degenerate_reason
 from . import occluders
 from . import handlers, mesh_io, preferences, scene as scene_io
@@ -257,7 +258,7 @@ def _rgba_buffer(n) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=False,
-                  rows=False, caster=None, visibility_cache=None, threads=1):
+                  rows=False, caster=None, visibility_cache=None, threads=1, own=None):
     """Shade a batch of objects' points: the one place the pass calls the core.
 
     positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
@@ -269,11 +270,12 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
     timings: compile, formula, store). With a
     caster, each casting light's term is multiplied by its shadow rays' visibility
     (``_visibility``), each light's taken from ``visibility_cache`` where it and the
-    points are unchanged.
+    points are unchanged; own: the points' own faces, never their occluders
+    (``_own_faces``).
     """
     n, k = int(offsets[-1]), len(offsets) - 1
     visibility = _visibility(caster, look, positions, normals, lights, view, unit_normals,
-                             rows, visibility_cache)
+                             rows, visibility_cache, own)
     rgba = _rgba_buffer(n)
     chunk = PASS_CHUNK if threads == 1 else THREADED_CHUNK
     result = shading.shade_points(look, positions, normals, lights, view, chunk=chunk,
@@ -469,8 +471,37 @@ def _batch(jobs, frequency):
     return points, normals, offsets, True
 
 
+def _own_faces(group, frequency, caster):
+    """The own-face rule's input for a batch of jobs (``core.shadows.own_faces``, each
+    object found in the caster by its name), or None. A job whose mesh the caster holds
+    with other faces (a modifier changed the topology) gets no rule: its rays start from
+    owner -1, which every face may block."""
+    owners, keys, sample = [], [], 0
+    for job in group:
+        data, mesh = job.data, job.obj.data
+        face_offsets = data.get("face_offsets")
+        if face_offsets is None:  # Gouraud reads no faces for the shading itself
+            face_offsets = mesh_io.read_face_offsets(mesh)
+        if frequency == "flat":
+            own = core_shadows.own_faces(caster, job.obj.name, face_offsets)
+        else:
+            corner_verts = data.get("corner_verts")
+            if corner_verts is None:
+                corner_verts = mesh_io.read_corner_verts(mesh)
+            samples = (np.arange(job.count) if data["domain"] == "POINT" else corner_verts)
+            own = core_shadows.own_faces(caster, job.obj.name, face_offsets, corner_verts,
+                                         samples=samples, sample_offset=sample)
+            sample += len(data["positions"])
+        owners.append(own.owner if own is not None else np.full(job.count, -1, np.int64))
+        if own is not None:
+            keys.append(own.keys)
+    if not keys:
+        return None
+    return OwnFaces(np.concatenate(owners), np.sort(np.concatenate(keys)), caster.face_count)
+
+
 def _visibility(caster, look, positions, normals, lights, view, unit_normals, rows,
-                cache=None):
+                cache=None, own=None):
     """{light index: (n,) float32} of a batch's points (``core.shadows``); {} without a
     caster. The rows (3, n) layout is read through a transposed view."""
     if caster is None:
@@ -478,7 +509,7 @@ def _visibility(caster, look, positions, normals, lights, view, unit_normals, ro
     if rows:
         positions, normals = positions.T, normals.T
     return core_shadows.visibility(caster, look, positions, normals, lights, view,
-                                   unit_normals=unit_normals, cache=cache)
+                                   unit_normals=unit_normals, cache=cache, own=own)
 
 
 def _in_own_space(job, look, caster) -> bool:
@@ -514,9 +545,10 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
         points, normals, offsets, rows = _batch(group, frequency)
         transformed = time.perf_counter() - t
         t = time.perf_counter()
+        own = _own_faces(group, frequency, caster) if caster is not None else None
         shaded = _shade_points(look, points, normals, lights, view, offsets,
                                unit_normals=unit_normals, rows=rows, caster=caster,
-                               visibility_cache=visibility_cache, threads=threads)
+                               visibility_cache=visibility_cache, threads=threads, own=own)
         _fill(group, offsets, shaded, transformed, time.perf_counter() - t, lights,
               light_notes, caster, "world")
 

@@ -710,8 +710,9 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
                                                         mesh.face_offsets, np.float32)
                 centroids = geometry.face_centroids(mesh.positions, mesh.corner_verts,
                                                     mesh.face_offsets, np.float32)
+                own = shadows.own_faces(shadow_caster, mesh.name, mesh.face_offsets)
                 per_face.append(shadows.shade(shadow_caster, need_model(), centroids,
-                                              face_normals, lights, view).colors)
+                                              face_normals, lights, view, own=own).colors)
         per_face = np.concatenate(per_face) if per_face else np.zeros((0, 3), np.float32)
         colors = per_face[surface.face]
     elif frequency == "gouraud" and needed:
@@ -723,15 +724,21 @@ def render(meshes, camera: Camera, model=None, lights=(), params: dict | None = 
                 per_corner.append(np.asarray(mesh.vertex_colors, np.float32)[mesh.corner_verts])
             elif mesh.corner_normals is not None:
                 corner_positions = np.asarray(mesh.positions)[mesh.corner_verts]
+                own = shadows.own_faces(shadow_caster, mesh.name, mesh.face_offsets,
+                                        mesh.corner_verts, samples=mesh.corner_verts)
                 per_corner.append(shadows.shade(shadow_caster, need_model(), corner_positions,
-                                                mesh.corner_normals, lights, view).colors)
+                                                mesh.corner_normals, lights, view,
+                                                own=own).colors)
             elif len(mesh.corner_verts):
                 vertex_normals = mesh.vertex_normals
                 if vertex_normals is None:
                     vertex_normals, _ = geometry.vertex_normals(
                         mesh.positions, mesh.corner_verts, mesh.face_offsets)
+                own = shadows.own_faces(shadow_caster, mesh.name, mesh.face_offsets,
+                                        mesh.corner_verts,
+                                        samples=np.arange(len(mesh.positions)))
                 per_vertex = shadows.shade(shadow_caster, need_model(), mesh.positions,
-                                           vertex_normals, lights, view).colors
+                                           vertex_normals, lights, view, own=own).colors
                 per_corner.append(per_vertex[mesh.corner_verts])
         per_corner = np.concatenate(per_corner) if per_corner else np.zeros((0, 3), np.float32)
         colors = np.maximum(surface.interpolate(per_corner), 0)

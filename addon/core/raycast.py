@@ -30,6 +30,13 @@ is at most t). ``min_distance`` defaults to ``SELF_HIT_RELATIVE_DISTANCE`` times
 size (the largest absolute coordinate of the triangles, at least 1). What it gives up: a
 point closer than min_distance to an occluder's plane is not shadowed by it. Known limit:
 the terminator of a faceted smooth mesh (docs/shadows.md).
+
+The own-face rule: a face never shadows its own sample point. Each triangle carries the id
+of the face it was cut from (``faces``); a query may name, per ray, the sample it starts
+from and which faces that sample belongs to (``OwnFaces``), and those faces' triangles are
+never hits for that ray. It is what keeps a bent quad (Suzanne's are not planar: the
+centroid lies off both of its triangles) from shadowing its own centroid, which no
+distance rule can do without also losing real occluders that close.
 """
 
 from __future__ import annotations
@@ -95,6 +102,31 @@ class Hits:
         return self.triangle >= 0
 
 
+@dataclass(frozen=True)
+class OwnFaces:
+    """Which faces each ray's sample point belongs to (the own-face rule, module doc).
+
+    owner (n,) int64: the sample each ray starts from (-1: none, every face may hit);
+    keys (m,) int64 sorted: ``sample * face_count + face`` for every (sample, face) pair
+    whose face's triangles are not hits for rays from that sample; face_count: the
+    caster's ``face_count``. Made by ``shadows.own_faces``; ``rows`` takes some rays."""
+
+    owner: np.ndarray
+    keys: np.ndarray
+    face_count: int
+
+    def rows(self, rows) -> "OwnFaces":
+        return OwnFaces(self.owner[rows], self.keys, self.face_count)
+
+    def excludes(self, ray, face) -> np.ndarray:
+        """(k,) bool: face[i] is one of ray[i]'s own faces."""
+        if not len(self.keys):
+            return np.zeros(len(ray), bool)
+        key = self.owner[ray] * self.face_count + face
+        found = np.minimum(np.searchsorted(self.keys, key), len(self.keys) - 1)
+        return (self.keys[found] == key) & (self.owner[ray] >= 0) & (face >= 0)
+
+
 def triangulate(corner_verts, face_offsets) -> np.ndarray:
     """(t, 3) int64 triangles of a mesh in Blender's layout, each face as a fan from its
     first corner (exact for triangles and for convex quads and n-gons, which is what the
@@ -126,13 +158,24 @@ class RayCaster:
     """Exact ray casting against a fixed set of triangles (see the module docstring).
 
     vertices (v, 3) float, triangles (t, 3) int: the scene in world space. Degenerate
-    triangles (zero area) are kept and never hit. ``build_seconds`` is not measured here;
+    triangles (zero area) are kept and never hit. faces (t,) int: the face each triangle
+    was cut from (default: each triangle its own face), for the own-face rule (module doc).
+    parts {key: (first face id, face count)}: where each mesh the caster was built from
+    starts among the face ids (``shadows.own_faces`` looks a shaded mesh up by its key). ``build_seconds`` is not measured here;
     the benchmark times the constructor.
     """
 
-    def __init__(self, vertices, triangles, *, leaf_size: int = LEAF_SIZE):
+    def __init__(self, vertices, triangles, *, faces=None, parts=None,
+                 leaf_size: int = LEAF_SIZE):
         vertices = np.asarray(vertices, np.float64)
         triangles = np.asarray(triangles, np.int64).reshape(-1, 3)
+        faces = (np.arange(len(triangles), dtype=np.int64) if faces is None
+                 else np.asarray(faces, np.int64).reshape(-1))
+        if len(faces) != len(triangles):
+            raise ValueError(f"{len(triangles)} triangles but {len(faces)} face ids")
+        #: one more than the largest face id: the stride of ``OwnFaces.keys``
+        self.face_count = int(faces.max()) + 1 if len(faces) else 0
+        self.parts = dict(parts or {})
         if vertices.ndim != 2 or vertices.shape[1] != 3:
             raise ValueError(f"vertices must be (v, 3); got {vertices.shape}")
         if triangles.size and (triangles.min() < 0 or triangles.max() >= len(vertices)):
@@ -156,6 +199,9 @@ class RayCaster:
         #: index into the caller's triangles of each slot (-1: padding)
         self.original = np.full(padded, -1, np.int64)
         self.original[:self.count] = np.flatnonzero(finite)[order]
+        #: the face id of each slot (-1: padding)
+        self._face = np.full(padded, -1, np.int64)
+        self._face[:self.count] = faces[finite][order]
         ordered = np.zeros((padded, 3, 3), np.float64)
         ordered[:self.count] = corners[order]
         a, b, c = ordered[:, 0], ordered[:, 1], ordered[:, 2]
@@ -190,15 +236,19 @@ class RayCaster:
 
     # -- queries -----------------------------------------------------------------------
     def occluded(self, origins, directions, max_distance=np.inf, *, min_distance=None,
-                 ) -> np.ndarray:
+                 own: OwnFaces | None = None) -> np.ndarray:
         """(n,) bool: the segment from each origin along its direction, up to
-        max_distance, hits a triangle (any hit; the self-hit rule in the module doc)."""
-        return self._cast(origins, directions, max_distance, min_distance, closest=False)
+        max_distance, hits a triangle (any hit; the self-hit and own-face rules in the
+        module doc; own: the rays' own faces, None: none)."""
+        return self._cast(origins, directions, max_distance, min_distance, closest=False,
+                          own=own)
 
     def intersect(self, origins, directions, max_distance=np.inf, *, min_distance=None,
-                  ) -> Hits:
-        """The closest hit of each ray before max_distance (self-hit rule: module doc)."""
-        return self._cast(origins, directions, max_distance, min_distance, closest=True)
+                  own: OwnFaces | None = None) -> Hits:
+        """The closest hit of each ray before max_distance (self-hit and own-face rules:
+        module doc)."""
+        return self._cast(origins, directions, max_distance, min_distance, closest=True,
+                          own=own)
 
     def _rays(self, origins, directions, max_distance, min_distance):
         """(origins (n, 3) float32, unit directions (n, 3) float32, near, far (n,)
@@ -217,7 +267,7 @@ class RayCaster:
         far[~usable] = -np.inf  # a ray with no direction hits nothing
         return origins, unit, near, far
 
-    def _cast(self, origins, directions, max_distance, min_distance, closest):
+    def _cast(self, origins, directions, max_distance, min_distance, closest, own=None):
         origins, unit, near, far = self._rays(origins, directions, max_distance, min_distance)
         n = len(origins)
         if closest:
@@ -230,11 +280,12 @@ class RayCaster:
         for start in range(0, n, RAY_BATCH):
             stop = min(start + RAY_BATCH, n)
             self._batch(origins[start:stop], unit[start:stop], near, far[start:stop],
-                        result, start, closest)
+                        result, start, closest,
+                        None if own is None else own.rows(slice(start, stop)))
         return result
 
     def occluded_toward(self, points, *, position=None, direction=None,
-                        method: str = "auto") -> np.ndarray:
+                        method: str = "auto", own: OwnFaces | None = None) -> np.ndarray:
         """(n,) bool: the shadow ray from each point to a light at ``position`` (3,), or
         towards a sun along ``direction`` (3,), the way to the sun, hits a triangle.
 
@@ -245,7 +296,8 @@ class RayCaster:
 
         method: 'bins', 'tree', or 'auto': the bins when this light's are already built or
         there are at least ``BINS_MIN_RAYS_PER_TRIANGLE`` rays per triangle (building them
-        costs about what tracing that many rays through the tree saves; bench_raycast)."""
+        costs about what tracing that many rays through the tree saves; bench_raycast).
+        own: the points' own faces (the own-face rule, module doc)."""
         points = np.ascontiguousarray(points, np.float32).reshape(-1, 3)
         if (position is None) == (direction is None):
             raise ValueError("give the light's position or the sun's direction, not both")
@@ -260,9 +312,9 @@ class RayCaster:
             if position is not None:
                 directions = np.asarray(position, np.float32) - points
                 far = np.sqrt(np.einsum("ij,ij->i", directions, directions))
-                return self.occluded(points, directions, far)
+                return self.occluded(points, directions, far, own=own)
             return self.occluded(points, np.broadcast_to(np.asarray(direction, np.float32),
-                                                         points.shape))
+                                                         points.shape), own=own)
         bins = self._bins.pop(key, None) or LightBins(self, position=position,
                                                       direction=direction)
         self._bins[key] = bins  # the most recently used last
@@ -275,9 +327,9 @@ class RayCaster:
             directions = np.broadcast_to(np.asarray(direction, np.float32), points.shape)
             far = np.inf
         origins, unit, near, far = self._rays(points, directions, far, None)
-        return bins.occluded(origins, unit, near, far)
+        return bins.occluded(origins, unit, near, far, own)
 
-    def _batch(self, origins, unit, near, far, result, offset, closest):
+    def _batch(self, origins, unit, near, far, result, offset, closest, own=None):
         with np.errstate(all="ignore"):
             safe = np.where(np.abs(unit) < _TINY_DIRECTION,
                             np.copysign(np.float32(_TINY_DIRECTION), unit), unit)
@@ -315,7 +367,7 @@ class RayCaster:
             ray = np.repeat(ray, size)
             tri = (np.repeat(node * size, size)
                    + np.tile(np.arange(size), len(node)))
-            ray, tri, t, u, v = self._triangle_test(o, d, ray, tri, near, far)
+            ray, tri, t, u, v = self._triangle_test(o, d, ray, tri, near, far, own)
             if not closest:
                 result[offset + ray] = True
                 return
@@ -330,20 +382,25 @@ class RayCaster:
             result.u[ray] = u[first]
             result.v[ray] = v[first]
 
-    def _triangle_test(self, o, d, ray, tri, near, far):
+    def _triangle_test(self, o, d, ray, tri, near, far, own=None):
         """The hits among (ray, triangle) pairs: (ray, tri, t, u, v) of those that hit.
 
         First the plane: the origin's signed distance to the triangle's plane and the
         distance t along the ray to it; only pairs that cross the plane beyond the self-hit
         distance and before far go on (most do not: a ray's own surface, the far side of a
-        mesh). Then Moller-Trumbore's barycentrics on those."""
+        mesh). Then the own-face rule (own: ``OwnFaces``, ray indices as here), then
+        Moller-Trumbore's barycentrics on the rest."""
         nx, ny, nz = (c[tri] for c in self._normal)
         ox, oy, oz = (c[ray] for c in o)
         dx, dy, dz = (c[ray] for c in d)
         height = self._offset[tri] - (ox * nx + oy * ny + oz * nz)  # origin to plane, along n
         t = height / (dx * nx + dy * ny + dz * nz)
         # the self-hit rule: the origin is farther than near from the plane (and t > near)
-        keep = np.flatnonzero((np.abs(height) > near) & (t > near) & (t < far[ray]))
+        keep = (np.abs(height) > near) & (t > near) & (t < far[ray])
+        if own is not None:
+            crossing = np.flatnonzero(keep)
+            keep[crossing[own.excludes(ray[crossing], self._face[tri[crossing]])]] = False
+        keep = np.flatnonzero(keep)
         ray, tri, t = ray[keep], tri[keep], t[keep]
         ox, oy, oz, dx, dy, dz = ox[keep], oy[keep], oz[keep], dx[keep], dy[keep], dz[keep]
         ax, ay, az = (c[tri] for c in self._a)
@@ -504,7 +561,7 @@ class LightBins:
         side = self.shape[1]
         return (face * side + cells[:, 0]) * side + cells[:, 1]
 
-    def occluded(self, origins, unit, near, far) -> np.ndarray:
+    def occluded(self, origins, unit, near, far, own=None) -> np.ndarray:
         caster = self.caster
         n = len(origins)
         blocked = np.zeros(n, bool)
@@ -525,7 +582,7 @@ class LightBins:
                 ray = np.repeat(rays, c)
                 k = np.arange(len(ray)) - np.repeat(np.cumsum(c) - c, c)
                 tri = self.triangles[self.starts[cell[ray]] + k]
-                blocked[caster._triangle_test(o, d, ray, tri, near, far)[0]] = True
+                blocked[caster._triangle_test(o, d, ray, tri, near, far, own)[0]] = True
                 start = stop
         return blocked
 

@@ -29,23 +29,59 @@ import numpy as np
 from . import shading
 from .lighting import Light, View
 from .looks import bind
-from .raycast import RayCaster, triangulate
+from .raycast import OwnFaces, RayCaster, triangulate
 
 
-def light_visibility(caster: RayCaster, points, light: Light, rows=None) -> np.ndarray:
+def own_faces(caster: RayCaster | None, part, face_offsets, corner_verts=None,
+              samples=None, sample_offset: int = 0) -> OwnFaces | None:
+    """The own-face rule's input (``raycast.OwnFaces``) for points shaded on one mesh of
+    ``caster``, found by its key ``part`` in ``caster.parts``. None (no rule, only the
+    self-hit distance) when the caster does not hold that mesh with this many faces.
+
+    Flat (samples None): one point per face, its centroid; its own face is that face.
+    Vertices (samples (n,) the vertex index of each point: every vertex, or each corner's
+    vertex): a vertex's own faces are every face with a corner at it. The point touches
+    each of them, so none of them stands between it and a light; per pixel, Cycles skips
+    only the triangle the pixel is on, and at a vertex that is any of these
+    (docs/shadows.md, "The own-face rule"). sample_offset: added to every vertex's
+    sample id, so that several meshes' points can share one query (their vertices apart).
+    A flat point's sample id is its face's id in the caster, unique already."""
+    if caster is None:
+        return None
+    found = caster.parts.get(part)
+    face_offsets = np.asarray(face_offsets, np.int64)
+    count = len(face_offsets) - 1
+    if found is None or found[1] != count:
+        return None
+    first, stride = found[0], caster.face_count
+    if samples is None:
+        faces = first + np.arange(count, dtype=np.int64)
+        return OwnFaces(faces, faces * stride + faces, stride)
+    face_of_corner = first + np.repeat(np.arange(count, dtype=np.int64),
+                                       np.diff(face_offsets))
+    keys = np.unique((sample_offset + np.asarray(corner_verts, np.int64)) * stride
+                     + face_of_corner)
+    return OwnFaces(sample_offset + np.asarray(samples, np.int64), keys, stride)
+
+
+def light_visibility(caster: RayCaster, points, light: Light, rows=None,
+                     own: OwnFaces | None = None) -> np.ndarray:
     """(n,) float32: 1 where the light's centre is visible from the point, 0 where a
     triangle of ``caster`` is in between (``RayCaster.occluded_toward``: the triangles
     binned by direction around this light, kept by the caster for the next call). rows:
-    only these points get a ray (the others are 1)."""
+    only these points get a ray (the others are 1). own: the points' own faces, never in
+    between (``own_faces``)."""
     points = np.asarray(points, np.float32)
     out = np.ones(len(points), np.float32)
     traced = points if rows is None else points[rows]
+    if own is not None and rows is not None:
+        own = own.rows(rows)
     if light.kind == "SUN":
         blocked = caster.occluded_toward(traced, direction=-np.asarray(light.direction,
                                                                      np.float64)
-                                         / np.linalg.norm(light.direction))
+                                         / np.linalg.norm(light.direction), own=own)
     else:
-        blocked = caster.occluded_toward(traced, position=light.position)
+        blocked = caster.occluded_toward(traced, position=light.position, own=own)
     index = np.flatnonzero(blocked) if rows is None else np.asarray(rows)[blocked]
     out[index] = 0
     return out
@@ -116,11 +152,12 @@ def _digest(*arrays) -> bytes:
 def visibility(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
                params: dict | None = None, *, unit_normals: bool = False,
                stats: dict | None = None, view_directions=None,
-               cache: VisibilityCache | None = None) -> dict:
+               cache: VisibilityCache | None = None, own: OwnFaces | None = None) -> dict:
     """{index into lights: (n,) float32 visibility} for every light that casts shadows
     and contributes, for ``shading.shade_points(visibility=...)``. No caster (or no
     triangles): {} (nothing can block anything). cache: reuse (and keep) each light's
-    visibility, so only lights that changed are traced again (see VisibilityCache).
+    visibility, so only lights that changed are traced again (see VisibilityCache). own:
+    the points' own faces, which never shadow them (``own_faces``).
 
     look: a Look, or a model with its ``params``. stats, if given, gets 'rays' (shadow
     rays traced), 'points' (points x casting lights) and 'reused' (points x lights taken
@@ -138,7 +175,8 @@ def visibility(caster: RayCaster | None, look, points, normals, lights, view: Vi
         if cache is not None:
             if common is None:  # what every light's visibility depends on besides the light
                 model = look.model
-                common = (_digest(points, normals, view_directions),
+                common = (_digest(points, normals, view_directions,
+                                  *((own.owner, own.keys) if own is not None else (None,))),
                           (model.id, model.path, model.radiance, model.ambient), view,
                           unit_normals)
             key = (common, light)
@@ -162,7 +200,7 @@ def visibility(caster: RayCaster | None, look, points, normals, lights, view: Vi
                                                 unit_normals=unit_normals,
                                                 view_directions=view_directions)
         rows = np.flatnonzero(needed)
-        out[index] = light_visibility(caster, points, light, rows)
+        out[index] = light_visibility(caster, points, light, rows, own)
         if key is not None:
             out[index].flags.writeable = False  # shared with the cache
             cache.put(key, caster, (out[index], needed, look))
@@ -174,25 +212,37 @@ def visibility(caster: RayCaster | None, look, points, normals, lights, view: Vi
 
 def caster_of(meshes) -> RayCaster:
     """One RayCaster of world-space meshes (anything with positions, corner_verts and
-    face_offsets, e.g. ``raster.Mesh``), each face a fan from its first corner."""
-    vertices, triangles, offset = [], [], 0
-    for mesh in meshes:
+    face_offsets, e.g. ``raster.Mesh``), each face a fan from its first corner, each
+    triangle labelled with its face; ``parts`` keyed by each mesh's ``name`` (a name
+    that repeats is left out: ``own_faces`` could not tell its meshes apart)."""
+    vertices, triangles, faces, parts, offset, first = [], [], [], {}, 0, 0
+    names = [getattr(mesh, "name", "") for mesh in meshes]
+    for mesh, name in zip(meshes, names):
+        face_offsets = np.asarray(mesh.face_offsets, np.int64)
+        count = len(face_offsets) - 1
         vertices.append(np.asarray(mesh.positions, np.float64))
-        triangles.append(triangulate(mesh.corner_verts, mesh.face_offsets) + offset)
+        triangles.append(triangulate(mesh.corner_verts, face_offsets) + offset)
+        faces.append(first + np.repeat(np.arange(count, dtype=np.int64),
+                                       np.diff(face_offsets) - 2))
+        if names.count(name) == 1:
+            parts[name] = (first, count)
         offset += len(mesh.positions)
+        first += count
     if not vertices:
         return RayCaster(np.zeros((0, 3)), np.zeros((0, 3), np.int64))
-    return RayCaster(np.concatenate(vertices), np.concatenate(triangles))
+    return RayCaster(np.concatenate(vertices), np.concatenate(triangles),
+                     faces=np.concatenate(faces), parts=parts)
 
 
 def shade(caster: RayCaster | None, look, points, normals, lights, view: View = View(),
-          params: dict | None = None, **options):
+          params: dict | None = None, own: OwnFaces | None = None, **options):
     """``shading.shade_points`` with each casting light's shadow rays against ``caster``;
-    no caster: shade_points itself, bit for bit. look: a Look, or a model with ``params``."""
+    no caster: shade_points itself, bit for bit. look: a Look, or a model with ``params``.
+    own: the points' own faces (``own_faces``), never their occluders."""
     look = bind(look, params)
     vis = visibility(caster, look, np.asarray(points, np.float32),
                      np.asarray(normals, np.float32), lights, view,
                      unit_normals=options.get("unit_normals", False),
-                     view_directions=options.get("view_directions"))
+                     view_directions=options.get("view_directions"), own=own)
     return shading.shade_points(look, points, normals, lights, view, visibility=vis,
                                 **options)

@@ -191,3 +191,56 @@ def test_a_moved_light_traces_only_its_own_shadow_rays():
     assert report.ok and cache.hits - hits == 1  # use_cache=False traced everything again
     assert np.array_equal(got, plane_colors(plane, "gouraud"))
     assert (got[:, :3] == 0).all(axis=1).any()  # there is a shadow to get right
+
+
+@pytest.mark.parametrize("frequency", ["flat", "gouraud"])
+@pytest.mark.parametrize("location", [(4.0, -4.0, 5.0), (-3.0, -2.0, 1.0)])
+def test_suzanne_faces_never_shadow_their_own_sample_point(frequency, location):
+    """Suzanne (bpy's primitive: bent quads, concave ears and eyes) under one point light:
+    a face (flat) or vertex (Gouraud) facing the light is black exactly when a face other
+    than its own (flat: the face; Gouraud: any face around the vertex) is in the way, by an
+    independent float64 test over every triangle. Before the own-face rule about a third
+    of the lit faces were black: the ray from a bent quad's centroid hit the quad."""
+    from tests.core.test_shadows import own_face_brute_force
+    from addon.core.lighting import Light
+    from addon.core.raycast import triangulate
+
+    for obj in [o for o in bpy.data.objects if o.type == "MESH"]:
+        bpy.data.objects.remove(obj)
+    bpy.ops.mesh.primitive_monkey_add(location=(0.0, 0.0, 1.0))
+    monkey = bpy.context.object
+    if frequency == "gouraud":
+        bpy.ops.object.shade_smooth()
+    only_light("POINT", 1000.0, location)
+    report = sm.shade(monkey, "lambert", frequency, shadows=True)
+    assert report[monkey.name].status == "done", report
+    domain, values = colors(monkey, f"sm_{frequency}")
+    mesh = monkey.data
+    count = len(mesh.vertices)
+    positions = np.empty(count * 3, np.float32)
+    mesh.vertices.foreach_get("co", positions)
+    positions = positions.reshape(-1, 3) + np.float32([0, 0, 1])
+    corner_verts = np.array([v for p in mesh.polygons for v in p.vertices], np.int64)
+    face_offsets = np.concatenate([[0], np.cumsum([p.loop_total for p in mesh.polygons])])
+    triangles = triangulate(corner_verts, face_offsets)
+    tri_face = np.repeat(np.arange(len(mesh.polygons)), np.diff(face_offsets) - 2)
+    light = Light("POINT", 1000.0, position=location)
+    if frequency == "flat":
+        points = np.array([p.center for p in mesh.polygons]) + [0, 0, 1]
+        normals = np.array([p.normal for p in mesh.polygons])
+        owned = [{p.index} for p in mesh.polygons]
+        value = values[[p.loop_start for p in mesh.polygons]].sum(axis=1)
+    else:
+        points = positions.astype(np.float64)
+        normals = np.array([v.normal for v in mesh.vertices])
+        owned = [set() for _ in range(count)]
+        for p in mesh.polygons:
+            for v in p.vertices:
+                owned[v].add(p.index)
+        assert domain == "POINT"
+        value = values.sum(axis=1)
+    facing = np.einsum("ij,ij->i", normals, np.asarray(location) - points) > 1e-6
+    blocked = own_face_brute_force(positions, triangles, tri_face, points[facing], light,
+                                   [owned[i] for i in np.flatnonzero(facing)])
+    assert facing.sum() > 100 and blocked.sum() > 5  # the ears and brows do shadow
+    np.testing.assert_array_equal(value[facing] <= 0, blocked)

@@ -237,3 +237,123 @@ def test_rasterizer_shadows_per_pixel_vertex_and_face(kind, frequency):
                                                  & (classic.normal[..., 2] > 0.5)],
                                   classic.image[top & (classic.image.max(axis=2) > 0.05)
                                                 & (classic.normal[..., 2] > 0.5)])
+
+
+# -- the own-face rule on bent faces (non-planar quads, concave bumps) -------------------
+
+def noisy_grid(count=24, size=4.0, amplitude=0.12, seed=3):
+    """A grid of quads whose vertices are lifted by noise: no quad is planar (its centroid
+    lies off both of its triangles) and the bumps shadow each other under a low light."""
+    positions, corner_verts, face_offsets = primitives.grid(count, size)
+    rng = np.random.default_rng(seed)
+    positions = positions.copy()
+    positions[:, 2] += rng.uniform(-amplitude, amplitude, len(positions)).astype(np.float32)
+    return positions, corner_verts, face_offsets
+
+
+def own_face_brute_force(positions, triangles, tri_face, origins, light, own):
+    """(n,) bool blocked, float64, every triangle tested except the own faces' (own: per
+    origin a set of face ids); hits beyond 1e-9 along the ray and before the light, no
+    other tolerance."""
+    a, b, c = (positions[triangles[:, k]].astype(np.float64) for k in range(3))
+    e1, e2 = b - a, c - a
+    blocked = np.zeros(len(origins), bool)
+    for i, o in enumerate(origins.astype(np.float64)):
+        if light.kind == "SUN":
+            d, far = -np.asarray(light.direction, float), np.inf
+        else:
+            d = np.asarray(light.position, float) - o
+            far = np.linalg.norm(d)
+        d = d / np.linalg.norm(d)
+        p = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, p)
+        with np.errstate(all="ignore"):
+            s = o - a
+            u = np.einsum("ij,ij->i", s, p) / det
+            q = np.cross(s, e1)
+            v = q @ d / det
+            t = np.einsum("ij,ij->i", e2, q) / det
+            hit = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-9) & (t < far)
+        hit &= ~np.isin(tri_face, list(own[i]))
+        blocked[i] = hit.any()
+    return blocked
+
+
+BENT_LIGHTS = [Light("SUN", 3.0, direction=(-1.0, -0.4, -0.5), name="low sun"),
+               Light("POINT", 800.0, position=(2.5, 1.0, 0.8), name="low point")]
+
+
+@pytest.mark.parametrize("light", BENT_LIGHTS, ids=lambda light: light.name)
+@pytest.mark.parametrize("where", ["faces", "vertices"])  # flat, Gouraud
+def test_bent_faces_never_shadow_their_own_sample_point(light, where):
+    """On a noisy grid, a point is in shadow exactly when a face other than its own (flat:
+    the face itself; Gouraud: every face around the vertex) is in the way, by an
+    independent float64 test. Without the rule about a third of the lit centroids were
+    black: their own bent quad was in the way."""
+    from addon.core import geometry
+    from addon.core.shadows import caster_of, own_faces
+    from addon.core.raster import Mesh
+
+    positions, corner_verts, face_offsets = noisy_grid()
+    mesh = Mesh(positions, corner_verts, face_offsets, name="grid")
+    caster = caster_of([mesh])
+    triangles = triangulate(corner_verts, face_offsets)
+    tri_face = np.repeat(np.arange(len(face_offsets) - 1), np.diff(face_offsets) - 2)
+    if where == "faces":
+        points = geometry.face_centroids(positions, corner_verts, face_offsets, np.float32)
+        normals, _ = geometry.face_normals(positions, corner_verts, face_offsets, np.float32)
+        own = own_faces(caster, "grid", face_offsets)
+        owned = [{f} for f in range(len(points))]
+    else:
+        points = positions
+        normals, _ = geometry.vertex_normals(positions, corner_verts, face_offsets)
+        own = own_faces(caster, "grid", face_offsets, corner_verts,
+                        samples=np.arange(len(positions)))
+        face_of_corner = np.repeat(np.arange(len(face_offsets) - 1), np.diff(face_offsets))
+        owned = [set() for _ in range(len(points))]
+        for vertex, face in zip(corner_verts, face_of_corner):
+            owned[vertex].add(face)
+    model = bundled()["lambert"]
+    vis = visibility(caster, model, points, normals, [light], own=own)[0]
+    lit = light_term_nonzero(model, points, normals, light, View())
+    expected = own_face_brute_force(positions, triangles, tri_face, points[lit], light,
+                                    [owned[i] for i in np.flatnonzero(lit)])
+    assert lit.sum() > 100
+    assert 10 < expected.sum() < lit.sum() - 10  # real shadows among the bumps, and light
+    np.testing.assert_array_equal(vis[lit] == 0, expected)
+    # without the rule the rays hit their own faces: the test can tell the difference
+    bare = visibility(caster, model, points, normals, [light])[0]
+    if where == "faces":
+        assert (bare[lit] == 0).sum() > expected.sum() + 20
+
+
+def test_rasterizer_flat_cells_keep_the_own_face_rule():
+    """The rasterizer's flat frequency on the noisy grid: a face's pixels are the classic
+    color exactly when no other face is in the way of its centroid, and ambient (0) when
+    one is (the caster from ``caster_of`` knows each mesh's faces by its name)."""
+    from addon.core import geometry
+    from addon.core.raster import Camera, Mesh, render
+    from addon.core.shadows import caster_of
+
+    positions, corner_verts, face_offsets = noisy_grid()
+    meshes = [Mesh(positions, corner_verts, face_offsets, name="grid")]
+    camera = Camera.look_at((0.0, -6.0, 8.0), (0.0, 0.0, 0.0), orthographic=True,
+                            ortho_scale=5.0, resolution_x=96, resolution_y=96, clip_end=50.0)
+    model, light = bundled()["lambert"], BENT_LIGHTS[1]
+    classic = render(meshes, camera, model, [light], frequency="flat", buffers=True)
+    shadowed = render(meshes, camera, model, [light], frequency="flat",
+                      shadow_caster=caster_of(meshes))
+    centroids = geometry.face_centroids(positions, corner_verts, face_offsets, np.float32)
+    triangles = triangulate(corner_verts, face_offsets)
+    tri_face = np.repeat(np.arange(len(face_offsets) - 1), np.diff(face_offsets) - 2)
+    seen = np.unique(classic.face[classic.mesh == 0])
+    lit = [f for f in seen if classic.image[classic.face == f].max() > 0]
+    blocked = own_face_brute_force(positions, triangles, tri_face, centroids[lit], light,
+                                   [{f} for f in lit])
+    assert len(lit) > 100 and 10 < blocked.sum() < len(lit) - 10
+    for face, hidden in zip(lit, blocked):
+        pixels = classic.face == face
+        if hidden:
+            assert np.all(shadowed[pixels] == 0)
+        else:
+            np.testing.assert_array_equal(shadowed[pixels], classic.image[pixels])
