@@ -78,17 +78,27 @@ def _sphere_scene():
 def _shade_sphere(args) -> int:
     positions, corner_verts, face_offsets, normals, lights, view = _sphere_scene()
     rows = []
+
+    def shade(model, frequency):
+        """(result, seconds) of one call."""
+        start = time.perf_counter()
+        if frequency == "flat":
+            result = shade_flat(model, positions, corner_verts, face_offsets, lights, view)
+        else:
+            result = shade_gouraud(model, positions, normals, lights, view)
+        return result, time.perf_counter() - start
+
     for model in model_files.registry():
         for frequency in SOFTWARE_FREQUENCIES:
-            start = time.perf_counter()
-            if frequency == "flat":
-                result = shade_flat(model, positions, corner_verts, face_offsets, lights, view)
-            else:
-                result = shade_gouraud(model, positions, normals, lights, view)
-            seconds = time.perf_counter() - start
+            # The first call of a model under these lights compiles its program (kept in
+            # the cache, shared by flat and Gouraud); the second only shades. Printed apart,
+            # so a compile is not read as the frequency's cost.
+            result, first = shade(model, frequency)
+            result, seconds = shade(model, frequency)
             rows.append({"model": model.id, "frequency": frequency,
                          "elements": len(result.colors), "operations": result.operations,
-                         "seconds": seconds, "bad": result.bad,
+                         "seconds": seconds, "compile_seconds": max(first - seconds, 0.0),
+                         "bad": result.bad,
                          "max_radiance": float(result.colors.max()),
                          "mean_radiance": float(result.colors.mean())})
     if args.json:
@@ -96,21 +106,51 @@ def _shade_sphere(args) -> int:
         return 0
     print(f"Software pass on the built-in scene: UV sphere with {len(positions)} vertices, "
           f"{len(face_offsets) - 1} faces; lights: {', '.join(l.name for l in lights)}")
-    print(f"{'model':<14}{'frequency':<10}{'elements':>9}{'ops/pt':>8}{'ms':>9}"
-          f"{'mean':>9}{'max':>9}{'bad':>5}")
+    print("shade ms: a call with the program compiled; compile ms: what the first call "
+          "took more (once per model and lights, shared by flat and Gouraud)")
+    width = max(len("model"), *(len(r["model"]) for r in rows)) + 2
+    print(f"{'model':<{width}}{'frequency':<10}{'elements':>9}{'ops/pt':>8}{'shade ms':>10}"
+          f"{'compile ms':>12}{'mean':>9}{'max':>9}{'bad':>5}")
     for r in rows:
-        print(f"{r['model']:<14}{r['frequency']:<10}{r['elements']:>9}{r['operations']:>8}"
-              f"{r['seconds'] * 1e3:>9.2f}{r['mean_radiance']:>9.4f}{r['max_radiance']:>9.4f}"
-              f"{r['bad']:>5}")
+        print(f"{r['model']:<{width}}{r['frequency']:<10}{r['elements']:>9}"
+              f"{r['operations']:>8}{r['seconds'] * 1e3:>10.2f}"
+              f"{r['compile_seconds'] * 1e3:>12.2f}{r['mean_radiance']:>9.4f}"
+              f"{r['max_radiance']:>9.4f}{r['bad']:>5}")
     return 0
 
 
+def _finite(value):
+    """A bound as JSON can hold it: None for an unbounded side."""
+    return None if value is None or math.isinf(value) else value
+
+
+def _bounds_text(spec) -> str:
+    """'one of a, b', 'range 0 to 1 (slider to 1)', or '' for a bool or unbounded number."""
+    if spec.type == "enum":
+        return "one of " + ", ".join(spec.choices)
+    if spec.type == "bool":
+        return ""
+    low, high = _finite(spec.min), _finite(spec.max)
+    if low is None and high is None:
+        return ""
+    text = f"range {'-inf' if low is None else f'{low:g}'} to {'inf' if high is None else f'{high:g}'}"
+    if spec.soft_max is not None and spec.soft_max != spec.max:
+        text += f" (slider to {spec.soft_max:g})"
+    return text
+
+
 def _models(args) -> int:
+    """Every model and, per parameter, its type, default, range or choices and the one-line
+    description its model file gives (``nodegroups/*.toml``)."""
     registry = model_files.registry()
     if args.json:
         listing = {m.id: {"name": m.name, "year": m.year, "summary": m.summary,
                           "path": m.path,
-                          "inputs": {n: {"type": i.type, "default": i.default}
+                          "inputs": {n: {"type": i.type, "default": i.default,
+                                         "description": i.description,
+                                         "min": _finite(i.min), "max": _finite(i.max),
+                                         "soft_max": i.soft_max,
+                                         "choices": list(i.choices)}
                                      for n, i in m.inputs.items()}}
                    for m in registry}
         print(json.dumps(listing, indent=2, default=list))
@@ -119,7 +159,11 @@ def _models(args) -> int:
     for m in registry:
         print(f"{m.id} ({m.name}, {m.year}): {m.summary}")
         for name, spec in m.inputs.items():
-            print(f"    {name:<{width}}{spec.type:<7}default {spec.default!r}")
+            bounds = _bounds_text(spec)
+            print(f"    {name:<{width}}{spec.type:<7}default {spec.default!r}"
+                  + (f"; {bounds}" if bounds else ""))
+            if spec.description:
+                print(f"    {'':<{width}}{spec.description}")
     return 0
 
 

@@ -31,10 +31,47 @@ def test_shade_sphere_json_report():
     assert all(r["bad"] == 0 and r["max_radiance"] > 0 for r in report["results"])
 
 
+def test_shade_sphere_reports_compile_time_apart_and_keeps_its_columns():
+    """The first call of a model compiles its program: printed as its own column, so the
+    shade column compares frequencies; every row's model id fits its column."""
+    report = json.loads(run("-m", "addon", "shade-sphere", "--json").stdout)["results"]
+    assert all(r["compile_seconds"] >= 0 and r["seconds"] > 0 for r in report)
+    lines = run("-m", "addon", "shade-sphere").stdout.splitlines()
+    header = next(line for line in lines if line.startswith("model"))
+    assert "shade ms" in header and "compile ms" in header
+    column = header.index("frequency")
+    rows = [line for line in lines if line.split()[:1] and line.split()[0] in
+            {r["model"] for r in report}]
+    assert len(rows) == len(report)
+    assert all(line[column - 1] == " " and line[column:].split()[0] in ("flat", "gouraud")
+               for line in rows)
+
+
 def test_models_lists_parameters():
     result = run("-m", "addon", "models", "--json")
     models = json.loads(result.stdout)
     assert models["cook_torrance"]["inputs"]["normalization"]["default"] == "original_1982"
+
+
+def test_models_give_each_parameter_its_description_range_and_choices():
+    """From the model files: every bundled parameter has a one-line description, and the
+    listing (text and --json) carries it with its range or its choices."""
+    from addon.core import models as model_files
+
+    listing = json.loads(run("-m", "addon", "models", "--json").stdout)
+    text = run("-m", "addon", "models").stdout
+    for model in model_files.registry():
+        for name, spec in model.inputs.items():
+            entry = listing[model.id]["inputs"][name]
+            assert spec.description and entry["description"] == spec.description, name
+            assert entry["choices"] == list(spec.choices)
+            assert spec.description in text
+    shaders = listing["blender_internal"]["inputs"]["diffuse_shader"]
+    assert "oren_nayar" in shaders["choices"]
+    assert "one of " + ", ".join(shaders["choices"]) in text
+    hardness = listing["blender_internal"]["inputs"]["specular_hardness"]
+    assert hardness["min"] is not None and hardness["max"] is not None
+    assert f"range {hardness['min']:g} to {hardness['max']:g}" in text
 
 
 @pytest.mark.parametrize("argv", [[], ["demo"]])
