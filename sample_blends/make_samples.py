@@ -2,7 +2,8 @@
 
     .venv-bpy4.5/bin/python sample_blends/make_samples.py [--only NAME]
 
-Run it with Blender 4.2 LTS: files written by 5.0 do not open in 4.2, while 5.0 opens 4.2's.
+Run it with Blender 4.5 LTS, the manifest's minimum: files written by 5.x do not open in
+4.5, while 5.x opens 4.5's.
 
 Each scene is built from Blender's factory start-up minus its cube, saved compressed.
 The add-on is registered while building, so per-object settings (the roughness row) are
@@ -91,7 +92,10 @@ def plane(size=10.0):
     return lambda bm: bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=size / 2)
 
 
-def light(scene, name, kind, energy, location, rotation=(0, 0, 0), color=(1, 1, 1), **extra):
+def light(scene, name, kind, energy, location, rotation=(0, 0, 0), color=(1, 1, 1),
+          target=None, **extra):
+    """A light; a spot or sun with a ``target`` is aimed at it (its -Z through the point),
+    so its cone cannot miss what it is meant to light."""
     data = bpy.data.lights.new(name, kind)
     data.energy = energy
     data.color = color
@@ -102,6 +106,11 @@ def light(scene, name, kind, energy, location, rotation=(0, 0, 0), color=(1, 1, 
     obj = link(scene, bpy.data.objects.new(name, data))
     obj.location = location
     obj.rotation_euler = rotation
+    if target is not None:
+        from mathutils import Vector
+
+        obj.rotation_euler = (Vector(target) - Vector(location)).to_track_quat(
+            "-Z", "Y").to_euler()
     return obj
 
 
@@ -130,7 +139,9 @@ def lookdev():
     light(scene, "Key", "POINT", 1500.0, (4, -4, 5))
     light(scene, "Sun", "SUN", 1.5, (0, 0, 10), rotation=(math.radians(50), 0, math.radians(30)),
           color=(0.7, 0.8, 1.0))
-    light(scene, "Rim", "SPOT", 2000.0, (-3, 4, 4), rotation=(math.radians(-45), 0, math.radians(200)),
+    # behind the objects, aimed between them: its 50-degree cone holds both (Suzanne 11
+    # degrees off its axis, the sphere 15)
+    light(scene, "Rim", "SPOT", 2000.0, (-3, 4, 4), target=(-0.5, 0, 0.8),
           spot_size=math.radians(50), spot_blend=0.3)
     camera(scene, (0, -8, 3), (0, 0, 0.8))
     return scene

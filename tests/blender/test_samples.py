@@ -62,3 +62,27 @@ def test_stress_scene_has_the_awkward_cases():
     assert len(awkward.vertices) - len(used) == 1  # the loose vertex
     assert scene.objects["Mirrored"].scale[0] < 0
     assert scene.objects["Huge"].scale[0] == pytest.approx(1e4)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_every_light_of_a_sample_lights_something(name):
+    """The panel lists a scene's lights: each must reach the centre of some face (a spot
+    aimed away from everything was reported 'outside its cone at 500 of 500 points' on
+    every shade; only a far corner of the ground was inside its cone)."""
+    import addon.api as sm
+
+    scene = open_sample(name)
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    lights = {o.name for o in scene.objects if o.type == "LIGHT"}
+    report = sm.shade(meshes, "lambert", "flat", shadows=False)
+    assert not report.errors
+    reaches = set()
+    for obj in meshes:
+        entry = report[obj.name]
+        if entry.status != "done":
+            continue
+        missed = {light for light, why in entry.lights_skipped
+                  if why.startswith("outside its cone at") and
+                  why.split()[4] == why.split()[6]}  # 'at N of N points'
+        reaches |= set(entry.lights_used) - missed
+    assert reaches == lights
