@@ -130,3 +130,40 @@ def test_register_twice_and_unregister_after_failed_register(monkeypatch):
     assert not SM_AddonPreferences.is_registered  # the partial register was undone
     addon.unregister()
     addon.unregister()
+
+
+def test_readme_build_lines_run_as_written_in_a_fresh_copy(tmp_path):
+    """README's 'Install in Blender' block, run line by line in a copy of the tracked
+    files (a fresh clone: no dist/ folder), with this venv's Python and bpy wheel in place
+    of the page's paths; the zip holds exactly what the README says it holds."""
+    import re
+    import shutil
+    import zipfile
+
+    readme = (REPO / "README.md").read_text()
+    section = readme.split("## Install in Blender", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```sh\n(.*?)```", section, re.S)[1]
+    lines = [line for line in block.splitlines() if line and not line.startswith("#")]
+    tracked = subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True,
+                             check=True).stdout.decode().split("\0")
+    copy = tmp_path / "clone"
+    for name in filter(None, tracked):
+        if (REPO / name).is_file():
+            (copy / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / name, copy / name)
+    ran = 0
+    for line in lines:
+        if line.startswith("blender "):
+            continue  # needs a Blender install; the next line is the same tool from the wheel
+        wheel = re.match(r"(\.venv-bpy[\d.]+/bin/python) (\S+/blender_ext\.py) (.*)", line)
+        argv = ([sys.executable, str(BLENDER_EXT), *wheel[3].split()] if wheel
+                else line.split())
+        result = subprocess.run(argv, cwd=copy, capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, (line, result.stdout + result.stderr)
+        ran += 1
+    assert ran == 2  # mkdir and the build
+    (zip_path,) = (copy / "dist").glob("shading_models-*.zip")
+    top = {name.split("/")[0] + ("/" if "/" in name else "")
+           for name in zipfile.ZipFile(zip_path).namelist()}
+    said = re.search(r"The zip holds (.*?)\s*\(", section, re.S)[1]
+    assert top == set(re.findall(r"`([^`]+)`", said))
