@@ -56,7 +56,8 @@ ENGINES = ("software", "cycles", "eevee", "workbench")
 #: The reference's samples per pixel (blender.compare.REFERENCE_SAMPLES; that module needs
 #: bpy): about 17 s of Cycles for the lookdev sample here, so the main command takes ~20 s.
 REFERENCE_SAMPLES = 128
-#: Subdivision levels bench accepts (each level is 4x the faces).
+#: The deepest Subdivision level bench's --reference-level accepts (each level is 4x the
+#: faces; --levels goes to jobs.HIGHEST_LEVEL).
 MAX_LEVEL = 10
 
 
@@ -598,7 +599,9 @@ def parser() -> argparse.ArgumentParser:
                        help="time and error for each model, frequency and tessellation level")
     bench.add_argument("--models", action="append", help="model ids (default: all)")
     bench.add_argument("--frequencies", action="append")
-    bench.add_argument("--levels", default="0-5", help="Subdivision Surface levels (0-5)")
+    bench.add_argument("--levels", default="0-5",
+                       help=f"Subdivision Surface levels, a level or a range from 0 to "
+                            f"{jobs.HIGHEST_LEVEL} (default 0-5)")
     bench.add_argument("--reference-level", type=as_type(whole, 0, MAX_LEVEL),
                        help="level of the per-pixel reference (default: highest level + 1)")
     bench.add_argument("--repeats", type=as_type(whole, 1, jobs.MAX_REPEATS), default=3,

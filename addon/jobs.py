@@ -139,7 +139,11 @@ def parse_frames(text):
     return range(start, end + 1)
 
 
-def parse_levels(text, highest: int = 7):
+#: --levels: the deepest Subdivision level bench renders (each level is 4x the faces).
+HIGHEST_LEVEL = 7
+
+
+def parse_levels(text, highest: int = HIGHEST_LEVEL):
     match = re.fullmatch(r"\s*(\d{1,%d})\s*(?:-\s*(\d{1,%d})\s*)?" % (MAX_DIGITS, MAX_DIGITS),
                          text or "")
     if not match:

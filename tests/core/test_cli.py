@@ -47,6 +47,18 @@ def test_shade_sphere_reports_compile_time_apart_and_keeps_its_columns():
                for line in rows)
 
 
+def test_bench_help_gives_the_levels_it_accepts():
+    """--levels' help says the range parse_levels accepts (it said 0-5 where 7 is the
+    limit)."""
+    from addon import jobs
+
+    text = run("-m", "addon", "bench", "--help").stdout
+    assert f"from 0 to {jobs.HIGHEST_LEVEL}" in " ".join(text.split())
+    assert jobs.parse_levels(f"0-{jobs.HIGHEST_LEVEL}")[-1] == jobs.HIGHEST_LEVEL
+    with pytest.raises(jobs.CliError):
+        jobs.parse_levels(f"0-{jobs.HIGHEST_LEVEL + 1}")
+
+
 def test_models_lists_parameters():
     result = run("-m", "addon", "models", "--json")
     models = json.loads(result.stdout)
