@@ -1,5 +1,6 @@
-"""What the README and docs show still works: every documented command runs, every Python
-snippet runs, and the panel sketch is what the panel draws today."""
+"""What the README and docs show still works: every documented command runs, the commands
+that make the docs' images make those images (pixel for pixel on the Blender they were made
+with), every Python snippet runs, and the panel sketch is what the panel draws today."""
 
 import re
 import shlex
@@ -12,27 +13,60 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
-VENV_PREFIX = ".venv-bpy5.3/bin/python "
+VENV_PREFIX = re.compile(r"\.venv-bpy[\d.]+/bin/python ")
+
+sys.path.insert(0, str(ROOT / "docs" / "tools"))
+import make_docs  # noqa: E402
 
 
 def documented_commands():
-    """The `python -m addon` lines of the README's headless section and of the docs pages
-    whose figures they make."""
-    blocks = [re.search(r"## Headless.*?```sh\n(.*?)```", README, re.S)[1]]
-    for page in ("frequencies.md", "models.md"):
-        blocks += re.findall(r"```sh\n(.*?)```", (ROOT / "docs" / page).read_text(), re.S)
-    return [line for block in blocks for line in block.splitlines()
-            if line.startswith(VENV_PREFIX + "-m addon")]
+    """The `python -m addon` lines of the README's headless section (the pages' commands
+    that make images: test_documented_images_are_what_their_commands_make)."""
+    block = re.search(r"## Headless.*?```sh\n(.*?)```", README, re.S)[1]
+    return [line for line in block.splitlines() if VENV_PREFIX.match(line)
+            and line[VENV_PREFIX.match(line).end():].startswith("-m addon")]
 
 
 @pytest.mark.parametrize("command", documented_commands())
 def test_documented_command_runs(command, tmp_path):
-    argv = shlex.split(command[len(VENV_PREFIX):])
+    argv = shlex.split(command[VENV_PREFIX.match(command).end():])
     # outputs go to a temporary folder, so the work tree and docs/images stay as they are
     argv = [re.sub(r"^(out|docs/images)/", f"{tmp_path}/", a) for a in argv]
     result = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True,
                             timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+def made_with_this_blender() -> bool:
+    """The docs' images were made with this Blender and numpy (docs/images/MADE_WITH.txt)."""
+    import numpy
+
+    made = (ROOT / "docs" / "images" / "MADE_WITH.txt").read_text()
+    return made.startswith(f"bpy {bpy.app.version_string}, numpy {numpy.__version__},")
+
+
+@pytest.mark.parametrize("page, block", make_docs.image_blocks(),
+                         ids=lambda v: v.name if isinstance(v, Path) else v.split()[3])
+def test_documented_images_are_what_their_commands_make(page, block, tmp_path):
+    """Each page block that writes into docs/images/ (what make docs runs), run as shown
+    with its outputs in a temporary folder: every image it makes is the page's, pixel for
+    pixel, on the Blender the images were made with (elsewhere: the same size)."""
+    from addon.core.imageio import read_png
+
+    images = tmp_path / "images"
+    images.mkdir()
+    text = block.replace("docs/images/", f"{images}/").replace("out/", f"{tmp_path}/out/")
+    make_docs.run_block(text)
+    made = sorted(images.glob("*.png"))
+    assert made, "the block wrote no image"
+    for path in made:
+        documented = ROOT / "docs" / "images" / path.name
+        assert documented.exists(), f"{page.name} makes {path.name}, which docs/images lacks"
+        got, want = read_png(path), read_png(documented)
+        assert got.shape == want.shape, path.name
+        if made_with_this_blender():
+            differ = int((got != want).any(axis=-1).sum())
+            assert differ == 0, f"{path.name}: {differ} pixels differ from docs/images"
 
 
 def test_readme_script_example_runs(registered, monkeypatch):
@@ -57,7 +91,7 @@ def test_readme_panel_sketch_is_what_the_panel_draws():
 
 def benchmark_commands():
     text = (ROOT / "docs" / "benchmarks.md").read_text()
-    return re.findall(r"^\.venv-bpy5\.3/bin/python (bench/\S+\.py)", text, re.M)
+    return re.findall(r"^\.venv-bpy[\d.]+/bin/python (bench/\S+\.py)", text, re.M)
 
 
 @pytest.mark.parametrize("script", benchmark_commands())

@@ -1,0 +1,284 @@
+"""Remake every image and number of the docs from the current code (``make docs``).
+
+    .venv-bpy5.3/bin/python docs/tools/make_docs.py [--only STEP ...] [--list]
+    python docs/tools/make_docs.py --check        (no Blender: the text steps, changing nothing)
+
+Steps, in order (each page keeps the command that makes its figure; this script runs what
+the pages show, so a page cannot show a command that does not make its image):
+
+  inputs         docs/models.md: each model's parameter list, from its file
+  numbers        the numbers the pages state between <!-- number NAME --> and
+                 <!-- /number --> (NUMBERS below: each measured from the code)
+  commands       every ```sh block of README.md and docs/*.md that writes into
+                 docs/images/, run as shown (this Python in place of .venv-bpy*/bin/python)
+  demo           what make demo writes, its sheet copied to docs/images/lookdev_sheet.png
+  panel          docs/panel.txt and README's sketch of the panel (panel_sketch.py)
+  explorer       docs/explorer.json and its plots (explorer_numbers.py; the screenshot
+                 docs/images/explorer.png only where Chromium is installed)
+  time-vs-error  bench/bench_time_vs_error.py into docs/images/ (about two minutes)
+
+The pages' images are made with the main Blender (the Makefile's MAIN_BLENDER);
+docs/images/MADE_WITH.txt records which, and tests/blender/test_docs.py compares the
+documented commands' outputs with the images on that Blender. ``--check`` exits 1 and
+lists the pages whose parameter lists or numbers differ from what the code gives
+(tests/core/test_docs_numbers.py runs the same check).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = ROOT / "docs"
+IMAGES = DOCS / "images"
+sys.path.insert(0, str(ROOT))
+
+#: How a page writes the venv's Python; the script runs its own in its place.
+VENV_PYTHON = re.compile(r"(?<![\w/.-])\.venv-bpy[\d.]+/bin/python\b")
+SH_BLOCK = re.compile(r"```sh\n(.*?)```", re.S)
+
+
+def pages() -> list[Path]:
+    return [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]
+
+
+# -- inputs: each model's parameters, from its file ---------------------------------------
+
+INPUTS_BLOCK = re.compile(r"<!-- inputs (\w+) -->\n.*?<!-- /inputs -->", re.S)
+
+
+def input_list(inputs: dict) -> str:
+    """Parameters as the page lists them: the values ``models`` prints."""
+    from addon.cli import _bounds_text
+
+    lines = ["| parameter | type | default | range or choices | meaning |", "|---|---|---|---|---|"]
+    for name, spec in inputs.items():
+        default = spec.default
+        if isinstance(default, (list, tuple)):
+            default = ", ".join(f"{v:g}" for v in default)
+        elif isinstance(default, bool):
+            default = str(default).lower()
+        elif isinstance(default, float):
+            default = f"{default:g}"
+        bounds = _bounds_text(spec).replace("one of ", "").replace("range ", "")
+        lines.append(f"| `{name}` | {spec.type} | {default} | {bounds} | {spec.description} |")
+    return "\n".join(lines)
+
+
+def inputs_of(name: str) -> dict:
+    """'common': the light falloff's parameters every model has (core.lighting); a model
+    id: that model's own, without the common ones it keeps as they are."""
+    from addon.core import lighting, models
+
+    if name == "common":
+        return dict(lighting.COMMON_INPUTS)
+    return {n: spec for n, spec in models.bundled()[name].inputs.items()
+            if lighting.COMMON_INPUTS.get(n) != spec}
+
+
+def with_inputs(text: str) -> str:
+    return INPUTS_BLOCK.sub(lambda m: f"<!-- inputs {m[1]} -->\n{input_list(inputs_of(m[1]))}"
+                                      f"\n<!-- /inputs -->", text)
+
+
+# -- numbers: what the pages state, measured ---------------------------------------------
+
+NUMBER = re.compile(r"<!-- number (\w+) -->(.*?)<!-- /number -->")
+#: Times a run measures (the demo step writes them); no check compares them, since a time
+#: depends on the machine.
+MEASURED = re.compile(r"<!-- measured (\w+) -->(.*?)<!-- /measured -->")
+
+
+def largest_model_kb() -> str:
+    """The largest bundled model file, in KB (docs/limits.md)."""
+    biggest = max(p.stat().st_size for p in (ROOT / "nodegroups").glob("*.toml"))
+    return f"{biggest / 1000:.0f}"
+
+
+def explorer_mb() -> str:
+    """The size of the explorer page of every bundled model, in MB (docs/explorer.md)."""
+    from addon.core import bundled
+    from addon.core.explorer import write_explorer
+
+    with tempfile.TemporaryDirectory() as folder:
+        page = write_explorer(folder, bundled())
+        return f"{page.stat().st_size / 1e6:.2f}"
+
+
+def model_count() -> str:
+    from addon.core import bundled
+
+    return str(len(list(bundled())))
+
+
+def demo_cells() -> str:
+    """The demo sheet's cells: every bundled model at each of the three frequencies."""
+    from addon import cli
+    from addon.core import bundled
+
+    return str(len(list(bundled())) * len(cli.RENDER_FREQUENCIES))
+
+
+def max_level() -> str:
+    from addon import cli
+
+    return str(cli.MAX_LEVEL)
+
+
+#: name -> the function that measures it (no Blender needed for any of these)
+NUMBERS = {f.__name__: f for f in (largest_model_kb, explorer_mb, model_count, demo_cells,
+                                   max_level)}
+
+
+def with_numbers(text: str, measured: dict) -> str:
+    def value(match):
+        if match[1] not in NUMBERS:
+            raise KeyError(f"unknown number {match[1]!r} (make_docs.NUMBERS)")
+        if match[1] not in measured:
+            measured[match[1]] = NUMBERS[match[1]]()
+        return f"<!-- number {match[1]} -->{measured[match[1]]}<!-- /number -->"
+
+    return NUMBER.sub(value, text)
+
+
+def stale_pages() -> list[str]:
+    """Pages whose parameter lists or numbers differ from what the code gives now."""
+    measured, stale = {}, []
+    for page in pages():
+        text = page.read_text()
+        if with_numbers(with_inputs(text), measured) != text:
+            stale.append(str(page.relative_to(ROOT)))
+    return stale
+
+
+def write_text_steps() -> None:
+    measured = {}
+    for page in pages():
+        text = page.read_text()
+        new = with_numbers(with_inputs(text), measured)
+        if new != text:
+            page.write_text(new)
+            print(f"updated {page.relative_to(ROOT)}")
+
+
+# -- commands: what the pages show, run ---------------------------------------------------
+
+def image_blocks() -> list[tuple[Path, str]]:
+    """(page, block) of every sh block that writes into docs/images/."""
+    found = []
+    for page in pages():
+        for block in SH_BLOCK.findall(page.read_text()):
+            code = re.sub(r"#.*", "", block)  # a comment naming docs/images writes nothing
+            if "docs/images/" in code and VENV_PYTHON.search(code):
+                found.append((page, block))
+    return found
+
+
+def runnable(block: str, python: str = sys.executable) -> str:
+    """The block as bash runs it: the page's venv Python replaced by ``python``."""
+    return VENV_PYTHON.sub(lambda m: python, block)
+
+
+def run_block(block: str, cwd=ROOT) -> None:
+    subprocess.run(["bash", "-e", "-c", runnable(block)], cwd=cwd, check=True)
+
+
+def commands() -> None:
+    for page, block in image_blocks():
+        print(f"{page.relative_to(ROOT)}:\n{block}", flush=True)
+        run_block(block)
+
+
+def write_measured(values: dict) -> None:
+    for page in pages():
+        text = page.read_text()
+        new = MEASURED.sub(lambda m: f"<!-- measured {m[1]} -->{values.get(m[1], m[2])}"
+                                     f"<!-- /measured -->", text)
+        if new != text:
+            page.write_text(new)
+            print(f"updated {page.relative_to(ROOT)}")
+
+
+def demo() -> None:
+    out = ROOT / "out"
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "addon", "demo"], cwd=ROOT, check=True)
+    seconds = time.perf_counter() - start
+    shutil.copyfile(out / "sheet.png", IMAGES / "lookdev_sheet.png")
+    write_measured({"demo_seconds": f"{seconds:.0f}"})
+
+
+def panel() -> None:
+    subprocess.run([sys.executable, str(DOCS / "tools" / "panel_sketch.py"),
+                    str(DOCS / "panel.txt")], cwd=ROOT, check=True)
+
+
+def explorer() -> None:
+    from tests import browser
+
+    argv = ["--screenshot"] if browser.CHROMIUM else []
+    if not argv:
+        print("Chromium is not installed: docs/images/explorer.png is left as it is")
+    subprocess.run([sys.executable, str(DOCS / "tools" / "explorer_numbers.py"), *argv],
+                   cwd=ROOT, check=True)
+
+
+def time_vs_error() -> None:
+    subprocess.run([sys.executable, str(ROOT / "bench" / "bench_time_vs_error.py"),
+                    "--output", str(IMAGES)], cwd=ROOT, check=True)
+
+
+STEPS = {"inputs": write_text_steps, "numbers": write_text_steps, "commands": commands,
+         "demo": demo, "panel": panel, "explorer": explorer, "time-vs-error": time_vs_error}
+
+
+def made_with() -> None:
+    import bpy
+    import numpy
+
+    (IMAGES / "MADE_WITH.txt").write_text(
+        f"bpy {bpy.app.version_string}, numpy {numpy.__version__}, "
+        f"{time.strftime('%Y-%m-%d')}\n")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", choices=list(STEPS), help="these steps alone")
+    parser.add_argument("--list", action="store_true", help="list the steps and the page "
+                        "blocks the commands step runs")
+    parser.add_argument("--check", action="store_true",
+                        help="change nothing; exit 1 if a page's lists or numbers are stale")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name in STEPS:
+            print(name)
+        for page, block in image_blocks():
+            print(f"  {page.relative_to(ROOT)}: {block.splitlines()[0][:100]}")
+        return 0
+    if args.check:
+        stale = stale_pages()
+        for page in stale:
+            print(f"{page}: stale (run make docs)")
+        return 1 if stale else 0
+    done = set()
+    for name in args.only or STEPS:
+        step = STEPS[name]
+        if step in done:
+            continue
+        print(f"== {name}", flush=True)
+        step()
+        done.add(step)
+    if set(args.only or STEPS) - {"inputs", "numbers"}:
+        made_with()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
