@@ -60,3 +60,10 @@ $(addprefix test-,$(BLENDERS)): test-%: .venv-bpy%/installed
 
 clean:
 	rm -rf .venv-bpy* out build
+
+# Every image and number of the docs, remade from the current code with the main Blender
+# (docs/tools/make_docs.py; a few minutes: Cycles renders and the time-against-error run).
+# Phony: a folder named docs exists, which make would otherwise take as the target, done.
+.PHONY: docs
+docs: .venv-bpy$(MAIN_BLENDER)/installed
+	.venv-bpy$(MAIN_BLENDER)/bin/python docs/tools/make_docs.py

@@ -28,3 +28,14 @@ def test_every_marked_number_is_one_make_docs_measures():
     for page in make_docs.pages():
         for name in re.findall(r"<!-- number (\w+) -->", page.read_text()):
             assert name in make_docs.NUMBERS, (page.name, name)
+
+
+def test_troubleshooting_quotes_what_the_code_says():
+    """Every report reason and panel line the page quotes is a string of the code."""
+    page = (ROOT / "docs" / "troubleshooting.md").read_text()
+    code = "".join(p.read_text() for p in (ROOT / "addon" / "blender").glob("*.py"))
+    quoted = re.findall(r"^- `([^`]+)`", page, re.M)
+    assert len(quoted) >= 7
+    for text in quoted:
+        fixed = re.split(r" N | M ", text)[0]  # 'outside its cone at N of M points'
+        assert fixed in code, text
