@@ -34,12 +34,20 @@ CAMERA_POSITION = (0.0, -4.0, 0.6)
 
 
 def best_of(repeat, run):
+    """(best, median, first extra) seconds: the first call is timed apart (it compiles the
+    model's program, kept for the rest, and warms the caches), so what it took more than
+    the best ('first +s', JSON compile_s) is printed on its own and best and median are the
+    render alone."""
+    start = time.perf_counter()
+    run()
+    first = time.perf_counter() - start
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
         run()
         times.append(time.perf_counter() - start)
-    return min(times), float(np.median(times))
+    best = min(times)
+    return best, float(np.median(times)), max(first - best, 0.0)
 
 
 def scene_arrays():
@@ -133,7 +141,7 @@ def main(argv=None):
           f"{raster['covered_pixels']} covered pixels, {raster['fragments']} fragments")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"numpy {np.__version__}" + (f", bpy {cycles['bpy']}" if cycles else ""))
-    print(f"{'':<22}{'best s':>9}{'median s':>10}{'Cycles / this':>15}")
+    print(f"{'':<22}{'best s':>9}{'median s':>10}{'first +s':>11}{'Cycles / this':>15}")
     rows = [("rasterize only", raster["rasterize_only"])] + \
         [(f"render {f}", raster[f]) for f in ("flat", "gouraud", "phong")]
     if cycles:
@@ -141,10 +149,11 @@ def main(argv=None):
     out = {"width": WIDTH, "height": HEIGHT, "sphere": [SEGMENTS, RINGS],
            "covered_pixels": raster["covered_pixels"], "cpus": os.cpu_count(),
            "numpy": np.__version__, "date": time.strftime("%Y-%m-%d")}
-    for name, (best, median) in rows:
+    for name, (best, median, compile_s) in rows:
         ratio = cycles["cycles_1spp"][0] / best if cycles else float("nan")
-        print(f"{name:<22}{best:>9.3f}{median:>10.3f}{ratio:>15.2f}")
-        out[name.replace(" ", "_")] = {"best_s": round(best, 4), "median_s": round(median, 4)}
+        print(f"{name:<22}{best:>9.3f}{median:>10.3f}{compile_s:>11.3f}{ratio:>15.2f}")
+        out[name.replace(" ", "_")] = {"best_s": round(best, 4), "median_s": round(median, 4),
+                                       "compile_s": round(compile_s, 4)}
         if cycles:
             out[name.replace(" ", "_")]["cycles_over_this"] = round(ratio, 2)
     if cycles:

@@ -248,11 +248,15 @@ def run_size(vertices, args):
             row["floor_flat"] = best(lambda: floor_flat(mesh), args.repeat)
         for frequency in ("gouraud", "flat"):
             name = f"{model}_{frequency}"
-            # compile, warm up
+            # the first call compiles the program (kept for the rest): timed apart, so the
+            # compile is reported on its own and the best is the pass alone
+            t = time.perf_counter()
             software_pass.shade(obj, model, frequency, use_cache=False, shadows=SHADOWS)
+            first = time.perf_counter() - t
             reports = []
             row[name] = best(lambda: reports.append(software_pass.shade(
                 obj, model, frequency, use_cache=False, shadows=SHADOWS)), args.repeat)
+            row[f"{name}_compile"] = max(first - row[name], 0.0)
             entry = reports[-1].objects[0]
             row[f"{name}_steps"] = {k: round(v * 1e3, 3) for k, v in
                                     {**reports[-1].timings, **entry.timings}.items()}
@@ -314,6 +318,10 @@ def table(rows):
                  "floor into buffers allocated once); cached = Lambert G re-shade of the "
                  "unchanged object, xfaster = full / cached; bake err = largest relative "
                  "difference on lit vertices)")
+    for r in rows:
+        compiles = ", ".join(f"{k[:-len('_compile')]} {v * 1e3:.1f}" for k, v in r.items()
+                             if k.endswith("_compile"))
+        lines.append(f"compile (first call - best), {r['vertices']} vertices, ms: {compiles}")
     for r in rows:
         if "python_loop" in r:
             lines.append(f"python loop, {r['vertices']} vertices: {r['python_loop'] * 1e3:.1f} ms "
