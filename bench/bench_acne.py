@@ -2,7 +2,10 @@
 (Gouraud) the software pass makes black towards a light although no other face stands
 between their sample point and the light, and how many it lights although one does (run with the bpy module):
 
-    .venv-bpy5.3/bin/python bench/bench_acne.py
+    .venv-bpy5.3/bin/python bench/bench_acne.py [--backend numpy|geometry_nodes]
+
+numpy: the software pass (``api.shade``); geometry_nodes: the live modifier
+(``api.apply(..., backend="geometry_nodes")``), its evaluated attribute read back.
 
 The scene is sample_blends/lookdev.blend with its Key point light alone. "Wrongly black":
 the point faces the light, the pass gives it no light, and an independent float64 test
@@ -13,6 +16,7 @@ docs/shadows.md). Prints the counts; the numbers go in docs/benchmarks.md.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -62,7 +66,27 @@ def world_triangles():
     return np.array(corners, np.float64), owners
 
 
-def main():
+def colours(obj, frequency, backend):
+    """(values per element of the attribute's domain: the sum of RGB, domain)."""
+    name = f"sm_{frequency}"
+    if backend == "numpy":
+        report = api.shade(obj, "lambert", frequency, shadows=True)
+        assert not report.errors, report.errors
+        mesh = obj.data
+    else:
+        api.apply(obj, "lambert", frequency, shadows=True, backend="geometry_nodes")
+        bpy.context.view_layer.update()
+        mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    data = mesh.attributes[name].data
+    values = np.empty(len(data) * 4, np.float32)
+    data.foreach_get("color", values)
+    return values.reshape(-1, 4)[:, :3].sum(axis=1), mesh.attributes[name].domain
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--backend", choices=("numpy", "geometry_nodes"), default="numpy")
+    args = parser.parse_args(argv)
     addon.register()
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_blends" / "lookdev.blend"))
     for name in ("Sun", "Rim"):
@@ -82,11 +106,9 @@ def main():
             faces_of_vertex.setdefault(v, set()).add(poly.index)
 
     for frequency in ("flat", "gouraud"):
-        report = api.shade(obj, "lambert", frequency, shadows=True)
-        assert not report.errors, report.errors
-        values = np.empty(len(mesh.attributes[f"sm_{frequency}"].data) * 4, np.float32)
-        mesh.attributes[f"sm_{frequency}"].data.foreach_get("color", values)
-        values = values.reshape(-1, 4)[:, :3].sum(axis=1)
+        values, domain = colours(obj, frequency, args.backend)
+        if args.backend != "numpy":
+            api.revert(obj)
         facing = wrong = missed = 0
         if frequency == "flat":
             for poly in mesh.polygons:
@@ -95,13 +117,12 @@ def main():
                 if np.dot(normal, light - centre) <= 0:
                     continue
                 facing += 1
-                black = values[poly.loop_start] <= 0
+                black = values[poly.loop_start if domain == "CORNER" else poly.index] <= 0
                 skip = own[(obj.name, poly.index)]
                 blocked = segment_blocked(centre, light, corners, skip)
                 wrong += black and not blocked
                 missed += blocked and not black
         else:
-            domain = mesh.attributes["sm_gouraud"].domain
             corner_of = {}
             for loop in mesh.loops:
                 corner_of.setdefault(loop.vertex_index, loop.index)
@@ -117,7 +138,7 @@ def main():
                 wrong += value <= 0 and not blocked
                 missed += blocked and not value <= 0
         unit = "faces" if frequency == "flat" else "vertices"
-        print(f"{frequency}: {wrong} of the {facing} {unit} facing the light are black "
+        print(f"{args.backend} {frequency}: {wrong} of the {facing} {unit} facing the light are black "
               f"with nothing else in the way ({100 * wrong / max(facing, 1):.0f} %); "
               f"{missed} lit although another face is in the way")
 
