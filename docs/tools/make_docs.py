@@ -230,9 +230,55 @@ def explorer() -> None:
                    cwd=ROOT, check=True)
 
 
+TIME_VS_ERROR = re.compile(r"<!-- time_vs_error -->\n.*?<!-- /time_vs_error -->", re.S)
+
+
+def time_vs_error_section(report: dict) -> str:
+    """docs/comparing.md's account of a time-against-error run: when and where it ran, the
+    table (each cell: ms, RMSE; **P** on the model's Pareto front) and the --max-error
+    picks, from the run's JSON."""
+    from addon.cli import pick_line
+    from addon.core.plots import pareto_front
+
+    machine = report["machine"]
+    lines = [f"Measured {machine['date']}, bpy {machine['blender']}, numpy {machine['numpy']}, "
+             f"{machine['cpus']} CPU cores, no GPU, {report['scene']['resolution'][0]} x "
+             f"{report['scene']['resolution'][1]} px, best of {report['repeats']} "
+             f"({machine['wall_seconds']:.0f} s). Each cell: time in ms, RMSE; **P** marks "
+             f"the model's Pareto front (no other setting is both faster and more exact).",
+             "", "| model | level | faces | flat: ms, RMSE | Gouraud: ms, RMSE | "
+                 "per pixel: ms, RMSE |", "|---|---|---|---|---|---|"]
+    for model in dict.fromkeys(r["model"] for r in report["rows"]):
+        rows = [r for r in report["rows"] if r["model"] == model]
+        front = {id(rows[k]) for k in pareto_front([(r["seconds"], r["rmse"]) for r in rows])}
+        for level in dict.fromkeys(r["level"] for r in rows):
+            cells = {r["frequency"]: r for r in rows if r["level"] == level}
+            text = [f"{cells[f]['seconds'] * 1e3:.1f}, {cells[f]['rmse']:.2g}"
+                    + (" **P**" if id(cells[f]) in front else "") if f in cells else ""
+                    for f in ("flat", "gouraud", "phong")]
+            faces = next(iter(cells.values()))["faces"]
+            lines.append(f"| {model} | {level} | {faces} | " + " | ".join(text) + " |")
+    if report.get("picks"):
+        lines += ["", f"The cheapest setting per object under RMSE {report['max_error']:g} "
+                      f"(`--max-error`), from the same run:", "", "```"]
+        lines += [pick_line(pick) for pick in report["picks"]]
+        lines.append("```")
+    return "\n".join(lines)
+
+
 def time_vs_error() -> None:
+    import json
+
     subprocess.run([sys.executable, str(ROOT / "bench" / "bench_time_vs_error.py"),
                     "--output", str(IMAGES)], cwd=ROOT, check=True)
+    report = json.loads((IMAGES / "time_vs_error.json").read_text())
+    page = DOCS / "comparing.md"
+    text, count = TIME_VS_ERROR.subn(
+        lambda m: f"<!-- time_vs_error -->\n{time_vs_error_section(report)}\n"
+                  f"<!-- /time_vs_error -->", page.read_text())
+    if count != 1:
+        raise SystemExit(f"{page}: no <!-- time_vs_error --> block")
+    page.write_text(text)
 
 
 STEPS = {"inputs": write_text_steps, "numbers": write_text_steps, "commands": commands,
