@@ -70,7 +70,7 @@ ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour att
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
-GN_EMITTER_VERSION = 3
+GN_EMITTER_VERSION = 4
 
 #: Prelude inputs that the light rig gives per light (renamed per light in the IR).
 LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
@@ -704,7 +704,9 @@ def ensure_caster_size_group():
 def ensure_shadow_ray_group():
     """``SM GN shadow ray``: 1 where a caster (Geometry in its own space, Transform its
     world matrix) blocks the ray from Start along the unit Direction for Reach (world
-    units), with the self-hit rule of Min Distance; 0 elsewhere (``_caster_blocks``)."""
+    units), with the self-hit rule of Min Distance and the own-face rule of Own Face (the
+    index of the caster's face the ray starts from, -1: none); 0 elsewhere
+    (``_caster_blocks``)."""
 
     def build(tree, given, out):
         invert = _node(tree, "FunctionNodeInvertMatrix", (-600, -600))
@@ -715,7 +717,8 @@ def ensure_shadow_ray_group():
         normal_out = _columns(tree, socket_out(transpose, "Matrix"), (-300, -1100), None, 3)
         _link(tree, _caster_blocks(tree, given["Geometry"], to_local, normal_out,
                                    given["Start"], given["Direction"], given["Reach"],
-                                   given["Min Distance"], (0, 0), None), out["Blocked"])
+                                   given["Min Distance"], (0, 0), None, given["Own Face"]),
+              out["Blocked"])
 
     return _ensure_static(SHADOW_RAY_KIND, "SM GN shadow ray",
                           [("OUTPUT", "Blocked", "NodeSocketFloat"),
@@ -724,7 +727,8 @@ def ensure_shadow_ray_group():
                            ("INPUT", "Start", "NodeSocketVector"),
                            ("INPUT", "Direction", "NodeSocketVector"),
                            ("INPUT", "Reach", "NodeSocketFloat"),
-                           ("INPUT", "Min Distance", "NodeSocketFloat")], build)
+                           ("INPUT", "Min Distance", "NodeSocketFloat"),
+                           ("INPUT", "Own Face", "NodeSocketFloat")], build)
 
 
 def _group_node(tree, group, location, label, frame, **links):
@@ -757,14 +761,31 @@ def _scene_scale(tree, casters, location, frame):
 SHADOW_RAY_CASTS = 2
 
 
+def _hit_face_index(tree, cast, location, frame):
+    """Make ``cast`` (a Raycast) give the index of the face it hits as its Attribute. Its
+    'Nearest' sampling takes the field at the hit triangle's nearest corner (measured on
+    4.5 and 5.3: an Index field gives corner indices), so the field is each corner's face
+    (Face of Corner); a float, exact up to 2^24 faces. Blender 4.x has the sampling as
+    the node's ``mapping``, 5.x as its Interpolation menu input."""
+    if "Interpolation" in cast.inputs:
+        cast.inputs["Interpolation"].default_value = "Nearest"
+    else:
+        cast.mapping = "NEAREST"
+    face = _node(tree, "GeometryNodeFaceOfCorner", location, "hit face")
+    face.parent = frame
+    _link(tree, face.outputs["Face Index"], cast.inputs["Attribute"])
+
+
 def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach,
-                   min_distance, location, frame):
+                   min_distance, location, frame, own_face=None):
     """1 where ``caster`` blocks the ray from ``start`` (world, ``min_distance`` past the
     point) along the unit ``direction`` for ``reach`` (world), 0 elsewhere. The ray is
     taken into the caster's space (the hit or miss of a segment is kept by an affine map);
     a hit counts only where the point is farther than ``min_distance`` from the hit
     triangle's plane: (distance from the point) |d . n_world| with
-    d . n_world = (caster's d) . n / |n_world|."""
+    d . n_world = (caster's d) . n / |n_world|; and, the own-face rule (``core.raycast``),
+    only where the hit face is not ``own_face`` (a socket: the face the ray starts from,
+    -1 for none), so a bent quad does not shadow its own centroid."""
     x, y = location
     source = _times(tree, to_local, start, True, (x, y), "ray start (caster)", frame)
     along = _times(tree, to_local, direction, False, (x, y - 350),
@@ -781,6 +802,8 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
         cast = _node(tree, "GeometryNodeRaycast", (cx, cy), "shadow ray")
         cast.parent = frame
         _link(tree, geometry, cast.inputs["Target Geometry"])
+        if own_face is not None:
+            _hit_face_index(tree, cast, (cx - 200, cy + 150), frame)
         _link(tree, source, cast.inputs["Source Position"])
         _link(tree, along, cast.inputs["Ray Direction"])
         _link(tree, length, cast.inputs["Ray Length"])
@@ -803,6 +826,14 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
                      frame=frame)
         beyond = math_node(tree, "GREATER_THAN", height, near, (cx + 1100, cy),
                        "beyond the self-hit distance", frame)
+        if own_face is not None:  # |hit face - own face| > 0.5: another face
+            other = math_node(tree, "SUBTRACT", cast.outputs["Attribute"], own_face,
+                          (cx + 950, cy + 150), frame=frame)
+            other = math_node(tree, "GREATER_THAN", math_node(tree, "ABSOLUTE", other, None,
+                                                      (cx + 1100, cy + 150), frame=frame),
+                          0.5, (cx + 1250, cy + 150), "not its own face", frame)
+            beyond = math_node(tree, "MULTIPLY", beyond, other, (cx + 1250, cy + 50),
+                           frame=frame)
         counts = math_node(tree, "MULTIPLY", cast.outputs["Is Hit"], beyond, (cx + 1250, cy),
                        frame=frame)
         blocked = counts if blocked is None else math_node(tree, "MAXIMUM", blocked, counts,
@@ -822,12 +853,15 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
     return blocked
 
 
-def _visibility(tree, casters, light_vector, kind, world_p, min_distance, location, frame):
+def _visibility(tree, casters, light_vector, kind, world_p, min_distance, location, frame,
+                own_face=None):
     """1 where no caster is hit between the point and the light (its centre, or towards
     the sun), 0 where one is: the numpy pass's rule (``core.raycast``). The ray starts
     ``min_distance`` along itself from the point and stops as far before the light (so
     the point's own faces are never hit); a hit counts only where the point is farther
-    than ``min_distance`` from the hit triangle's plane (coplanar faces, grazing light).
+    than ``min_distance`` from the hit triangle's plane (coplanar faces, grazing light),
+    and, on the first caster, not on ``own_face`` (a socket: the face index flat points
+    start from when the shaded mesh casts; None: every face may hit).
     Blender's Raycast gives the closest hit only: a rejected grazing hit hides what lies
     beyond it on that ray (docs/geometry-nodes.md)."""
     x, y = location
@@ -851,6 +885,10 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
                           "shadow ray", frame, geometry=caster.geometry,
                           transform=caster.transform, start=start, direction=direction,
                           min_distance=min_distance)
+        if number == 0 and own_face is not None:
+            _link(tree, own_face, ray.inputs["Own Face"])
+        else:
+            ray.inputs["Own Face"].default_value = -1.0
         if isinstance(reach, float):
             ray.inputs["Reach"].default_value = reach
         else:
@@ -1216,6 +1254,14 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                     _link(tree, other.outputs["Geometry"], socket_in(join, "Geometry"))
                 casters.append(_Caster(socket_out(join, "Geometry"), info.outputs["Transform"]))
             scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
+            # flat: a face never shadows its own centroid (the own-face rule); the Index
+            # there is the face's, evaluated on the face domain (Field on Domain below).
+            # Gouraud keeps the plane rule alone here (docs/geometry-nodes.md)
+            own_face = None
+            if shadows.self_casts and frequency == "flat":
+                own_face = _node(tree, "GeometryNodeInputIndex", (-1500, -1800),
+                                 "own face").outputs[0]
+                own_face.node.parent = shadow_frame
             min_distance = math_node(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                  (-100, -1500), "self-hit distance", shadow_frame)
         for index, light in enumerate(light_objects):
@@ -1238,7 +1284,7 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
             if shadows is not None and shadows.casting[index]:
                 visible = _visibility(tree, casters, rig.outputs["light_vector"],
                                       kinds[index], world_p, min_distance,
-                                      (100, -2000 - 1500 * index), shadow_frame)
+                                      (100, -2000 - 1500 * index), shadow_frame, own_face)
                 radiance = _vector(tree, "SCALE", radiance, visible, (-50, y - 100),
                                    f"{light.name} x visibility")
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",
