@@ -15,7 +15,9 @@ the pages show, so a page cannot show a command that does not make its image):
   panel          docs/panel.txt and README's sketch of the panel (panel_sketch.py)
   explorer       docs/explorer.json and its plots (explorer_numbers.py; the screenshot
                  docs/images/explorer.png only where Chromium is installed)
-  time-vs-error  bench/bench_time_vs_error.py into docs/images/ (about two minutes)
+  time-vs-error  bench/bench_time_vs_error.py into docs/images/, its table into
+                 docs/comparing.md (about two minutes)
+  fit            docs/fitting.md's tables (docs/tools/fit_table.py; about 7 minutes)
 
 The pages' images are made with the main Blender (the Makefile's MAIN_BLENDER);
 docs/images/MADE_WITH.txt records which, and tests/blender/test_docs.py compares the
@@ -281,8 +283,26 @@ def time_vs_error() -> None:
     page.write_text(text)
 
 
+FIT_TABLE = re.compile(r"<!-- fit_table -->\n.*?<!-- /fit_table -->", re.S)
+
+
+def fit() -> None:
+    """docs/fitting.md's tables: fit_table.py's output (every sample material, every model;
+    then the lookdev sheet's RMSE with the rule and with the fit)."""
+    result = subprocess.run([sys.executable, str(DOCS / "tools" / "fit_table.py")], cwd=ROOT,
+                            check=True, capture_output=True, text=True)
+    table = result.stdout[result.stdout.index("| file |"):].strip()
+    page = DOCS / "fitting.md"
+    text, count = FIT_TABLE.subn(lambda m: f"<!-- fit_table -->\n{table}\n<!-- /fit_table -->",
+                                 page.read_text())
+    if count != 1:
+        raise SystemExit(f"{page}: no <!-- fit_table --> block")
+    page.write_text(text)
+
+
 STEPS = {"inputs": write_text_steps, "numbers": write_text_steps, "commands": commands,
-         "demo": demo, "panel": panel, "explorer": explorer, "time-vs-error": time_vs_error}
+         "demo": demo, "panel": panel, "explorer": explorer, "time-vs-error": time_vs_error,
+         "fit": fit}
 
 
 def made_with() -> None:
