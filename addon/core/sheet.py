@@ -60,6 +60,9 @@ SHEET_PAD, SHEET_HEAD = 8, 52
 
 #: A cell that failed on every try (a farm job): a dark red square saying FAILED.
 FAILED_CELL, FAILED_TEXT = (70, 18, 22), (255, 120, 110)
+#: The colours of a cell's label and of the reference's (the lines that print run times:
+#: a run's sheet differs from the last one's only in these pixels, tests/blender/test_docs)
+LABEL_TEXT, REFERENCE_TEXT = (225, 225, 225), (250, 220, 120)
 
 
 def compose_sheet(cells, reference, *, models, frequencies, title: str, reference_label,
@@ -120,7 +123,7 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
                 if failed:  # the reason can be long: cut at the cell's width
                     line = line[:max(1, (w + 1) // ADVANCE)]
                 draw_text(sheet, x + 2, y + h + 4 + 10 * k, line,
-                          FAILED_TEXT if failed and k else (225, 225, 225))
+                          FAILED_TEXT if failed and k else LABEL_TEXT)
             if heat_maps and (model, frequency) in heat_maps:
                 sheet[y:y + h, x + w + pad:x + 2 * w + pad] = heat_maps[(model, frequency)]
                 draw_text(sheet, x + w + pad + 2, y + h + 4, "DIFFERENCE", (160, 160, 160))
@@ -128,7 +131,7 @@ def compose_sheet(cells, reference, *, models, frequencies, title: str, referenc
     sheet[head:head + h, x:x + w] = shown["reference"]
     lines = (reference_label,) if isinstance(reference_label, str) else tuple(reference_label)
     for k, line in enumerate(lines[:2]):
-        draw_text(sheet, x + 2, head + h + 4 + 10 * k, line, (250, 220, 120))
+        draw_text(sheet, x + 2, head + h + 4 + 10 * k, line, REFERENCE_TEXT)
     if polar is not None:
         ph, pw = polar.shape[:2]
         y = head + h + label_h + pad

@@ -50,7 +50,9 @@ def made_with_this_blender() -> bool:
 def test_documented_images_are_what_their_commands_make(page, block, tmp_path):
     """Each page block that writes into docs/images/ (what make docs runs), run as shown
     with its outputs in a temporary folder: every image it makes is the page's, pixel for
-    pixel, on the Blender the images were made with (elsewhere: the same size)."""
+    pixel, on the Blender the images were made with (elsewhere: the same size). A
+    comparison sheet's labels print each cell's and the reference's run time, which no two
+    runs share: the pixels of those labels' text are left out."""
     from addon.core.imageio import read_png
 
     images = tmp_path / "images"
@@ -65,8 +67,37 @@ def test_documented_images_are_what_their_commands_make(page, block, tmp_path):
         got, want = read_png(path), read_png(documented)
         assert got.shape == want.shape, path.name
         if made_with_this_blender():
-            differ = int((got != want).any(axis=-1).sum())
+            differ = (sheet_pixels_differ(got, want) if path.name.endswith("sheet.png")
+                      else int((got != want).any(axis=-1).sum()))
             assert differ == 0, f"{path.name}: {differ} pixels differ from docs/images"
+
+
+def sheet_pixels_differ(got, want) -> int:
+    """Pixels that differ between two comparison sheets, the run-time labels' text aside."""
+    from addon.core.sheet import LABEL_TEXT, REFERENCE_TEXT
+
+    if got.shape != want.shape:
+        return got.size
+    differ = (got != want).any(axis=-1)
+    for colour in (LABEL_TEXT, REFERENCE_TEXT):
+        differ &= ~((got == colour).all(axis=-1) | (want == colour).all(axis=-1))
+    return int(differ.sum())
+
+
+def test_the_readme_picture_is_what_make_demo_makes(tmp_path):
+    """README's headline image, docs/images/lookdev_sheet.png, is the sheet make demo writes
+    (the main command is `compare` into out/: here into a temporary folder), labels aside."""
+    from addon.core.imageio import read_png
+
+    result = subprocess.run([sys.executable, "-m", "addon", "compare", "--output",
+                             str(tmp_path), "--quiet"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-2000:]
+    got = read_png(tmp_path / "sheet.png")
+    want = read_png(ROOT / "docs" / "images" / "lookdev_sheet.png")
+    assert got.shape == want.shape
+    if made_with_this_blender():
+        assert sheet_pixels_differ(got, want) == 0
 
 
 def test_readme_script_example_runs(registered, monkeypatch):
