@@ -60,7 +60,7 @@ from ..core.models import Model
 from ..core.numerics import DEGENERATE_FACE_RELATIVE_AREA, SELF_HIT_RELATIVE_DISTANCE
 from . import light_rigs, nodes, occluders, versions
 from .node_build import math_node
-from .sockets import XYZ, matrix_output, socket_in, socket_out
+from .sockets import MATH_INPUTS, XYZ, matrix_output, socket_in, socket_out
 
 SHARED_KIND = "gn_shared"
 LIGHT_GROUP_KIND = "gn_light"
@@ -70,7 +70,7 @@ ACTIVE_COLOR_PROP = "sm_active_color_before"  # on a mesh: its active colour att
 TREE = "GeometryNodeTree"
 
 #: Bump when the emitted structure changes: every tree is rebuilt on next use.
-GN_EMITTER_VERSION = 4
+GN_EMITTER_VERSION = 5
 
 #: Prelude inputs that the light rig gives per light (renamed per light in the IR).
 LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
@@ -704,9 +704,9 @@ def ensure_caster_size_group():
 def ensure_shadow_ray_group():
     """``SM GN shadow ray``: 1 where a caster (Geometry in its own space, Transform its
     world matrix) blocks the ray from Start along the unit Direction for Reach (world
-    units), with the self-hit rule of Min Distance and the own-face rule of Own Face (the
-    index of the caster's face the ray starts from, -1: none); 0 elsewhere
-    (``_caster_blocks``)."""
+    units), with the self-hit rule of Min Distance and the own-face rule: Own Face, the
+    index of the caster's face the ray starts from (flat), Own Vertex, the vertex it starts
+    from, whose faces are its own (Gouraud); -1: none. 0 elsewhere (``_caster_blocks``)."""
 
     def build(tree, given, out):
         invert = _node(tree, "FunctionNodeInvertMatrix", (-600, -600))
@@ -717,7 +717,8 @@ def ensure_shadow_ray_group():
         normal_out = _columns(tree, socket_out(transpose, "Matrix"), (-300, -1100), None, 3)
         _link(tree, _caster_blocks(tree, given["Geometry"], to_local, normal_out,
                                    given["Start"], given["Direction"], given["Reach"],
-                                   given["Min Distance"], (0, 0), None, given["Own Face"]),
+                                   given["Min Distance"], (0, 0), None, given["Own Face"],
+                                   given["Own Vertex"]),
               out["Blocked"])
 
     return _ensure_static(SHADOW_RAY_KIND, "SM GN shadow ray",
@@ -728,7 +729,8 @@ def ensure_shadow_ray_group():
                            ("INPUT", "Direction", "NodeSocketVector"),
                            ("INPUT", "Reach", "NodeSocketFloat"),
                            ("INPUT", "Min Distance", "NodeSocketFloat"),
-                           ("INPUT", "Own Face", "NodeSocketFloat")], build)
+                           ("INPUT", "Own Face", "NodeSocketFloat"),
+                           ("INPUT", "Own Vertex", "NodeSocketFloat")], build)
 
 
 def _group_node(tree, group, location, label, frame, **links):
@@ -776,8 +778,38 @@ def _hit_face_index(tree, cast, location, frame):
     _link(tree, face.outputs["Face Index"], cast.inputs["Attribute"])
 
 
+#: Corners of a hit face compared with the ray's own vertex (Gouraud's own-face rule): a
+#: face of more corners is one of the vertex's own only through its first ones (its
+#: triangles through the vertex are skipped by the plane rule anyway).
+OWN_VERTEX_CORNERS = 4
+
+
+def _face_has_vertex(tree, face, vertex, location, frame):
+    """1 where ``face`` (a face index of the shaded mesh) has a corner at ``vertex``, among
+    its first OWN_VERTEX_CORNERS corners; 0 elsewhere (and for vertex -1)."""
+    x, y = location
+    found = None
+    for k in range(OWN_VERTEX_CORNERS):
+        corners = _node(tree, "GeometryNodeCornersOfFace", (x, y - 180 * k), "corner of hit face")
+        corners.parent = frame
+        _link(tree, face, corners.inputs["Face Index"])
+        corners.inputs["Sort Index"].default_value = k
+        of = _node(tree, "GeometryNodeVertexOfCorner", (x + 180, y - 180 * k))
+        of.parent = frame
+        _link(tree, corners.outputs["Corner Index"], of.inputs["Corner Index"])
+        same = math_node(tree, "COMPARE", of.outputs["Vertex Index"], vertex,
+                     (x + 360, y - 180 * k), frame=frame)
+        socket_in(same.node, MATH_INPUTS[2]).default_value = 0.5  # integer-valued floats
+        exists = math_node(tree, "LESS_THAN", float(k), corners.outputs["Total"],
+                       (x + 360, y - 180 * k - 90), frame=frame)
+        here = math_node(tree, "MULTIPLY", same, exists, (x + 520, y - 180 * k), frame=frame)
+        found = here if found is None else math_node(tree, "MAXIMUM", found, here,
+                                                 (x + 680, y - 180 * k), frame=frame)
+    return found
+
+
 def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach,
-                   min_distance, location, frame, own_face=None):
+                   min_distance, location, frame, own_face=None, own_vertex=None):
     """1 where ``caster`` blocks the ray from ``start`` (world, ``min_distance`` past the
     point) along the unit ``direction`` for ``reach`` (world), 0 elsewhere. The ray is
     taken into the caster's space (the hit or miss of a segment is kept by an affine map);
@@ -785,7 +817,8 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
     triangle's plane: (distance from the point) |d . n_world| with
     d . n_world = (caster's d) . n / |n_world|; and, the own-face rule (``core.raycast``),
     only where the hit face is not ``own_face`` (a socket: the face the ray starts from,
-    -1 for none), so a bent quad does not shadow its own centroid."""
+    -1 for none), so a bent quad does not shadow its own centroid, nor a face with a corner
+    at ``own_vertex`` (the vertex the ray starts from, -1 for none)."""
     x, y = location
     source = _times(tree, to_local, start, True, (x, y), "ray start (caster)", frame)
     along = _times(tree, to_local, direction, False, (x, y - 350),
@@ -832,6 +865,12 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
             other = math_node(tree, "GREATER_THAN", math_node(tree, "ABSOLUTE", other, None,
                                                       (cx + 1100, cy + 150), frame=frame),
                           0.5, (cx + 1250, cy + 150), "not its own face", frame)
+            if own_vertex is not None:
+                around = _face_has_vertex(tree, cast.outputs["Attribute"], own_vertex,
+                                          (cx + 950, cy + 900), frame)
+                other = math_node(tree, "MULTIPLY", other, math_node(
+                    tree, "SUBTRACT", 1.0, around, (cx + 1650, cy + 900), frame=frame),
+                    (cx + 1650, cy + 150), "not a face of its vertex", frame)
             beyond = math_node(tree, "MULTIPLY", beyond, other, (cx + 1250, cy + 50),
                            frame=frame)
         counts = math_node(tree, "MULTIPLY", cast.outputs["Is Hit"], beyond, (cx + 1250, cy),
@@ -854,14 +893,15 @@ def _caster_blocks(tree, geometry, to_local, normal_out, start, direction, reach
 
 
 def _visibility(tree, casters, light_vector, kind, world_p, min_distance, location, frame,
-                own_face=None):
+                own_face=None, own_vertex=None):
     """1 where no caster is hit between the point and the light (its centre, or towards
     the sun), 0 where one is: the numpy pass's rule (``core.raycast``). The ray starts
     ``min_distance`` along itself from the point and stops as far before the light (so
     the point's own faces are never hit); a hit counts only where the point is farther
     than ``min_distance`` from the hit triangle's plane (coplanar faces, grazing light),
     and, on the first caster, not on ``own_face`` (a socket: the face index flat points
-    start from when the shaded mesh casts; None: every face may hit).
+    start from when the shaded mesh casts) nor on a face with a corner at ``own_vertex``
+    (Gouraud's vertex); None: every face may hit.
     Blender's Raycast gives the closest hit only: a rejected grazing hit hides what lies
     beyond it on that ray (docs/geometry-nodes.md)."""
     x, y = location
@@ -885,10 +925,11 @@ def _visibility(tree, casters, light_vector, kind, world_p, min_distance, locati
                           "shadow ray", frame, geometry=caster.geometry,
                           transform=caster.transform, start=start, direction=direction,
                           min_distance=min_distance)
-        if number == 0 and own_face is not None:
-            _link(tree, own_face, ray.inputs["Own Face"])
-        else:
-            ray.inputs["Own Face"].default_value = -1.0
+        for name, own in (("Own Face", own_face), ("Own Vertex", own_vertex)):
+            if number == 0 and own is not None:
+                _link(tree, own, ray.inputs[name])
+            else:
+                ray.inputs[name].default_value = -1.0
         if isinstance(reach, float):
             ray.inputs["Reach"].default_value = reach
         else:
@@ -1254,14 +1295,25 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
                     _link(tree, other.outputs["Geometry"], socket_in(join, "Geometry"))
                 casters.append(_Caster(socket_out(join, "Geometry"), info.outputs["Transform"]))
             scale = _scene_scale(tree, casters, (-1500, -1500), shadow_frame)
-            # flat: a face never shadows its own centroid (the own-face rule); the Index
-            # there is the face's, evaluated on the face domain (Field on Domain below).
-            # Gouraud keeps the plane rule alone here (docs/geometry-nodes.md)
-            own_face = None
-            if shadows.self_casts and frequency == "flat":
-                own_face = _node(tree, "GeometryNodeInputIndex", (-1500, -1800),
-                                 "own face").outputs[0]
-                own_face.node.parent = shadow_frame
+            # the own-face rule on the shaded mesh itself: flat, a face never shadows its
+            # centroid (the Index there is the face's: the colour is evaluated on the face
+            # domain, Field on Domain below); Gouraud, no face around a vertex shadows it
+            # (the Index is the vertex's, or on the corner domain the corner's, whose
+            # vertex Vertex of Corner gives)
+            own_face = own_vertex = None
+            if shadows.self_casts:
+                index = _node(tree, "GeometryNodeInputIndex", (-1500, -1800), "own index")
+                index.parent = shadow_frame
+                if frequency == "flat":
+                    own_face = index.outputs[0]
+                elif domain == "POINT":
+                    own_vertex = index.outputs[0]
+                else:
+                    of = _node(tree, "GeometryNodeVertexOfCorner", (-1300, -1800),
+                               "own vertex")
+                    of.parent = shadow_frame
+                    _link(tree, index.outputs[0], of.inputs["Corner Index"])
+                    own_vertex = of.outputs["Vertex Index"]
             min_distance = math_node(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                  (-100, -1500), "self-hit distance", shadow_frame)
         for index, light in enumerate(light_objects):
@@ -1284,7 +1336,8 @@ def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_object
             if shadows is not None and shadows.casting[index]:
                 visible = _visibility(tree, casters, rig.outputs["light_vector"],
                                       kinds[index], world_p, min_distance,
-                                      (100, -2000 - 1500 * index), shadow_frame, own_face)
+                                      (100, -2000 - 1500 * index), shadow_frame, own_face,
+                                      own_vertex)
                 radiance = _vector(tree, "SCALE", radiance, visible, (-50, y - 100),
                                    f"{light.name} x visibility")
             add = _node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}",

@@ -643,20 +643,26 @@ def test_shadows_in_a_fresh_blender_without_the_extension_follow_a_moved_occlude
 
 
 #: Suzanne's flat faces whose GN shadow differs from the numpy pass's: measured 1 (face
-#: 138 of bpy's monkey under this light, bpy 4.5.18; not diagnosed further), against 103
-#: before the own-face rule reached the Geometry Nodes backend.
-SUZANNE_BOUNDARY_FACES = 1
+#: 138 of bpy's monkey under this light, bpy 4.5.18; not diagnosed further), against 112
+#: before the own-face rule reached the Geometry Nodes backend. Gouraud: none differ.
+SUZANNE_BOUNDARY_FACES = {"flat": 1, "gouraud": 0}
 
 
-def test_live_flat_faces_never_shadow_their_own_centroid():
+@pytest.mark.parametrize("frequency, smooth", [("flat", False), ("gouraud", True),
+                                               ("gouraud", False)])
+def test_live_colours_keep_the_own_face_rule_on_bent_faces(frequency, smooth):
     """Suzanne's quads are not planar: a centroid lies off both of its triangles, and its
-    shadow ray met its own face in a third of the lit faces. The live modifier's flat
-    colours skip the face a ray starts from, as the numpy pass does (core.raycast's
-    own-face rule): the two agree face for face, but for a measured edge case."""
+    shadow ray met its own face in a third of the lit faces; a vertex's ray can meet the
+    far triangle of a bent quad around it. The live modifier skips, as the numpy pass does
+    (core.raycast's own-face rule), the face a flat ray starts from and every face around
+    a Gouraud vertex (per vertex when smooth, per corner when not): the two agree point
+    for point, but for a measured edge case."""
     for obj in [o for o in bpy.data.objects if o.type == "MESH"]:
         bpy.data.objects.remove(obj)
     bpy.ops.mesh.primitive_monkey_add(location=(0.0, 0.0, 1.0))
     monkey = bpy.context.object
+    if smooth:
+        monkey.data.shade_smooth()
     for obj in [o for o in bpy.data.objects if o.type == "LIGHT"]:
         bpy.data.objects.remove(obj)
     data = bpy.data.lights.new("key", "POINT")
@@ -665,12 +671,13 @@ def test_live_flat_faces_never_shadow_their_own_centroid():
     bpy.context.scene.collection.objects.link(light)
     light.location = (4.0, -4.0, 5.0)
     bpy.context.view_layer.update()
-    first = [p.loop_start for p in monkey.data.polygons]  # flat colours are per corner
-    expected = numpy_colors(monkey, "lambert", "flat", shadows=True)[first]
-    unshadowed = numpy_colors(monkey, "lambert", "flat", shadows=False)[first]
+    # flat colours are stored per corner: one per face is compared
+    pick = [p.loop_start for p in monkey.data.polygons] if frequency == "flat" else slice(None)
+    expected = numpy_colors(monkey, "lambert", frequency, shadows=True)[pick]
+    unshadowed = numpy_colors(monkey, "lambert", frequency, shadows=False)[pick]
     shadowed = (expected.max(axis=1) == 0) & (unshadowed.max(axis=1) > 0)
     assert shadowed.sum() > 5  # the brows and ears shadow the face: there is something
-    sm.apply([monkey], "lambert", "flat", shadows=True)
-    got = evaluated_colors(monkey, "flat")[first]
+    sm.apply([monkey], "lambert", frequency, shadows=True)
+    got = evaluated_colors(monkey, frequency)[pick]
     differ = (got.max(axis=1) == 0) != (expected.max(axis=1) == 0)
-    assert differ.sum() <= SUZANNE_BOUNDARY_FACES, np.flatnonzero(differ)[:10]
+    assert differ.sum() <= SUZANNE_BOUNDARY_FACES[frequency], np.flatnonzero(differ)[:10]
