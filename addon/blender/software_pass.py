@@ -333,8 +333,10 @@ def _topology_source(obj, evaluated):
                         f"shaded the mesh before modifiers")
 
 
-def _read(obj, evaluated, frequency):
-    """Object-space arrays for the pass, in the original mesh's topology."""
+def _read(obj, evaluated, frequency, topology=False):
+    """Object-space arrays for the pass, in the original mesh's topology. topology: Gouraud
+    reads the faces too (corner_verts, face_offsets), for the own-face rule of shadow rays
+    (``_own_faces``); read here, with the rest, so the pass reads each mesh once."""
     source, keep, note = _topology_source(obj, evaluated)
     original = obj.data
     mesh = source if source is not None else original
@@ -355,6 +357,10 @@ def _read(obj, evaluated, frequency):
             data["corner_normals"] = mesh_io.read_corner_normals(
                 original if keep is not None else mesh)
         data["domain"] = "POINT" if domain == "POINT" else "CORNER"
+        if topology:
+            if "corner_verts" not in data:
+                data["corner_verts"] = mesh_io.read_corner_verts(mesh)
+            data["face_offsets"] = mesh_io.read_face_offsets(mesh)
     else:
         data["corner_verts"] = mesh_io.read_corner_verts(original)
         data["face_offsets"] = mesh_io.read_face_offsets(original)
@@ -407,8 +413,9 @@ class _Job:
     colors: np.ndarray | None = None  # (count, 4) RGBA, a view of the batch's buffer
 
 
-def _prepare(obj, model, frequency, depsgraph) -> _Job:
-    """Validate what needs the mesh, evaluate it and read it (object space)."""
+def _prepare(obj, model, frequency, depsgraph, topology=False) -> _Job:
+    """Validate what needs the mesh, evaluate it and read it (object space); topology: see
+    ``_read``."""
     started = time.perf_counter()
     report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
                           attribute=ATTRIBUTES[frequency])
@@ -425,7 +432,7 @@ def _prepare(obj, model, frequency, depsgraph) -> _Job:
                        "are not shaded): end the node tree with a Realize Instances node")
         if len(evaluated.polygons) == 0:
             raise Skip("its mesh has no faces (nothing to shade)")
-        data, timings = _read(obj, evaluated, frequency)
+        data, timings = _read(obj, evaluated, frequency, topology)
     finally:
         evaluated_object.to_mesh_clear()
     report.timings.update(timings)
@@ -478,16 +485,14 @@ def _own_faces(group, frequency, caster):
     owner -1, which every face may block."""
     owners, keys, sample = [], [], 0
     for job in group:
-        data, mesh = job.data, job.obj.data
-        face_offsets = data.get("face_offsets")
-        if face_offsets is None:  # Gouraud reads no faces for the shading itself
-            face_offsets = mesh_io.read_face_offsets(mesh)
-        if frequency == "flat":
+        data = job.data
+        face_offsets = data.get("face_offsets")  # Gouraud: read when a caster exists
+        if face_offsets is None:
+            own = None
+        elif frequency == "flat":
             own = core_shadows.own_faces(caster, job.obj.name, face_offsets)
         else:
-            corner_verts = data.get("corner_verts")
-            if corner_verts is None:
-                corner_verts = mesh_io.read_corner_verts(mesh)
+            corner_verts = data["corner_verts"]
             samples = (np.arange(job.count) if data["domain"] == "POINT" else corner_verts)
             own = core_shadows.own_faces(caster, job.obj.name, face_offsets, corner_verts,
                                          samples=samples, sample_offset=sample)
@@ -684,7 +689,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
                 continue
             _validate(obj)
             matrix = obj.matrix_world
-            job = _prepare(obj, model, frequency, depsgraph)
+            job = _prepare(obj, model, frequency, depsgraph, topology=caster is not None)
             job.key, job.matrix = key, matrix.copy()
             jobs.append(job)
             report.objects.append(job.report)
