@@ -643,7 +643,7 @@ def test_shadows_in_a_fresh_blender_without_the_extension_follow_a_moved_occlude
 
 
 #: Suzanne's flat faces whose GN shadow differs from the numpy pass's: measured 1 (face
-#: 138 of bpy's monkey under this light, bpy 4.5.18; not diagnosed further), against 112
+#: 138 of bpy's monkey under this light, bpy 4.5.18 and 5.3.1; not diagnosed further), against 112
 #: before the own-face rule reached the Geometry Nodes backend. Gouraud: none differ.
 SUZANNE_BOUNDARY_FACES = {"flat": 1, "gouraud": 0}
 
