@@ -12,6 +12,7 @@ the pages show, so a page cannot show a command that does not make its image):
   commands       every ```sh block of README.md and docs/*.md that writes into
                  docs/images/, run as shown (this Python in place of .venv-bpy*/bin/python)
   demo           what make demo writes, its sheet copied to docs/images/lookdev_sheet.png
+                 and its report's screenshot (report_chromium.png, where Chromium is)
   panel          docs/panel.txt and README's sketch of the panel (panel_sketch.py)
   explorer       docs/explorer.json and its plots (explorer_numbers.py; the screenshot
                  docs/images/explorer.png only where Chromium is installed)
@@ -215,6 +216,26 @@ def demo() -> None:
     seconds = time.perf_counter() - start
     shutil.copyfile(out / "sheet.png", IMAGES / "lookdev_sheet.png")
     write_measured({"demo_seconds": f"{seconds:.0f}"})
+    report_screenshot()
+
+
+#: The report's screenshot (docs/comparing.md): the demo's report, sorted by RMSE.
+REPORT_VIEW, REPORT_SIZE = "sort=rmse", (1300, 1500)
+
+
+def report_screenshot() -> None:
+    """docs/images/report_chromium.png from the demo's out/report.html, where Chromium is
+    installed (tests/browser.py); elsewhere the image is left as it is, and said so."""
+    from tests import browser
+
+    page = ROOT / "out" / "report.html"
+    if browser.CHROMIUM is None:
+        print("Chromium is not installed: docs/images/report_chromium.png is left as it is")
+        return
+    console = browser.screenshot(f"{page.as_uri()}#{REPORT_VIEW}",
+                                 IMAGES / "report_chromium.png", REPORT_SIZE)
+    if console:
+        raise SystemExit("the report logged: " + "; ".join(console))
 
 
 def panel() -> None:
