@@ -35,12 +35,12 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field
 
 import bpy
 
 from ..core import ir, lighting
 from ..core.models import Model
+from ..core.node_plans import PRELUDE_SOCKETS, GroupPlan, plan  # noqa: F401
 from .sockets import MATH_INPUTS, VECTOR_MATH_INPUTS, XYZ, socket_in, socket_out
 
 #: Bump when the emitted node structure changes: every group is then rebuilt on next use.
@@ -51,27 +51,6 @@ VERSION_PROP = "sm_version"
 KIND_PROP = "sm_kind"  # "model" for model groups, other values for the helper groups
 GROUP_PREFIX = "SM "
 
-#: The group's prelude inputs, in order, with their tooltips. (The falloff is the model's
-#: own inputs: the prelude computes the attenuation from them.)
-PRELUDE_SOCKETS = {
-    "P": "Surface position, world space: connect Geometry > Position",
-    "normal": "Surface normal, world space: Geometry > Normal (smooth) or True Normal (flat)",
-    "view_vector": "Towards the viewer: Geometry > Incoming (with view_w = 0), or a camera "
-                   "position (with view_w = 1)",
-    "view_w": "0: view_vector is a direction; 1: it is the viewer's position",
-    "light_vector": "The light's position (light_w = 1) or the unit direction towards it "
-                    "(a sun, light_w = 0)",
-    "light_w": "1 for a light with a position, 0 for a sun",
-    "light_color": "Radiant intensity times color: P/(4 pi) color for a point or spot of P "
-                   "watts, P/pi for an area light, the strength for a sun",
-    "spot_direction": "The way a spot or area light points (its -Z axis)",
-    "spot_cos_half_angle": "cos(spot size / 2)",
-    "spot_smooth": "1 / ((1 - cos(size/2)) spot blend): the cone edge's slope",
-    "light_is_spot": "1 for a spot light (masked by its cone)",
-    "light_is_area": "1 for an area light (a cosine lobe around spot_direction)",
-}
-
-OUTPUTS = ("Radiance", "Ambient")
 
 # Layout, in node-editor units.
 COLUMN_WIDTH = 190.0
@@ -92,47 +71,6 @@ _VECTOR_MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVI
                 "max": "MAXIMUM", "min": "MINIMUM", "abs": "ABSOLUTE", "neg": "SCALE",
                 "dot": "DOT_PRODUCT", "cross": "CROSS_PRODUCT", "length": "LENGTH",
                 "normalize": "NORMALIZE", "reflect": "REFLECT"}
-
-
-# --------------------------------------------------------------------------------------
-# What a group computes (pure IR, no bpy)
-# --------------------------------------------------------------------------------------
-
-@dataclass
-class GroupPlan:
-    """What a model's group computes: outputs (name -> Expr) and the named terms, in order,
-    each (name, Expr, label) for the frames."""
-
-    outputs: dict
-    terms: list = field(default_factory=list)
-    inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
-
-
-def _label(name: str, line: str, expr: ir.Expr) -> str:
-    text = line.strip() if line.strip().startswith(name) else f"{name} = {expr!r}"
-    return text if len(text) <= 63 else text[:60] + "..."
-
-
-def plan(model: Model) -> GroupPlan:
-    """The expressions and terms of ``model``'s group."""
-    prelude = lighting.prelude()
-    prelude_lines = lighting.PRELUDE_TEXT.splitlines()
-    model_lines = model.text.splitlines()
-    named = []  # (name, expr, label)
-    for name, expr in prelude.names.items():
-        line = prelude_lines[prelude.lines[name] - 1] if prelude.lines.get(name) else ""
-        named.append((name, expr, _label(name, line, expr)))
-    for name, expr in model.terms.names.items():
-        number = model.terms.lines.get(name)
-        line = model_lines[number - 1] if number and number <= len(model_lines) else ""
-        named.append((name, expr, _label(name, line, expr)))
-    named.append(("ambient", model.ambient, "ambient"))
-
-    outputs = dict(zip(OUTPUTS, (model.radiance, model.ambient)))
-    terms = named
-    inputs = {n: s.ir_type for n, s in model.inputs.items()}
-    inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
-    return GroupPlan(outputs, terms, inputs)
 
 
 def model_version(model: Model) -> str:

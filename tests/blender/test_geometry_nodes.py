@@ -18,6 +18,7 @@ import pytest
 
 import addon.api as sm
 from addon.blender import geometry_nodes as gn, materials, nodes
+from addon.blender.geometry_nodes import casters as gn_casters
 from addon.blender.sockets import socket_in
 from addon.core import bundled, models
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
@@ -532,7 +533,7 @@ def test_casters_beyond_the_separate_ones_are_joined_alike(monkeypatch):
     grid, torus, cube, _ = shadow_scene()
     for number in range(3):
         bpy.ops.mesh.primitive_ico_sphere_add(radius=0.3, location=(-2 + number, 1.5, 1.2))
-    monkeypatch.setattr(gn, "SEPARATE_CASTERS", 2)
+    monkeypatch.setattr(gn_casters, "SEPARATE_CASTERS", 2)
     expected = numpy_colors(grid, "lambert", "gouraud", shadows=True)
     sm.apply([grid], "lambert", "gouraud", shadows=True)
     tree = gn.our_modifiers(grid)[0].node_group
@@ -549,8 +550,8 @@ def test_a_caster_proxy_copy_that_refuses_a_setting_is_not_rebuilt_again(monkeyp
     obj = bpy.context.object
     obj.modifiers.new("Subdivision", "SUBSURF").levels = 2
     proxy = gn.caster_proxy(obj)
-    settings = gn._settings
-    monkeypatch.setattr(gn, "_settings", lambda m: {  # the source has one more setting
+    settings = gn_casters.modifier_settings
+    monkeypatch.setattr(gn_casters, "modifier_settings", lambda m: {  # the source has one more setting
         **settings(m), **({"not_a_setting": 1} if m.id_data == obj else {})})
     assert gn.sync_caster_stack(proxy, obj)  # the extra setting differs: rebuilt once
     assert list(proxy[gn.REFUSED_PROP]) == ["0:not_a_setting"]

@@ -1,0 +1,348 @@
+"""What the node backends' groups compute, in IR (no bpy): the plan of a model's shader
+group (its outputs and its named terms, for the frames) and, for the Geometry Nodes
+backend, that plan with the view bound, one variant per light kind and falloff, rewritten
+for Blender's field evaluator (``for_fields``: fewer per-point operations, the same values)
+and cut into a shared group (what no light reads) and one group per light kind.
+``blender.nodes`` and ``blender.geometry_nodes`` emit these plans as node trees."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+from . import ir, lighting
+from .lighting import Light
+from .models import Model
+
+#: The group's prelude inputs, in order, with their tooltips. (The falloff is the model's
+#: own inputs: the prelude computes the attenuation from them.)
+PRELUDE_SOCKETS = {
+    "P": "Surface position, world space: connect Geometry > Position",
+    "normal": "Surface normal, world space: Geometry > Normal (smooth) or True Normal (flat)",
+    "view_vector": "Towards the viewer: Geometry > Incoming (with view_w = 0), or a camera "
+                   "position (with view_w = 1)",
+    "view_w": "0: view_vector is a direction; 1: it is the viewer's position",
+    "light_vector": "The light's position (light_w = 1) or the unit direction towards it "
+                    "(a sun, light_w = 0)",
+    "light_w": "1 for a light with a position, 0 for a sun",
+    "light_color": "Radiant intensity times color: P/(4 pi) color for a point or spot of P "
+                   "watts, P/pi for an area light, the strength for a sun",
+    "spot_direction": "The way a spot or area light points (its -Z axis)",
+    "spot_cos_half_angle": "cos(spot size / 2)",
+    "spot_smooth": "1 / ((1 - cos(size/2)) spot blend): the cone edge's slope",
+    "light_is_spot": "1 for a spot light (masked by its cone)",
+    "light_is_area": "1 for an area light (a cosine lobe around spot_direction)",
+}
+
+OUTPUTS = ("Radiance", "Ambient")
+
+
+# --------------------------------------------------------------------------------------
+# The shader group's plan
+# --------------------------------------------------------------------------------------
+
+@dataclass
+class GroupPlan:
+    """What a model's group computes: outputs (name -> Expr) and the named terms, in order,
+    each (name, Expr, label) for the frames."""
+
+    outputs: dict
+    terms: list = field(default_factory=list)
+    inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
+
+
+def _label(name: str, line: str, expr: ir.Expr) -> str:
+    text = line.strip() if line.strip().startswith(name) else f"{name} = {expr!r}"
+    return text if len(text) <= 63 else text[:60] + "..."
+
+
+def plan(model: Model) -> GroupPlan:
+    """The expressions and terms of ``model``'s group."""
+    prelude = lighting.prelude()
+    prelude_lines = lighting.PRELUDE_TEXT.splitlines()
+    model_lines = model.text.splitlines()
+    named = []  # (name, expr, label)
+    for name, expr in prelude.names.items():
+        line = prelude_lines[prelude.lines[name] - 1] if prelude.lines.get(name) else ""
+        named.append((name, expr, _label(name, line, expr)))
+    for name, expr in model.terms.names.items():
+        number = model.terms.lines.get(name)
+        line = model_lines[number - 1] if number and number <= len(model_lines) else ""
+        named.append((name, expr, _label(name, line, expr)))
+    named.append(("ambient", model.ambient, "ambient"))
+
+    outputs = dict(zip(OUTPUTS, (model.radiance, model.ambient)))
+    terms = named
+    inputs = {n: s.ir_type for n, s in model.inputs.items()}
+    inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
+    return GroupPlan(outputs, terms, inputs)
+
+
+
+# --------------------------------------------------------------------------------------
+# The Geometry Nodes backend's plans
+# --------------------------------------------------------------------------------------
+
+#: Prelude inputs that the light rig gives per light (renamed per light in the IR).
+LIGHT_SOCKETS = ("light_vector", "light_color", "spot_direction", "spot_cos_half_angle",
+                 "spot_smooth")
+
+#: Prelude inputs fixed by the light's kind: bound as constants, so the IR folds them.
+KIND_CONSTANTS = ("light_w", "light_is_spot", "light_is_area")
+
+def light_input(name: str, index: int) -> str:
+    return f"{name} {index + 1}"
+
+# --------------------------------------------------------------------------------------
+# What the groups compute (pure IR)
+# --------------------------------------------------------------------------------------
+
+def model_terms(model: Model, view_w: float):
+    """The model's plan (``plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
+    base = plan(model)
+    view = {"view_w": ir.const(float(view_w))}
+    exprs = ir.replace_inputs([base.outputs["Radiance"], base.outputs["Ambient"]]
+                              + [e for _, e, _ in base.terms], view)
+    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[2:])]
+    return exprs[0], exprs[1], terms
+
+#: The falloff a light group may be specialized for (see ``variants``).
+FAST_FALLOFF = "inverse_square"
+
+def variants(model: Model, kind: str) -> list:
+    """The falloffs to build light groups for: None (any, read from the ``falloff``
+    input) and, for lights that fall off, the physical inverse square bound as a constant
+    (``1 / (r r)`` instead of ``1 / (c + l r + q r^2)``: a *Switch* on the input picks it,
+    and a Switch on a single value evaluates only the branch it takes)."""
+    if kind == "SUN" or "falloff" not in model.inputs:
+        return [None]
+    return [None, FAST_FALLOFF]
+
+def radiance_for_kind(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
+    """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
+    ``falloff`` choice when given), rewritten for fields (``for_fields``). A term that the
+    binding changed is named for the variant (``attenuation_linear (sun)``), so the shared
+    group never gives two variants' different values one name."""
+    constants = lighting.light_bindings(Light(kind, 1.0))
+    mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
+    qualifier = kind.lower()
+    if falloff is not None:
+        mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
+        qualifier += f", {falloff}"
+    bound = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
+    exprs = for_fields(bound)
+    return exprs[0], [(n if b is old else f"{n} ({qualifier})", e, label)
+                      for (n, old, label), b, e in zip(terms, bound[1:], exprs[1:])]
+
+# --------------------------------------------------------------------------------------
+# Lowering for fields (pure IR): fewer per-point operations, the same values
+# --------------------------------------------------------------------------------------
+
+#: The inputs that vary from point to point in a modifier's tree; everything else (model
+#: parameters, the light rigs' outputs, the camera) is a single value, computed once.
+VARYING = frozenset({"P", "normal"})
+
+def for_fields(roots) -> list:
+    """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
+    field evaluator does less per point; the values are the same up to float rounding, and
+    a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
+    a float3 add 0.5 ms, a Scale 0.66, a dot product 1.3, a length 1.9, a scalar operation
+    0.15, Vector Math *Normalize* 3.7-4.1. So, from the radiance down (nodes only the terms
+    read are rewritten alike):
+
+    - ``normalize(v)`` is ``v * (1 / length(v))`` (about 2.8 ms; both give 0 for a zero
+      vector: Math > Divide gives 0 for 1 / 0), the numpy pass's own lowering of it;
+    - a product of colours or vectors is regrouped: its single-value factors multiplied
+      together once (free), its per-point scalars together (scalar products), and one float3
+      product for each (``kd * max(n.l, 0) * (light_color * attenuation)`` was three float3
+      products per point, is one); a per-point sum of two such products times the rest is
+      distributed (Blinn-Phong's ``(diff + spec) * E``: three float3 operations, not
+      five; a sum, not a difference, whose terms cancel less often). Not done: ``dot(a, v * s)`` as ``dot(a, v) * s`` (one float3 product fewer,
+      0.66 ms): it reorders a sum that cancels at the terminator, where the numpy pass,
+      which does not do it either, would differ by more than the agreement allows
+      (``program.REWRITES``' note)."""
+    roots = list(roots)
+    uses: dict[int, int] = {}
+    for node in ir.walk(roots[:1]):
+        for a in node.args:
+            uses[id(a)] = uses.get(id(a), 0) + 1
+    keep = []  # the Exprs made here stay alive, so no id is reused while the memos live
+    varying: dict[int, bool] = {}
+
+    def varies(e: ir.Expr) -> bool:
+        if id(e) not in varying:
+            for node in ir.walk([e]):
+                if id(node) not in varying:
+                    keep.append(node)
+                    varying[id(node)] = (node.value in VARYING if node.op == "input"
+                                         else any(varying[id(a)] for a in node.args))
+        return varying[id(e)]
+
+    def single_use(e: ir.Expr) -> bool:
+        return uses.get(id(e), 0) == 1
+
+    def product(factors):
+        result = None
+        for f in factors:
+            result = f if result is None else ir.make("mul", result, f)
+        return result
+
+    memo: dict[int, ir.Expr] = {}
+
+    def rewrite(e: ir.Expr) -> ir.Expr:
+        if id(e) in memo:
+            return memo[id(e)]
+        if e.op == "normalize":
+            v = rewrite(e.args[0])
+            new = ir.make("mul", v, ir.make("div", ir.const(1.0), ir.make("length", v)))
+        elif e.op == "mul" and e.type != ir.SCALAR and varies(e):
+            leaves = []
+
+            def leaves_of(node):
+                found = []
+                for a in node.args:
+                    found += leaves_of(a) if a.op == "mul" and single_use(a) else [a]
+                return found
+
+            def collect(node):
+                leaves.extend(rewrite(a) for a in leaves_of(node))
+
+            collect(e)
+            originals = {id(r): o for o, r in zip(leaves_of(e), leaves)}
+            wide = [f for f in leaves if f.type != ir.SCALAR]
+            scalars = [f for f in leaves if f.type == ir.SCALAR]
+            once = [f for f in wide if not varies(f)]
+            per_point = [f for f in wide if varies(f)]
+            if once:  # single-value scalars go into the single-value colour, for free
+                once += [f for f in scalars if not varies(f)]
+                scalars = [f for f in scalars if varies(f)]
+            else:  # per-point scalars first, the single ones last, then one float3 product
+                scalars = [f for f in scalars if varies(f)] + \
+                          [f for f in scalars if not varies(f)]
+            parts = [split_product(a, varies) for a in per_point[0].args] \
+                if len(per_point) == 1 and per_point[0].op == "add" \
+                and single_use(originals[id(per_point[0])]) else [None]
+            if None not in parts:  # (a s + b t) u = (a u) s + (b u) t: 3 float3 ops, not 5
+                new = ir.make(per_point[0].op, *(
+                    ir.make("mul", product([f for f in (product(scalars), s) if f is not None]),
+                            product(once + [w])) for s, w in parts))
+            else:
+                new = product([f for f in (product(scalars), product(once)) if f is not None]
+                              + per_point)
+        elif e.args:
+            args = tuple(rewrite(a) for a in e.args)
+            new = e if all(n is o for n, o in zip(args, e.args)) else ir.make(e.op, *args)
+        else:
+            new = e
+        keep.append(new)
+        memo[id(e)] = new
+        return new
+
+    for node in ir.walk(roots):  # children first: no deep recursion
+        rewrite(node)
+    return [memo[id(r)] for r in roots]
+
+def shared_name(expr: ir.Expr, names: dict) -> str:
+    name = names.get(id(expr))
+    if name is not None:
+        return name
+    return "shared " + hashlib.sha256(repr(expr).encode()).hexdigest()[:6]
+
+def light_frontier(radiance: ir.Expr) -> list:
+    """The light-independent nodes that light-dependent nodes read (N, V, ...), in walk
+    order: computed once per point in the shared group, inputs of each light's group."""
+    depends: set[int] = set()
+    frontier: dict[int, ir.Expr] = {}
+    for node in ir.walk([radiance]):
+        if node.op == "input" and node.value in LIGHT_SOCKETS:
+            depends.add(id(node))
+        elif any(id(a) in depends for a in node.args):
+            depends.add(id(node))
+            for a in node.args:
+                if id(a) not in depends and a.op not in ("const", "input"):
+                    frontier[id(a)] = a
+    if id(radiance) not in depends and radiance.op not in ("const", "input"):
+        frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
+    return list(frontier.values())
+
+def plan_inputs(model: Model, used: dict, extra: dict) -> dict:
+    """Socket order: model parameters, P, normal, view_vector, then ``extra``."""
+    inputs = {n: s.ir_type for n, s in model.inputs.items() if n in used}
+    for name in ("P", "normal", "view_vector"):
+        if name in used:
+            inputs[name] = lighting.PRELUDE_INPUTS[name]
+    inputs.update({n: t for n, t in extra.items() if n in used})
+    return inputs
+
+def light_plan(model: Model, kind: str, view_w: float,
+               falloff: str | None = None) -> GroupPlan:
+    """One light of ``kind`` (and ``falloff``, see ``variants``): output ``Radiance``;
+    inputs the parameters and prelude inputs it reads, the light's sockets
+    (``LIGHT_SOCKETS``) and the shared values it reads (``shared_plan``'s outputs, by
+    name)."""
+    radiance, ambient, terms = model_terms(model, view_w)
+    radiance, terms = radiance_for_kind(radiance, terms, kind, falloff, model)
+    names = {id(e): n for n, e, _ in terms}
+    cut = {e: ir.inp(shared_name(e, names), e.type) for e in light_frontier(radiance)}
+    exprs = ir.replace_nodes([radiance] + [e for _, e, _ in terms], cut)
+    radiance = exprs[0]
+    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[1:])
+            if e.op not in ("const", "input")]
+    used = ir.inputs_of([radiance])
+    extra = {node.value: node.type for node in cut.values()}
+    extra.update({n: lighting.PRELUDE_INPUTS[n] for n in LIGHT_SOCKETS})
+    return GroupPlan({"Radiance": radiance}, kept, plan_inputs(model, used, extra))
+
+def split_product(e: ir.Expr, varies):
+    """(per-point scalar, single-value colour or vector) when ``e`` is their product, else
+    None."""
+    if e.op != "mul":
+        return None
+    a, b = e.args
+    if b.type == ir.SCALAR:
+        a, b = b, a
+    if a.type == ir.SCALAR and b.type != ir.SCALAR and not varies(b):
+        return a, b
+    return None
+
+def unit_normal_mapping() -> dict:
+    """``N = normalize(normal)`` (as ``for_fields`` writes it) -> ``normal``: for a rigid
+    transform the normals are Blender's own, unit length already (the numpy pass skips the
+    normalize there too, ``Transform.keeps_unit_normals``)."""
+    normal = ir.inp("normal", lighting.PRELUDE_INPUTS["normal"])
+    return {for_fields([ir.make("normalize", normal)])[0]: normal}
+
+def shared_plan(model: Model, kinds, view_w: float,
+                unit_normals: bool = False) -> GroupPlan:
+    """What every light reads and does not depend on the light (N, V, ...), once per
+    point, and the ambient term: outputs ``Ambient`` then the shared values by name.
+    ``unit_normals``: the normals are unit length (``unit_normal_mapping``); the outputs
+    keep their names, so the light groups are the same."""
+    radiance, ambient, base_terms = model_terms(model, view_w)
+    outputs = {"Ambient": ambient}
+    terms = {}
+    for kind in dict.fromkeys(kinds):
+        for falloff in variants(model, kind):
+            kind_radiance, kind_terms = radiance_for_kind(radiance, base_terms, kind, falloff,
+                                                       model)
+            names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
+            for expr in light_frontier(kind_radiance):
+                outputs.setdefault(shared_name(expr, names), expr)
+            for term in kind_terms:
+                terms.setdefault(id(term[1]), term)
+    if unit_normals:
+        mapping = unit_normal_mapping()
+        names = list(outputs)
+        outputs = dict(zip(names, ir.replace_nodes(list(outputs.values()), mapping)))
+        term_list = list(terms.values())
+        exprs = ir.replace_nodes([e for _, e, _ in term_list], mapping)
+        terms = {id(e): (n, e, label) for (n, _, label), e in zip(term_list, exprs)}
+    roots = list(outputs.values())
+    reachable = {id(n) for n in ir.walk(roots)}
+    kept = [(n, e, label) for n, e, label in terms.values() if id(e) in reachable]
+    return GroupPlan(outputs, kept, plan_inputs(model, ir.inputs_of(roots), {}))
+
+def reads_view(model: Model) -> bool:
+    """True when the model's colour depends on where the viewer is."""
+    base = plan(model)
+    return "view_vector" in ir.inputs_of(list(base.outputs.values()))
