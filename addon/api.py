@@ -86,9 +86,9 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows
     unknown name or a removed object raises ValueError before anything changes; what is
     not objects raises TypeError.
     """
-    from .blender import materials
+    from .blender import applying
 
-    return materials.apply(objects, model, frequency, params, scene=scene, shadows=shadows,
+    return applying.apply(objects, model, frequency, params, scene=scene, shadows=shadows,
                            backend=backend)
 
 
@@ -100,9 +100,9 @@ def revert(objects) -> dict:
     apply put there (a renamed copy of ours, a material of the user's carrying our
     properties) is left as it is. ``objects`` as for ``apply``. Returns {'restored':
     number of slots, 'kept': [(object name, slot index, material name)] left as they are}."""
-    from .blender import materials
+    from .blender import applying
 
-    return materials.revert(objects)
+    return applying.revert(objects)
 
 
 def fit(objects_or_material, model, *, frequency="phong", params_fixed=None):

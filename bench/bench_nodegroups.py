@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 import bpy  # noqa: E402
-
+from addon.blender import applying  # noqa: E402
 from addon.blender import materials, nodes  # noqa: E402
 from addon.core import bundled  # noqa: E402
 
@@ -83,7 +83,7 @@ def main(argv=None):
     base = cycles_times(objects, tmp)
     rows = []
     for model in bundled():
-        materials.apply(objects, model.id)
+        applying.apply(objects, model.id)
         seconds = cycles_times(objects, tmp)
         group = nodes.ensure_group(model)
         material = objects[0].material_slots[0].material
@@ -99,7 +99,7 @@ def main(argv=None):
         again = _render_seconds(tmp / "eevee-warm2.exr")
         eevee_base = warm - again
         for row, model in zip(rows, bundled()):
-            materials.apply(objects, model.id)
+            applying.apply(objects, model.id)
             first = _render_seconds(tmp / f"eevee-{model.id}-1.exr")
             again = min(_render_seconds(tmp / f"eevee-{model.id}-{i}.exr") for i in (2, 3))
             row["eevee_compile"] = max(first - again, 0.0)

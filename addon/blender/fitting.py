@@ -33,6 +33,7 @@ from ..core.looks import params_from_look
 from .still_render import EXACT_CYCLES, reference_material, render_still
 from .materials import ensure_nodes, principled_node as principled_of
 from .saved import Saved
+from . import applying
 
 #: Measured materials kept in memory (each a few hundred KB).
 CACHE_SIZE = 32
@@ -296,7 +297,6 @@ class FitReport:
 def materials_of(objects_or_material) -> tuple:
     """(materials, skipped): a Material alone, or the distinct original materials (before
     any ``apply``) in the slots of the objects (as ``api.shade`` takes them)."""
-    from . import materials as mats
     from . import scene as scene_io
 
     if isinstance(objects_or_material, bpy.types.Material):
@@ -304,7 +304,7 @@ def materials_of(objects_or_material) -> tuple:
     found, skipped = {}, []
     for obj in scene_io.usable_or_raise(objects_or_material):
         slots = range(len(getattr(obj, "material_slots", [])))
-        originals = [mats.original_material(obj, i) for i in slots
+        originals = [applying.original_material(obj, i) for i in slots
                      if obj.material_slots[i].material is not None]
         if not originals:
             skipped.append((obj.name, "has no material"))

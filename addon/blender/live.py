@@ -6,7 +6,7 @@ lights, the camera, the mesh and its transform by themselves, without Python; he
 changed parameter only sets the modifier's inputs, and what Geometry Nodes cannot follow
 alone (a light added, deleted, hidden, switched off or retyped, another model or frequency,
 the mesh's normals changing between per-vertex and split, the camera turning orthographic)
-applies the model again (``materials.refresh_live``). Objects that show colours the numpy
+applies the model again (``applying.refresh_live``). Objects that show colours the numpy
 pass stored (baked, or applied with ``backend="software"``) are re-shaded by it.
 
 ``depsgraph_update_post`` collects what changed; a timer (``THROTTLE`` seconds) then runs
@@ -28,6 +28,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import app_handlers, handlers, library, preferences, properties
+from . import applying
 
 THROTTLE = 0.1  # seconds between live passes
 
@@ -140,12 +141,11 @@ def geometry_nodes_objects(scene):
 
 def _refresh_geometry_nodes(scene, pending, everything) -> dict:
     """Inputs set / objects re-applied, summed over the settings groups."""
-    from . import materials
 
     total = {"inputs": 0, "rebuilt": 0}
     targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
     for model, frequency, params, objs in properties.settings_groups(targets, scene):
-        done = materials.refresh_live(objs, model, frequency, params, scene=scene,
+        done = applying.refresh_live(objs, model, frequency, params, scene=scene,
                                       shadows=properties.shadows_choice(scene))
         for key in total:
             total[key] += done[key]

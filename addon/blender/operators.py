@@ -20,6 +20,7 @@ import bpy
 
 from ..core.frequencies import RENDERED
 from . import compare, library, properties
+from . import applying
 
 ERROR_LIMIT = 3  # error lines shown in the status bar; the rest go to the console
 AB_TOGGLE_KEY = "F5"
@@ -49,11 +50,10 @@ def _skipped_text(others: int, extra: list) -> str:
 def apply_settings(objects, scene):
     """Apply each object's model at its frequency (flat and Gouraud: the live Geometry
     Nodes modifier, no software pass). Returns (applied count, problems)."""
-    from . import materials
 
     applied, problems = 0, []
     for model, frequency, params, objs in properties.settings_groups(objects, scene):
-        result = materials.apply(objs, model, frequency, params, scene=scene,
+        result = applying.apply(objs, model, frequency, params, scene=scene,
                                  shadows=properties.shadows_choice(scene))
         problems += result.get("warnings", [])
         problems += [f"{name}: {why}" for name, why in result["skipped"]]
@@ -102,10 +102,9 @@ class OBJECT_OT_sm_revert(_SelectionOperator, bpy.types.Operator):
     bl_label = "Revert Selected"
 
     def execute(self, context):
-        from . import materials
 
         meshes, others = selected_meshes(context)
-        result = materials.revert(meshes)
+        result = applying.revert(meshes)
         restored = result["restored"]
         extra = _skipped_text(len(others), [])
         self.report({"INFO"}, f"Restored {restored} material slot{'s' if restored != 1 else ''}"
@@ -270,7 +269,7 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
         return True
 
     def execute(self, context):
-        from . import fitting, materials
+        from . import fitting
 
         obj = context.active_object
         settings = properties.effective(obj, context.scene)
@@ -278,7 +277,7 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
         if model is None:
             self.report({"ERROR"}, f"unknown model {settings.model!r}")
             return {"CANCELLED"}
-        material = (materials.original_material(obj, obj.active_material_index)
+        material = (applying.original_material(obj, obj.active_material_index)
                     if obj.material_slots else None)
         wm = context.window_manager
         steps = [0]

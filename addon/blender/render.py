@@ -9,7 +9,7 @@ RGBA, PNG as 8 bits through the scene's colour management (view transform, look,
 gamma, display device), with ``view_transform`` overriding the scene's view transform.
 The software engine's images go through a float Image and ``save_render`` (EXR alpha: the
 coverage). Blender's engines render the models' node-group materials
-(``materials.apply``; for ``flat`` and ``gouraud`` after the software pass,
+(``applying.apply``; for ``flat`` and ``gouraud`` after the software pass,
 ``software_pass.shade``), write through Blender's render output and put the original
 materials back afterwards. Every file goes to a temporary name first and is renamed.
 """
@@ -97,7 +97,7 @@ def _software(job: RenderJob) -> list:
 
 def _blender(job: RenderJob) -> list:
     try:
-        from . import materials
+        from . import applying
     except ImportError as exc:
         raise RuntimeError(f"node-group materials are not available: {exc}") from None
     scene, objects, params, engine = job.scene, job.objects, dict(job.params), job.engine
@@ -135,7 +135,7 @@ def _blender(job: RenderJob) -> list:
                             if getattr(shaded, "errors", None):
                                 raise ValueError(shaded.errors[0])
                     # flat / gouraud show the colours just shaded per object's look
-                    materials.apply(objects, model_id, frequency, params or None, scene=scene,
+                    applying.apply(objects, model_id, frequency, params or None, scene=scene,
                                     shadows=job.shadows, backend="software")
                     path = job.path(model_id, frequency, frame)
                     start = time.perf_counter()
@@ -146,7 +146,7 @@ def _blender(job: RenderJob) -> list:
                     job.report(f"{path}: {seconds:.2f} s")
     finally:
         try:
-            materials.revert(objects)
+            applying.revert(objects)
         finally:
             saved.restore()
     return rows

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import addon.api as sm
+from addon.blender import applying
 from addon.blender import geometry_nodes as gn, materials, nodes
 from addon.blender.geometry_nodes import casters as gn_casters
 from addon.blender.sockets import socket_in
@@ -367,7 +368,7 @@ def test_revert_restores_everything_also_after_save_and_reopen(tmp_path):
     sm.revert([sphere])
     assert _snapshot(sphere) == before
     assert set(bpy.data.node_groups.keys()) == groups_before
-    assert not materials.generated_materials()
+    assert not applying.generated_materials()
 
 
 def colors_in_a_fresh_blender(tmp_path, edits: str, obj_name: str, attribute: str):
@@ -519,7 +520,7 @@ def test_shadows_follow_a_moved_occluder_and_a_changed_caster_is_a_rebuild():
         change()
         bpy.context.view_layer.update()
         assert not gn.is_current(grid, bundled()["lambert"], "flat", lights, scene, None)
-        done = materials.refresh_live([grid], "lambert", "flat", scene=scene)
+        done = applying.refresh_live([grid], "lambert", "flat", scene=scene)
         assert done["rebuilt"] == 1
         assert_shadows_agree(evaluated_colors(grid, "flat"),
                              numpy_colors(grid, "lambert", "flat", shadows=None))

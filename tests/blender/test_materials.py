@@ -12,7 +12,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 import pytest
-
+from addon.blender import applying
 from addon.blender import materials, nodes
 from addon.core import bundled
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
@@ -40,7 +40,7 @@ def test_applied_material_matches_numpy_under_every_light_kind(tmp_path, model_i
     objects = harness.build_scene()
     _all_lights()
     # the formula under each light kind, unshadowed (per-pixel shadows: test_shadows_cycles)
-    materials.apply(objects, model_id, "phong", shadows=False)
+    applying.apply(objects, model_id, "phong", shadows=False)
     lights = harness.lights_of_scene()
     image = harness.render(tmp_path / "applied.exr")
     result = harness.compare(bundled()[model_id], image, lights, driven=True)
@@ -52,7 +52,7 @@ def test_applied_material_matches_numpy_under_every_light_kind(tmp_path, model_i
 def test_moving_and_recoloring_a_light_updates_the_render_through_drivers(tmp_path):
     objects = harness.build_scene()
     harness.rig("SPOT")
-    materials.apply(objects, "blinn_phong", "phong", shadows=False)
+    applying.apply(objects, "blinn_phong", "phong", shadows=False)
     spot = bpy.data.objects["spot"]
     spot.location = (1.5, -2.5, 3.0)
     spot.rotation_euler[2] += 0.3
@@ -73,7 +73,7 @@ def test_flat_normal_uses_the_true_normal(tmp_path):
     harness.rig("POINT")
     for poly in objects[0].data.polygons:
         poly.use_smooth = False  # so the Normal pass holds the true normal
-    materials.apply(objects, "lambert", "flat_normal")
+    applying.apply(objects, "lambert", "flat_normal")
     lights = harness.lights_of_scene()
     flat = harness.render(tmp_path / "flat.exr")
     harness._check(harness.compare(bundled()["lambert"], flat, lights))
@@ -82,7 +82,7 @@ def test_flat_normal_uses_the_true_normal(tmp_path):
     smooth_normal_flat_shading = harness.render(tmp_path / "flat2.exr")
     # the render still shows facets: it ignores the (now smooth) shading normal
     assert np.array_equal(smooth_normal_flat_shading["rgb"], flat["rgb"])
-    materials.apply(objects, "lambert", "phong")
+    applying.apply(objects, "lambert", "phong")
     phong = harness.render(tmp_path / "phong.exr")
     assert not np.allclose(phong["rgb"], flat["rgb"], rtol=1e-3)
 
@@ -90,7 +90,7 @@ def test_flat_normal_uses_the_true_normal(tmp_path):
 def test_flat_and_gouraud_show_the_software_pass_attributes():
     objects = [bpy.data.objects["Cube"]]
     for frequency, attribute in (("flat", "sm_flat"), ("gouraud", "sm_gouraud")):
-        materials.apply(objects, "phong", frequency)
+        applying.apply(objects, "phong", frequency)
         material = objects[0].material_slots[0].material
         group = next(n for n in material.node_tree.nodes if n.bl_idname == "ShaderNodeGroup")
         assert group.node_tree.name == "SM Software Pass"
@@ -100,7 +100,7 @@ def test_flat_and_gouraud_show_the_software_pass_attributes():
 
 
 def test_drivers_need_no_python():
-    materials.apply([bpy.data.objects["Cube"]], "blinn_phong")
+    applying.apply([bpy.data.objects["Cube"]], "blinn_phong")
     rigs = [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
     assert len(rigs) == 1
     drivers = rigs[0].animation_data.drivers
@@ -118,17 +118,17 @@ def _light_groups(material):
 
 def test_adding_or_deleting_a_light_is_picked_up_when_applied_again():
     cube = bpy.data.objects["Cube"]
-    materials.apply([cube], "phong")
+    applying.apply([cube], "phong")
     assert len(_light_groups(cube.material_slots[0].material)) == 1
     harness.add_light("SUN", 3.0, name="extra sun")
-    materials.apply([cube], "phong")
+    applying.apply([cube], "phong")
     assert len(_light_groups(cube.material_slots[0].material)) == 2
     bpy.data.objects.remove(bpy.data.objects["Light"])
     bpy.data.objects.remove(bpy.data.objects["extra sun"])
-    materials.apply([cube], "phong")
+    applying.apply([cube], "phong")
     groups = _light_groups(cube.material_slots[0].material)
     assert len(groups) == 1 and groups[0].inputs["light_color"].default_value[0] == 0
-    assert len(materials.generated_materials()) == 1
+    assert len(applying.generated_materials()) == 1
     assert not [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
 
 
@@ -139,12 +139,12 @@ def test_starting_parameters_come_from_the_principled_bsdf():
     bsdf.inputs["Base Color"].default_value = (0.2, 0.4, 0.6, 1.0)
     bsdf.inputs["Roughness"].default_value = 0.5
     bsdf.inputs["IOR"].default_value = 1.45
-    materials.apply([cube], "cook_torrance")
+    applying.apply([cube], "cook_torrance")
     tree = cube.material_slots[0].material.node_tree
     assert tuple(tree.nodes["diffuse"].outputs["Color"].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
     assert tree.nodes["roughness"].outputs["Value"].default_value == pytest.approx(0.25)
     assert tree.nodes["ior"].outputs["Value"].default_value == pytest.approx(1.45)
-    materials.apply([cube], "blinn_phong", params={"specular": (0.1, 0.1, 0.1)})
+    applying.apply([cube], "blinn_phong", params={"specular": (0.1, 0.1, 0.1)})
     tree = cube.material_slots[0].material.node_tree
     assert tree.nodes["shininess"].outputs["Value"].default_value == pytest.approx(2 / 0.25 ** 2 - 2)
     assert tuple(tree.nodes["diffuse"].outputs["Color"].default_value)[:3] == pytest.approx((0.2, 0.4, 0.6))
@@ -157,7 +157,7 @@ def test_blender_internal_starts_from_the_principled_bsdf():
     bsdf.inputs["Base Color"].default_value = (0.2, 0.4, 0.6, 1.0)
     bsdf.inputs["Roughness"].default_value = 0.35
     bsdf.inputs["Specular IOR Level"].default_value = 0.3
-    materials.apply([cube], "blender_internal")
+    applying.apply([cube], "blender_internal")
     tree = cube.material_slots[0].material.node_tree
     value = {n.name: n.outputs["Color" if n.bl_idname == "ShaderNodeRGB" else "Value"].default_value
              for n in tree.nodes
@@ -173,13 +173,13 @@ def test_bad_input_changes_nothing():
     cube = bpy.data.objects["Cube"]
     before = cube.material_slots[0].material
     with pytest.raises(ValueError):
-        materials.apply([cube], "lambert", "sideways")
+        applying.apply([cube], "lambert", "sideways")
     with pytest.raises(ValueError):
-        materials.apply([cube], "lambert", params={"no_such": 1})
+        applying.apply([cube], "lambert", params={"no_such": 1})
     with pytest.raises(KeyError):
-        materials.apply([cube], "no_such_model")
+        applying.apply([cube], "no_such_model")
     assert cube.material_slots[0].material == before
-    assert not materials.generated_materials()
+    assert not applying.generated_materials()
 
 
 # --------------------------------------------------------------------------------------
@@ -219,7 +219,7 @@ def test_apply_then_revert_restores_every_slot():
     objects = _tricky_objects()
     before = _snapshot(objects)
     materials_before = {m.name for m in bpy.data.materials}
-    report = materials.apply(objects, "blinn_phong")
+    report = applying.apply(objects, "blinn_phong")
     assert ("empty", report["skipped"][0][1]) == report["skipped"][0]
     for obj in objects[:-1]:
         assert obj.material_slots and all(materials._is_generated(s.material)
@@ -227,7 +227,7 @@ def test_apply_then_revert_restores_every_slot():
     # the multi-user material stays multi-user: one generated material for both
     assert bpy.data.objects["a"].material_slots[0].material == \
         bpy.data.objects["b"].material_slots[0].material
-    materials.revert(objects)
+    applying.revert(objects)
     assert _snapshot(objects) == before
     assert {m.name for m in bpy.data.materials} == materials_before
     assert not [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
@@ -237,17 +237,17 @@ def test_applying_twice_or_another_model_on_top_then_reverting():
     objects = _tricky_objects()
     before = _snapshot(objects)
     materials_before = {m.name for m in bpy.data.materials}
-    materials.apply(objects, "blinn_phong")
-    materials.apply(objects, "blinn_phong")
-    materials.apply(objects, "cook_torrance", "flat_normal")
-    materials.apply(objects, "lambert", "gouraud")
-    generated = materials.generated_materials()
+    applying.apply(objects, "blinn_phong")
+    applying.apply(objects, "blinn_phong")
+    applying.apply(objects, "cook_torrance", "flat_normal")
+    applying.apply(objects, "lambert", "gouraud")
+    generated = applying.generated_materials()
     assert all(m.users > 0 for m in generated)  # the replaced ones were cleaned up
     assert len(generated) == 3  # shared, own and the empty slots: one each
-    materials.revert(objects)
+    applying.revert(objects)
     assert _snapshot(objects) == before
     assert {m.name for m in bpy.data.materials} == materials_before
-    materials.revert(objects)  # reverting again changes nothing
+    applying.revert(objects)  # reverting again changes nothing
     assert _snapshot(objects) == before
 
 
@@ -255,15 +255,15 @@ def test_revert_after_save_and_reopen(tmp_path):
     objects = _tricky_objects()
     before = _snapshot(objects)
     names = [o.name for o in objects]
-    materials.apply(objects, "phong")
+    applying.apply(objects, "phong")
     path = tmp_path / "applied.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))
     bpy.ops.wm.open_mainfile(filepath=str(path))
     objects = [bpy.data.objects[n] for n in names]
     assert all(materials._is_generated(s.material) for s in objects[0].material_slots)
-    materials.revert(objects)
+    applying.revert(objects)
     assert _snapshot(objects) == before
-    assert not materials.generated_materials()
+    assert not applying.generated_materials()
 
 
 # --------------------------------------------------------------------------------------
@@ -284,7 +284,7 @@ def test_saved_file_renders_in_a_fresh_blender_without_the_addon(tmp_path):
     objects = harness.build_scene()
     harness.rig("SPOT")
     harness.rig("SUN")
-    materials.apply(objects, "blinn_phong", shadows=False)
+    applying.apply(objects, "blinn_phong", shadows=False)
     blend = tmp_path / "farm.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     exr = tmp_path / "farm.exr"
@@ -326,8 +326,9 @@ def test_light_rigs_are_built_once_per_apply_and_shared(monkeypatch):
         builds.append(rebuild)
         return original(light, rebuild, **options)
 
-    monkeypatch.setattr(materials, "ensure_light_rig", counting)
-    materials.apply([cube, *copies], "lambert", "phong")
+    monkeypatch.setattr(materials, "ensure_light_rig", counting)  # per material
+    monkeypatch.setattr(applying, "ensure_light_rig", counting)  # once per apply
+    applying.apply([cube, *copies], "lambert", "phong")
     assert builds.count(True) == 1  # one light, one build; every material reuses it
     rigs = [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
     assert len(rigs) == 1
@@ -337,7 +338,7 @@ def test_light_rigs_are_built_once_per_apply_and_shared(monkeypatch):
     bpy.data.objects.remove(light)
     new = bpy.data.objects.new("Light", data)
     scene.collection.objects.link(new)
-    materials.apply([cube], "lambert", "phong")
+    applying.apply([cube], "lambert", "phong")
     (rig,) = [g for g in bpy.data.node_groups if nodes.is_ours(g, materials.LIGHT_KIND)]
     targets = {v.targets[0].id for d in rig.animation_data.drivers for v in d.driver.variables}
     assert new in targets or new.data in targets
@@ -356,30 +357,30 @@ def _cube_with(material_name="Skin"):
 
 def test_a_renamed_copy_of_a_generated_material_in_the_slot_is_the_users():
     cube, skin = _cube_with()
-    materials.apply([cube], "lambert")
+    applying.apply([cube], "lambert")
     generated = cube.material_slots[0].material
     generated_name = generated.name
     tweaked = generated.copy()  # carries sm_generated and sm_original, as Blender copies
     tweaked.name = "MyTweaked"
     assert tweaked.get(materials.GENERATED_PROP) is not None
     cube.material_slots[0].material = tweaked
-    report = materials.revert([cube])
+    report = applying.revert([cube])
     assert cube.material_slots[0].material == bpy.data.materials["MyTweaked"]
     assert report == {"restored": 0, "kept": [("Cube", 0, "MyTweaked")]}
     assert "Skin" in bpy.data.materials  # the original is not ours to remove either
     assert generated_name not in bpy.data.materials  # ours, and unused: gone
-    assert materials.RECORD_PROP not in cube.data  # the record is spent
+    assert applying.RECORD_PROP not in cube.data  # the record is spent
 
 
 def test_a_user_material_carrying_our_properties_is_never_emptied_or_deleted():
     cube, skin = _cube_with()
     skin[materials.GENERATED_PROP] = "lambert"  # as a handed-over .blend may have it
     skin[materials.ORIGINAL_PROP] = "not a material"
-    assert materials.revert([cube]) == {"restored": 0, "kept": []}
+    assert applying.revert([cube]) == {"restored": 0, "kept": []}
     assert cube.material_slots[0].material == skin and "Skin" in bpy.data.materials
-    materials.apply([cube], "phong")  # no AttributeError: Skin is the slot's own material
+    applying.apply([cube], "phong")  # no AttributeError: Skin is the slot's own material
     assert cube.material_slots[0].material != skin
-    assert materials.revert([cube])["restored"] == 1
+    assert applying.revert([cube])["restored"] == 1
     assert cube.material_slots[0].material == bpy.data.materials["Skin"]
 
 
@@ -391,9 +392,9 @@ def test_a_record_that_is_not_ours_is_ignored(record):
     """A file can carry anything under our record's name: what is not pointers to materials
     (and a whole count) is not trusted, and nothing is raised on it."""
     cube, skin = _cube_with()
-    cube.data[materials.RECORD_PROP] = record
+    cube.data[applying.RECORD_PROP] = record
     slots = len(cube.material_slots)
-    assert materials.revert([cube])["restored"] == 0
+    assert applying.revert([cube])["restored"] == 0
     assert cube.material_slots[0].material == skin and len(cube.material_slots) == slots
     assert "Skin" in bpy.data.materials
 
@@ -402,9 +403,9 @@ def test_a_slot_the_user_changed_back_by_hand_is_left_as_it_is():
     """The record names the generated material by pointer: a slot that no longer holds it
     is the user's (kept, reported); the generated material, unused, goes."""
     cube, skin = _cube_with()
-    materials.apply([cube], "lambert")
+    applying.apply([cube], "lambert")
     generated = cube.material_slots[0].material
-    assert materials._ours(cube, 0) == (generated, skin)
+    assert applying._ours(cube, 0) == (generated, skin)
     cube.material_slots[0].material = skin  # the user put theirs back by hand
-    assert materials.revert([cube]) == {"restored": 0, "kept": [("Cube", 0, "Skin")]}
+    assert applying.revert([cube]) == {"restored": 0, "kept": [("Cube", 0, "Skin")]}
     assert cube.material_slots[0].material == skin and "Skin" in bpy.data.materials

@@ -17,7 +17,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 import pytest
-
+from addon.blender import applying
 from addon.blender import materials, nodes, scene as sm_scene, versions
 from addon.blender.sockets import socket_in, socket_out
 from addon.core import Light, bundled, lighting, shade_points
@@ -750,7 +750,7 @@ def test_whitted_mirror_and_refraction_weights(tmp_path):
     base = {"diffuse": (0, 0, 0), "highlight": (0, 0, 0)}
     for key, weight in (("reflectivity", (0.3, 0.6, 0.9)), ("transmissivity", (0.7, 0.4, 0.2))):
         other = "transmissivity" if key == "reflectivity" else "reflectivity"
-        materials.apply(objects, "whitted", params={**base, key: weight, other: (0, 0, 0)})
+        applying.apply(objects, "whitted", params={**base, key: weight, other: (0, 0, 0)})
         image = _hits(_render_all(tmp_path / f"whitted-{key}.exr"))
         assert len(image["rgb"]) > 1000
         expected = np.asarray(weight) * np.asarray(SKY)
@@ -772,7 +772,7 @@ def test_hall_fresnel_weighted_mirror(tmp_path):
 
     objects = _traced_scene()
     specular, ior = (0.9, 0.8, 0.7), 1.6
-    materials.apply(objects, "hall", params={"diffuse": (0, 0, 0), "specular": specular,
+    applying.apply(objects, "hall", params={"diffuse": (0, 0, 0), "specular": specular,
                                              "transmission": (0, 0, 0), "ior": ior})
     image = _hits(_render_all(tmp_path / "hall-mirror.exr"))
     view = sm_scene.view_from_camera(bpy.context.scene.camera)
@@ -798,7 +798,7 @@ def test_hall_filter_attenuates_by_transmissivity_to_the_distance(tmp_path):
     camera.data.ortho_scale = 3.0
     bpy.context.view_layer.update()
     transmission, ior, filter_ = (0.95, 0.9, 0.85), 1.5, (0.9, 0.6, 0.3)
-    materials.apply(objects, "hall", params={"diffuse": (0, 0, 0), "specular": (0, 0, 0),
+    applying.apply(objects, "hall", params={"diffuse": (0, 0, 0), "specular": (0, 0, 0),
                                              "transmission": transmission, "ior": ior,
                                              "filter": filter_})
     image = _render_all(tmp_path / "hall-filter.exr")
@@ -841,7 +841,7 @@ def test_eevee_compiles_the_groups_and_agrees(tmp_path):
     scene.render.engine = eevee_engine_id()
     scene.eevee.taa_render_samples = 1
     scene.render.filter_size = 0.0 if hasattr(scene.render, "filter_size") else None
-    materials.apply(objects, "blinn_phong", shadows=False)
+    applying.apply(objects, "blinn_phong", shadows=False)
     lights = lights_of_scene()
     started = time.perf_counter()
     image = render(tmp_path / "eevee.exr")

@@ -132,7 +132,7 @@ def show_in_viewport(mesh, name: str) -> None:
 
 def remove_from_object(obj) -> int:
     """Remove our modifiers from ``obj`` and give its mesh back its active colour
-    attribute; the trees nothing uses go with ``materials._remove_unused``."""
+    attribute; the trees nothing uses go with ``applying._remove_unused``."""
     found = our_modifiers(obj) if hasattr(obj, "modifiers") else []
     for modifier in found:
         obj.modifiers.remove(modifier)
