@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .core import Light, View, budget, models as model_files, primitives, shade_flat, shade_gouraud
+from .core.numerics import REFERENCE_SAMPLES
 from .core import interrupts
 from .core.frequencies import RENDERED
 from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
@@ -53,9 +54,6 @@ BENCH_SAMPLE = SAMPLES / "gouraud_highlight.blend"
 MAIN_OUTPUT = Path("out")
 RENDER_FREQUENCIES = RENDERED
 ENGINES = ("software", "cycles", "eevee", "workbench")
-#: The reference's samples per pixel (blender.compare.REFERENCE_SAMPLES; that module needs
-#: bpy): about 17 s of Cycles for the lookdev sample here, so the main command takes ~20 s.
-REFERENCE_SAMPLES = 128
 #: The deepest Subdivision level bench's --reference-level accepts (each level is 4x the
 #: faces; --levels goes to jobs.HIGHEST_LEVEL).
 MAX_LEVEL = 10

@@ -22,11 +22,11 @@ from __future__ import annotations
 import bpy
 import idprop
 
-from ..core import models as model_files
+from ..core import frequencies, models as model_files
 from ..core.models import Model
 from . import geometry_nodes, nodes, pixel_shadows, scene as scene_io
 from .light_rigs import ensure_light_rig
-from .materials import (ATTRIBUTES, FREQUENCIES, FREQUENCY_PROP, GENERATED_PROP, ORIGINAL_PROP,
+from .materials import (ATTRIBUTES, FREQUENCY_PROP, GENERATED_PROP, ORIGINAL_PROP,
                         build_material, look_problem, material_look, params_from_material)
 
 
@@ -135,7 +135,7 @@ def _lit_objects(scene):
 # --------------------------------------------------------------------------------------
 
 def _model(model) -> Model:
-    return model if isinstance(model, Model) else model_files.registry()[model]
+    return model_files.lookup(model)
 
 
 def _slots_capable(obj) -> bool:
@@ -192,8 +192,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
     """
     objects = scene_io.usable_or_raise(objects)
     model = _model(model)
-    if frequency not in FREQUENCIES:
-        raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
+    frequencies.check(frequency)
     if scene_io.check_shadows(shadows):
         raise ValueError(scene_io.check_shadows(shadows))
     if backend not in BACKENDS:

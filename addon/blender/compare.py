@@ -38,7 +38,8 @@ from ..core.looks import Look
 from ..core.looks import params_from_look  # noqa: F401  (the one mapping; re-exported)
 from ..core.explorer import write_explorer
 from ..core import shadows as core_shadows
-from ..core.raster import FREQUENCIES, render
+from ..core.frequencies import RENDERED
+from ..core.raster import render
 from ..core.tracing import TracedScene
 from . import colour as colour_io
 from . import scene as scene_io
@@ -50,10 +51,7 @@ from .saved import Saved
 from .still_render import EXACT_CYCLES, reference_material, render_still  # noqa: F401
 from .camera import camera_from_object, meshes_from_scene
 
-#: The reference's samples per pixel. 128 takes about 17 s for the lookdev sample on 2 CPU
-#: cores (the main command about 20 s in all); 32 gave RMSEs within 1 % of these (the
-#: cells' differences from the reference are shadows, bounce light and the BRDFs, not noise).
-REFERENCE_SAMPLES = 128
+from ..core.numerics import REFERENCE_SAMPLES  # noqa: E402  (compare.REFERENCE_SAMPLES)
 
 #: A look when an object has no Principled BSDF.
 DEFAULT_LOOK = looks.DEFAULT_LOOK
@@ -501,7 +499,7 @@ def _remove(mods):
         obj.modifiers.remove(mod)
 
 
-def time_vs_error(scene, objects, models, frequencies=FREQUENCIES, levels=range(6), *,
+def time_vs_error(scene, objects, models, frequencies=RENDERED, levels=range(6), *,
                   reference_level=None, repeats=3, params=None, camera_object=None,
                   report=progress) -> dict:
     """For each model, frequency and Subdivision Surface level, the best-of-``repeats``

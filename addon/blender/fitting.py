@@ -24,7 +24,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import fitting, imageio
+from ..core import fitting, frequencies, imageio
 from ..core.console import captured_output
 from ..core import models as model_files
 from . import mesh_io
@@ -38,7 +38,7 @@ from . import applying
 #: Measured materials kept in memory (each a few hundred KB).
 CACHE_SIZE = 32
 #: Pixels whose Cycles alpha is above this count as the sphere's.
-COVERED_ALPHA = 0.999
+FULLY_COVERED_ALPHA = 0.999
 #: Node properties of the Principled BSDF that change what it renders.
 NODE_PROPERTIES = ("distribution", "subsurface_method")
 
@@ -161,7 +161,7 @@ def _render_sphere(settings, dset: fitting.DirectionSet, report=None):
                     render_still(scene, path)
                 rgb, alpha = imageio.exr_rgba(imageio.read_exr(path))
                 images.append(np.asarray(rgb, np.float64))
-                coverage.append(alpha > COVERED_ALPHA if alpha is not None
+                coverage.append(alpha > FULLY_COVERED_ALPHA if alpha is not None
                                 else np.ones(rgb.shape[:2], bool))
         vertex_normals = mesh_io.read_vertex_normals(sphere.data)
         return np.stack(images), np.stack(coverage), vertex_normals
@@ -204,7 +204,7 @@ def fit_material(material, model, *, fixed=None, dset=fitting.DirectionSet(), st
     the measurements (per material setting, model file, start and fixed parameters)."""
     from . import materials
 
-    model = model if isinstance(model, model_files.Model) else model_files.registry()[model]
+    model = model_files.lookup(model)
     if fixed:
         model.resolve(fixed)  # a bad name or value: ValueError before any render
     samples, linked = measure(material, dset, report=report)
@@ -319,14 +319,8 @@ def fit(objects_or_material, model, *, frequency: str = "phong", params_fixed=No
     """See ``api.fit``."""
     from . import materials as mats
 
-    if frequency not in mats.FREQUENCIES:
-        raise ValueError(f"frequency must be one of {', '.join(mats.FREQUENCIES)}; "
-                         f"got {frequency!r}")
-    registry = model_files.registry()
-    if not isinstance(model, model_files.Model):
-        if model not in registry.models:
-            raise ValueError(f"unknown model {model!r} (models: {', '.join(registry.models)})")
-        model = registry[model]
+    frequencies.check(frequency)
+    model = model_files.lookup(model)
     if params_fixed:
         model.resolve(params_fixed)
     found, skipped = materials_of(objects_or_material)

@@ -31,7 +31,6 @@ from .light_rigs import LIGHT_KIND, ensure_light_rig  # noqa: F401  (LIGHT_KIND:
 from .node_build import math_node
 from .sockets import XYZ, socket_in, socket_out
 
-FREQUENCIES = frequencies.ALL
 ATTRIBUTES = frequencies.ATTRIBUTES
 
 GENERATED_PROP = "sm_generated"

@@ -120,7 +120,7 @@ class OBJECT_OT_sm_bake(_SelectionOperator, bpy.types.Operator):
     bl_label = "Bake Software Pass"
 
     frequency: bpy.props.EnumProperty(
-        name="Frequency", items=[f for f in properties.FREQUENCIES
+        name="Frequency", items=[f for f in properties.FREQUENCY_ITEMS
                                  if f[0] in properties.SOFTWARE_FREQUENCIES],
         default="gouraud", description="Per face or per vertex")
 

@@ -3,7 +3,7 @@
 import bpy
 
 from .package import ADDON_PACKAGE
-from .properties import FREQUENCIES
+from .properties import FREQUENCY_ITEMS
 
 
 def current():
@@ -58,7 +58,7 @@ class SM_AddonPreferences(bpy.types.AddonPreferences):
         name="Default Model", items=model_items,
         description="The shading model new objects start with")
     default_frequency: bpy.props.EnumProperty(
-        name="Default Frequency", items=FREQUENCIES, default="gouraud",
+        name="Default Frequency", items=FREQUENCY_ITEMS, default="gouraud",
         description="Where the model is evaluated: per face, per vertex or per pixel")
     live_by_default: bpy.props.BoolProperty(
         name="Live Mode in New Scenes", default=False,

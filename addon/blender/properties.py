@@ -24,7 +24,7 @@ _DESCRIPTIONS = {
                              "normal",
 }
 #: The panel's frequency choices (Blender enum items), Gouraud first.
-FREQUENCIES = tuple((f, frequencies.LABELS[f], _DESCRIPTIONS[f]) for f in
+FREQUENCY_ITEMS = tuple((f, frequencies.LABELS[f], _DESCRIPTIONS[f]) for f in
                     (frequencies.GOURAUD, frequencies.FLAT, frequencies.PHONG, frequencies.FLAT_NORMAL))
 SOFTWARE_FREQUENCIES = frequencies.SOFTWARE
 
@@ -103,7 +103,7 @@ def _settings_class(name: str, param_classes: dict, extra: dict):
     annotations = {
         "model": bpy.props.EnumProperty(name="Model", items=items, default=items[0][0],
                                         description="The shading model", **_UPDATE),
-        "frequency": bpy.props.EnumProperty(name="Frequency", items=FREQUENCIES,
+        "frequency": bpy.props.EnumProperty(name="Frequency", items=FREQUENCY_ITEMS,
                                             default="gouraud", **_UPDATE,
                                             description="Where the model is evaluated"),
         **{params_attr(mid): bpy.props.PointerProperty(type=cls)

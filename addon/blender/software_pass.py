@@ -40,7 +40,6 @@ from ..core.transform import Transform, degenerate_reason
 from . import occluders
 from . import handlers, mesh_io, preferences, scene as scene_io
 
-FREQUENCIES = frequencies.SOFTWARE
 ATTRIBUTES = frequencies.ATTRIBUTES
 
 #: Points per chunk of the core's evaluation. Measured at 1M points (bpy 5.0.1, this
@@ -608,19 +607,16 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
 
     # -- whole-pass input: model, frequency, parameters, scene -------------------------
-    registry = model_files.registry()
-    model_id = model
-    if isinstance(model_id, str) and model_id in registry:
-        model = registry[model_id]
-    elif hasattr(model_id, "radiance") and hasattr(model_id, "resolve"):
-        model = model_id
-    else:
-        report.errors.append(f"unknown model {model_id!r} (models: "
-                             f"{', '.join(m.id for m in registry)})")
-    if frequency not in FREQUENCIES:
-        report.errors.append(f"frequency must be one of {', '.join(FREQUENCIES)}; got "
-                             f"{frequency!r} (per-pixel shading is done by the node group, "
-                             f"not the software pass)")
+    try:  # a model, something shaped like one (a test's stand-in), or an id
+        if not (hasattr(model, "radiance") and hasattr(model, "resolve")):
+            model = model_files.lookup(model)
+    except ValueError as exc:
+        report.errors.append(str(exc))
+    try:
+        frequencies.check(frequency, frequencies.SOFTWARE)
+    except ValueError as exc:
+        report.errors.append(f"{exc} (per-pixel shading is done by the node group, not "
+                             f"the software pass)")
     look = None
     if not report.errors:
         try:

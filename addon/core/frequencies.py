@@ -26,3 +26,10 @@ ALIASES = {"pixel": PHONG, "per_pixel": PHONG, "vertex": GOURAUD, "face": FLAT}
 ATTRIBUTES = {FLAT: "sm_flat", GOURAUD: "sm_gouraud"}
 #: What a user reads for each frequency.
 LABELS = {FLAT: "Flat", GOURAUD: "Gouraud", PHONG: "Per Pixel", FLAT_NORMAL: "Per Pixel, Flat Normal"}
+
+
+def check(frequency: str, allowed=ALL) -> str:
+    """``frequency`` if it is one of ``allowed``; else ValueError with the one message."""
+    if frequency not in allowed:
+        raise ValueError(f"frequency must be one of {', '.join(allowed)}; got {frequency!r}")
+    return frequency

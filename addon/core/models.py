@@ -537,6 +537,12 @@ def registry() -> Registry:
     return _registry
 
 
+def lookup(model) -> Model:
+    """``model`` itself if it is a Model, else the registry's model of that id
+    (UnknownModelError, a ValueError, naming the ids there are)."""
+    return model if isinstance(model, Model) else registry()[model]
+
+
 COLORBAND_OPERATIONS = frozenset({"colorband", "colorband_alpha"})
 
 

@@ -38,3 +38,9 @@ BOX_PAD_RELATIVE = 1e-6
 #: out by this fraction of the triangle's height), so that float32 rounding cannot open a
 #: crack at a shared edge or vertex (docs/shadows.md).
 BARYCENTRIC_TOLERANCE = 1e-6
+
+#: The comparison reference's Cycles samples per pixel. 128 takes about 17 s for the
+#: lookdev sample on 2 CPU cores (the main command about 20 s in all); 32 gave RMSEs within
+#: 1 % of these (the cells' differences from the reference are shadows, bounce light and
+#: the BRDFs, not noise).
+REFERENCE_SAMPLES = 128

@@ -39,7 +39,6 @@ Geometry is float64 inside; colors, positions and normals come out float32.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,7 +48,6 @@ from .lighting import View
 from .looks import bind
 
 #: Shading frequencies, with the names the add-on's preferences use ("phong" = per pixel).
-FREQUENCIES = frequencies.RENDERED
 
 SENSOR_FITS = ("AUTO", "HORIZONTAL", "VERTICAL")
 
@@ -621,8 +619,8 @@ class Frame:
 
 def _frequency(frequency: str) -> str:
     name = frequencies.ALIASES.get(frequency, frequency)
-    if name not in FREQUENCIES:
-        raise ValueError(f"frequency must be one of {', '.join(FREQUENCIES)}; got {frequency!r}")
+    if name not in frequencies.RENDERED:
+        frequencies.check(frequency, frequencies.RENDERED)  # raises, naming what was typed
     return name
 
 
