@@ -116,28 +116,23 @@ def ensure_light_settings_group(tree_type="ShaderNodeTree"):
     ``lighting.LIGHT_SETTINGS_TEXT`` by the models' emitter; one group per node system,
     shared by every light rig."""
     version = f"{nodes.EMITTER_VERSION}:{hashlib.sha256(lighting.LIGHT_SETTINGS_TEXT.encode()).hexdigest()[:16]}"
-    group = nodes.find_group("lighting", LIGHT_SETTINGS_KIND, tree_type)
-    if group is not None and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None or group.library is not None:
-        prefix = "SM GN" if tree_type == "GeometryNodeTree" else "SM"
-        group = bpy.data.node_groups.new(f"{prefix} Light Settings", tree_type)
-    formula = lighting.light_settings()
-    outputs = {name: formula.names[name] for name in lighting.LIGHT_SETTINGS_OUTPUTS}
-    lines = lighting.LIGHT_SETTINGS_TEXT.splitlines()
-    terms = [(name, expr, (lines[formula.lines[name] - 1].strip() if formula.lines.get(name)
-                           else name)[:63]) for name, expr in formula.names.items()]
-    plan = nodes.GroupPlan(outputs, terms, dict(lighting.LIGHT_SETTINGS_INPUTS))
-    wanted = [("OUTPUT", name, nodes.SOCKET_TYPES[expr.type]) for name, expr in outputs.items()]
-    wanted += [("INPUT", name, nodes.SOCKET_TYPES[t])
-               for name, t in lighting.LIGHT_SETTINGS_INPUTS.items()]
-    nodes.sync_interface(group, wanted)
-    group.nodes.clear()
-    nodes.TreeEmitter(group, plan).emit()
-    group[nodes.ID_PROP] = "lighting"
-    group[nodes.KIND_PROP] = LIGHT_SETTINGS_KIND
-    group[nodes.VERSION_PROP] = version
-    return group
+    def build(group):
+        formula = lighting.light_settings()
+        outputs = {name: formula.names[name] for name in lighting.LIGHT_SETTINGS_OUTPUTS}
+        lines = lighting.LIGHT_SETTINGS_TEXT.splitlines()
+        terms = [(name, expr, (lines[formula.lines[name] - 1].strip() if formula.lines.get(name)
+                               else name)[:63]) for name, expr in formula.names.items()]
+        plan = nodes.GroupPlan(outputs, terms, dict(lighting.LIGHT_SETTINGS_INPUTS))
+        wanted = [("OUTPUT", name, nodes.SOCKET_TYPES[expr.type]) for name, expr in outputs.items()]
+        wanted += [("INPUT", name, nodes.SOCKET_TYPES[t])
+                   for name, t in lighting.LIGHT_SETTINGS_INPUTS.items()]
+        nodes.sync_interface(group, wanted)
+        group.nodes.clear()
+        nodes.TreeEmitter(group, plan).emit()
+
+    prefix = "SM GN" if tree_type == "GeometryNodeTree" else "SM"
+    return nodes.versioned_group("lighting", LIGHT_SETTINGS_KIND, f"{prefix} Light Settings",
+                                 version, build, tree_type)
 
 
 #: Light rigs per node system: (tree type, name prefix, transform builder).

@@ -60,44 +60,39 @@ def ensure_software_pass_group():
     """``SM Software Pass``: the color attribute the software pass wrote, as emission.
     Input ``gouraud``: 0 shows ``sm_flat`` (per face), 1 ``sm_gouraud`` (per vertex)."""
     version = f"{nodes.EMITTER_VERSION}:software"
-    group = nodes.find_group("software_pass", SOFTWARE_KIND)
-    if group is not None and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new("SM Software Pass", "ShaderNodeTree")
-    sockets = nodes.sync_interface(group, [("OUTPUT", "Shader", "NodeSocketShader"),
-                                            ("INPUT", "gouraud", "NodeSocketFloat")])
-    sockets[("INPUT", "gouraud")].min_value = 0.0
-    sockets[("INPUT", "gouraud")].max_value = 1.0
-    sockets[("INPUT", "gouraud")].description = "0: per face (sm_flat); 1: per vertex (sm_gouraud)"
-    group.nodes.clear()
-    tree = group
-    inputs = tree.nodes.new("NodeGroupInput")
-    inputs.location = (0, 150)
-    attrs = []
-    for i, name in enumerate(ATTRIBUTES.values()):
-        attr = tree.nodes.new("ShaderNodeAttribute")
-        attr.attribute_type = "GEOMETRY"
-        attr.attribute_name = name
-        attr.label = name
-        attr.location = (0, -150 * i)
-        attrs.append(attr)
-    mix = tree.nodes.new("ShaderNodeMix")
-    mix.data_type = "RGBA"
-    mix.location = (250, 0)
-    tree.links.new(inputs.outputs["gouraud"], socket_in(mix, "Factor_Float"))
-    tree.links.new(attrs[0].outputs["Color"], socket_in(mix, "A_Color"))
-    tree.links.new(attrs[1].outputs["Color"], socket_in(mix, "B_Color"))
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.location = (450, 0)
-    tree.links.new(socket_out(mix, "Result_Color"), emission.inputs["Color"])
-    output = tree.nodes.new("NodeGroupOutput")
-    output.location = (650, 0)
-    tree.links.new(socket_out(emission, "Emission"), output.inputs["Shader"])
-    group[nodes.ID_PROP] = "software_pass"
-    group[nodes.KIND_PROP] = SOFTWARE_KIND
-    group[nodes.VERSION_PROP] = version
-    return group
+    def build(group):
+        sockets = nodes.sync_interface(group, [("OUTPUT", "Shader", "NodeSocketShader"),
+                                                ("INPUT", "gouraud", "NodeSocketFloat")])
+        sockets[("INPUT", "gouraud")].min_value = 0.0
+        sockets[("INPUT", "gouraud")].max_value = 1.0
+        sockets[("INPUT", "gouraud")].description = "0: per face (sm_flat); 1: per vertex (sm_gouraud)"
+        group.nodes.clear()
+        tree = group
+        inputs = tree.nodes.new("NodeGroupInput")
+        inputs.location = (0, 150)
+        attrs = []
+        for i, name in enumerate(ATTRIBUTES.values()):
+            attr = tree.nodes.new("ShaderNodeAttribute")
+            attr.attribute_type = "GEOMETRY"
+            attr.attribute_name = name
+            attr.label = name
+            attr.location = (0, -150 * i)
+            attrs.append(attr)
+        mix = tree.nodes.new("ShaderNodeMix")
+        mix.data_type = "RGBA"
+        mix.location = (250, 0)
+        tree.links.new(inputs.outputs["gouraud"], socket_in(mix, "Factor_Float"))
+        tree.links.new(attrs[0].outputs["Color"], socket_in(mix, "A_Color"))
+        tree.links.new(attrs[1].outputs["Color"], socket_in(mix, "B_Color"))
+        emission = tree.nodes.new("ShaderNodeEmission")
+        emission.location = (450, 0)
+        tree.links.new(socket_out(mix, "Result_Color"), emission.inputs["Color"])
+        output = tree.nodes.new("NodeGroupOutput")
+        output.location = (650, 0)
+        tree.links.new(socket_out(emission, "Emission"), output.inputs["Shader"])
+
+    return nodes.versioned_group("software_pass", SOFTWARE_KIND, "SM Software Pass", version,
+                                 build)
 
 
 # --------------------------------------------------------------------------------------
@@ -280,43 +275,38 @@ def ensure_traced_group(model: Model):
     ``transmission``, ``ior``, ``filter`` as the model defines them), emitted from the
     model's ``[formula.traced]`` by the same emitter as the model group."""
     version = nodes.model_version(model)
-    group = nodes.find_group(model.id, TRACED_KIND)
-    if group is not None and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new(f"SM {model.name} Traced", "ShaderNodeTree")
-    outputs = model.traced
-    formula = model.traced_terms
-    wanted = [("OUTPUT", key, nodes.SOCKET_TYPES[expr.type]) for key, expr in outputs.items()]
-    used = ir.inputs_of(list(outputs.values()))
-    ordered = [n for n in list(model.inputs) + list(nodes.PRELUDE_SOCKETS) if n in used]
-    for name in ordered:
-        spec = model.inputs.get(name)
-        socket_type = nodes.socket_type(spec) if spec else nodes.SOCKET_TYPES[used[name]]
-        wanted.append(("INPUT", name, socket_type))
-    sockets = nodes.sync_interface(group, wanted)
-    for name in ordered:
-        if name in model.inputs:
-            nodes.configure_input(sockets[("INPUT", name)], model.inputs[name])
-        else:
-            sockets[("INPUT", name)].description = nodes.PRELUDE_SOCKETS.get(name, "")
-            if name in ("P", "normal"):
-                sockets[("INPUT", name)].hide_value = True
-    group.nodes.clear()
-    terms = []
-    prelude = {"N": "N = normalize(normal)", "V": "V = normalize(view_vector - view_w * P)"}
-    names = lighting_names()
-    for name in ("N", "V"):
-        terms.append((name, names[name], prelude[name]))
-    for name, expr in (formula.names.items() if formula else ()):
-        terms.append((name, expr, f"{name} = {expr!r}"[:63]))
-    for key, expr in outputs.items():
-        terms.append((key, expr, f"{key} = {expr!r}"[:63]))
-    nodes.TreeEmitter(group, nodes.GroupPlan(outputs, terms)).emit()
-    group[nodes.ID_PROP] = model.id
-    group[nodes.KIND_PROP] = TRACED_KIND
-    group[nodes.VERSION_PROP] = version
-    return group
+    def build(group):
+        outputs = model.traced
+        formula = model.traced_terms
+        wanted = [("OUTPUT", key, nodes.SOCKET_TYPES[expr.type]) for key, expr in outputs.items()]
+        used = ir.inputs_of(list(outputs.values()))
+        ordered = [n for n in list(model.inputs) + list(nodes.PRELUDE_SOCKETS) if n in used]
+        for name in ordered:
+            spec = model.inputs.get(name)
+            socket_type = nodes.socket_type(spec) if spec else nodes.SOCKET_TYPES[used[name]]
+            wanted.append(("INPUT", name, socket_type))
+        sockets = nodes.sync_interface(group, wanted)
+        for name in ordered:
+            if name in model.inputs:
+                nodes.configure_input(sockets[("INPUT", name)], model.inputs[name])
+            else:
+                sockets[("INPUT", name)].description = nodes.PRELUDE_SOCKETS.get(name, "")
+                if name in ("P", "normal"):
+                    sockets[("INPUT", name)].hide_value = True
+        group.nodes.clear()
+        terms = []
+        prelude = {"N": "N = normalize(normal)", "V": "V = normalize(view_vector - view_w * P)"}
+        names = lighting_names()
+        for name in ("N", "V"):
+            terms.append((name, names[name], prelude[name]))
+        for name, expr in (formula.names.items() if formula else ()):
+            terms.append((name, expr, f"{name} = {expr!r}"[:63]))
+        for key, expr in outputs.items():
+            terms.append((key, expr, f"{key} = {expr!r}"[:63]))
+        nodes.TreeEmitter(group, nodes.GroupPlan(outputs, terms)).emit()
+
+    return nodes.versioned_group(model.id, TRACED_KIND, f"SM {model.name} Traced", version,
+                                 build)
 
 
 def lighting_names():

@@ -107,19 +107,28 @@ def find_group(model_id: str, kind: str = "model", tree_type: str = "ShaderNodeT
     return found[0] if found else None
 
 
-def ensure_group(model: Model):
-    """The current node group of ``model``: reused, rebuilt in place, or made."""
-    version = model_version(model)
-    group = find_group(model.id)
+def versioned_group(group_id: str, kind: str, name: str, version: str, build,
+                    tree_type: str = "ShaderNodeTree", find=None):
+    """Our group ``group_id`` of ``kind`` (``find()`` finds it where the id alone does
+    not): reused when it was built at ``version``, else rebuilt in place by
+    ``build(group)``, or made (named ``name``; a group linked from a library is never
+    changed: a local one is made beside it). The one place that keeps our groups current."""
+    group = find() if find is not None else find_group(group_id, kind, tree_type)
     if group is not None and group.get(VERSION_PROP) == version:
         return group
     if group is None or group.library is not None:
-        group = bpy.data.node_groups.new(group_name(model), "ShaderNodeTree")
-    build_group(group, model)
-    group[ID_PROP] = model.id
-    group[KIND_PROP] = "model"
+        group = bpy.data.node_groups.new(name, tree_type)
+    build(group)
+    group[ID_PROP] = group_id
+    group[KIND_PROP] = kind
     group[VERSION_PROP] = version
     return group
+
+
+def ensure_group(model: Model):
+    """The current node group of ``model``: reused, rebuilt in place, or made."""
+    return versioned_group(model.id, "model", group_name(model), model_version(model),
+                           lambda group: build_group(group, model))
 
 
 def sync_interface(tree, wanted: list) -> dict:

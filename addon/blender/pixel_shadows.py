@@ -14,8 +14,6 @@ script's ``mindist``: without it a plane's shared triangle edges shadow themselv
 
 from __future__ import annotations
 
-import bpy
-
 from . import nodes, osl_shadows, versions
 from .sockets import socket_in, socket_out
 
@@ -105,21 +103,15 @@ def ensure_raycast_group():
     """``SM Shadow Visibility (Raycast)``: inputs light_vector, light_w; output Visibility,
     1 - Is Hit of a ray from the point towards the light: it starts MIN_DISTANCE along the
     ray and ends at the light (a position) or SUN_RAY_LENGTH on (a sun)."""
-    group = nodes.find_group(RAYCAST_GROUP_NAME, RAYCAST_GROUP_KIND)
-    if group is not None and group.get(nodes.VERSION_PROP) == RAYCAST_VERSION:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new(RAYCAST_GROUP_NAME, "ShaderNodeTree")
-        group[nodes.ID_PROP] = RAYCAST_GROUP_NAME
-        group[nodes.KIND_PROP] = RAYCAST_GROUP_KIND
-    group.nodes.clear()
-    nodes.sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
-                                  ("INPUT", "light_vector", "NodeSocketVector"),
-                                  ("INPUT", "light_w", "NodeSocketFloat")])
-    made = _RaycastBuilder(group)
-    made.build()
-    group[nodes.VERSION_PROP] = RAYCAST_VERSION
-    return group
+    def build(group):
+        group.nodes.clear()
+        nodes.sync_interface(group, [("OUTPUT", "Visibility", "NodeSocketFloat"),
+                                     ("INPUT", "light_vector", "NodeSocketVector"),
+                                     ("INPUT", "light_w", "NodeSocketFloat")])
+        _RaycastBuilder(group).build()
+
+    return nodes.versioned_group(RAYCAST_GROUP_NAME, RAYCAST_GROUP_KIND, RAYCAST_GROUP_NAME,
+                                 RAYCAST_VERSION, build)
 
 
 class _RaycastBuilder:

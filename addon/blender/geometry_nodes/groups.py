@@ -42,18 +42,12 @@ def tree_version(model: Model, key: str) -> str:
 
 def ensure_tree(kind: str, key: str, name: str, model: Model, build):
     """The tree of ``kind`` for ``key``: reused when current, rebuilt in place otherwise."""
-    version = tree_version(model, key)
-    group = find_tree(kind, key)
-    if group is not None and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new(name, TREE)
-    build(group)
-    group[nodes.ID_PROP] = model.id
-    group[nodes.KIND_PROP] = kind
-    group[KEY_PROP] = key
-    group[nodes.VERSION_PROP] = version
-    return group
+    def keyed(group):
+        build(group)
+        group[KEY_PROP] = key
+
+    return nodes.versioned_group(model.id, kind, name, tree_version(model, key), keyed, TREE,
+                                 find=lambda: find_tree(kind, key))
 
 def parameter_sockets(model: Model) -> list:
     return [("INPUT", name, nodes.socket_type(spec)) for name, spec in model.inputs.items()]
@@ -114,21 +108,15 @@ def ensure_static_group(kind: str, name: str, sockets, build):
     and caster size groups, instanced per caster (a tree's node count, and so Blender's
     per-link cost, stays small: the same maths inline took a minute to build for four
     lights and three casters)."""
-    version = f"{GN_EMITTER_VERSION}:{kind}"
-    group = find_tree(kind, kind)
-    if group is not None and group.get(nodes.VERSION_PROP) == version:
-        return group
-    if group is None:
-        group = bpy.data.node_groups.new(name, TREE)
-    nodes.sync_interface(group, sockets)
-    group.nodes.clear()
-    build(group, new_node(group, "NodeGroupInput", (-800, 0)).outputs,
-          new_node(group, "NodeGroupOutput", (3600, 0)).inputs)
-    group[nodes.ID_PROP] = kind
-    group[nodes.KIND_PROP] = kind
-    group[KEY_PROP] = kind
-    group[nodes.VERSION_PROP] = version
-    return group
+    def made(group):
+        nodes.sync_interface(group, sockets)
+        group.nodes.clear()
+        build(group, new_node(group, "NodeGroupInput", (-800, 0)).outputs,
+              new_node(group, "NodeGroupOutput", (3600, 0)).inputs)
+        group[KEY_PROP] = kind
+
+    return nodes.versioned_group(kind, kind, name, f"{GN_EMITTER_VERSION}:{kind}", made, TREE,
+                                 find=lambda: find_tree(kind, kind))
 
 def group_node(tree, group, location, label, frame, **links):
     node = new_node(tree, "GeometryNodeGroup", location, label)
