@@ -605,8 +605,39 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     started = time.perf_counter()
     report = ShadeReport()
     objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
+    model, look, scene = _pass_input(report, model, frequency, params, shadows, threads, scene)
+    if report.errors:
+        report.objects = [ObjectReport(getattr(o, "name", str(o)), "skipped",
+                                       reason="the pass did not run (see errors)")
+                          for o in objects]
+        report.seconds = time.perf_counter() - started
+        return report
+    state = _scene_state(report, scene, shadows)
+    # the look compares the formula's Exprs themselves (interned, kept alive by it), not
+    # id(model), which a reloaded model could reuse
+    scene_key = _scene_key((look, frequency, tuple(state.lights), tuple(state.light_notes),
+                            state.view, state.caster_version))
+    epoch = handlers.epoch()
+    jobs = _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch,
+                          use_cache)
+    written = _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache,
+                               threads)
+    # our own writes are geometry updates: evaluate them now, without counting them
+    if written:
+        t = time.perf_counter()
+        with handlers.ignoring():
+            state.view_layer.update()
+        report.timings["sync"] = time.perf_counter() - t
+    for job in written:
+        _cache[job.key].versions = (handlers.geometry_version(job.obj),
+                                    handlers.geometry_version(job.obj.data))
+    report.seconds = time.perf_counter() - started
+    return report
 
-    # -- whole-pass input: model, frequency, parameters, scene -------------------------
+
+def _pass_input(report, model, frequency, params, shadows, threads, scene):
+    """The whole pass's input checked once: (model, look, scene); each problem is a line
+    in ``report.errors`` (then nothing runs)."""
     try:  # a model, something shaped like one (a test's stand-in), or an id
         if not (hasattr(model, "radiance") and hasattr(model, "resolve")):
             model = model_files.lookup(model)
@@ -628,20 +659,28 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):
         report.errors.append(f"threads must be a whole number of at least 1; got {threads!r}")
-    context_scene = bpy.context.scene
-    scene = scene or context_scene
+    scene = scene or bpy.context.scene
     if scene is None:
         report.errors.append("no scene to take lights and camera from")
-    if report.errors:
-        report.objects = [ObjectReport(getattr(o, "name", str(o)), "skipped",
-                                       reason="the pass did not run (see errors)")
-                          for o in objects]
-        report.seconds = time.perf_counter() - started
-        return report
+    return model, look, scene
 
-    # -- the scene, evaluated once ----------------------------------------------------
+
+@dataclass
+class _SceneState:
+    """The scene as the pass reads it, once: evaluated, its lights, casters and view."""
+    view_layer: object
+    depsgraph: object
+    lights: list
+    light_notes: list
+    caster: object
+    caster_version: int
+    view: object
+
+
+def _scene_state(report, scene, shadows) -> _SceneState:
     handlers.ensure_installed()
     t = time.perf_counter()
+    context_scene = bpy.context.scene
     view_layer = bpy.context.view_layer if scene == context_scene else scene.view_layers[0]
     view_layer.update()  # reports pending changes to the handler, evaluates modifiers
     depsgraph = view_layer.depsgraph
@@ -657,13 +696,12 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     view, camera_note = scene_io.scene_view(scene)
     if camera_note:
         report.warnings.append(camera_note)
+    return _SceneState(view_layer, depsgraph, lights, light_notes, caster, caster_version,
+                       view)
 
-    # -- per object: validate, skip the unchanged, read the rest ------------------------
-    # the look compares the formula's Exprs themselves (interned, kept alive by it), not
-    # id(model), which a reloaded model could reuse
-    scene_key = _scene_key((look, frequency, tuple(lights), tuple(light_notes), view,
-                            caster_version))
-    epoch = handlers.epoch()
+
+def _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch, use_cache):
+    """Per object: validate, report the unchanged from the cache, read the rest into jobs."""
     jobs = []
     seen = set()
     for obj in objects:
@@ -685,7 +723,8 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
                 continue
             _validate(obj)
             matrix = obj.matrix_world
-            job = _prepare(obj, model, frequency, depsgraph, topology=caster is not None)
+            job = _prepare(obj, model, frequency, state.depsgraph,
+                           topology=state.caster is not None)
             job.key, job.matrix = key, matrix.copy()
             jobs.append(job)
             report.objects.append(job.report)
@@ -696,13 +735,17 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
                                                reason=f"failed: {type(exc).__name__}: {exc}"))
             _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
+    return jobs
 
-    # -- shade them together, write each ------------------------------------------------
+
+def _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache, threads):
+    """Shade the jobs together, write each; returns the jobs written (a failed batch
+    writes none of its objects, a failed write only that object)."""
     try:
         # use_cache=False recomputes everything, the shadow rays of unchanged lights too
         if jobs:  # (the preference read only when there is something to shade)
-            _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster,
-                        occluders.visibility_cache if use_cache else None,
+            _shade_jobs(jobs, look, frequency, state.lights, state.light_notes, state.view,
+                        state.caster, occluders.visibility_cache if use_cache else None,
                         preferences.pass_threads() if threads is None else threads)
     except Exception as exc:  # the batch failed: none of its objects is written
         for job in jobs:
@@ -717,18 +760,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             written.append(job)
         except Exception as exc:
             _fail(job, exc)
-
-    # -- our own writes are geometry updates: evaluate them now, without counting them --
-    if written:
-        t = time.perf_counter()
-        with handlers.ignoring():
-            view_layer.update()
-        report.timings["sync"] = time.perf_counter() - t
-    for job in written:
-        _cache[job.key].versions = (handlers.geometry_version(job.obj),
-                                    handlers.geometry_version(job.obj.data))
-    report.seconds = time.perf_counter() - started
-    return report
+    return written
 
 
 def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:

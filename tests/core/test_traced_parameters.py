@@ -260,3 +260,30 @@ def test_whether_a_black_light_gives_nothing_follows_the_parameters_shape(tmp_pa
     assert len(next(iter(shading._vanishes_without_light.values()))) == 2  # two shapes
     for model in bundled():
         assert shading.radiance_vanishes_without_light(Look(model, _nudged(model, 1.3)))
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (issue 29's closing note): a program "
+                   "compiled for a colour of unequal components, re-bound to a grey one, "
+                   "differs from a fresh compile by 1 ulp at shadowed lights; the fresh one "
+                   "shares the equal components' work, a difference no guard records")
+def test_a_program_rebound_to_equal_components_is_bit_identical_to_a_fresh_one():
+    from addon.core import Light, View, bundled, primitives, shading
+
+    positions, _, _, normals = primitives.uv_sphere(32, 16)
+    positions, normals = positions.astype(np.float32), normals.astype(np.float32)
+    model = bundled()["lambert"]
+    lights = [Light("POINT", 1000.0, position=(4, -4, 5))]
+    view = View(position=(0, -6, 2))
+    visibility = {0: (np.random.default_rng(0).random(len(positions)) > 0.3)
+                  .astype(np.float32)}
+
+    def colors(diffuse):
+        return shading.shade_points(model, positions, normals, lights, view,
+                                    {"diffuse": diffuse}, visibility=visibility).colors.copy()
+
+    shading._programs.clear()
+    fresh = colors((0.8, 0.8, 0.8))
+    shading._programs.clear()
+    colors((0.25, 0.5, 0.5))
+    rebound = colors((0.8, 0.8, 0.8))
+    np.testing.assert_array_equal(rebound, fresh)
