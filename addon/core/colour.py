@@ -18,7 +18,8 @@ the RGB curves (``use_curve_mapping``) and Blender 5's white balance; Blender's 
 (``addon/blender/colour.py``) has them, since Blender applies them itself.
 
 OpenColorIO's Python bindings (``PyOpenColorIO``) come from the PyPI wheel ``opencolorio``
-(requirements/colour.txt) or from Blender 5's own site-packages. Without them only what the
+(each ``requirements/bpy-X.Y.txt`` pins the one that Blender ships) or from Blender's own
+site-packages. Without them only what the
 hand-written curve can do is shown (sRGB display, Standard or Raw view, no look); anything
 else raises ``ColourError`` saying what to install. Inside Blender the add-on does not need
 this module for its images: ``addon/blender/colour.py`` lets Blender itself apply the
@@ -42,8 +43,9 @@ CONFIG_IN_RESOURCES = ("datafiles", "colormanagement", "config.ocio")
 #: Blender's name for "no look".
 NO_LOOK = "None"
 
-INSTALL_HINT = ("install OpenColorIO's Python bindings (pip install -r requirements/colour.txt) "
-                "or run inside Blender, which applies its own colour management")
+INSTALL_HINT = ("install OpenColorIO's Python bindings (pip install opencolorio; "
+                "requirements/bpy-X.Y.txt pins the one each Blender ships) or run inside "
+                "Blender, which applies its own colour management")
 
 
 class ColourError(ValueError):

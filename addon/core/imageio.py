@@ -116,7 +116,7 @@ def write_png(path, rgb) -> Path:
 
 
 def openimageio():
-    """The OpenImageIO module (the PyPI wheel, requirements/colour.txt), or None."""
+    """The OpenImageIO module (the PyPI wheel, pinned in requirements/bpy-X.Y.txt), or None."""
     try:
         import OpenImageIO
     except ImportError:

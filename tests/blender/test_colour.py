@@ -17,7 +17,7 @@ from addon.core.colour import ViewSettings  # noqa: E402
 
 from .test_compare import open_sample  # noqa: E402
 
-OIIO = pytest.importorskip("OpenImageIO", reason="pip install -r requirements/colour.txt")
+OIIO = pytest.importorskip("OpenImageIO", reason="pip install openimageio (requirements/bpy-X.Y.txt pins it)")
 
 VIEWS = [ViewSettings("Standard"), ViewSettings("AgX"), ViewSettings("Filmic"),
          ViewSettings("AgX", look="AgX - Punchy", exposure=0.7, gamma=1.3),

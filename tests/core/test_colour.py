@@ -13,7 +13,7 @@ from addon.core.colour import ViewSettings
 CONFIG = colour.blender_config()
 needs_ocio = pytest.mark.skipif(
     colour.ocio() is None or CONFIG is None,
-    reason="needs OpenColorIO (pip install -r requirements/colour.txt) and Blender's "
+    reason="needs OpenColorIO (pip install opencolorio, pinned in requirements/bpy-X.Y.txt) and Blender's "
            "config.ocio (the bpy wheel)")
 
 
@@ -45,7 +45,7 @@ def test_without_opencolorio_only_what_the_curve_can_do(monkeypatch):
     for view in (ViewSettings("AgX"), ViewSettings("Filmic"),
                  ViewSettings(look="Medium High Contrast"),
                  ViewSettings(display_device="Display P3")):
-        with pytest.raises(colour.ColourError, match="requirements/colour.txt"):
+        with pytest.raises(colour.ColourError, match=r"pip install opencolorio"):
             colour.to_display(x, view, CONFIG)
     with pytest.raises(colour.ColourError, match="OpenColorIO"):
         colour.display_processor(ViewSettings("AgX"), "config.ocio")

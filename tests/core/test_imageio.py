@@ -24,7 +24,7 @@ def test_png_round_trip_and_structure(tmp_path):
 def test_png_readers_agree_on_filtered_files(tmp_path):
     """read_png (OpenImageIO) and decode_png (numpy + zlib) on PNGs whose rows use the
     Sub, Up, Average and Paeth filters (written by OpenImageIO's libpng), RGB and RGBA."""
-    oiio = pytest.importorskip("OpenImageIO", reason="pip install -r requirements/colour.txt")
+    oiio = pytest.importorskip("OpenImageIO", reason="pip install openimageio (requirements/bpy-X.Y.txt pins it)")
     from addon.core import imageio
 
     rng = np.random.default_rng(4)
