@@ -210,6 +210,12 @@ class Trace:
 Scalar = "float | Node"
 
 
+def _equal_to_first(values) -> tuple:
+    """For each value, the index of the first one equal to it (itself for a NaN)."""
+    return tuple(next(j for j in range(i + 1) if j == i or values[j] == values[i])
+                 for i in range(len(values)))
+
+
 def _is(value, number: float) -> bool:
     return isinstance(value, float) and value == number
 
@@ -588,6 +594,8 @@ class Program:
     #: what the program's shape assumed of its traced constants (:class:`Trace`): (op,
     #: slot, slot or float, outcome) each; see ``admits``
     guards: tuple = ()
+    traced_slots: tuple = ()
+    traced_equal: tuple = ()
 
     @classmethod
     def compile(cls, components, trace: Trace | None = None) -> "Program":
@@ -673,14 +681,35 @@ class Program:
         return slots[id(known)]
 
     def bind_guards(self, trace: Trace) -> None:
-        """Take every guard of ``trace`` (its Knowns computed by the uniform steps too)."""
+        """Take every guard of ``trace`` (its Knowns computed by the uniform steps too), and
+        which components of each traced colour or vector were equal: lowering shares the
+        work of equal values (a grey's three components intern as one), and a comparison
+        that finds two values unequal is never made, so no guard records it; a program
+        compiled for unequal ones, given equal ones, would round differently from a fresh
+        one (1 ulp, measured on a shadowed Lambert)."""
         slot = lambda v: self._known_slot(v) if isinstance(v, Known) else float(v)  # noqa: E731
         self.guards = tuple((op, slot(a), slot(b), outcome)
                             for op, a, b, outcome in trace.guards.values())
+        # within one input (a colour's components): equal values of different inputs
+        # meet far more rarely, and a guard on them would compile again on every
+        # coincidence of a dragged slider
+        by_input: dict = {}
+        for index, name, component in self.uniform_inputs:
+            value = trace.values.get(name)
+            if isinstance(value, (tuple, list)):
+                by_input.setdefault(name, []).append((index, float(value[component])))
+        slots = tuple(tuple(i for i, _ in found) for found in by_input.values() if len(found) > 1)
+        self.traced_slots = slots
+        self.traced_equal = tuple(_equal_to_first([v for _, v in found])
+                                  for found in by_input.values() if len(found) > 1)
 
     def admits(self, values) -> bool:
-        """True when ``values`` (``uniform_values``) pass every guard: the program is then
-        what lowering would build for them."""
+        """True when ``values`` (``uniform_values``) pass every guard and each traced
+        colour's components are equal where they were: the program is then what lowering
+        would build for them."""
+        for slots, equal in zip(self.traced_slots, self.traced_equal):
+            if _equal_to_first([values[i] for i in slots]) != equal:
+                return False
         for op, a, b, outcome in self.guards:
             x = values[a[1]] if type(a) is tuple else a
             y = values[b[1]] if type(b) is tuple else b

@@ -157,13 +157,18 @@ def test_a_zero_coefficient_still_removes_its_term(compiles):
     assert len(dark.steps) == len(plain.steps) < len(full.steps)
     assert "sqrt" in [s[0] for s in full.steps]
     assert [s[0] for s in dark.steps].count("sqrt") == [s[0] for s in plain.steps].count("sqrt")
-    again, _ = shading._program(Look(blinn, {"specular": (0.5, 0.5, 0.5)}), tuple(lights), view,
+    again, _ = shading._program(Look(blinn, {"specular": (0.5, 0.4, 0.3)}), tuple(lights), view,
                                 **options)
     assert again is full and compiles[0] == 3
+    # a grey is a shape of its own (its equal components share their work: see
+    # test_a_program_rebound_to_equal_components_is_bit_identical_to_a_fresh_one)
+    grey, _ = shading._program(Look(blinn, {"specular": (0.5, 0.5, 0.5)}), tuple(lights), view,
+                               **options)
+    assert grey is not full and compiles[0] == 4
     # one zero channel is a shape of its own too (that channel's highlight is dropped)
     red, _ = shading._program(Look(blinn, {"specular": (0.5, 0.0, 0.5)}), tuple(lights), view,
                               **options)
-    assert compiles[0] == 4 and len(red.steps) < len(full.steps)
+    assert compiles[0] == 5 and len(red.steps) < len(full.steps)
 
 
 def test_an_integer_exponent_is_its_own_shape(compiles):
@@ -262,11 +267,10 @@ def test_whether_a_black_light_gives_nothing_follows_the_parameters_shape(tmp_pa
         assert shading.radiance_vanishes_without_light(Look(model, _nudged(model, 1.3)))
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 29's closing note): a program "
-                   "compiled for a colour of unequal components, re-bound to a grey one, "
-                   "differs from a fresh compile by 1 ulp at shadowed lights; the fresh one "
-                   "shares the equal components' work, a difference no guard records")
 def test_a_program_rebound_to_equal_components_is_bit_identical_to_a_fresh_one():
+    """A program compiled for a colour of unequal components is not reused for a grey one:
+    a fresh compile shares the equal components' work, which rounded 1 ulp apart at a
+    shadowed light before ``Program.admits`` checked which components are equal."""
     from addon.core import Light, View, bundled, primitives, shading
 
     positions, _, _, normals = primitives.uv_sphere(32, 16)
