@@ -1,6 +1,6 @@
 """Per-pixel shadows for the node groups in Cycles: an OSL script node per light.
 
-    radiance = osl_shadows.times_visibility(tree, rig_node, radiance_socket, location)
+    radiance = pixel_shadows.times_visibility(tree, rig_node, radiance_socket, location)
 
 One shared node group (``SM Shadow Visibility``) holds the script node, compiled once per
 file; each material has one group node per casting light. The script traces one ray from
@@ -144,29 +144,6 @@ def ensure_group():
     group.links.new(socket_out(visible, "Value"), outputs.inputs["Visibility"])
     group[nodes.VERSION_PROP] = text.as_string()
     return group
-
-
-def times_visibility(tree, rig_node, radiance, location):
-    """``radiance`` (a vector socket) times the visibility of the light whose rig is
-    ``rig_node``. Returns (socket, ok); ok False (and ``radiance`` unchanged) if Cycles
-    could not give the script its sockets."""
-    group = ensure_group()
-    if group is None:
-        failures.append(rig_node.label)
-        return radiance, False
-    node = tree.nodes.new("ShaderNodeGroup")
-    node.node_tree = group
-    node.label = f"shadow: {rig_node.label}"
-    node.location = location
-    tree.links.new(rig_node.outputs["light_vector"], node.inputs["light_vector"])
-    tree.links.new(rig_node.outputs["light_w"], node.inputs["light_w"])
-    scale = tree.nodes.new("ShaderNodeVectorMath")
-    scale.operation = "SCALE"
-    scale.label = "x visibility"
-    scale.location = (location[0] + 200, location[1])
-    tree.links.new(radiance, socket_in(scale, "Vector"))
-    tree.links.new(node.outputs["Visibility"], socket_in(scale, "Scale"))
-    return socket_out(scale, "Vector"), True
 
 
 def uses_osl(scene) -> bool:

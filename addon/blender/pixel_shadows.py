@@ -82,10 +82,12 @@ def times_visibility(tree, rig_node, radiance, location):
     """``radiance`` (a vector socket) times the visibility of the light whose rig is
     ``rig_node``. Returns (socket, ok); ok False (and ``radiance`` unchanged) if the
     visibility group could not be made (OSL without sockets)."""
-    if not uses_raycast():
-        return osl_shadows.times_visibility(tree, rig_node, radiance, location)
+    group = ensure_raycast_group() if uses_raycast() else osl_shadows.ensure_group()
+    if group is None:
+        failures.append(rig_node.label)
+        return radiance, False
     node = tree.nodes.new("ShaderNodeGroup")
-    node.node_tree = ensure_raycast_group()
+    node.node_tree = group
     node.label = f"shadow: {rig_node.label}"
     node.location = location
     tree.links.new(rig_node.outputs["light_vector"], node.inputs["light_vector"])
