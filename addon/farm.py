@@ -126,7 +126,7 @@ def _render_task(task) -> dict:
     """One file: the job of the task's one cell, made as the client made the whole job."""
     from .blender import render as br
 
-    return {"row": br.render_jobs(jobs.render_job(task["args"]))[0]}
+    return {"row": br.render_jobs(jobs.render_job(task["args"], check_folders=False))[0]}
 
 
 def _compare_task(task) -> dict:

@@ -409,10 +409,11 @@ def _check_pattern(pattern, held, models, frequencies, frames, engine):
     return suffix
 
 
-def render_job(args):
+def render_job(args, check_folders: bool = True):
     """Check a render job and open its scene (nothing is rendered): the job as
     ``addon.blender.render.RenderJob``. A farm worker calls this for its one cell, the
-    client for the whole job."""
+    client for the whole job; the client alone makes and probes the output folders
+    (``check_folders``): a worker killed mid-probe would leave its probe file there."""
     need_bpy(args.command)
     models = parse_models(args.models, default=["blinn_phong"])
     valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
@@ -455,7 +456,7 @@ def render_job(args):
                    for f in frequencies}
     else:
         folders = {Path(folder_part)}
-    for folder in folders:
+    for folder in folders if check_folders else ():
         writable_folder(folder if str(folder) else ".")
     return job
 
