@@ -21,14 +21,8 @@ import numpy as np  # noqa: E402
 
 import addon.api as sm  # noqa: E402
 from addon.blender import pixel_shadows, versions  # noqa: E402
-from addon.blender.camera import camera_from_object, meshes_from_scene  # noqa: E402
-from addon.blender.scene import scene_lights  # noqa: E402
-from addon.core import bundled  # noqa: E402
-from addon.core.raster import render  # noqa: E402
-from addon.core.shadows import caster_of  # noqa: E402
-from tests.blender.test_raster_cycles import exact_cycles  # noqa: E402
-from tests.blender.test_shadows import scene_with_sphere  # noqa: E402
-from tests.blender.test_shadows_cycles import PARAMS, cycles_image, neighbours_all  # noqa: E402
+from tests.blender.test_shadows_cycles import (PARAMS, cycles_image, rasterizer_shadows,  # noqa: E402
+                                               sphere_over_plane)
 
 
 def main():
@@ -37,25 +31,11 @@ def main():
     args = parser.parse_args()
     out = Path(tempfile.mkdtemp())
     bpy.ops.wm.read_homefile(app_template="", use_factory_startup=True)
-    plane, sphere, _ = scene_with_sphere("point")
-    scene = bpy.context.scene
-    scene.world = None
-    camera = bpy.data.objects["Camera"]
-    camera.location, camera.rotation_euler = (0.0, -9.0, 7.0), (0.93, 0.0, 0.0)
-    scene.render.resolution_x, scene.render.resolution_y = 96, 72
-    scene.render.resolution_percentage = 100
-    exact_cycles(scene)
+    plane, sphere, _, camera, scene = sphere_over_plane("point")
     if not pixel_shadows.uses_raycast():
         scene.cycles.shading_system = True
     sm.apply([plane, sphere], "lambert", "phong", PARAMS)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
-    lights, _ = scene_lights(scene)
-    frame = render(meshes, camera_from_object(camera, scene), bundled()["lambert"], lights,
-                   PARAMS, "phong", buffers=True, shadow_caster=caster_of(meshes))
-    on_plane = neighbours_all(frame.mesh == [m.name for m in meshes].index(plane.name))
-    dark = neighbours_all(frame.image.max(axis=2) == 0) & on_plane
-    lit = neighbours_all(frame.image.max(axis=2) > 1e-3) & on_plane
+    frame, dark, lit = rasterizer_shadows(scene, camera, plane, sphere)
     print(f"Blender {bpy.app.version_string}; plane pixels away from edges: "
           f"{dark.sum()} shadowed, {lit.sum()} lit (rasterizer)")
     engines = ["CYCLES"] + ([] if args.no_eevee else [versions.eevee_engine()])

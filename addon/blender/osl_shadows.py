@@ -52,14 +52,6 @@ shader sm_shadow_occlusion(
 """
 
 
-#: Lights whose shadow node could not be made since ``failures.clear()`` (apply reports it).
-failures: list = []
-
-NO_SOCKETS = ("Cycles could not compile the OSL shadow script (no sockets; in the bpy "
-              "module the oslquery module must be importable, see docs/shadows.md): no "
-              "shadows per pixel for {}")
-
-
 def ensure_oslquery() -> bool:
     """Make the Cycles add-on's ``oslquery`` importable (the bpy wheel keeps it off
     sys.path); True if it is. Blender 4.2 does not use it (its C++ side reads scripts)."""

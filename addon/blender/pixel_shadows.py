@@ -74,8 +74,11 @@ def enable(scene) -> str:
 
 
 #: Lights whose shadow node could not be made since ``failures.clear()`` (apply reports it).
-failures = osl_shadows.failures
-NO_SOCKETS = osl_shadows.NO_SOCKETS
+failures: list = []
+#: What apply says of them: only OSL's group can fail to be made.
+NO_SOCKETS = ("Cycles could not compile the OSL shadow script (no sockets; in the bpy "
+              "module the oslquery module must be importable, see docs/shadows.md): no "
+              "shadows per pixel for {}")
 
 
 def times_visibility(tree, rig_node, radiance, location):

@@ -2,7 +2,7 @@
 
 Blender moves sockets between versions: from 5.2 on, a node built from a dynamic
 declaration (the Geometry Nodes Compare node among them) lists only the sockets its mode
-uses, so ``node.inputs[2]`` points at another socket or raises; and the identifiers of the
+uses, so a socket taken by its position points at another socket or raises; and the identifiers of the
 sockets it keeps can change with it (Compare's integer A is ``A_INT`` in 4.5, ``A`` in 5.3).
 A key is therefore looked up in this order:
 

@@ -220,6 +220,17 @@ def _parse_input(path, text: str, name: str, table: dict) -> Input:
     return Input(**{**spec.__dict__, "default": default})
 
 
+def _parse_section(path, text, scope, enums, section: str, source: str):
+    """(terms, parser) of one formula section's ``source``; a formula error is the model
+    file's ModelError, on the file's own line."""
+    parser = ir.FormulaParser(scope, enums, source=str(path),
+                              line_offset=_formula_line(text, section))
+    try:
+        return parser.parse(source), parser
+    except ir.FormulaError as exc:
+        raise ModelError(path, exc.message, exc.line) from None
+
+
 def _formula_line(text: str, key: str) -> int:
     """Line of the first formula line under ``key = '''`` (so ast line 1 maps onto it)."""
     line = _line_of(text, rf"^[ \t]*{key}\s*=") or 1
@@ -263,12 +274,7 @@ def parse_model(text: str, path="<model>") -> Model:
     enums = {name: list(spec.choices) for name, spec in inputs.items() if spec.type == "enum"}
 
     scope = {**input_exprs, **{b: lighting.builtin(b) for b in PER_LIGHT_BUILTINS}}
-    parser = ir.FormulaParser(scope, enums, source=str(path),
-                              line_offset=_formula_line(text, "per_light"))
-    try:
-        terms = parser.parse(formula["per_light"])
-    except ir.FormulaError as exc:
-        raise ModelError(path, exc.message, exc.line) from None
+    terms, _ = _parse_section(path, text, scope, enums, "per_light", formula["per_light"])
     if "radiance" not in terms.names:
         raise ModelError(path, "per_light must assign 'radiance' (one light's color)",
                          _line_of(text, r"^[ \t]*per_light\s*="))
@@ -326,12 +332,7 @@ def _parse_result(path, text: str, formula: dict, terms: ir.Formula, input_exprs
     scope = {**input_exprs, **{b: lighting.builtin(b) for b in AMBIENT_BUILTINS},
              **{summed_input(n): ir.inp(summed_input(n), e.type) for n, e in terms.names.items()},
              AMBIENT_LIGHT: ir.inp(AMBIENT_LIGHT, ir.COLOR)}
-    parser = ir.FormulaParser(scope, enums, source=str(path),
-                              line_offset=_formula_line(text, "result"))
-    try:
-        parsed = parser.parse(formula["result"])
-    except ir.FormulaError as exc:
-        raise ModelError(path, exc.message, exc.line) from None
+    parsed, _ = _parse_section(path, text, scope, enums, "result", formula["result"])
     radiance = parsed.names.get("radiance")
     if radiance is None or radiance.type != ir.COLOR:
         raise ModelError(path, "result must assign 'radiance' (a color)", line)
@@ -369,12 +370,7 @@ def _parse_traced(path, text: str, formula: dict, input_exprs: dict, enums: dict
     scope = {**input_exprs, **{b: lighting.builtin(b) for b in AMBIENT_BUILTINS}}
     terms = ir.Formula({}, {})
     if "terms" in table:
-        parser = ir.FormulaParser(scope, enums, source=str(path),
-                                  line_offset=_formula_line(text, "terms"))
-        try:
-            terms = parser.parse(str(table["terms"]))
-        except ir.FormulaError as exc:
-            raise ModelError(path, exc.message, exc.line) from None
+        terms, parser = _parse_section(path, text, scope, enums, "terms", str(table["terms"]))
         scope = parser.scope
     traced = {}
     for key, type_ in TRACED_KEYS.items():

@@ -175,16 +175,12 @@ def test_blinn_phong_parameters_and_an_orthographic_camera():
 
 
 def test_split_normals_are_shaded_per_corner():
-    """Flat faces on 4.2 (whose Normal node gives face normals per corner), sharp edges
-    between smooth faces where Blender's Normal node gives corner normals."""
+    """Sharp edges between smooth faces: Blender's Normal node gives corner normals."""
     sphere = sheared_sphere()
-    if gn.corner_normals_native():
-        sharp = sphere.data.attributes.new("sharp_edge", "BOOLEAN", "EDGE")
-        values = np.zeros(len(sphere.data.edges), bool)
-        values[::3] = True
-        sharp.data.foreach_set("value", values)
-    else:
-        sphere.data.shade_flat()
+    sharp = sphere.data.attributes.new("sharp_edge", "BOOLEAN", "EDGE")
+    values = np.zeros(len(sphere.data.edges), bool)
+    values[::3] = True
+    sharp.data.foreach_set("value", values)
     sphere.data.update()
     assert sphere.data.normals_domain != "POINT"
     four_lights()

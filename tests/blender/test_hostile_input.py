@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 bpy = pytest.importorskip("bpy")
 
 from addon import cli, jobs  # noqa: E402
+from tests.blender.test_cli_bounds import call, one_line  # noqa: E402  (run; one line of ours)
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = REPO / "sample_blends" / "gouraud_highlight.blend"
@@ -25,20 +26,6 @@ COMMANDS = ("compare", "render", "shade", "bench", "fit", "models", "explore",
 GENERATED = settings(max_examples=40, deadline=None, derandomize=True,
                      suppress_health_check=[HealthCheck.function_scoped_fixture])
 
-
-def call(capfd, *args):
-    code = cli.main([str(a) for a in args])
-    out, err = capfd.readouterr()
-    return code, out, err
-
-
-def one_line(capfd, code, *args):
-    """Run; the exit code is ``code`` and stderr is one line of ours, no traceback."""
-    got, out, err = call(capfd, *args)
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert got == code and len(lines) == 1, (got, out, err)
-    assert lines[0].startswith("shading_models: ") and "Traceback" not in err
-    return lines[0]
 
 
 def digest(path) -> str:

@@ -44,8 +44,10 @@ def neighbours_all(mask):
     return out
 
 
-@pytest.mark.parametrize("kind", ["point", "sun", "spot"])
-def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path, kind):
+def sphere_over_plane(kind):
+    """The sphere over a plane under one light of ``kind``, seen at 96 x 72 by a camera
+    looking down at the plane, Cycles set for exact renders: (plane, sphere, light,
+    camera, scene). Shared with bench/bench_pixel_shadows.py."""
     plane, sphere, light = scene_with_sphere(kind)
     scene = bpy.context.scene
     scene.world = None
@@ -54,6 +56,30 @@ def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path, k
     scene.render.resolution_x, scene.render.resolution_y = 96, 72
     scene.render.resolution_percentage = 100
     exact_cycles(scene)
+    return plane, sphere, light, camera, scene
+
+
+def rasterizer_shadows(scene, camera, plane, sphere):
+    """The software rasterizer's exact per-pixel Lambert with shadows: (frame, dark, lit),
+    dark and lit the plane's pixels (away from edges) in the shadow (black with shadows,
+    lit without: a spot's cone leaves black of its own) and lit."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
+    lights, _ = scene_lights(scene)
+    view = camera_from_object(camera, scene)
+    frame = render(meshes, view, bundled()["lambert"], lights,
+                   PARAMS, "phong", buffers=True, shadow_caster=caster_of(meshes))
+    unshadowed_frame = render(meshes, view, bundled()["lambert"], lights, PARAMS, "phong")
+    on_plane = neighbours_all(frame.mesh == [m.name for m in meshes].index(plane.name))
+    dark = neighbours_all((frame.image.max(axis=2) == 0)
+                          & (unshadowed_frame.max(axis=2) > 1e-3)) & on_plane
+    lit = neighbours_all(frame.image.max(axis=2) > 1e-3) & on_plane
+    return frame, dark, lit
+
+
+@pytest.mark.parametrize("kind", ["point", "sun", "spot"])
+def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path, kind):
+    plane, sphere, light, camera, scene = sphere_over_plane(kind)
     scene.cycles.shading_system = False
     report = sm.apply([plane, sphere], "lambert", "phong", PARAMS)
     assert report["shadowed"] == [light.name]
@@ -68,18 +94,7 @@ def test_per_pixel_shadows_match_the_rasterizer_and_survive_a_reopen(tmp_path, k
     assert pixel_shadows.warning(scene) == ""
     image = cycles_image(scene, tmp_path / "shadowed.exr")
 
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    meshes = [m for m in meshes_from_scene(scene, depsgraph) if m.name in (plane.name, sphere.name)]
-    lights, _ = scene_lights(scene)
-    view = camera_from_object(camera, scene)
-    frame = render(meshes, view, bundled()["lambert"], lights,
-                   PARAMS, "phong", buffers=True, shadow_caster=caster_of(meshes))
-    unshadowed_frame = render(meshes, view, bundled()["lambert"], lights, PARAMS, "phong")
-    on_plane = neighbours_all(frame.mesh == [m.name for m in meshes].index(plane.name))
-    # in the shadow: black with shadows, lit without (a spot's cone leaves black of its own)
-    dark = neighbours_all((frame.image.max(axis=2) == 0)
-                          & (unshadowed_frame.max(axis=2) > 1e-3)) & on_plane
-    lit = neighbours_all(frame.image.max(axis=2) > 1e-3) & on_plane
+    frame, dark, lit = rasterizer_shadows(scene, camera, plane, sphere)
     assert dark.sum() > 20 and lit.sum() > 500
     assert np.abs(image[dark]).max() < 1e-6
     np.testing.assert_allclose(image[lit], frame.image[lit], rtol=1e-3)

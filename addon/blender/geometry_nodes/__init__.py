@@ -24,7 +24,7 @@ see ``live``). Objects with the same model, frequency, normal domain, lights and
 casters share one modifier tree and its shading groups. docs/geometry-nodes.md has the rest.
 """
 
-from .casters import (CASTER_PROP, REFUSED_PROP, SEPARATE_CASTERS, Casters, Shadows,  # noqa: F401
+from .casters import (CASTER_PROP, REFUSED_PROP, Casters, Shadows,  # noqa: F401
                       caster_proxy, remove_unused_casters, scene_casters, shadow_setup,
                       sync_caster_stack)
 from .groups import SHADOW_RAY_KIND  # noqa: F401
@@ -35,4 +35,4 @@ from .modifiers import (ACTIVE_COLOR_PROP, apply_to_object, gouraud_domain, is_c
 from .ours import (KEY_PROP, MODIFIER_KIND, is_our_modifier, modifier_name,  # noqa: F401
                    our_modifiers, shaded_names)
 from ...core.node_plans import for_fields, light_plan, reads_view, shared_plan, variants  # noqa: F401
-from .primitives import TREE, corner_normals_native  # noqa: F401
+from .primitives import TREE  # noqa: F401

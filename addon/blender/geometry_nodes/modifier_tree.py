@@ -112,7 +112,7 @@ class _TreeBuilder:
         normal_columns = matrix_columns(tree, socket_out(transpose, "Matrix"), (-1600, -600),
                                         frame, 3)
         self.local = matrix_columns(tree, invert.outputs["Matrix"], (-1600, -1000), frame)
-        self.normal = normal_source(tree, self.domain)
+        self.normal = normal_source(tree)
         self.rigid = is_rigid(tree, world, (-1200, 800), frame)
         self.world_p = matrix_times(tree, world, self.position, True, (-1200, 200),
                                     "P (world)", frame)

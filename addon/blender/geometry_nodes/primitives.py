@@ -1,20 +1,11 @@
 """Node primitives of the modifier trees: links, nodes, matrix columns and products in
-Vector Math, the rigid-transform test and its Switch, the normal source per domain."""
+Vector Math, the rigid-transform test and its Switch, the normal source."""
 
 from __future__ import annotations
 
-
-import bpy
-
 from ..sockets import XYZ, matrix_output, socket_in, socket_out
 
-
 TREE = "GeometryNodeTree"
-
-def corner_normals_native() -> bool:
-    """True where the Normal node gives Blender's corner normals on the CORNER domain
-    (4.3+: its ``legacy_corner_normals`` option off); 4.2 gives the face normal there."""
-    return "legacy_corner_normals" in bpy.types.GeometryNodeInputNormal.bl_rna.properties
 
 def link(tree, a, b):
     tree.links.new(a, b)
@@ -120,28 +111,14 @@ def add_vectors(tree, a, b, location, made):
     made.append(node)
     return socket_out(node, "Vector")
 
-def normal_source(tree, domain: str):
-    """The object-space normal field for ``domain`` (see ``corner_normals_native``)."""
+def normal_source(tree):
+    """The object-space normal field: on the CORNER domain Blender's corner normals (the
+    Normal node's ``legacy_corner_normals`` off, as from 4.3 on it is by default), as the
+    numpy pass reads them."""
     normal = new_node(tree, "GeometryNodeInputNormal", (-1400, -250))
-    if hasattr(normal, "legacy_corner_normals"):
-        normal.legacy_corner_normals = False
-    if domain != "CORNER" or corner_normals_native():
-        return socket_out(normal, "Normal")
-    # Blender 4.2: a sharp face's corners take its face normal, a smooth face's corners the
-    # vertex normal. Exact for meshes whose faces are all flat or all smooth with no sharp
-    # edge or custom normal; an approximation where smooth faces meet sharp edges.
-    on_points = new_node(tree, "GeometryNodeFieldOnDomain", (-1200, -150), "vertex normal",
-                      domain="POINT", data_type="FLOAT_VECTOR")
-    link(tree, socket_out(normal, "Normal"), socket_in(on_points, "Value"))
-    sharp = new_node(tree, "GeometryNodeInputNamedAttribute", (-1400, -450), "sharp_face",
-                  data_type="BOOLEAN")
-    sharp.inputs["Name"].default_value = "sharp_face"
-    switch = new_node(tree, "GeometryNodeSwitch", (-1000, -250), "corner normal (4.2)",
-                   input_type="VECTOR")
-    link(tree, sharp.outputs["Attribute"], switch.inputs["Switch"])
-    link(tree, socket_out(on_points, "Value"), switch.inputs["False"])
-    link(tree, socket_out(normal, "Normal"), switch.inputs["True"])
-    return socket_out(switch, "Output")
+    normal.legacy_corner_normals = False
+    return socket_out(normal, "Normal")
+
 
 def vector_math(tree, operation, a, b, location, label="", frame=None, output="Vector"):
     """A Vector Math node on ``a`` and ``b`` (a socket, a Scale number, or None)."""
