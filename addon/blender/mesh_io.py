@@ -155,9 +155,8 @@ def write_color_attribute(mesh, name: str, domain: str, colors: np.ndarray, *,
         raise ValueError(f"{len(buffer)} colors for the {len(attribute.data)} elements of "
                          f"the {domain} domain")
     attribute.data.foreach_set("color", buffer.ravel())
-    # Blender 4.2 does not tag a bulk write for the depsgraph (5.0 does): without the tag
-    # the evaluated mesh, what the viewport and a render show, keeps the old colors
-    mesh.update_tag()
+    # (from 4.5 on a bulk write reaches the evaluated mesh by itself; 4.2 needed
+    # mesh.update_tag() here: tests/blender/test_software_pass.py checks it on each Blender)
     if make_active and mesh.color_attributes.active_color_name != name:  # setting: 1.4 us
         mesh.color_attributes.active_color = mesh.color_attributes[name]
     return attribute
