@@ -65,9 +65,16 @@ DIFFERENCES = {
 }
 
 
+#: The entries this Blender has, by its version (read once: ``has`` is on the live path).
+_HAS = frozenset(name for name, entry in DIFFERENCES.items()
+                 if bpy.app.version[:2] >= entry.since)
+
+
 def has(name: str) -> bool:
-    """Whether the running Blender has ``DIFFERENCES[name]`` (by its version)."""
-    return bpy.app.version[:2] >= DIFFERENCES[name].since
+    """Whether the running Blender has ``DIFFERENCES[name]`` (KeyError for no such entry)."""
+    if name not in DIFFERENCES:
+        raise KeyError(name)
+    return name in _HAS
 
 
 def eevee_engine() -> str:
