@@ -8,7 +8,7 @@ modules in ``addon.blender``, which ``register()`` loads (imported there, not he
 
 #: The add-on's module name as Blender knows it (``bl_ext.<repo>.shading_models`` when
 #: installed as an extension); preferences are keyed by it.
-from .blender.package import ADDON_PACKAGE  # noqa: E402, F401
+from .blender.ui.package import ADDON_PACKAGE  # noqa: E402, F401
 
 _registered = []
 
@@ -17,7 +17,8 @@ def glue_modules() -> tuple:
     """The glue modules, each with register() and unregister(), in registration order:
     preferences and the settings first (the panels and operators read them)."""
     from . import command
-    from .blender import handlers, live, operators, panels, preferences, properties
+    from .blender.reading import handlers
+    from .blender.ui import live, operators, panels, preferences, properties
 
     return (preferences, properties, operators, panels, handlers, live, command)
 

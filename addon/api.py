@@ -15,7 +15,7 @@ def add_models_dir(folder) -> dict:
     Raises ValueError, changing nothing, when ``folder`` is not a folder."""
     import bpy
 
-    from .blender import library, preferences
+    from .blender.ui import library, preferences
     from .core import models
 
     models.add_user_folder(library.SESSION_SOURCE, folder)
@@ -45,12 +45,12 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     The evaluated mesh (modifiers applied) is shaded in world space and the linear radiance
     stored as FLOAT_COLOR attributes: ``sm_gouraud`` (POINT, or CORNER where the mesh has
     split normals) or ``sm_flat`` (CORNER, constant per face). An object unchanged since its
-    last pass is not recomputed. Returns a ``ShadeReport`` (addon.blender.software_pass):
+    last pass is not recomputed. Returns a ``ShadeReport`` (addon.blender.backends.software_pass):
     ``print(report)`` gives a summary, ``report[name]`` one object's entry (status 'done',
     'cached' or 'skipped', reason, seconds, lights, bad: points made black); a bad model,
     frequency or parameter is in ``report.errors`` and nothing changes.
     """
-    from .blender import software_pass
+    from .blender.backends import software_pass
 
     return software_pass.shade(objects, model, frequency, params=params, scene=scene,
                                shadows=shadows, threads=threads)
@@ -86,7 +86,7 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows
     unknown name or a removed object raises ValueError before anything changes; what is
     not objects raises TypeError.
     """
-    from .blender import applying
+    from .blender.backends import applying
 
     return applying.apply(objects, model, frequency, params, scene=scene, shadows=shadows,
                            backend=backend)
@@ -100,7 +100,7 @@ def revert(objects) -> dict:
     apply put there (a renamed copy of ours, a material of the user's carrying our
     properties) is left as it is. ``objects`` as for ``apply``. Returns {'restored':
     number of slots, 'kept': [(object name, slot index, material name)] left as they are}."""
-    from .blender import applying
+    from .blender.backends import applying
 
     return applying.revert(objects)
 
@@ -127,7 +127,7 @@ def fit(objects_or_material, model, *, frequency="phong", params_fixed=None):
     (within 10 %), ``report.message``; ``report[material name]`` per material. A bad
     model, frequency or parameter raises ValueError before anything is rendered.
     """
-    from .blender import fitting
+    from .blender.batch import fitting
 
     return fitting.fit(objects_or_material, model, frequency=frequency,
                        params_fixed=params_fixed)

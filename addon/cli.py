@@ -187,7 +187,7 @@ def _compare(args) -> int:
     params = parse_params(args.param, models)
     scene, label = open_file(args.file, MAIN_SAMPLE if args.file is None else None)
     objects, camera = scene_parts(args, scene)
-    from .blender import compare as bc, job_scene
+    from .blender.batch import compare as bc, job_scene
 
     jobs.check_looks(objects, models, params)
     width, height = job_scene.resolution(scene)
@@ -248,8 +248,8 @@ def _fit(args) -> int:
         raise CliError(str(exc)) from None
     params = parse_params(args.param, [model.id])
     scene, label = open_file(args.file)
-    from .blender import compare as bc
-    from .blender import fitting
+    from .blender.batch import compare as bc
+    from .blender.batch import fitting
 
     try:
         objects = bc.pick_objects(scene, object_names(args))
@@ -280,7 +280,7 @@ def _render(args) -> int:
     if on_farm(args):
         rows = farm_module().render(args, job)
     else:
-        from .blender import render as br
+        from .blender.batch import render as br
 
         rows = br.render_jobs(job)
     report = {"file": job.label, "engine": job.engine, "renders": rows}
@@ -356,7 +356,7 @@ def _bench(args) -> int:
     levels = parse_levels(args.levels)
     scene, label = open_file(args.file, BENCH_SAMPLE if args.file is None else None)
     objects, camera = scene_parts(args, scene)
-    from .blender import compare as bc, job_scene
+    from .blender.batch import compare as bc, job_scene
     from .core.imageio import write_png, write_text
     from .core.plots import error_time_plot
     from .core.report import report_json

@@ -124,13 +124,13 @@ def _use_models_dirs(folders) -> None:
 
 def _render_task(task) -> dict:
     """One file: the job of the task's one cell, made as the client made the whole job."""
-    from .blender import render as br
+    from .blender.batch import render as br
 
     return {"row": br.render_jobs(jobs.render_job(task["args"], check_folders=False))[0]}
 
 
 def _compare_task(task) -> dict:
-    from .blender import compare as bc
+    from .blender.batch import compare as bc
 
     args = task["args"]
     models = bc.resolve_models(jobs.parse_models(args.models))
@@ -243,7 +243,7 @@ def local_cluster(workers: int):
 def task_args(args, **changes) -> argparse.Namespace:
     """The command's options for a task: paths absolute (a worker's folder is not the
     client's; on a farm every machine sees the files at the same paths), no farm, quiet."""
-    from .blender import files
+    from .blender.batch import files
 
     task = argparse.Namespace(**vars(args))
     task.scheduler = task.workers = None
@@ -357,7 +357,7 @@ def render(args, job) -> list:
 def compare(args, scene, objects, camera, models, frequencies, params, out, label, say) -> dict:
     """``compare`` on the farm: the reference and every cell as tasks writing parts, then
     the sheet, the HTML and the JSON by ``blender.compare.assemble``."""
-    from .blender import compare as bc
+    from .blender.batch import compare as bc
 
     data = bc.SceneData(scene, objects, camera)
     if not data.meshes:
@@ -372,7 +372,7 @@ def compare(args, scene, objects, camera, models, frequencies, params, out, labe
 
 
 def _compare_in(args, data, parts, models, frequencies, params, out, label, say) -> dict:
-    from .blender import compare as bc
+    from .blender.batch import compare as bc
 
     tasks = [{"kind": "reference", "name": "reference", "args": task_args(args),
               "part": str(parts / "reference.exr")}]

@@ -298,7 +298,7 @@ def open_file(path, default=None):
     """Open the .blend ``path``; with none given, keep the file Blender has open (blender -b
     FILE -c ...) or open ``default``. Returns (scene, label)."""
     need_bpy("this command")
-    from .blender import files
+    from .blender.batch import files
 
     current = files.current_path()
     if path is None and current is not None:
@@ -318,11 +318,11 @@ def open_file(path, default=None):
 
 def scene_parts(args, scene, say=None, keep_skipped=False):
     """(objects, camera) of the job's --objects / --object and --camera in ``scene``;
-    --resolution, when given, becomes the scene's (addon.blender.job_scene). Objects with
+    --resolution, when given, becomes the scene's (addon.blender.batch.job_scene). Objects with
     nothing to render (no faces, a degenerate transform) are left out with a warning line
     each (``say``; stderr unless --quiet); none left is a CliError."""
     resolution = parse_resolution(getattr(args, "resolution", None))
-    from .blender import job_scene
+    from .blender.batch import job_scene
 
     try:
         objects, camera, skipped = job_scene.scene_parts(
@@ -339,7 +339,7 @@ def scene_parts(args, scene, say=None, keep_skipped=False):
 
 def check_view_transform(args, scene) -> None:
     """--view-transform must be one of this Blender's for the scene's display (exit 2)."""
-    from .blender import job_scene
+    from .blender.batch import job_scene
 
     try:
         job_scene.check_view_transform(scene, getattr(args, "view_transform", None))
@@ -411,7 +411,7 @@ def _check_pattern(pattern, held, models, frequencies, frames, engine):
 
 def render_job(args, check_folders: bool = True):
     """Check a render job and open its scene (nothing is rendered): the job as
-    ``addon.blender.render.RenderJob``. A farm worker calls this for its one cell, the
+    ``addon.blender.batch.render.RenderJob``. A farm worker calls this for its one cell, the
     client for the whole job; the client alone makes and probes the output folders
     (``check_folders``): a worker killed mid-probe would leave its probe file there."""
     need_bpy(args.command)
@@ -431,8 +431,8 @@ def render_job(args, check_folders: bool = True):
     frames = frames if frames is not None else range(scene.frame_current,
                                                      scene.frame_current + 1)
     objects, camera = scene_parts(args, scene, say)
-    from .blender import job_scene
-    from .blender.render import RenderJob
+    from .blender.batch import job_scene
+    from .blender.batch.render import RenderJob
 
     check_looks(objects, models, params)
     width, height = job_scene.resolution(scene)
@@ -464,7 +464,8 @@ def render_job(args, check_folders: bool = True):
 def check_looks(objects, models, params) -> None:
     """Every object's look gives every model valid parameters, before any render: a NaN
     Roughness is one line naming the object, the material and the input (exit 2)."""
-    from .blender import compare as bc, materials
+    from .blender.batch import compare as bc
+    from .blender.backends import materials
 
     registry = model_files.registry()
     for obj in objects:
@@ -496,7 +497,7 @@ def shade_target(args, path):
     frequency = parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)[0]
     params = parse_params(args.param, models)
     scene, label = open_file(path)
-    from .blender import files
+    from .blender.batch import files
 
     target = Path(args.output) if args.output else files.current_path()
     if target.suffix != ".blend":
@@ -510,10 +511,10 @@ def shade_file(args, path) -> dict:
     """The software pass on one file's meshes, then the file saved (over itself or to
     --output): the report of that file (as --json prints it, with 'summary' text)."""
     models, frequency, params, scene, label, objects, target = shade_target(args, path)
-    from .blender import files
+    from .blender.batch import files
 
     try:
-        from .blender import shade_job
+        from .blender.batch import shade_job
     except ImportError as exc:
         raise CliError(f"the software pass is not available: {exc}", 1) from None
     try:

@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
-from addon.blender import scene as sm_scene  # noqa: E402
+from addon.blender.reading import scene as sm_scene  # noqa: E402
 from addon.core import bundled, shade_points  # noqa: E402
 from tests.blender import test_nodegroups as t  # noqa: E402
 

@@ -3,7 +3,7 @@ three ways side by side in one run.
 
     .venv-bpy5.3/bin/python bench/bench_display.py [--size 320x240] [--count 19] [--view AgX]
 
-- Blender: ``addon.blender.colour.display`` (the images stacked into float Images, saved by
+- Blender: ``addon.blender.reading.colour.display`` (the images stacked into float Images, saved by
   ``Image.save_render`` as 8-bit PNG through the view, read back by Blender): what the
   sheet uses.
 - OCIO: ``addon.core.colour.to_display`` with OpenColorIO's Python bindings and Blender's
@@ -28,7 +28,7 @@ sys.path.insert(0, str(REPO))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
-from addon.blender import colour as bcol  # noqa: E402
+from addon.blender.reading import colour as bcol  # noqa: E402
 from addon.core import colour  # noqa: E402
 
 

@@ -52,8 +52,8 @@ sys.path.insert(0, str(ROOT))
 import bpy  # noqa: E402
 
 from addon import api  # noqa: E402
-from addon.blender import software_pass  # noqa: E402
-from addon.blender.sockets import socket_out  # noqa: E402
+from addon.blender.backends import software_pass  # noqa: E402
+from addon.blender.reading.sockets import socket_out  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location("bench_software_pass",
                                                Path(__file__).with_name("bench_software_pass.py"))

@@ -29,8 +29,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 import bpy  # noqa: E402
-from addon.blender import applying  # noqa: E402
-from addon.blender import materials, nodes  # noqa: E402
+from addon.blender.backends import applying  # noqa: E402
+from addon.blender.backends import materials, nodes  # noqa: E402
 from addon.core import bundled  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location(

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import bpy  # noqa: E402
 
 import addon  # noqa: E402
-from addon.blender import live  # noqa: E402
+from addon.blender.ui import live  # noqa: E402
 
 
 def grid_mesh(name, side):

@@ -20,7 +20,8 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
 import addon.api as sm  # noqa: E402
-from addon.blender import pixel_shadows, versions  # noqa: E402
+from addon.blender.backends import pixel_shadows
+from addon.blender.reading import versions  # noqa: E402
 from tests.blender.test_shadows_cycles import (PARAMS, cycles_image, rasterizer_shadows,  # noqa: E402
                                                sphere_over_plane)
 

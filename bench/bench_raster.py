@@ -110,7 +110,7 @@ def bench_cycles(repeat):
                              0.0, np.arctan2(-direction[0], direction[1]))
     scene.camera = camera
     # the same camera read back through the add-on must see the sphere as the bench does
-    from addon.blender.camera import camera_from_object, meshes_from_scene
+    from addon.blender.reading.camera import camera_from_object, meshes_from_scene
     scene.render.resolution_x, scene.render.resolution_y = WIDTH, HEIGHT
     bpy.context.view_layer.update()
     seen = rasterize(meshes_from_scene(scene, bpy.context.evaluated_depsgraph_get()),

@@ -67,7 +67,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import bpy  # noqa: E402
 
-from addon.blender import mesh_io, software_pass, versions  # noqa: E402
+from addon.blender.reading import mesh_io, versions
+from addon.blender.backends import software_pass  # noqa: E402
 from addon.core.primitives import uv_sphere  # noqa: E402
 from tests.blender.bake_util import configure_direct_bake  # noqa: E402
 

@@ -15,14 +15,14 @@ by round-half-up and clamping, as Blender's ``unit_float_to_uchar_clamp``. Teste
 what Blender writes (``tests/blender/test_colour.py``): 0 levels apart on bpy 5.0.1, at most
 1 level on 4.2.23 (whose OpenColorIO is 2.3; the bindings here are 2.4). Not rebuilt here:
 the RGB curves (``use_curve_mapping``) and Blender 5's white balance; Blender's own path
-(``addon/blender/colour.py``) has them, since Blender applies them itself.
+(``addon/blender/reading/colour.py``) has them, since Blender applies them itself.
 
 OpenColorIO's Python bindings (``PyOpenColorIO``) come from the PyPI wheel ``opencolorio``
 (each ``requirements/bpy-X.Y.txt`` pins the one that Blender ships) or from Blender's own
 site-packages. Without them only what the
 hand-written curve can do is shown (sRGB display, Standard or Raw view, no look); anything
 else raises ``ColourError`` saying what to install. Inside Blender the add-on does not need
-this module for its images: ``addon/blender/colour.py`` lets Blender itself apply the
+this module for its images: ``addon/blender/reading/colour.py`` lets Blender itself apply the
 scene's settings, and this module is what the core offers without Blender.
 """
 

@@ -5,7 +5,7 @@ codecs, for when neither Blender nor OpenImageIO is there to do it.
     png_bytes / write_png / read_png       8-bit RGB(A) PNG (read_png: OpenImageIO when there)
     write_exr / read_exr / exr_rgba        uncompressed scanline OpenEXR, 32-bit float, linear
 
-Inside Blender the add-on writes its images through Blender (``addon/blender/colour.py``:
+Inside Blender the add-on writes its images through Blender (``addon/blender/reading/colour.py``:
 a float Image saved with ``save_render``, i.e. OpenImageIO / OpenEXR inside Blender) and
 reads them back the same way. What these codecs are still for is written in
 docs/comparing.md ("Colour and image files"): the core's pure path (no bpy), and an

@@ -18,8 +18,8 @@ sys.path.insert(0, str(REPO))
 
 import bpy  # noqa: E402
 
-from addon.blender import compare as bc  # noqa: E402
-from addon.blender import fitting as bfit  # noqa: E402
+from addon.blender.batch import compare as bc  # noqa: E402
+from addon.blender.batch import fitting as bfit  # noqa: E402
 from addon.core import models  # noqa: E402
 from addon.core.console import captured_output  # noqa: E402
 

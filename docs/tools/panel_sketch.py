@@ -17,7 +17,7 @@ sys.path.insert(0, str(ROOT))
 import bpy  # noqa: E402
 
 import addon  # noqa: E402
-from addon.blender import panels  # noqa: E402
+from addon.blender.ui import panels  # noqa: E402
 
 WIDTH = 44
 

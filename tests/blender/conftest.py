@@ -7,7 +7,7 @@ bpy = pytest.importorskip("bpy")
 # The Cycles add-on reads OSL scripts through the wheel's own oslquery, which needs the
 # wheel's own OpenImageIO: put that folder first on sys.path before any test module imports
 # PyPI's OpenImageIO (test_colour does at import), as Blender itself has it (docs/shadows.md).
-from addon.blender import osl_shadows  # noqa: E402
+from addon.blender.backends import osl_shadows  # noqa: E402
 
 osl_shadows.ensure_oslquery()
 

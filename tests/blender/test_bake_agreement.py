@@ -18,7 +18,7 @@ import pytest
 from mathutils import Vector
 
 import addon.api as sm
-from addon.blender import versions
+from addon.blender.reading import versions
 from tests.blender.bake_util import configure_direct_bake
 
 TOLERANCE = 5e-4

@@ -8,7 +8,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon.blender import software_pass
+from addon.blender.backends import software_pass
 
 
 def _light(kind, location, rotation=(0.0, 0.0, 0.0), **settings):
@@ -192,7 +192,7 @@ def test_two_threads_give_the_same_colors_bit_for_bit(scene, frequency, monkeypa
 
 def test_the_threads_preference_is_read_only_when_there_is_something_to_shade(scene,
                                                                               monkeypatch):
-    from addon.blender import preferences
+    from addon.blender.ui import preferences
     reads, used = [], []
     monkeypatch.setattr(preferences, "pass_threads", lambda: reads.append(1) or 2)
     shade_jobs = software_pass._shade_jobs

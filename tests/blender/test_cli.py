@@ -249,8 +249,8 @@ def test_render_job_is_made_once_and_frozen(tmp_path):
 
 
 def test_eevee_id_is_the_right_one_for_this_blender():
-    from addon.blender import versions
-    from addon.blender.compare import engine_id
+    from addon.blender.reading import versions
+    from addon.blender.batch.compare import engine_id
 
     scene = bpy.context.scene
     scene.render.engine = engine_id("eevee")  # raises TypeError for a wrong id

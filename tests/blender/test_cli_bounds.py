@@ -147,7 +147,7 @@ def test_ctrl_c_swallowed_inside_a_render_keeps_nothing(tmp_path, monkeypatch):
 
     import bpy
 
-    from addon.blender import still_render as bc
+    from addon.blender.batch import still_render as bc
     from addon.core import interrupts
 
     scene = bpy.context.scene

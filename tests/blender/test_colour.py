@@ -1,7 +1,7 @@
 """The sheet's colour pipeline against Blender itself: a Cycles render written by Blender
 through the scene's view transform equals our display of the same linear render (to 1/255)
 for Standard, AgX and Filmic (and a look, exposure and gamma), both through Blender
-(addon.blender.colour) and through the core's OpenColorIO chain; EXR files we write come
+(addon.blender.reading.colour) and through the core's OpenColorIO chain; EXR files we write come
 back from Blender bit for bit."""
 
 import numpy as np
@@ -9,8 +9,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from addon.blender import colour as bcol  # noqa: E402
-from addon.blender import compare as bc  # noqa: E402
+from addon.blender.reading import colour as bcol  # noqa: E402
+from addon.blender.batch import compare as bc  # noqa: E402
 from addon.core import colour  # noqa: E402
 from addon.core.imageio import exr_rgba, read_exr  # noqa: E402
 from addon.core.colour import ViewSettings  # noqa: E402

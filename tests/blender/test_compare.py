@@ -12,7 +12,7 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from addon.blender import compare as bc  # noqa: E402
+from addon.blender.batch import compare as bc  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
 from addon.core.imageio import read_png  # noqa: E402
 from addon.core.sheet import SHEET_HEAD, SHEET_PAD  # noqa: E402
@@ -58,7 +58,7 @@ def test_sheet_under_agx_is_what_blender_shows_and_linear_exr_holds_the_cells(tm
     the sheet say AgX, each cell's PNG is Blender's AgX display of its linear EXR (which
     Blender reads back), the sheet shows that PNG, heat maps are on by default, and the
     file's own settings are untouched."""
-    from addon.blender import colour as bcol
+    from addon.blender.reading import colour as bcol
     from addon.core import colour
 
     scene = open_sample("flat_vs_smooth", (40, 30))

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender import geometry_nodes as gn
+from addon.blender.backends import geometry_nodes as gn
 from addon.core.imageio import read_exr
 
 from .test_raster_cycles import exact_cycles

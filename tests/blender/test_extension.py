@@ -58,7 +58,7 @@ INSTALL_SCRIPT = textwrap.dedent("""
                                              enable_on_install=True)
     steps["enabled_after_install"] = module in bpy.context.preferences.addons
     mod = sys.modules[module]
-    prefs_class = sys.modules[module + ".addon.blender.preferences"].SM_AddonPreferences
+    prefs_class = sys.modules[module + ".addon.blender.ui.preferences"].SM_AddonPreferences
     steps["preferences_class"] = prefs_class.is_registered
     mod.register()  # registering twice must not raise
     steps["registered_twice"] = True
@@ -106,7 +106,7 @@ def test_install_enable_disable_enable(extension_zip, tmp_path):
 def test_register_twice_and_unregister_after_failed_register(monkeypatch):
     addon.register()
     addon.register()
-    from addon.blender.preferences import SM_AddonPreferences
+    from addon.blender.ui.preferences import SM_AddonPreferences
 
     assert SM_AddonPreferences.is_registered
     addon.unregister()

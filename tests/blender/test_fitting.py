@@ -9,9 +9,9 @@ import pytest
 bpy = pytest.importorskip("bpy")
 
 from addon import api  # noqa: E402
-from addon.blender import compare as bc  # noqa: E402
-from addon.blender import fitting as bfit  # noqa: E402
-from addon.blender import versions  # noqa: E402
+from addon.blender.batch import compare as bc  # noqa: E402
+from addon.blender.batch import fitting as bfit  # noqa: E402
+from addon.blender.reading import versions  # noqa: E402
 from addon.core import fitting, models  # noqa: E402
 
 SPECULAR = "Specular IOR Level"

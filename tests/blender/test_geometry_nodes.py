@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender import applying
-from addon.blender import geometry_nodes as gn, materials, nodes
-from addon.blender.geometry_nodes import casters as gn_casters
-from addon.blender.sockets import socket_in
+from addon.blender.backends import applying
+from addon.blender.backends import geometry_nodes as gn, materials, nodes
+from addon.blender.backends.geometry_nodes import casters as gn_casters
+from addon.blender.reading.sockets import socket_in
 from addon.core import bundled, models
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 

@@ -370,7 +370,7 @@ def test_the_probe_never_touches_a_users_file(capfd, tmp_path):
 
 def test_api_fit_refuses_a_nan_roughness_before_any_render(monkeypatch):
     from addon import api
-    from addon.blender import fitting
+    from addon.blender.batch import fitting
 
     bpy.ops.wm.open_mainfile(filepath=str(SMALL), load_ui=False)
     _nan_roughness()

@@ -12,8 +12,8 @@ from pathlib import Path
 import bpy
 import numpy as np
 import pytest
-from addon.blender import applying
-from addon.blender import materials, nodes
+from addon.blender.backends import applying
+from addon.blender.backends import materials, nodes
 from addon.core import bundled
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 

@@ -17,9 +17,10 @@ from pathlib import Path
 import bpy
 import numpy as np
 import pytest
-from addon.blender import applying
-from addon.blender import materials, nodes, scene as sm_scene, versions
-from addon.blender.sockets import socket_in, socket_out
+from addon.blender.backends import applying
+from addon.blender.backends import materials, nodes
+from addon.blender.reading import scene as sm_scene, versions
+from addon.blender.reading.sockets import socket_in, socket_out
 from addon.core import Light, bundled, lighting, shade_points
 
 RELATIVE_TOLERANCE = 1e-4
@@ -744,7 +745,7 @@ def _render_all(path):
 def test_whitted_mirror_and_refraction_weights(tmp_path):
     """A plane seen by the camera reflects (or lets through) the constant sky: the pixel is
     exactly k_s (or k_t) times the sky."""
-    from addon.blender import materials
+    from addon.blender.backends import materials
 
     objects = _traced_scene()
     base = {"diffuse": (0, 0, 0), "highlight": (0, 0, 0)}
@@ -768,7 +769,7 @@ def _fresnel(c, ior):
 @pytest.mark.slow
 def test_hall_fresnel_weighted_mirror(tmp_path):
     """Hall's mirror ray is weighted k_s F_r(N.V): on the plane, k_s F times the sky."""
-    from addon.blender import materials
+    from addon.blender.backends import materials
 
     objects = _traced_scene()
     specular, ior = (0.9, 0.8, 0.7), 1.6
@@ -789,7 +790,7 @@ def test_hall_fresnel_weighted_mirror(tmp_path):
 def test_hall_filter_attenuates_by_transmissivity_to_the_distance(tmp_path):
     """Through the middle of a glass sphere of radius 1 (normal incidence, 2 m inside):
     k_t (1 - F0) . T^2 . k_t (1 - F0) times the sky, with no mirror rays (k_s = 0)."""
-    from addon.blender import materials
+    from addon.blender.backends import materials
 
     objects = _traced_scene(plane=False, sphere=True)
     camera = bpy.context.scene.camera
@@ -832,7 +833,7 @@ def eevee_engine_id() -> str:
 @pytest.mark.slow
 @pytest.mark.eevee
 def test_eevee_compiles_the_groups_and_agrees(tmp_path):
-    from addon.blender import materials
+    from addon.blender.backends import materials
 
     objects = build_scene()
     rig("POINT")
@@ -861,7 +862,7 @@ def test_eevee_compiles_the_groups_and_agrees(tmp_path):
 # --------------------------------------------------------------------------------------
 
 def test_asset_library_holds_every_group_marked_as_an_asset(tmp_path):
-    from addon.blender import assets
+    from addon.blender.ui import assets
 
     path = assets.write_library(tmp_path / "lib" / "shading_models.blend")
     assert (path.parent / "blender_assets.cats.txt").read_text().count(assets.CATALOG_ID) == 1
@@ -898,7 +899,7 @@ def test_traced_table_is_parsed_and_checked():
 
 
 def test_write_asset_library_operator_writes_and_registers_the_library(tmp_path, registered):
-    from addon.blender import assets
+    from addon.blender.ui import assets
 
     libraries = bpy.context.preferences.filepaths.asset_libraries
     before = len(libraries)

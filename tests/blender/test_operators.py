@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 import addon
-from addon.blender import geometry_nodes, live, operators, properties, versions
+from addon.blender.backends import geometry_nodes
+from addon.blender.ui import live, operators, properties
+from addon.blender.reading import versions
 
 
 def select(*objects):

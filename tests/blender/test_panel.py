@@ -4,7 +4,7 @@ window): every property path and operator id drawn must exist, in every state.""
 import bpy
 import pytest
 
-from addon.blender import library, panels
+from addon.blender.ui import library, panels
 
 
 class RecordingLayout:

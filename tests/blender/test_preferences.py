@@ -6,7 +6,7 @@ from pathlib import Path
 
 import bpy
 
-from addon.blender import library, preferences
+from addon.blender.ui import library, preferences
 
 EXAMPLE = re.findall(r"```toml\n(.*?)```",
                      (Path(__file__).resolve().parents[2] / "docs" / "extending.md").read_text(),

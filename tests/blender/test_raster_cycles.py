@@ -14,9 +14,9 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
-from addon.blender import materials  # noqa: E402
-from addon.blender.camera import camera_from_object, meshes_from_scene  # noqa: E402
-from addon.blender.scene import light_from_object  # noqa: E402
+from addon.blender.backends import materials  # noqa: E402
+from addon.blender.reading.camera import camera_from_object, meshes_from_scene  # noqa: E402
+from addon.blender.reading.scene import light_from_object  # noqa: E402
 from addon.core import bundled, primitives  # noqa: E402
 from addon.core.imageio import read_exr  # noqa: E402
 from addon.core.raster import render  # noqa: E402
@@ -109,7 +109,7 @@ def diffuse_bsdf(rho):
 # ------------------------------------------------------------------ the scene
 
 def new_object_from_arrays(name, positions, corner_verts, face_offsets, smooth=True):
-    from addon.blender.fitting import object_from_arrays
+    from addon.blender.batch.fitting import object_from_arrays
 
     return object_from_arrays(name, positions, corner_verts, face_offsets, smooth=smooth)
 

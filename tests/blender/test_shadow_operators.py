@@ -4,7 +4,8 @@ Shadows, which switches to Cycles (before Blender 5.1: on the CPU with OSL)."""
 
 import bpy
 
-from addon.blender import pixel_shadows, scene as scene_io, versions
+from addon.blender.backends import pixel_shadows
+from addon.blender.reading import versions
 
 from .test_operators import info_lines, scene, select  # noqa: F401  (the fixture)
 
@@ -20,20 +21,20 @@ def test_apply_says_when_per_pixel_shadows_need_osl_and_the_switch_is_offered(sc
     lines = info_lines(capfd)
     assert any(needs in line for line in lines), lines
     assert scene.render.engine == "BLENDER_WORKBENCH"  # nothing switched behind the user
-    kind, text = scene_io.shadow_support(scene, "phong")
+    kind, text = pixel_shadows.shadow_support(scene, "phong")
     assert kind == "none" and ("Cycles or EEVEE" if raycast else "Cycles with OSL") in text
-    assert scene_io.shadow_support(scene, "gouraud")[0] == "exact"
+    assert pixel_shadows.shadow_support(scene, "gouraud")[0] == "exact"
     scene.cycles.shading_system = False
     assert bpy.ops.scene.sm_enable_osl() == {"FINISHED"}
     assert scene.render.engine == "CYCLES"
     if not raycast:  # OSL runs on the CPU only
         assert scene.cycles.shading_system and scene.cycles.device == "CPU"
-    kind, text = scene_io.shadow_support(scene, "phong")
+    kind, text = pixel_shadows.shadow_support(scene, "phong")
     assert kind == "exact" and ("Raycast" if raycast else "OSL") in text
     assert any("per-pixel shadows on" in line for line in info_lines(capfd))
     if raycast:  # EEVEE: screen-space rays, said so
         scene.render.engine = versions.eevee_engine()
-        assert scene_io.shadow_support(scene, "phong")[0] == "screen-space"
+        assert pixel_shadows.shadow_support(scene, "phong")[0] == "screen-space"
         assert "screen-space" in pixel_shadows.warning(scene)
         scene.render.engine = "CYCLES"
     # shadows off: nothing to say

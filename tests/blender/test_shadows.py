@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender import software_pass
+from addon.blender.backends import software_pass
 
 from .test_software_pass import LIGHTS, colors, only_light
 
@@ -172,7 +172,7 @@ def test_a_torus_shadows_itself():
 def test_a_moved_light_traces_only_its_own_shadow_rays():
     """Two casting lights; the second moves: the pass takes the first's visibility from
     the cache (occluders.visibility_cache) and gives what a pass without caches gives."""
-    from addon.blender import occluders
+    from addon.blender.reading import occluders
 
     plane, _, point = scene_with_sphere("point")
     sun_data = bpy.data.lights.new("sm_sun_too", "SUN")

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender import pixel_shadows
-from addon.blender.camera import camera_from_object, meshes_from_scene
-from addon.blender.scene import scene_lights
+from addon.blender.backends import pixel_shadows
+from addon.blender.reading.camera import camera_from_object, meshes_from_scene
+from addon.blender.reading.scene import scene_lights
 from addon.core import bundled
 from addon.core.imageio import read_exr
 from addon.core.raster import render

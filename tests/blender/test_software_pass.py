@@ -10,7 +10,7 @@ import pytest
 from mathutils import Matrix, Vector
 
 import addon.api as sm
-from addon.blender import software_pass
+from addon.blender.backends import software_pass
 
 ALBEDO = 0.8  # Lambert's default diffuse
 RTOL = 2e-5  # float32 pass against a float64 formula
@@ -209,7 +209,7 @@ def test_transformed_and_negatively_scaled_objects(scale, frequency):
 
 def test_blinn_phong_with_four_lights_matches_the_core_in_world_space():
     from addon.core import bundled, shade_points
-    from addon.blender import scene as scene_io
+    from addon.blender.reading import scene as scene_io
 
     obj = add("sphere")
     obj.location = (0.2, 0.1, -0.3)
@@ -461,7 +461,7 @@ LIGHT_CHANGES = {
 
 @pytest.mark.parametrize("change", LIGHT_CHANGES)
 def test_a_light_read_again_is_reused_only_while_nothing_it_is_made_from_changed(change):
-    from addon.blender import scene as scene_io
+    from addon.blender.reading import scene as scene_io
 
     obj = add("sphere")
     light_obj = only_light(**LIGHTS["spot"])
@@ -480,7 +480,7 @@ def test_a_light_read_again_is_reused_only_while_nothing_it_is_made_from_changed
 
 @pytest.mark.parametrize("change", ["location", "rotation", "type"])
 def test_the_camera_read_again_is_reused_only_while_it_is_unchanged(change):
-    from addon.blender import scene as scene_io
+    from addon.blender.reading import scene as scene_io
 
     add("sphere")
     camera = bpy.context.scene.camera
@@ -528,7 +528,7 @@ def test_report_says_what_was_computed_and_timed():
 
 @pytest.mark.parametrize("shape", ["cube", "sphere", "suzanne"])
 def test_fast_face_offsets_equal_loop_start(shape):
-    from addon.blender import mesh_io
+    from addon.blender.reading import mesh_io
 
     obj = add(shape)
     obj.modifiers.new("tri", "TRIANGULATE").min_vertices = 5  # n-gons stay, if any

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender.camera import camera_from_object, meshes_from_scene
-from addon.blender.compare import world_color
-from addon.blender.scene import scene_lights
+from addon.blender.reading.camera import camera_from_object, meshes_from_scene
+from addon.blender.batch.compare import world_color
+from addon.blender.reading.scene import scene_lights
 from addon.core import bundled
 from addon.core.raster import render
 from addon.core.tracing import TracedScene

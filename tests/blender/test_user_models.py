@@ -9,7 +9,7 @@ import pytest
 
 import addon.api as sm
 from addon import cli
-from addon.blender import library, preferences, properties
+from addon.blender.ui import library, preferences, properties
 from addon.core import models
 
 EXAMPLE = re.findall(r"```toml\n(.*?)```",

@@ -1,4 +1,4 @@
-"""Every entry of the version table (addon/blender/versions.py) against the running Blender:
+"""Every entry of the version table (addon/blender/reading/versions.py) against the running Blender:
 its probe asks Blender directly, and must agree with the release the entry names, so a
 wrong "since" fails on one of the tested versions."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import bpy
 import pytest
 
-from addon.blender import sockets, versions
+from addon.blender.reading import sockets, versions
 
 
 @pytest.mark.parametrize("name", sorted(versions.DIFFERENCES))

@@ -7,7 +7,7 @@ import bpy
 import pytest
 
 import addon.api as sm
-from addon.blender import materials
+from addon.blender.backends import materials
 
 
 def _two_cubes():
@@ -92,7 +92,7 @@ def test_a_zero_area_face_is_black_and_counted_as_in_the_core(registered):
     import numpy as np
 
     from addon.core import bundled, shade_flat
-    from addon.blender import scene as scene_io
+    from addon.blender.reading import scene as scene_io
 
     mesh = bpy.data.meshes.new("Sliver")
     vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (2, 0, 0), (3, 0, 0), (4, 0, 0)]

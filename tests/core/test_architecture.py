@@ -90,14 +90,14 @@ def test_imports_point_inwards(path):
 
 def test_the_check_sees_lazy_and_relative_imports():
     core_file = ADDON / "core" / "probe.py"  # never written: the source is given
-    names = _imports(core_file, "def f():\n    import bpy\n    from ..blender import nodes\n"
+    names = _imports(core_file, "def f():\n    import bpy\n    from ..blender.backends import nodes\n"
                                 "    from .. import cli\n")
-    assert {"bpy", "addon.blender.nodes", "addon.cli"} <= names
-    assert _add_on_layer("addon.blender.nodes") == "blender"
+    assert {"bpy", "addon.blender.backends.nodes", "addon.cli"} <= names
+    assert _add_on_layer("addon.blender.backends.nodes") == "blender"
     assert _add_on_layer("addon.cli") == "outer"
     assert _add_on_layer("addon.ADDON_PACKAGE") is None  # the package's own constant
-    glue = _imports(ADDON / "blender" / "probe.py", "from ..core import ir\nfrom . import nodes\n")
-    assert {"addon.core.ir", "addon.blender.nodes"} <= glue
+    glue = _imports(ADDON / "blender" / "probe.py", "from ..core import ir\nfrom .backends import nodes\n")
+    assert {"addon.core.ir", "addon.blender.backends.nodes"} <= glue
 
 
 # -- the import graph: no cycles, no private names across modules ------------------------
@@ -176,6 +176,38 @@ def test_no_import_cycle_among_the_add_ons_modules():
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
 
 
+#: Which of the glue's sub-packages each may import (besides itself): reading Blender needs
+#: no backend, a backend reads Blender but knows no panel or job (docs/architecture.md).
+GLUE_MAY_IMPORT = {"reading": set(), "backends": {"reading"},
+                   "ui": {"reading", "backends", "batch"}, "batch": {"reading", "backends", "ui"}}
+#: The one edge against that order: the pass's default thread count is a user preference.
+GLUE_EXCEPTIONS = {("addon.blender.backends.software_pass", "addon.blender.ui.preferences")}
+
+
+def _glue_package(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[2] if parts[:2] == ["addon", "blender"] and len(parts) > 3 else None
+
+
+def _glue_order_breaks(graph: dict) -> list:
+    return sorted((a, b) for a, targets in graph.items() for b in targets
+                  if (pa := _glue_package(a)) and (pb := _glue_package(b)) and pa != pb
+                  and pb not in GLUE_MAY_IMPORT[pa] and (a, b) not in GLUE_EXCEPTIONS)
+
+
+def test_the_glue_packages_import_in_order():
+    assert set(GLUE_MAY_IMPORT) == {p.name for p in (ADDON / "blender").iterdir()
+                                    if (p / "__init__.py").exists()}
+    assert not _glue_order_breaks(GRAPH)
+
+
+def test_the_glue_order_check_sees_a_backend_importing_a_panel():
+    graph = {k: set(v) for k, v in GRAPH.items()}
+    graph["addon.blender.backends.nodes"].add("addon.blender.ui.panels")
+    assert _glue_order_breaks(graph) == [("addon.blender.backends.nodes",
+                                          "addon.blender.ui.panels")]
+
+
 def test_the_cycle_check_finds_a_cycle_through_a_lazy_import():
     # program imports operations; a lazy import back, inside a function, closes a cycle
     assert "addon.core.operations" in GRAPH["addon.core.program"]
@@ -218,11 +250,11 @@ def _private_uses(path: Path, source: str | None = None) -> list:
 
 def test_the_private_check_sees_imports_and_attributes():
     probe = ADDON / "blender" / "probe.py"
-    assert _private_uses(probe, "from . import nodes\nnodes._sync_interface(1)\n") == \
-        ["addon.blender.nodes._sync_interface"]
+    assert _private_uses(probe, "from .backends import nodes\nnodes._sync_interface(1)\n") == \
+        ["addon.blender.backends.nodes._sync_interface"]
     assert _private_uses(probe, "from ..core.raster import _pixel_normals\n") == \
         ["addon.core.raster._pixel_normals"]
-    assert _private_uses(probe, "from . import nodes\nnodes.__name__\n") == []
+    assert _private_uses(probe, "from .backends import nodes\nnodes.__name__\n") == []
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ADDON)))

@@ -33,7 +33,7 @@ def test_every_marked_number_is_one_make_docs_measures():
 def test_troubleshooting_quotes_what_the_code_says():
     """Every report reason and panel line the page quotes is a string of the code."""
     page = (ROOT / "docs" / "troubleshooting.md").read_text()
-    code = "".join(p.read_text() for p in (ROOT / "addon" / "blender").glob("*.py"))
+    code = "".join(p.read_text() for p in (ROOT / "addon" / "blender").rglob("*.py"))
     quoted = re.findall(r"^- `([^`]+)`", page, re.M)
     assert len(quoted) >= 7
     for text in quoted:

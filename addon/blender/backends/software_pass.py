@@ -1,0 +1,813 @@
+"""The software pass inside Blender: shade evaluated meshes under the scene's lights and
+camera, store the result as color attributes, and skip what has not changed.
+
+    report = shade(objects, "blinn_phong", "gouraud", params={"shininess": 64})
+
+Per object:
+  1. validate (a mesh object, with faces, its mesh data writable, a usable transform);
+  2. the evaluated mesh (modifiers applied) is read in bulk (``mesh_io``);
+  3. positions, normals and centroids go to world space (``core.transform``, from
+     ``matrix_world``; normals with the inverse transpose, which keeps them outward under
+     negative scale too);
+  4. the core shades the points (``core.shading``) with the pass's look (the model and its
+     parameters, validated once), per point only with the lights that can reach it (the
+     core leaves a spot light out at points outside its cone);
+  5. colors are written as FLOAT_COLOR attributes on the original mesh:
+       sm_gouraud  POINT domain, or CORNER where the mesh has split normals
+       sm_flat     CORNER domain, one color per face
+Where the modifiers change the topology (Subdivision), see ``_topology_source``.
+
+An object whose mesh (depsgraph geometry updates, see ``handlers``), transform, lights,
+camera, model and parameters are unchanged since its last pass is reported 'cached' and
+not recomputed. Nothing here raises for bad input: every problem is a line in the report.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import bpy
+
+from ...core import frequencies, geometry, models as model_files, shading
+from ...core import shadows as core_shadows
+from ...core.looks import Look
+from ...core.raycast import OwnFaces
+from ...core.transform import Transform, degenerate_reason
+from ..reading import occluders
+from ..reading import handlers, mesh_io, scene as scene_io
+from ..ui import preferences
+
+ATTRIBUTES = frequencies.ATTRIBUTES
+
+#: Points per chunk of the core's evaluation. Measured at 1M points (bpy 5.0.1, this
+#: machine): Lambert 35.5 / 31.5 / 23.5 / 23.7 ms and Blinn-Phong with 4 lights 81.5 / 70.6
+#: / 70.4 / 66.9 ms for chunks of 8k / 16k / 32k / 64k; the core's default is 16k.
+PASS_CHUNK = 32768
+
+#: Points per chunk when the chunks run on threads. Each thread needs the GIL between
+#: operations, so short ones contend for it: measured at 1M points on this machine's two
+#: free cores, 2 threads on 32k chunks were no faster (Lambert 15.3 -> 14.4 ms, Blinn-Phong
+#: with 4 lights 57.9 -> 61.1), on 128k chunks 1.65x / 1.31x faster (9.2 / 44.2 ms); with
+#: the other core busy, threads lose (docs/software-pass.md).
+THREADED_CHUNK = 131072
+
+#: An object of at least this many points under a rotation and a translation (no scale,
+#: no mirror) is shaded on its own, in its own space: its lights and viewer are brought
+#: there instead of its points to world space (core ``Transform.rigid``; the placement is
+#: a run-time uniform of the compiled program, so nothing compiles again). The transform
+#: costs 8-10 ns a point here (10 ms at 1M) and a core call of its own 65-180 us (Lambert
+#: with 1 light, Blinn-Phong with 4): from one chunk up, the own call is the cheaper.
+OWN_SPACE_POINTS = PASS_CHUNK
+
+#: Modifiers that add elements but keep the original vertices first, in order (Blender's
+#: subdivision code numbers the coarse vertices before edge and face points).
+VERTEX_PREFIX_MODIFIERS = {"SUBSURF", "MULTIRES"}
+
+
+# --------------------------------------------------------------------------------------
+# The report
+# --------------------------------------------------------------------------------------
+
+@dataclass
+class ObjectReport:
+    """What the pass did with one object.
+
+    status: 'done' (computed and written), 'cached' (unchanged since the last pass, not
+    recomputed), or 'skipped' (nothing changed; ``reason`` says why).
+    """
+
+    name: str
+    status: str
+    reason: str = ""
+    model: str = ""
+    frequency: str = ""
+    attribute: str = ""
+    domain: str = ""
+    count: int = 0  # colors written (points, corners)
+    shadow_rays: int = 0  # points x casting lights (points facing away then skip theirs)
+    points: int = 0  # points shaded (vertices, corners or faces)
+    seconds: float = 0.0
+    timings: dict = field(default_factory=dict)  # step -> seconds
+    operations: int = 0  # array operations per point left after folding
+    bad: int = 0  # points made black (non-finite or zero normal)
+    batch: int = 0  # objects shaded together in the same core call (this one included)
+    space: str = ""  # 'world', or 'object': shaded in its own space (see OWN_SPACE_POINTS)
+    lights_used: list = field(default_factory=list)
+    lights_skipped: list = field(default_factory=list)  # (light, reason)
+    notes: list = field(default_factory=list)
+
+    def line(self) -> str:
+        text = f"{self.name}: {self.status}"
+        if self.status == "skipped":
+            return f"{text} ({self.reason})"
+        text += (f", {self.model} {self.frequency} -> {self.attribute} ({self.domain}, "
+                 f"{self.count} colors) in {self.seconds * 1e3:.2f} ms")
+        if self.reason:
+            text += f" ({self.reason})"
+        if self.bad:
+            text += f"; {self.bad} points black (non-finite values or a zero normal)"
+        for light, why in self.lights_skipped:
+            text += f"; light {light} skipped: {why}"
+        for note in self.notes:
+            text += f"; {note}"
+        return text
+
+
+@dataclass
+class ShadeReport:
+    """The pass over a list of objects: one ObjectReport each, plus scene-wide messages.
+
+    errors: input that stopped the whole pass (unknown model, bad parameter): nothing was
+    changed. warnings: things the user should know (no lights, no camera).
+    """
+
+    objects: list = field(default_factory=list)
+    errors: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+    seconds: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return not self.errors
+
+    def _with(self, status):
+        return [o for o in self.objects if o.status == status]
+
+    @property
+    def done(self):
+        return self._with("done")
+
+    @property
+    def cached(self):
+        return self._with("cached")
+
+    @property
+    def skipped(self):
+        return self._with("skipped")
+
+    def __getitem__(self, name: str) -> ObjectReport:
+        for entry in self.objects:
+            if entry.name == name:
+                return entry
+        raise KeyError(f"no object '{name}' in this report")
+
+    def __str__(self) -> str:
+        lines = [f"Shading Models: {len(self.done)} shaded, {len(self.cached)} unchanged, "
+                 f"{len(self.skipped)} skipped in {self.seconds * 1e3:.1f} ms"]
+        lines += [f"error: {e}" for e in self.errors]
+        lines += [f"warning: {w}" for w in self.warnings]
+        lines += ["  " + o.line() for o in self.objects]
+        return "\n".join(lines)
+
+
+class Skip(Exception):
+    """An object the pass cannot shade; the message is the reason given in the report."""
+
+
+# --------------------------------------------------------------------------------------
+# The cache
+# --------------------------------------------------------------------------------------
+
+@dataclass
+class _Entry:
+    """What an object's last pass depended on: the pass's shared inputs (``scene``: model,
+    frequency, parameters, lights, view), the object's transform and mesh, the geometry
+    versions, the handlers' epoch; and its report."""
+
+    scene: tuple
+    matrix: object  # mathutils.Matrix, a copy
+    mesh: int
+    versions: tuple
+    epoch: int
+    report: ObjectReport
+    cached: ObjectReport | None = None  # the report of a cache hit, made once
+
+
+_last_scene_key = [()]
+
+
+def _scene_key(key: tuple) -> tuple:
+    """``key``, or the equal key of the previous pass: so each object compares its entry's
+    key by identity (one comparison of lights and parameters per pass, not per object)."""
+    if key != _last_scene_key[0]:
+        _last_scene_key[0] = key
+    return _last_scene_key[0]
+
+
+_cache: dict[tuple, _Entry] = {}
+
+_last_look: list = [None]  # (model, a deep copy of params, their Look)
+
+
+def _look(model, params) -> Look:
+    """Look(model, params), reusing the last pass's when both are the same (validating
+    took 5 us of the 40 us a pass of one unchanged object takes)."""
+    last = _last_look[0]
+    try:
+        same = last is not None and last[0] is model and bool(last[1] == params)
+    except (TypeError, ValueError):  # values that do not compare to one bool (arrays)
+        same = False
+    if same:
+        return last[2]
+    look = Look(model, params)
+    _last_look[0] = (model, copy.deepcopy(params), look)
+    return look
+
+
+def clear_cache():
+    _cache.clear()
+    occluders.clear_cache()
+
+
+# --------------------------------------------------------------------------------------
+# Geometry in world space
+# --------------------------------------------------------------------------------------
+
+def _world_transform(matrix) -> Transform:
+    """The core's Transform of ``matrix_world``; its 3x3 inverse and determinant come from
+    ``mathutils`` (under 1 us an object; numpy's ``linalg`` took 10-30 us for the same)."""
+    linear = matrix.to_3x3()
+    world = Transform(matrix, inverse=linear.inverted_safe(), determinant=linear.determinant())
+    if world.degenerate:  # the real cause: zero, not finite, or beyond float32
+        raise Skip(degenerate_reason(matrix)
+                   or "its transform has zero scale on some axis (nothing to shade)")
+    return world
+
+
+def _corner_colors(face_rgba, face_offsets) -> np.ndarray:
+    """(c, 4) RGBA: each face's color on each of its corners."""
+    sizes = np.diff(face_offsets)
+    if len(sizes) and sizes[0] == sizes[-1] and np.all(sizes == sizes[0]):
+        return np.repeat(face_rgba, int(sizes[0]), axis=0)
+    return np.repeat(face_rgba, sizes, axis=0)
+
+
+def _rgba_buffer(n) -> np.ndarray:
+    out = np.empty((n, 4), np.float32)
+    out[:, 3] = 1.0
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Lights per point
+# --------------------------------------------------------------------------------------
+
+def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=False,
+                  rows=False, caster=None, visibility_cache=None, threads=1, own=None):
+    """Shade a batch of objects' points: the one place the pass calls the core.
+
+    positions, normals: (n, 3) float32 world space, or with ``rows`` (3, n), the objects
+    one after the other; offsets: (k + 1,) int, object j owns rows offsets[j]:offsets[j + 1].
+    The core leaves each spot light out at the points outside its cone (``cull_spots``).
+    Returns (rgba (n, 4) float32, bad (k,) int: points made black per object, notes: per
+    object a list of (light, reason) for the spots it was dropped at, operations (k,) int:
+    per point of the largest program that shaded some of the object's points, the core's
+    timings: compile, formula, store). With a
+    caster, each casting light's term is multiplied by its shadow rays' visibility
+    (``_visibility``), each light's taken from ``visibility_cache`` where it and the
+    points are unchanged; own: the points' own faces, never their occluders
+    (``_own_faces``).
+    """
+    n, k = int(offsets[-1]), len(offsets) - 1
+    visibility = _visibility(caster, look, positions, normals, lights, view, unit_normals,
+                             rows, visibility_cache, own)
+    rgba = _rgba_buffer(n)
+    chunk = PASS_CHUNK if threads == 1 else THREADED_CHUNK
+    result = shading.shade_points(look, positions, normals, lights, view, chunk=chunk,
+                                  out=rgba, unit_normals=unit_normals, rows=rows,
+                                  visibility=visibility, cull_spots=True, threads=threads)
+
+    def per_object(points):
+        """(k,) how many of these (sorted) rows fall in each object."""
+        return np.bincount(np.searchsorted(offsets, points, side="right") - 1, minlength=k)
+
+    bad = per_object(result.bad_rows) if len(result.bad_rows) else np.zeros(k, np.int64)
+    operations = np.zeros(k, np.int64)
+    for points, count in result.groups:
+        used = slice(None) if points is None else per_object(points) > 0
+        operations[used] = np.maximum(operations[used], count)
+    notes = [[] for _ in range(k)]
+    for index, outside in result.outside.items():
+        missed = per_object(np.flatnonzero(outside))
+        for j in np.flatnonzero(missed):
+            notes[j].append((lights[index].name, f"outside its cone at {missed[j]} of "
+                                                 f"{offsets[j + 1] - offsets[j]} points"))
+    return rgba, bad, notes, operations, result.timings
+
+
+# --------------------------------------------------------------------------------------
+# Where the arrays come from
+# --------------------------------------------------------------------------------------
+
+def _topology_source(obj, evaluated):
+    """(mesh to read, vertex count to keep or None, note) when the modifiers changed the
+    topology of the evaluated mesh.
+
+    A color attribute can only be stored on the original mesh, and Blender carries it
+    through the modifier stack by interpolation. So when the topology differs:
+      * Subdivision / Multires keep the original vertices first: the original vertices
+        are shaded where the evaluated (subdivided, limit) surface puts them, with its
+        normals, and the Subdivision modifier interpolates those colors over the surface
+        the user sees;
+      * any other topology change (Decimate, Boolean, ...): the mesh before modifiers is
+        shaded, and the note says so.
+    """
+    original = obj.data
+    counts = (len(original.vertices), len(original.loops), len(original.polygons))
+    if (len(evaluated.vertices), len(evaluated.loops), len(evaluated.polygons)) == counts:
+        return evaluated, None, ""
+    changing = [m for m in obj.modifiers if m.show_render or m.show_viewport]
+    kinds = {m.type for m in changing}
+    if len(evaluated.vertices) >= counts[0] and kinds & VERTEX_PREFIX_MODIFIERS:
+        names = ", ".join(m.name for m in changing if m.type in VERTEX_PREFIX_MODIFIERS)
+        return evaluated, counts[0], (
+            f"the modifiers ({names}) change the topology: shaded at the original vertices "
+            f"on the subdivided surface; the modifier interpolates the colors")
+    names = ", ".join(m.name for m in changing) or "the modifiers"
+    return None, None, (f"{names} change the topology in a way that cannot be mapped back: "
+                        f"shaded the mesh before modifiers")
+
+
+def _read(obj, evaluated, frequency, topology=False):
+    """Object-space arrays for the pass, in the original mesh's topology. topology: Gouraud
+    reads the faces too (corner_verts, face_offsets), for the own-face rule of shadow rays
+    (``_own_faces``); read here, with the rest, so the pass reads each mesh once."""
+    source, keep, note = _topology_source(obj, evaluated)
+    original = obj.data
+    mesh = source if source is not None else original
+    timings = {}
+    t = time.perf_counter()
+    positions = mesh_io.read_positions(mesh)
+    data = {"note": note}
+    if keep is not None:
+        positions = positions[:keep]
+    data["positions"] = positions
+    domain = mesh_io.normals_domain(original)
+    if frequency == "gouraud":
+        if domain == "POINT":
+            normals = mesh_io.read_vertex_normals(mesh)
+            data["vertex_normals"] = normals[:keep] if keep is not None else normals
+        else:
+            data["corner_verts"] = mesh_io.read_corner_verts(original)
+            data["corner_normals"] = mesh_io.read_corner_normals(
+                original if keep is not None else mesh)
+        data["domain"] = "POINT" if domain == "POINT" else "CORNER"
+        if topology:
+            if "corner_verts" not in data:
+                data["corner_verts"] = mesh_io.read_corner_verts(mesh)
+            data["face_offsets"] = mesh_io.read_face_offsets(mesh)
+    else:
+        data["corner_verts"] = mesh_io.read_corner_verts(original)
+        data["face_offsets"] = mesh_io.read_face_offsets(original)
+        if keep is None:
+            normals = mesh_io.read_face_normals(mesh)
+            # Blender gives a zero-area face the normal (0, 0, 1); the core calls it
+            # degenerate (zero normal, black, counted): found from the positions here too.
+            normals[geometry.degenerate_faces(positions, data["corner_verts"],
+                                              data["face_offsets"],
+                                              mesh_io.read_face_areas(mesh))] = 0
+            data["face_normals"] = normals
+        else:
+            data["face_normals"], _ = geometry.face_normals(
+                positions, data["corner_verts"], data["face_offsets"], np.float32)
+        data["domain"] = "CORNER"
+    timings["read"] = time.perf_counter() - t
+    return data, timings
+
+
+# --------------------------------------------------------------------------------------
+# The pass
+# --------------------------------------------------------------------------------------
+
+def _validate(obj):
+    """``obj`` is an Object (``scene.objects_from`` saw to that): can its mesh be written?"""
+    if obj.type != "MESH":
+        raise Skip(f"not a mesh ({obj.type.lower()} object)")
+    mesh = obj.data
+    if mesh is None:
+        raise Skip("has no mesh data")
+    if mesh.library is not None:
+        raise Skip(f"its mesh '{mesh.name}' is linked from the library "
+                   f"'{mesh.library.filepath}' and cannot be written; make it local first")
+    if getattr(mesh, "is_editmode", False):
+        raise Skip("is in Edit Mode: leave Edit Mode so its mesh can be written")
+
+
+@dataclass
+class _Job:
+    """One object read and ready to shade (object space); its points join a batch."""
+
+    obj: object
+    report: ObjectReport
+    transform: Transform
+    data: dict
+    count: int  # points to shade
+    seconds: float  # spent on it so far
+    key: tuple = ()
+    matrix: object = None
+    colors: np.ndarray | None = None  # (count, 4) RGBA, a view of the batch's buffer
+
+
+def _prepare(obj, model, frequency, depsgraph, topology=False) -> _Job:
+    """Validate what needs the mesh, evaluate it and read it (object space); topology: see
+    ``_read``."""
+    started = time.perf_counter()
+    report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
+                          attribute=ATTRIBUTES[frequency])
+    transform = _world_transform(obj.matrix_world)
+    evaluated_object = obj.evaluated_get(depsgraph)
+    t = time.perf_counter()
+    evaluated = evaluated_object.to_mesh()
+    try:
+        report.timings["evaluate"] = time.perf_counter() - t
+        if len(evaluated.polygons) == 0 and any(m.type == "NODES" and m.show_render
+                                                for m in obj.modifiers):
+            # The colors live on the object's own mesh, which instances do not have.
+            raise Skip("its Geometry Nodes output has no mesh faces of its own (instances "
+                       "are not shaded): end the node tree with a Realize Instances node")
+        if len(evaluated.polygons) == 0:
+            raise Skip("its mesh has no faces (nothing to shade)")
+        data, timings = _read(obj, evaluated, frequency, topology)
+    finally:
+        evaluated_object.to_mesh_clear()
+    report.timings.update(timings)
+    if data["note"]:
+        report.notes.append(data["note"])
+    if len(obj.data.polygons) == 0:
+        raise Skip("its mesh has no faces (nothing to shade)")
+    if frequency == "flat":
+        count = len(data["face_offsets"]) - 1
+    elif data["domain"] == "POINT":
+        count = len(data["positions"])
+    else:
+        count = len(data["corner_verts"])
+    return _Job(obj, report, transform, data, count, time.perf_counter() - started)
+
+
+def _local(job, frequency):
+    """The job's points and normals in object space, (count, 3) float32 each."""
+    data = job.data
+    if frequency == "flat":
+        return (geometry.face_centroids(data["positions"], data["corner_verts"],
+                                        data["face_offsets"], np.float32),
+                data["face_normals"])
+    if data["domain"] == "POINT":
+        return data["positions"], data["vertex_normals"]
+    return data["positions"][data["corner_verts"]], data["corner_normals"]
+
+
+def _batch(jobs, frequency):
+    """(points, normals, offsets, rows) of the jobs one after the other in world space:
+    (3, n) float32 component rows (rows True), or for one object that does not move its
+    own (n, 3) arrays, uncopied; offsets (k + 1,) int64."""
+    offsets = np.zeros(len(jobs) + 1, np.int64)
+    np.cumsum([job.count for job in jobs], out=offsets[1:])
+    if len(jobs) == 1 and jobs[0].transform.identity:
+        return (*_local(jobs[0], frequency), offsets, False)
+    points = np.empty((3, int(offsets[-1])), np.float32)
+    normals = np.empty_like(points)
+    for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
+        local_points, local_normals = _local(job, frequency)
+        job.transform.points(local_points, points[:, start:stop], rows=True)
+        job.transform.normals(local_normals, normals[:, start:stop], rows=True)
+    return points, normals, offsets, True
+
+
+def _own_faces(group, frequency, caster):
+    """The own-face rule's input for a batch of jobs (``core.shadows.own_faces``, each
+    object found in the caster by its name), or None. A job whose mesh the caster holds
+    with other faces (a modifier changed the topology) gets no rule: its rays start from
+    owner -1, which every face may block."""
+    owners, keys, sample = [], [], 0
+    for job in group:
+        data = job.data
+        face_offsets = data.get("face_offsets")  # Gouraud: read when a caster exists
+        if face_offsets is None:
+            own = None
+        elif frequency == "flat":
+            own = core_shadows.own_faces(caster, job.obj.name, face_offsets)
+        else:
+            corner_verts = data["corner_verts"]
+            samples = (np.arange(job.count) if data["domain"] == "POINT" else corner_verts)
+            own = core_shadows.own_faces(caster, job.obj.name, face_offsets, corner_verts,
+                                         samples=samples, sample_offset=sample)
+            sample += len(data["positions"])
+        owners.append(own.owner if own is not None else np.full(job.count, -1, np.int64))
+        if own is not None:
+            keys.append(own.keys)
+    if not keys:
+        return None
+    return OwnFaces(np.concatenate(owners), np.sort(np.concatenate(keys)), caster.face_count)
+
+
+def _visibility(caster, look, positions, normals, lights, view, unit_normals, rows,
+                cache=None, own=None):
+    """{light index: (n,) float32} of a batch's points (``core.shadows``); {} without a
+    caster. The rows (3, n) layout is read through a transposed view."""
+    if caster is None:
+        return {}
+    if rows:
+        positions, normals = positions.T, normals.T
+    return core_shadows.visibility(caster, look, positions, normals, lights, view,
+                                   unit_normals=unit_normals, cache=cache, own=own)
+
+
+def _in_own_space(job, look, caster) -> bool:
+    """Shade this job alone in its own space (see OWN_SPACE_POINTS)? Not with shadow rays
+    (they are traced in world space) nor for a model that reads P itself."""
+    return (caster is None and job.count >= OWN_SPACE_POINTS and job.transform.rigid
+            and shading.frame_invariant(look.model))
+
+
+def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
+                visibility_cache=None, threads=1):
+    """Shade the prepared objects in as few core calls as possible: a large object under a
+    rigid transform alone in its own space (``_in_own_space``), the others in one world-
+    space batch per kind of normals (unit or not), since every object of a pass shares the
+    look, lights and view. Fills each job's colors and report; the shade and transform
+    times of a batch are shared out by points."""
+    groups: dict[bool, list] = {}
+    for job in jobs:
+        if _in_own_space(job, look, caster):
+            t = time.perf_counter()
+            points, normals = _local(job, frequency)
+            offsets = np.array([0, job.count], np.int64)
+            shaded = _shade_points(look, points, normals,
+                                   [job.transform.local_light(light) for light in lights],
+                                   job.transform.local_view(view), offsets, unit_normals=True,
+                                   threads=threads)
+            _fill([job], offsets, shaded, 0.0, time.perf_counter() - t, lights, light_notes,
+                  caster, "object")
+            continue
+        groups.setdefault(job.transform.keeps_unit_normals, []).append(job)
+    for unit_normals, group in groups.items():
+        t = time.perf_counter()
+        points, normals, offsets, rows = _batch(group, frequency)
+        transformed = time.perf_counter() - t
+        t = time.perf_counter()
+        own = _own_faces(group, frequency, caster) if caster is not None else None
+        shaded = _shade_points(look, points, normals, lights, view, offsets,
+                               unit_normals=unit_normals, rows=rows, caster=caster,
+                               visibility_cache=visibility_cache, threads=threads, own=own)
+        _fill(group, offsets, shaded, transformed, time.perf_counter() - t, lights,
+              light_notes, caster, "world")
+
+
+def _fill(group, offsets, shaded, transformed, seconds, lights, light_notes, caster, space):
+    """Each job's colors (a view of the batch's buffer) and report from one core call."""
+    rgba, bad, notes, operations, core = shaded
+    total = max(int(offsets[-1]), 1)
+    for j, job in enumerate(group):
+        share = job.count / total
+        report = job.report
+        report.timings["transform"] = transformed * share
+        report.timings["shade"] = seconds * share
+        for step, spent in core.items():  # the shade's parts: compile, formula, store
+            report.timings[step] = spent * share
+        if caster is not None:  # the shade time includes the shadow rays
+            report.timings["shadows"] = seconds * share
+            report.shadow_rays = job.count * sum(light.casts_shadow for light in lights)
+        job.seconds += (transformed + seconds) * share
+        report.points, report.bad = job.count, int(bad[j])
+        report.operations = int(operations[j])
+        report.lights_used = [light.name for light in lights]
+        report.lights_skipped = list(light_notes) + notes[j]
+        report.batch, report.space = len(group), space
+        job.colors = rgba[offsets[j]:offsets[j + 1]]
+
+
+def _write(job, frequency):
+    t = time.perf_counter()
+    data, report = job.data, job.report
+    colors = job.colors
+    if frequency == "flat":
+        colors = _corner_colors(colors, data["face_offsets"])
+    mesh_io.write_color_attribute(job.obj.data, report.attribute, data["domain"], colors)
+    report.timings["write"] = time.perf_counter() - t
+    report.domain = data["domain"]
+    report.count = len(colors)
+    report.seconds = job.seconds + report.timings["write"]
+
+
+def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, scene=None,
+          use_cache=True, shadows=None, threads=None) -> ShadeReport:
+    """Shade ``objects`` and store the colors; see the module docstring. Never raises for
+    bad input: problems are in ``report.errors`` (nothing changed) or per object.
+
+    shadows: None follows the scene (each light's Cast Shadow), True makes every light
+    cast, False is the classic formula alone (see ``occluders`` for what blocks light).
+    threads: how many threads run the core's chunks (the colors are the same bit for
+    bit); None takes the Numpy Pass Threads preference (1 without preferences)."""
+    started = time.perf_counter()
+    report = ShadeReport()
+    objects = scene_io.objects_from(objects)  # TypeError for what is not objects or names
+    model, look, scene = _pass_input(report, model, frequency, params, shadows, threads, scene)
+    if report.errors:
+        report.objects = [ObjectReport(getattr(o, "name", str(o)), "skipped",
+                                       reason="the pass did not run (see errors)")
+                          for o in objects]
+        report.seconds = time.perf_counter() - started
+        return report
+    state = _scene_state(report, scene, shadows)
+    # the look compares the formula's Exprs themselves (interned, kept alive by it), not
+    # id(model), which a reloaded model could reuse
+    scene_key = _scene_key((look, frequency, tuple(state.lights), tuple(state.light_notes),
+                            state.view, state.caster_version))
+    epoch = handlers.epoch()
+    jobs = _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch,
+                          use_cache)
+    written = _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache,
+                               threads)
+    # our own writes are geometry updates: evaluate them now, without counting them
+    if written:
+        t = time.perf_counter()
+        with handlers.ignoring():
+            state.view_layer.update()
+        report.timings["sync"] = time.perf_counter() - t
+    for job in written:
+        _cache[job.key].versions = (handlers.geometry_version(job.obj),
+                                    handlers.geometry_version(job.obj.data))
+    report.seconds = time.perf_counter() - started
+    return report
+
+
+def _pass_input(report, model, frequency, params, shadows, threads, scene):
+    """The whole pass's input checked once: (model, look, scene); each problem is a line
+    in ``report.errors`` (then nothing runs)."""
+    try:  # a model, something shaped like one (a test's stand-in), or an id
+        if not (hasattr(model, "radiance") and hasattr(model, "resolve")):
+            model = model_files.lookup(model)
+    except ValueError as exc:
+        report.errors.append(str(exc))
+    try:
+        frequencies.check(frequency, frequencies.SOFTWARE)
+    except ValueError as exc:
+        report.errors.append(f"{exc} (per-pixel shading is done by the node group, not "
+                             f"the software pass)")
+    look = None
+    if not report.errors:
+        try:
+            look = _look(model, params)  # validated here, once for the whole pass
+        except (TypeError, ValueError) as exc:
+            report.errors.append(str(exc))
+    if scene_io.check_shadows(shadows):
+        report.errors.append(scene_io.check_shadows(shadows))
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
+                                or threads < 1):
+        report.errors.append(f"threads must be a whole number of at least 1; got {threads!r}")
+    scene = scene or bpy.context.scene
+    if scene is None:
+        report.errors.append("no scene to take lights and camera from")
+    return model, look, scene
+
+
+@dataclass
+class _SceneState:
+    """The scene as the pass reads it, once: evaluated, its lights, casters and view."""
+    view_layer: object
+    depsgraph: object
+    lights: list
+    light_notes: list
+    caster: object
+    caster_version: int
+    view: object
+
+
+def _scene_state(report, scene, shadows) -> _SceneState:
+    handlers.ensure_installed()
+    t = time.perf_counter()
+    context_scene = bpy.context.scene
+    view_layer = bpy.context.view_layer if scene == context_scene else scene.view_layers[0]
+    view_layer.update()  # reports pending changes to the handler, evaluates modifiers
+    depsgraph = view_layer.depsgraph
+    report.timings["depsgraph"] = time.perf_counter() - t
+    lights, light_notes = scene_io.scene_lights(scene, view_layer, shadows)
+    if not lights:
+        report.warnings.append("the scene has no light that contributes: ambient only")
+    caster, caster_version = None, 0
+    if any(light.casts_shadow for light in lights):
+        t = time.perf_counter()
+        caster, caster_version = occluders.scene_caster(depsgraph)
+        report.timings["casters"] = time.perf_counter() - t
+    view, camera_note = scene_io.scene_view(scene)
+    if camera_note:
+        report.warnings.append(camera_note)
+    return _SceneState(view_layer, depsgraph, lights, light_notes, caster, caster_version,
+                       view)
+
+
+def _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch, use_cache):
+    """Per object: validate, report the unchanged from the cache, read the rest into jobs."""
+    jobs = []
+    seen = set()
+    for obj in objects:
+        if isinstance(obj, scene_io.Unusable):
+            report.objects.append(ObjectReport(obj.label, "skipped", reason=obj.reason))
+            continue
+        checked = time.perf_counter()
+        try:
+            if not isinstance(obj, scene_io.OBJECT):
+                _validate(obj)  # says what it is instead
+            pointer = obj.as_pointer()
+            if pointer in seen:
+                continue
+            seen.add(pointer)
+            key = (pointer, frequency)
+            entry = _cache.get(key) if use_cache else None
+            if entry is not None and _unchanged(entry, obj, pointer, scene_key, epoch):
+                report.objects.append(_cached_report(entry, checked))
+                continue
+            _validate(obj)
+            matrix = obj.matrix_world
+            job = _prepare(obj, model, frequency, state.depsgraph,
+                           topology=state.caster is not None)
+            job.key, job.matrix = key, matrix.copy()
+            jobs.append(job)
+            report.objects.append(job.report)
+        except Skip as exc:
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
+                                               reason=str(exc)))
+        except Exception as exc:  # a failure on one object must not stop the others
+            report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
+                                               reason=f"failed: {type(exc).__name__}: {exc}"))
+            _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
+    return jobs
+
+
+def _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache, threads):
+    """Shade the jobs together, write each; returns the jobs written (a failed batch
+    writes none of its objects, a failed write only that object)."""
+    try:
+        # use_cache=False recomputes everything, the shadow rays of unchanged lights too
+        if jobs:  # (the preference read only when there is something to shade)
+            _shade_jobs(jobs, look, frequency, state.lights, state.light_notes, state.view,
+                        state.caster, occluders.visibility_cache if use_cache else None,
+                        preferences.pass_threads() if threads is None else threads)
+    except Exception as exc:  # the batch failed: none of its objects is written
+        for job in jobs:
+            _fail(job, exc)
+        jobs = []
+    written = []
+    for job in jobs:
+        try:
+            _write(job, frequency)
+            _cache[job.key] = _Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
+                                     epoch, job.report)
+            written.append(job)
+        except Exception as exc:
+            _fail(job, exc)
+    return written
+
+
+def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:
+    """True when nothing the entry's result depends on has changed (see the module doc).
+    An object that was valid then and is unchanged is still valid (its mesh is the same
+    local datablock), unless its mesh is in Edit Mode now: the miss then validates it."""
+    if entry.epoch != epoch or not (entry.scene is scene_key or entry.scene == scene_key):
+        return False
+    mesh = obj.data
+    if (mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world
+            or mesh.is_editmode):
+        return False
+    # The attribute is still there under its name: its type and domain cannot change in
+    # place, only by removing it and adding another, which the depsgraph reports as a
+    # geometry update (the versions; measured on 4.2 and 5.0), while a rename is not
+    # reported at all, hence the lookup (0.5 us of an object's 3)
+    return (entry.versions == handlers.geometry_versions_of(pointer, entry.mesh)
+            and mesh.attributes.get(entry.report.attribute) is not None)
+
+
+def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
+    """The report of an object found unchanged: its last pass's, marked cached (a copy of
+    a template made once per entry)."""
+    if entry.cached is None:
+        done = entry.report
+        entry.cached = _report_copy(
+            done, status="cached",
+            reason=(f"unchanged since the last pass: not recomputed, saving about "
+                    f"{done.seconds * 1e3:.2f} ms"))
+    return _report_copy(entry.cached, seconds=time.perf_counter() - checked)
+
+
+def _report_copy(report: ObjectReport, **changes) -> ObjectReport:
+    """A copy of ``report`` with ``changes`` and no timings, its lists copied too (each
+    report is its caller's): 0.6 us, where dataclasses.replace takes 3 and __dict__.update
+    and list() after 1.1."""
+    fields = report.__dict__.copy()
+    fields["notes"], fields["lights_used"] = list(report.notes), list(report.lights_used)
+    fields["lights_skipped"], fields["timings"] = list(report.lights_skipped), {}
+    fields.update(changes)
+    result = object.__new__(ObjectReport)
+    result.__dict__ = fields
+    return result
+
+
+def _fail(job, exc):
+    report = job.report
+    report.status, report.reason = "skipped", f"failed: {type(exc).__name__}: {exc}"
+    _cache.pop(job.key, None)
