@@ -128,3 +128,45 @@ def test_model_menu_numbers_survive_a_new_model_file():
     assert numbers["blinn_phong"] == 0 and numbers["cook_torrance"] == 1
     assert numbers["whitted"] == 5 and numbers["blender_internal"] >= 1024
     assert len(set(numbers.values())) == len(numbers)
+
+
+def test_an_engine_without_per_pixel_shadows_offers_enable_shadows(scene_objects):
+    cube, _, _ = scene_objects
+    scene = bpy.context.scene
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.sm_settings.frequency = "phong"
+    log = draw([cube], cube)
+    assert ("operator", "scene.sm_enable_osl") in log
+    assert any(e[0] == "label" and e[1].startswith("Shadows: none") for e in log)
+    scene.sm_settings.shadows = "OFF"
+    assert ("operator", "scene.sm_enable_osl") not in draw([cube], cube)
+    scene.sm_settings.shadows, scene.sm_settings.frequency = "SCENE", "gouraud"
+    assert ("label", "Shadows: exact (software pass, any engine)") in draw([cube], cube)
+
+
+def test_light_labels_give_a_suns_unit_hidden_lights_and_no_lights(scene_objects):
+    light = bpy.data.objects["Light"]
+    light.data.type, light.data.energy = "SUN", 2.5
+    light.hide_render = True
+    assert ("label", "Light: 2.5 W/m\u00b2 (hidden)") in draw([], None)
+    bpy.data.objects.remove(light)
+    assert ("label", "No lights: ambient only") in draw([], None)
+
+
+def test_the_last_fit_message_is_shown_under_match_my_material(scene_objects):
+    cube, _, _ = scene_objects
+    bpy.context.scene["sm_fit_message"] = "Material: fitted in 3 steps"
+    log = draw([cube], cube)
+    at = log.index(("operator", "object.sm_match_material"))
+    assert log[at + 1] == ("label", "Material: fitted in 3 steps")
+
+
+@pytest.mark.parametrize("panel", panels.classes)
+def test_both_panels_draw_the_same_thing(scene_objects, panel):
+    cube, _, _ = scene_objects
+    log = []
+    holder = type("Holder", (), {"layout": RecordingLayout(log)})()
+    bpy.context.view_layer.objects.active = cube
+    panel.draw(holder, Context(bpy.context.scene, [cube], cube))
+    assert log == draw([cube], cube)
+    assert hasattr(bpy.types, panel.__name__)  # registered with the add-on
