@@ -30,3 +30,13 @@ def registered():
     addon.register()
     yield addon
     addon.unregister()
+
+
+@pytest.fixture
+def add_cube():
+    """``add_cube(name, location)``: a new 2 m cube object of that name (a mesh of its own)."""
+    def add(name, location=(0.0, 0.0, 0.0)):
+        bpy.ops.mesh.primitive_cube_add(location=location)
+        bpy.context.object.name = name
+        return bpy.context.object
+    return add

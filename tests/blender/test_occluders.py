@@ -20,14 +20,8 @@ def _caster():
     return occluders.scene_caster(bpy.context.evaluated_depsgraph_get())
 
 
-def _add_cube(name, location):
-    bpy.ops.mesh.primitive_cube_add(location=location)
-    bpy.context.object.name = name
-    return bpy.context.object
-
-
-def test_every_visible_caster_is_in_it_with_its_faces():
-    _add_cube("Second", (5, 0, 0))
+def test_every_visible_caster_is_in_it_with_its_faces(add_cube):
+    add_cube("Second", (5, 0, 0))
     caster, _ = _caster()
     assert caster.parts == {"Cube": (0, 6), "Second": (6, 6)}
     assert caster.count == 24  # two triangles per quad
@@ -37,8 +31,8 @@ def test_every_visible_caster_is_in_it_with_its_faces():
 
 
 @pytest.mark.parametrize("rule", ["hide_render", "visible_shadow"])
-def test_hidden_for_render_or_for_shadow_rays_casts_nothing(rule):
-    second = _add_cube("Second", (5, 0, 0))
+def test_hidden_for_render_or_for_shadow_rays_casts_nothing(add_cube, rule):
+    second = add_cube("Second", (5, 0, 0))
     setattr(second, rule, {"hide_render": True, "visible_shadow": False}[rule])
     assert not occluders.casts_shadow(second)
     caster, _ = _caster()

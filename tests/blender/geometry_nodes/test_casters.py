@@ -8,14 +8,8 @@ from addon.blender.backends import applying
 from addon.blender.backends.geometry_nodes import casters
 
 
-def _mesh(name, location=(0, 0, 0)):
-    bpy.ops.mesh.primitive_cube_add(location=location)
-    bpy.context.object.name = name
-    return bpy.context.object
-
-
-def test_split_casters_keeps_the_largest_separate_and_ties_by_name():
-    found = [(_mesh(f"c{i}"), False) for i in range(casters.SEPARATE_CASTERS + 2)]
+def test_split_casters_keeps_the_largest_separate_and_ties_by_name(add_cube):
+    found = [(add_cube(f"c{i}"), False) for i in range(casters.SEPARATE_CASTERS + 2)]
     assert casters.split_casters(found[:3]) == (found[:3], [])
     bpy.ops.mesh.primitive_uv_sphere_add()
     big = bpy.context.object
@@ -24,11 +18,11 @@ def test_split_casters_keeps_the_largest_separate_and_ties_by_name():
     assert [o.name for o, _ in joined] == ["c7", "c8", "c9"]
 
 
-def test_scene_casters_sees_plain_and_live_meshes_through_a_proxy_others_directly():
+def test_scene_casters_sees_plain_and_live_meshes_through_a_proxy_others_directly(add_cube):
     cube = bpy.data.objects["Cube"]
-    beveled = _mesh("Beveled", (3, 0, 0))
+    beveled = add_cube("Beveled", (3, 0, 0))
     beveled.modifiers.new("bevel", "BEVEL")
-    _mesh("Hidden", (6, 0, 0)).hide_render = True
+    add_cube("Hidden", (6, 0, 0)).hide_render = True
     text = bpy.data.objects.new("Text", bpy.data.curves.new("Text", "FONT"))
     bpy.context.scene.collection.objects.link(text)
     found = casters.scene_casters(bpy.context.scene).found
@@ -37,9 +31,9 @@ def test_scene_casters_sees_plain_and_live_meshes_through_a_proxy_others_directl
     assert found["Beveled"] == (beveled, True)  # getting live colours: its proxy
 
 
-def test_an_instance_is_left_out_saying_why():
+def test_an_instance_is_left_out_saying_why(add_cube):
     cube = bpy.data.objects["Cube"]
-    array = _mesh("Instancer", (0, 5, 0))
+    array = add_cube("Instancer", (0, 5, 0))
     array.instance_type = "VERTS"
     cube.parent = array
     result = casters.scene_casters(bpy.context.scene)
@@ -60,9 +54,9 @@ def test_a_proxy_shares_the_mesh_follows_the_object_and_copies_its_shape_modifie
     assert casters.sync_caster_stack(proxy, cube) and proxy.modifiers["sub"].levels == 1
 
 
-def test_shadow_setup_never_lists_the_object_among_its_own_occluders():
+def test_shadow_setup_never_lists_the_object_among_its_own_occluders(add_cube):
     cube = bpy.data.objects["Cube"]
-    other = _mesh("Other", (3, 0, 0))
+    other = add_cube("Other", (3, 0, 0))
     light = bpy.data.objects["Light"]
     found = casters.scene_casters(bpy.context.scene)
     setup = casters.shadow_setup(cube, [light], None, found)
@@ -73,9 +67,9 @@ def test_shadow_setup_never_lists_the_object_among_its_own_occluders():
     assert not casters.shadow_setup(cube, [light], None, found).any
 
 
-def test_proxies_nothing_reads_are_removed():
+def test_proxies_nothing_reads_are_removed(add_cube):
     cube = bpy.data.objects["Cube"]
-    other = _mesh("Other", (3, 0, 0))
+    other = add_cube("Other", (3, 0, 0))
     applying.apply([cube], "lambert", "gouraud", shadows=True)
     assert casters.existing_proxy(other) is not None
     assert casters.remove_unused_casters() == 0  # the tree reads it
