@@ -29,7 +29,7 @@ def test_writing_keeps_the_users_own_asset_marks_and_groups(tmp_path):
     path = assets.write_library(tmp_path / "library.blend", [lambert, phong])
     assert path == tmp_path / "library.blend" and path.is_file()
     assert {g.name for g in bpy.data.node_groups} == before  # phong's group made and removed
-    assert mine.asset_data is not None  # the user's mark stays (its data: the xfail below)
+    assert mine.asset_data is not None  # the user's mark stays (its data: the test below)
     catalogs = (tmp_path / "blender_assets.cats.txt").read_text()
     assert f"{assets.CATALOG_ID}:{assets.CATALOG_PATH}:" in catalogs
     with bpy.data.libraries.load(str(path), assets_only=True) as (data_from, _):
@@ -54,15 +54,13 @@ def test_the_library_folder_is_registered_once(tmp_path, asset_libraries):
     assert len(asset_libraries) == count
 
 
-@pytest.mark.xfail(strict=True, reason="write_library sets the description, catalog, tag "
-                   "and author of a group the user had marked as an asset and never puts "
-                   "them back, though the module promises to leave the current file as it was")
 def test_writing_leaves_a_users_own_asset_data_as_it_was(tmp_path):
     lambert = bundled()["lambert"]
     mine = nodes.ensure_group(lambert)
     mine.asset_mark()
-    mine.asset_data.description = "my note"
+    mine.asset_data.description, mine.asset_data.author = "my note", "me"
     catalog = mine.asset_data.catalog_id
     assets.write_library(tmp_path / "library.blend", [lambert])
     data = mine.asset_data
-    assert (data.description, data.catalog_id, len(data.tags)) == ("my note", catalog, 0)
+    assert (data.description, data.author, data.catalog_id, len(data.tags)) == \
+        ("my note", "me", catalog, 0)

@@ -61,12 +61,16 @@ def write_library(path=None, models=None) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     before = {g.name_full for g in bpy.data.node_groups}
     groups = library_groups(models)
-    marked = []
+    marked, users_own = [], []
     try:
         for group, description, tag in groups:
             if group.asset_data is None:
                 marked.append((group, group.use_fake_user))
                 group.asset_mark()
+            else:  # the user's own asset: what we write into the library file is put back
+                data = group.asset_data
+                users_own.append((data, data.description, data.catalog_id, data.author,
+                                  tag if tag not in data.tags else None))
             data = group.asset_data
             data.description = description[:255]
             data.catalog_id = CATALOG_ID
@@ -79,6 +83,10 @@ def write_library(path=None, models=None) -> Path:
                                  path_remap="RELATIVE_ALL")
         _write_catalogs(path.parent)
     finally:
+        for data, description, catalog_id, author, added_tag in users_own:
+            data.description, data.catalog_id, data.author = description, catalog_id, author
+            if added_tag is not None:
+                data.tags.remove(data.tags[added_tag])
         for group, fake_user in marked:
             group.asset_clear()
             group.use_fake_user = fake_user  # asset_mark set it
