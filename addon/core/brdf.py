@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from . import ir, lighting
+from . import ir, lighting, models
 from .looks import Look
 from .models import Model
 from .program import Lowering, Program
@@ -59,16 +59,40 @@ def directional(model: Model) -> tuple[ir.Expr, ir.Expr]:
     The prelude's N, L, V, E (and r, P) are replaced by those inputs, so nothing of the
     light or camera set-up remains; any other input left is an error.
     """
+    return tuple(_directional_form(model, [model.radiance, model.ambient]))
+
+
+def _directional_form(model: Model, exprs) -> list:
+    """``exprs`` of the model with the prelude's N, L, V, E, r and P replaced as
+    ``directional`` says."""
     names = lighting.prelude().names
     mapping = {names[k]: ir.inp(k, t) for k, t in DIRECTION_INPUTS.items()}
     mapping[names["r"]] = ir.const(1.0)
     mapping[ir.inp("P", ir.VECTOR)] = ir.const((0.0, 0.0, 0.0), ir.VECTOR)
-    radiance, ambient = ir.replace_nodes([model.radiance, model.ambient], mapping)
-    left = set(ir.inputs_of([radiance, ambient])) - set(model.inputs) - set(DIRECTION_INPUTS)
+    exprs = ir.replace_nodes(list(exprs), mapping)
+    left = set(ir.inputs_of(exprs)) - set(model.inputs) - set(DIRECTION_INPUTS)
     if left:  # pragma: no cover - models read only their inputs and the built-ins
         raise ValueError(f"model '{model.id}' reads {', '.join(sorted(left))}, which the "
                          "directional form does not provide")
-    return radiance, ambient
+    return exprs
+
+
+def one_light(model: Model) -> tuple[ir.Expr, ir.Expr]:
+    """(alone, lit): the colour of a point lit by the one light of ``directional``, as the
+    numpy pass makes it: through the model's ``result`` formula where it has one (Blender
+    Internal's Result ramps act there, on the lights' sums), the sums being this light's
+    terms. alone: without the ambient (the explorer's lobe and albedo); lit: with it (its
+    sphere). Without a result formula: radiance and radiance + ambient."""
+    if model.result is None:
+        radiance, ambient = directional(model)
+        return radiance, ir.make("add", radiance, ambient)
+    read = ir.inputs_of([model.result])
+    terms = {models.summed_input(name): term for name, term in model.terms.names.items()
+             if models.summed_input(name) in read}
+    zero = ir.const((0.0, 0.0, 0.0), ir.COLOR)
+    alone, lit = (ir.replace_inputs([model.result], {**terms, models.AMBIENT_LIGHT: ambient})[0]
+                  for ambient in (zero, model.ambient))
+    return tuple(_directional_form(model, [alone, lit]))
 
 
 def parameter_inputs(model: Model) -> list[str]:

@@ -26,6 +26,7 @@ import html
 import json
 from pathlib import Path
 
+from .explorer_bands import BAND_CSS, BAND_JS
 from .explorer_data import PAGE_ALBEDO_NODES, model_entry, page_data
 from .explorer_page import CSS, PAGE, UI_JS
 from .imageio import write_text
@@ -61,8 +62,10 @@ def explorer_html(models, report=None) -> str:
     notice = "".join(f"<p class=\"warning\">Not shown: {html.escape(line)}</p>"
                      for line in left_out)
     return (PAGE.replace("/*CSS*/", CSS)
+            .replace("/*BAND_CSS*/", BAND_CSS)
             .replace("<!--NOTICE-->", notice)
             .replace("/*RUNTIME*/", JS_RUNTIME)
+            .replace("/*BANDS*/", BAND_JS)
             .replace("/*CODE*/", code)
             .replace("/*MODELS*/", _script_json(described))
             .replace("/*DATA*/", _script_json(page_data(shown)))

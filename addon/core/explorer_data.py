@@ -32,16 +32,15 @@ def _finite(x):
 
 def model_entry(model) -> dict:
     """What the page knows of one model: its description, the parameters its directional
-    form reads (with their specs) and the emitted JavaScript."""
-    radiance, ambient = brdf.directional(model)
-    # A colour band is a table, not a slider's number: the page shades with the band's
-    # default (it has no band editor yet), bound here as a constant.
-    bands = {n: ir.const(s.binding(s.default), ir.COLORBAND) for n, s in model.inputs.items()
-             if s.type == "colorband"}
-    radiance, ambient = ir.replace_inputs([radiance, ambient], bands)
-    names = [n for n in brdf.parameter_inputs(model) if n not in bands]
+    form reads (with their specs; a colour band is one, which the page's band editor
+    changes) and the emitted JavaScript: shade writes one light's colour alone (the lobe,
+    the albedo) to out[0..2] and with the ambient (the sphere) to out[3..5], both through
+    the model's result formula where it has one (``brdf.one_light``)."""
+    outputs = list(brdf.one_light(model))
+    read = ir.inputs_of(outputs)
+    names = [n for n in model.inputs if n in read]
     parameters = {n: model.inputs[n].ir_type for n in names}
-    code = emit([radiance, ambient], parameters, brdf.DIRECTION_INPUTS)
+    code = emit(outputs, parameters, brdf.DIRECTION_INPUTS)
     inputs = []
     for name in names:
         spec = model.inputs[name]

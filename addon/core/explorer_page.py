@@ -17,7 +17,7 @@ label { display: block; margin: 3px 0; } .param input[type=range] { width: 150px
 
 PAGE = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>Shading Models: model explorer</title>
-<style>/*CSS*/</style></head><body>
+<style>/*CSS*//*BAND_CSS*/</style></head><body>
 <h1>Shading Models: model explorer</h1>
 <p class="muted">Every number on this page is computed in your browser by JavaScript emitted
 from each model file's formula (the same IR as the numpy software pass). Drag on the lobe plot
@@ -45,6 +45,7 @@ to set the incidence angle, on a sphere to move the light. The URL keeps the set
 <div id="spheres" class="row" style="margin-top:12px"></div>
 <script>
 /*RUNTIME*/
+/*BANDS*/
 var SM_CODE = {
 /*CODE*/
 };
@@ -79,11 +80,12 @@ UI_JS = r"""
       var v = (i.name in params) ? params[i.name] : i.default;
       var bad = i.type === "enum" ? i.choices.indexOf(v) < 0 && !(v >= 0 && v < i.choices.length && v === Math.floor(v))
         : i.type === "color" ? !(v && v.length === 3 && Array.prototype.every.call(v, isFinite))
+        : i.type === "colorband" ? !smBands.valid(v)
         : i.type === "bool" ? false : !isFinite(v);
       if (bad) {
         throw new Error("model '" + m.id + "': '" + i.name + "' must be " + (i.type === "enum" ?
-          "one of " + i.choices.join(", ") : i.type === "color" ? "three numbers" : "a number") +
-          "; got " + JSON.stringify(v));
+          "one of " + i.choices.join(", ") : i.type === "color" ? "three numbers" :
+          i.type === "colorband" ? smBands.RULE : "a number") + "; got " + JSON.stringify(v));
       }
       out[i.name] = v;
     });
@@ -97,6 +99,7 @@ UI_JS = r"""
       if (i.type === "enum") { return typeof v === "number" ? v : i.choices.indexOf(v); }
       if (i.type === "bool") { return v ? 1 : 0; }
       if (i.type === "color") { return Number(v[slot[1]]); }
+      if (i.type === "colorband") { return smBands.table(v); }
       return Number(v);
     });
   }
@@ -147,11 +150,13 @@ UI_JS = r"""
     if (i.type === "bool") { return text === "1" || text === "true"; }
     if (i.type === "enum") { return text; }
     if (i.type === "color") { return text.split(",").map(Number); }
+    if (i.type === "colorband") { return smBands.parse(text); }
     return Number(text);
   }
   function formatValue(i, v) {
     if (i.type === "bool") { return v ? "1" : "0"; }
     if (i.type === "color") { return v.map(function (x) { return +x.toFixed(4); }).join(","); }
+    if (i.type === "colorband") { return smBands.format(v); }
     return String(v);
   }
   function readHash() {
@@ -173,7 +178,8 @@ UI_JS = r"""
         var id = key.slice(0, key.indexOf(".")), name = key.slice(key.indexOf(".") + 1);
         var m = byId[id];
         var i = m && m.inputs.filter(function (x) { return x.name === name; })[0];
-        if (i) { state.params[id][name] = parseValue(i, value); }
+        var v = i && parseValue(i, value);
+        if (i && (i.type !== "colorband" || smBands.valid(v))) { state.params[id][name] = v; }
       }
     });
   }
@@ -309,7 +315,7 @@ UI_JS = r"""
           if (rr > 1) { continue; }
           d[0] = nx; d[1] = ny; d[2] = Math.sqrt(1 - rr);
           shade(u, d, out);
-          put(4 * (y * size + x), out[0] + out[3], out[1] + out[4], out[2] + out[5]);
+          put(4 * (y * size + x), out[3], out[4], out[5]);
         }
       }
     } else {
@@ -319,7 +325,7 @@ UI_JS = r"""
       for (var i = 0; i < count; i++) {
         d[0] = normals[3 * i]; d[1] = normals[3 * i + 1]; d[2] = normals[3 * i + 2];
         shade(u, d, out);
-        colors[3 * i] = out[0] + out[3]; colors[3 * i + 1] = out[1] + out[4]; colors[3 * i + 2] = out[2] + out[5];
+        colors[3 * i] = out[3]; colors[3 * i + 1] = out[4]; colors[3 * i + 2] = out[5];
       }
       var p = mesh.positions, tri = mesh.triangles;
       for (var t = 0; t < tri.length; t += 3) {
@@ -370,7 +376,15 @@ UI_JS = r"""
       input.id = "p-" + id + "-" + i.name; input.setAttribute("data-param", i.name);
       return input;
     }
-    if (i.type === "enum") {
+    if (i.type === "colorband") {
+      var interpolation = model(id).inputs.filter(function (x) { return x.name === i.name + "_interpolation"; })[0];
+      row.appendChild(smBands.editor({
+        band: function () { return state.params[id][i.name]; },
+        set: function (band) { state.params[id][i.name] = band; onChange(); },
+        interpolation: interpolation && function () { return interpolation.choices.indexOf(state.params[id][interpolation.name]); },
+        interpolationControl: interpolation && paramControl(id, interpolation, onChange),
+        srgb: srgb, id: "band-" + id + "-" + i.name}));
+    } else if (i.type === "enum") {
       var select = control("select");
       i.choices.forEach(function (c) { var o = document.createElement("option"); o.value = o.textContent = c; select.appendChild(o); });
       select.value = value;
@@ -456,7 +470,9 @@ UI_JS = r"""
       canvas.width = canvas.height = SM_DATA.sphere_size; canvas.id = "sphere-" + id; canvas.className = "sphere";
       dragging(canvas, function (e) { lightFromCanvas(canvas, e); });
       card.appendChild(title); card.appendChild(canvas);
-      m.inputs.forEach(function (i) { card.appendChild(paramControl(id, i, changed)); });
+      var inEditor = {};  // a band's interpolation is a drop-down of its editor
+      m.inputs.forEach(function (i) { if (i.type === "colorband") { inEditor[i.name + "_interpolation"] = true; } });
+      m.inputs.forEach(function (i) { if (!inEditor[i.name]) { card.appendChild(paramControl(id, i, changed)); } });
       holder.appendChild(card);
     });
   }
@@ -519,6 +535,7 @@ UI_JS = r"""
   }
 
   window.shadingModels = {
+    lobe: lobeCurve,  // the lobe plot's values of a shown model
     models: SM_MODELS.map(function (m) { return {id: m.id, name: m.name, year: m.year, summary: m.summary, inputs: m.inputs}; }),
     evaluate: evaluate,
     albedo: albedo,
