@@ -166,10 +166,10 @@ def _print_json(report) -> None:
 # --------------------------------------------------------------------------- explore
 
 def _explore(args) -> int:
-    from .core.explorer import write_explorer
+    from .core.explorer import with_colorbands, write_explorer
 
     registry = model_files.registry()  # with the user's models of --models-dir
-    models = [registry[m] for m in parse_models(args.models)]
+    models = [with_colorbands(registry[m]) for m in parse_models(args.models)]
     path = write_explorer(writable_folder(args.out), models, progress)
     if args.json:
         print(json.dumps({"explorer": str(path), "models": [m.id for m in models]}))
