@@ -7,7 +7,7 @@ repeatedly for ``--seconds``, in ten bursts, and writes the best and the median 
 rate into the DOM (read back with --dump-dom). Headless Chromium here has no GPU: the canvas is drawn by the CPU, and the
 JavaScript (the emitted model code and the page's rasterizer) is what is measured.
 
-    .venv-bpy5.3/bin/python bench/bench_explorer.py [--seconds 2] [--models blinn_phong,cook_torrance]
+    .venv-bpy5.3/bin/python bench/bench_explorer.py [--seconds 2] [--models blinn_phong,cook_torrance] [--colorbands]
 """
 
 from __future__ import annotations
@@ -75,11 +75,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.0, help="per measurement")
     parser.add_argument("--models", default="blinn_phong,cook_torrance")
+    parser.add_argument("--colorbands", action="store_true",
+                        help="the models with their colour bands (as `explore` writes the page)")
     args = parser.parse_args(argv)
     if browser.CHROMIUM is None:
         print("Chromium is not installed (apt-get install -y chromium)", file=sys.stderr)
         return 1
-    registry = bundled()
+    registry = bundled(colorbands=args.colorbands)
     ids = [m.strip() for m in args.models.split(",") if m.strip()]
     for model_id in ids:
         registry[model_id]  # an unknown id raises with the list of models

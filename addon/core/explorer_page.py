@@ -432,10 +432,18 @@ UI_JS = r"""
     return row;
   }
 
-  var pending = false;
+  // A change redraws at the next frame. While parameters keep changing (a slider or a band
+  // stop dragged), the albedo curve, thousands of evaluations per angle, waits until they
+  // rest for ALBEDO_REST ms; the lobes and the spheres follow every change.
+  var pending = false, albedoTimer = null, ALBEDO_REST = 150;
   function changed() {
     writeHash();
-    if (!pending) { pending = true; requestAnimationFrame(function () { pending = false; draw(); }); }
+    if (!pending) { pending = true; requestAnimationFrame(function () { pending = false; draw(true); }); }
+  }
+  function albedoStale() {
+    return state.models.some(function (id) {
+      return !albedoCache[id] || albedoCache[id].key !== JSON.stringify(state.params[id]);
+    });
   }
 
   function lightFromCanvas(canvas, event) {
@@ -493,9 +501,10 @@ UI_JS = r"""
     });
   }
 
-  function draw() {
+  function draw(live) {
     drawLobes();
-    drawAlbedo();
+    clearTimeout(albedoTimer);
+    if (live && albedoStale()) { albedoTimer = setTimeout(drawAlbedo, ALBEDO_REST); } else { drawAlbedo(); }
     state.models.forEach(function (id) {
       var canvas = document.getElementById("sphere-" + id);
       if (canvas) { renderSphere(id, canvas); }

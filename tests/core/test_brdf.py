@@ -147,3 +147,41 @@ def test_the_pages_coarser_albedo_is_within_a_hundredth_of_the_table():
             page = brdf.directional_albedo(model, params, nodes=PAGE_ALBEDO_NODES)
             table = brdf.directional_albedo(model, params)
             assert np.abs(page - table).max() < 0.01, model.id
+
+
+@pytest.mark.parametrize("params", [
+    {},  # ramps off: the result formula is the sum plus ambient
+    {"use_diffuse_ramp": True, "diffuse_ramp_input": "result", "diffuse_ramp_blend": "subtract",
+     "diffuse_ramp": [[0.0, [0.1, 0.2, 0.9, 1.0]], [0.4, [0.9, 0.2, 0.1, 0.7]]],
+     "use_specular_ramp": True, "specular_ramp_input": "energy", "world_ambient": (0.05, 0.02, 0.01)},
+    {"use_specular_ramp": True, "specular_ramp_input": "result", "specular_ramp_blend": "screen",
+     "world_ambient": (0.2, 0.1, 0.05)},
+], ids=["ramps off", "result diffuse, energy specular", "result specular"])
+def test_one_light_is_the_numpy_pass_under_one_sun(params):
+    """brdf.one_light's lit colour is the numpy pass's (shade_points, one sun, an
+    orthographic view: the result formula on that light's sums, clamped at 0 as the pass
+    clamps) and its colour alone the same without the ambient."""
+    from addon.core import shade_points
+    from addon.core.lighting import Light, View
+    from addon.core.looks import Look
+    from addon.core.program import Lowering, Program
+
+    model = bundled(colorbands=True)["blender_internal"]
+    rng = np.random.default_rng(1)
+    N = rng.normal(size=(400, 3))
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    L = np.array([-0.48, 0.6, 0.64]) / np.linalg.norm([-0.48, 0.6, 0.64])
+    inputs = {"N": N, "L": np.tile(L, (400, 1)), "V": np.tile([0.0, 0.0, 1.0], (400, 1)),
+              "E": np.full((400, 3), 1.5)}
+    sun = Light("SUN", 1.5, direction=tuple(-L))
+    view = View(direction=(0, 0, -1), orthographic=True)
+    alone, lit = brdf.one_light(model)
+    lowering = Lowering(Look(model, params).bindings(), {k: 3 for k in brdf.DIRECTION_INPUTS})
+    got = [np.maximum(Program.compile(list(lowering.lower(e))).run(inputs, 400, np.float64), 0)
+           for e in (alone, lit)]
+    dark = {**params, "world_ambient": (0.0, 0.0, 0.0)}
+    for colours, settings in ((got[0], dark), (got[1], params)):
+        want = shade_points(model, N, N, [sun], view, settings, dtype=np.float64).colors
+        assert np.abs(colours - want).max() <= ROUNDING, settings
+    if params.get("world_ambient"):  # the ambient is in the lit colour only
+        assert np.abs(got[1] - got[0]).max() > 0.01
