@@ -106,12 +106,13 @@ def largest_model_kb() -> str:
 
 
 def explorer_mb() -> str:
-    """The size of the explorer page of every bundled model, in MB (docs/explorer.md)."""
+    """The size of the explorer page of every bundled model, as ``explore`` writes it (with
+    their colour bands), in MB (docs/explorer.md)."""
     from addon.core import bundled
-    from addon.core.explorer import write_explorer
+    from addon.core.explorer import with_colorbands, write_explorer
 
     with tempfile.TemporaryDirectory() as folder:
-        page = write_explorer(folder, bundled())
+        page = write_explorer(folder, [with_colorbands(m) for m in bundled()])
         return f"{page.stat().st_size / 1e6:.2f}"
 
 
