@@ -117,7 +117,8 @@ var smBands = (function () {
       band[selected][0] = Math.round(Math.min(Math.max(at, 0), 1) * 1000) / 1000;
       commit(band);
     }
-    position.addEventListener("input", function () { if (position.value !== "") { move(Number(position.value)); } });
+    // a typed position applies when it is entered (not at each keystroke: "0." is not 0)
+    position.addEventListener("change", function () { if (position.value !== "") { move(Number(position.value)); } });
     picker.addEventListener("input", function () {
       var band = copy(o.band()), rgb = linear(picker.value);
       band[selected][1] = rgb.concat([band[selected][1][3]]); o.set(band); refresh();

@@ -44,8 +44,8 @@ EDIT = """
                                                     pointerId: 1, bubbles: true}));
     });
   }
-  function set(id, value) {
-    var e = document.getElementById(id); e.value = value; e.dispatchEvent(new Event("input", {bubbles: true}));
+  function set(id, value, kind) {
+    var e = document.getElementById(id); e.value = value; e.dispatchEvent(new Event(kind || "input", {bubbles: true}));
   }
   out.lobe_before = sm.lobe(model);
   var on = document.getElementById("p-" + model + "-use_diffuse_ramp");
@@ -63,7 +63,7 @@ EDIT = """
   press(canvas, ["pointerdown", "pointerup"], [x(1), x(1)]);
   document.getElementById(band + "-delete").click();
   set("p-" + model + "-diffuse_ramp_interpolation", "constant");
-  set(band + "-position", 0.3);  // the selected stop (the one before the deleted) typed in
+  set(band + "-position", 0.3, "change");  // the selected stop (the one before the deleted) typed in
   out.band = sm.state.params[model].diffuse_ramp;
   out.params = sm.state.params[model];
   out.lobe = sm.lobe(model);
