@@ -5,7 +5,7 @@ from .operations import COLORBAND_INTERPOLATIONS, MAX_COLORBAND_STOPS
 
 BAND_CSS = """
 .band { margin: 4px 0 6px 0; } .band canvas { background: none; cursor: pointer; touch-action: none; }
-.band .tools { margin: 3px 0; } .band .tools button { padding: 0 6px; margin-right: 4px; }
+.band > .param .name { width: auto; margin-right: 8px; } .band .tools { margin: 3px 0; } .band .tools button { padding: 0 6px; margin-right: 4px; }
 .band .tools input[type=number] { width: 64px; } .band .tools input[type=color] { width: 32px; height: 18px; padding: 0; border: 0; vertical-align: middle; }
 """
 

@@ -105,10 +105,54 @@ def screenshot(path: Path) -> None:
         raise RuntimeError("the page logged: " + "; ".join(console))
 
 
+#: The band editor's picture: a three-band cel look (constant interpolation) on Blender
+#: Internal's diffuse, and a specular band, as `explore` writes the page.
+BANDS_VIEW = ("models=blender_internal&theta=40&freq=phong&light=-0.45,0.55,0.7&E=3"
+              "&blender_internal.use_diffuse_ramp=1&blender_internal.diffuse_ramp_interpolation=constant"
+              "&blender_internal.diffuse_ramp=0,0.05,0.05,0.2,1;0.3,0.3,0.3,0.8,1;0.65,0.9,0.9,1,1"
+              "&blender_internal.use_specular_ramp=1&blender_internal.specular_ramp_interpolation=constant"
+              "&blender_internal.specular_ramp=0,0,0,0,0;0.45,1,1,0.8,1"
+              "&blender_internal.diffuse_color=0.9,0.6,0.3&blender_internal.specular_hardness=30")
+CARD = """<script>(function () {
+function rect(e) { var r = e.getBoundingClientRect(); return [r.left, r.top, r.width, r.height].map(Math.round); }
+var p = document.createElement("pre"); p.id = "sm-card";
+p.textContent = JSON.stringify([rect(document.getElementById("model-blender_internal")),
+  rect(document.getElementById("sphere-blender_internal")),
+  rect(document.getElementById("band-blender_internal-diffuse_ramp").parentNode)]);
+document.body.appendChild(p); })();</script>"""
+
+
+def screenshot_bands(path: Path) -> None:
+    """Blender Internal's card with its bands edited (BANDS_VIEW): its title and sphere
+    above its diffuse band's editor, cut from a screenshot of the page."""
+    import tempfile
+
+    from addon.core.explorer import explorer_html, with_colorbands
+    from addon.core.imageio import read_png
+    from tests import browser
+
+    with tempfile.TemporaryDirectory() as folder:
+        page = Path(folder) / "explorer.html"
+        page.write_text(explorer_html([with_colorbands(bundled()["blender_internal"])])
+                        .replace("</body>", CARD + "</body>"), encoding="utf-8")
+        shot = Path(folder) / "shot.png"
+        dom, console = browser.capture(f"{page.as_uri()}#{BANDS_VIEW}", shot, (1300, 2400))
+        if console:
+            raise RuntimeError("the page logged: " + "; ".join(console))
+        start = dom.index('<pre id="sm-card">') + len('<pre id="sm-card">')
+        card, sphere, editor = json.loads(dom[start:dom.index("</pre>", start)])
+        image = read_png(shot)[..., :3]
+        left, right = card[0], card[0] + card[2]
+        top = image[card[1]:sphere[1] + sphere[3] + 2, left:right]
+        band = image[editor[1] - 4:editor[1] + editor[3] + 4, left:right]
+        write_png(path, np.concatenate([top, band]))
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if "--screenshot" in argv:
         screenshot(DOCS / "images" / "explorer.png")
+        screenshot_bands(DOCS / "images" / "explorer_bands.png")
     registry = bundled()
     rows = [row for model in registry for row in brdf.study(model)]
     sweep = blinn_sweep()
@@ -133,7 +177,7 @@ def main(argv=None) -> int:
     print()
     print(sweep_table(sweep))
     print(f"Wrote {NUMBERS}, docs/images/explorer_albedo.png, docs/images/explorer_lobes.png"
-          f"{', docs/images/explorer.png' if '--screenshot' in argv else ''} and the tables "
+          f"{', docs/images/explorer.png, explorer_bands.png' if '--screenshot' in argv else ''} and the tables "
           f"of {PAGE}")
     return 0
 
