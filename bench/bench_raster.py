@@ -24,7 +24,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from addon.core import Light, bundled, primitives  # noqa: E402
-from addon.core.raster import Camera, Mesh, rasterize, render  # noqa: E402
+from addon.core.camera import Camera  # noqa: E402
+from addon.core.meshes import Mesh  # noqa: E402
+from addon.core.raster import render  # noqa: E402
+from addon.core.zbuffer import rasterize  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
 SEGMENTS, RINGS = 16, 8

@@ -51,7 +51,10 @@ from . import ir, lighting, primitives
 from .lighting import Light
 from .models import Model
 from .program import Lowering, Program
-from .raster import Camera, Mesh, pixel_normals, rasterize
+from .camera import Camera
+from .meshes import Mesh
+from .raster import pixel_normals
+from .zbuffer import rasterize
 from .shading import substitute
 
 #: A fit whose relative RMSE is above this is reported as not matching the material.

@@ -212,7 +212,7 @@ def visibility(caster: RayCaster | None, look, points, normals, lights, view: Vi
 
 def caster_of(meshes) -> RayCaster:
     """One RayCaster of world-space meshes (anything with positions, corner_verts and
-    face_offsets, e.g. ``raster.Mesh``), each face a fan from its first corner, each
+    face_offsets, e.g. ``meshes.Mesh``), each face a fan from its first corner, each
     triangle labelled with its face; ``parts`` keyed by each mesh's ``name`` (a name
     that repeats is left out: ``own_faces`` could not tell its meshes apart)."""
     vertices, triangles, faces, parts, offset, first = [], [], [], {}, 0, 0

@@ -33,7 +33,7 @@ DEFAULT_DEPTH = 2
 
 
 class TracedScene:
-    """Everything the traced rays see: the meshes (``raster.Mesh``, world space) with each
+    """Everything the traced rays see: the meshes (``meshes.Mesh``, world space) with each
     mesh's parameters, one model, the lights, the world color and the depth. params: per
     mesh a dict (or None: the defaults) or a Look of ``model``, bound once here.
 

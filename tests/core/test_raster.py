@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 
 from addon.core import Light, bundled, primitives, shade_points
-from addon.core.raster import Camera, Mesh, rasterize, render
+from addon.core.camera import Camera
+from addon.core.meshes import Mesh
+from addon.core.raster import render
+from addon.core.zbuffer import rasterize
 
 # An orthographic camera at the origin looking down -Z whose pixels are 1 m squares:
 # world (x, y) = (column + 0.5 - w/2, h/2 - row - 0.5) at each pixel centre.

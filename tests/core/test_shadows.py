@@ -205,7 +205,9 @@ def test_rasterizer_shadows_per_pixel_vertex_and_face(kind, frequency):
     """The rasterizer with a shadow caster: plane pixels inside the analytic shadow are
     exactly ambient (0 here) per pixel; vertices and faces, interpolated or constant, too,
     away from the shadow's edge; outside it every pixel is the classic image's."""
-    from addon.core.raster import Camera, Mesh, render
+    from addon.core.camera import Camera
+    from addon.core.meshes import Mesh
+    from addon.core.raster import render
     from addon.core.shadows import caster_of
 
     plane, plane_corners, plane_offsets = primitives.grid(48, 8.0)
@@ -292,7 +294,7 @@ def test_bent_faces_never_shadow_their_own_sample_point(light, where):
     black: their own bent quad was in the way."""
     from addon.core import geometry
     from addon.core.shadows import caster_of, own_faces
-    from addon.core.raster import Mesh
+    from addon.core.meshes import Mesh
 
     positions, corner_verts, face_offsets = noisy_grid()
     mesh = Mesh(positions, corner_verts, face_offsets, name="grid")
@@ -332,7 +334,9 @@ def test_rasterizer_flat_cells_keep_the_own_face_rule():
     color exactly when no other face is in the way of its centroid, and ambient (0) when
     one is (the caster from ``caster_of`` knows each mesh's faces by its name)."""
     from addon.core import geometry
-    from addon.core.raster import Camera, Mesh, render
+    from addon.core.camera import Camera
+    from addon.core.meshes import Mesh
+    from addon.core.raster import render
     from addon.core.shadows import caster_of
 
     positions, corner_verts, face_offsets = noisy_grid()

@@ -7,8 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from addon.core import Light, bundled, primitives
-from addon.core.raster import Camera, Mesh, render
+from addon.core import Light, bundled
+from addon.core.camera import Camera
+from addon.core.meshes import Mesh
+from addon.core.raster import render
 from addon.core.tracing import TracedScene
 
 SUN = Light("SUN", 3.0, direction=(0.3, 0.4, -1.0), name="sun")

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core.raster import Camera, Mesh
+from ...core.camera import Camera
+from ...core.meshes import Mesh
 from ...core.transform import Transform
 from . import mesh_io
 
