@@ -22,7 +22,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from addon.core import fitting, models  # noqa: E402
+from addon.core import fit_coordinates, fitting, models  # noqa: E402
 
 CASES = {
     "lambert": {"diffuse": (0.2, 0.5, 0.7)},
@@ -77,13 +77,13 @@ def main():
         resolved = model.resolve(truth)
         free = fitting._float_inputs(model, fitting.fitted_inputs(model))
         evaluate = fitting._Evaluator(model, resolved, free, samples)
-        x = fitting._vector(model, resolved, free)
+        x = fit_coordinates.vector(model, resolved, free)
         vectors = np.repeat(x[None], len(x) + 1, axis=0)
         stacked = best(lambda: evaluate(vectors), args.repeats)
 
         def folded():
             for k, v in enumerate(vectors):  # a new value each time: no program cache hit
-                params = {**resolved, **fitting._unpack(model, v * (1 + 1e-9 * (k + 1)), free)}
+                params = {**resolved, **fit_coordinates.unpack(model, v * (1 + 1e-9 * (k + 1)), free)}
                 fitting.evaluate(model, params, samples)
         single = best(folded, args.repeats)
         start = time.perf_counter()

@@ -16,10 +16,11 @@ w_i is 1 per pixel, so the error is the RMSE over the sphere images' pixels, and
 pixel of the images counts as it does on screen (grazing normals cover fewer pixels).
 ``relative_rmse`` divides by the RMS of the target.
 
-The solver is a projected Levenberg-Marquardt (Marquardt's diagonal scaling, steps
-clipped to the model file's [min, max] for every float and colour channel), with the
-Jacobian by forward differences. Coordinates whose range spans more than two decades
-(a shininess in [0, 1e6], a specular colour in [0, 1000]) are fitted as log(1 + x).
+The solver is a projected Levenberg-Marquardt (``least_squares``: Marquardt's diagonal
+scaling, the Jacobian by forward differences), its steps clipped to the model file's
+[min, max] for every float and colour channel. Coordinates whose range spans more than two
+decades (a shininess in [0, 1e6], a specular colour in [0, 1000]) are fitted as log(1 + x)
+(``fit_coordinates``).
 Enum and bool inputs are tried exhaustively (each choice compiles its own program, as the
 software pass does; a choice that changes nothing over the samples, such as a light
 falloff under a sun, is held); floats start from several points, the caller's starting
@@ -47,9 +48,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import ir, lighting, primitives
+from . import fit_coordinates, ir, lighting, primitives
 from .lighting import Light
 from .models import Model
+from .least_squares import MAX_ITERATIONS, LMResult, levenberg_marquardt
 from .program import Lowering, Program
 from .camera import Camera
 from .meshes import Mesh
@@ -59,14 +61,6 @@ from .shading import substitute
 
 #: A fit whose relative RMSE is above this is reported as not matching the material.
 MATCH_TOLERANCE = 0.10
-#: A coordinate whose upper bound is above this (and whose lower bound is 0) is fitted in
-#: log(1 + x): a shininess or a specular weight spans decades.
-LOG_SCALE_ABOVE = 100.0
-#: Forward-difference step in the fitted coordinates (float64: about sqrt(machine eps)).
-DIFFERENCE_STEP = 1e-7
-#: Levenberg-Marquardt stops when a step lowers the cost by less than this fraction.
-RELATIVE_DECREASE = 1e-9
-MAX_ITERATIONS = 60
 #: Every choice first takes SHORT_ITERATIONS steps from the rule on SCREEN_SAMPLES samples
 #: spread over the set; the SCREENED_CHOICES best take as many from every other start; the
 #: REFINED_RUNS best runs then go on to the end on every sample.
@@ -319,136 +313,6 @@ def rmse(prediction, samples: Samples) -> float:
                      / (3.0 * float(np.sum(samples.weights))))
 
 
-# --------------------------------------------------------------------------- the solver
-
-@dataclass
-class Bounds:
-    """Per fitted coordinate: lower, upper (fitted space) and whether it is log(1 + x)."""
-
-    lower: np.ndarray
-    upper: np.ndarray
-    log: np.ndarray
-
-    @classmethod
-    def of(cls, model: Model, free) -> "Bounds":
-        lower, upper, log = [], [], []
-        for name in free:
-            spec = model.inputs[name]
-            width = 3 if spec.type == "color" else 1
-            logged = spec.min == 0.0 and spec.max > LOG_SCALE_ABOVE
-            lo, hi = (math.log1p(spec.min), math.log1p(spec.max)) if logged else (spec.min, spec.max)
-            lower += [lo] * width
-            upper += [hi] * width
-            log += [logged] * width
-        return cls(np.array(lower, float), np.array(upper, float), np.array(log, bool))
-
-    def to_model(self, u):
-        u = np.asarray(u, float)
-        return np.where(self.log, np.expm1(u), u)
-
-    def to_fitted(self, x):
-        x = np.asarray(x, float)
-        return np.clip(np.where(self.log, np.log1p(np.maximum(x, 0)), x), self.lower, self.upper)
-
-
-@dataclass
-class LMResult:
-    x: np.ndarray
-    cost: float
-    start_cost: float
-    iterations: int
-    evaluations: int
-
-
-#: OpenBLAS runs a product of m x n x k at most this on one thread (interface/gemm.c:
-#: SMP_THRESHOLD_MIN 65536 x GEMM_MULTITHREAD_THRESHOLD 4); above it on its pool, whose
-#: threads spin for cores: on this shared 2-core machine one 19 x 27930 Gram product took
-#: 0.9 ms alone and 5-110 ms with the other core busy, against 0.6 ms in blocks below it
-_BLAS_ONE_THREAD = 262144
-
-
-def _normal_equations(JT, r):
-    """(J^T r, J^T J) of the Jacobian's transpose JT (p, m) and the residuals r (m,), summed
-    over blocks of samples small enough for BLAS to stay on the calling thread."""
-    p, m = JT.shape
-    block = max(64, _BLAS_ONE_THREAD // max(p * p, 1))
-    g, A = np.zeros(p), np.zeros((p, p))
-    for start in range(0, m, block):
-        part = JT[:, start:start + block]
-        g += part @ r[start:start + block]
-        A += part @ part.T
-    return g, A
-
-
-def levenberg_marquardt(residuals, x0, lower, upper, *, jacobian=None,
-                        max_iterations: int = MAX_ITERATIONS, step: float = DIFFERENCE_STEP,
-                        relative_decrease: float = RELATIVE_DECREASE, inert=None) -> LMResult:
-    """Minimise |r(x)|^2 within lower <= x <= upper (projected, damped Gauss-Newton).
-
-    residuals : r(X) for X (k, p) parameter vectors -> (k, m) residuals (evaluated in one
-        call, so the forward-difference Jacobian is one call of p + 1 vectors).
-    jacobian : optional J(x) -> (m, p); by forward differences otherwise (stepping inward
-        at an upper bound).
-    inert : optional (p,) bool, coordinates r does not depend on: their column of the
-        differences is 0 without evaluating r (what evaluating would give, exactly).
-    Every accepted step lowers the cost, so the result is never worse than x0 (clipped).
-    """
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    x = np.clip(np.asarray(x0, float), lower, upper)
-    p = x.size
-    r = residuals(x[None])[0]
-    evaluations = 1
-    cost = start_cost = float(r @ r)
-    damping = 1e-3
-    iteration = 0
-    for iteration in range(1, max_iterations + 1):
-        if p == 0 or cost == 0.0:
-            break
-        if jacobian is not None:
-            JT = np.ascontiguousarray(np.asarray(jacobian(x), float).T)
-        else:
-            h = step * np.maximum(1.0, np.abs(x))
-            h = np.where(x + h > upper, -h, h)
-            active = np.ones(p, bool) if inert is None else ~np.asarray(inert, bool)
-            JT = np.zeros((p, r.size))  # the Jacobian's transpose, C-contiguous: numpy 2's
-            # matmul of a transposed (F-ordered) operand takes a loop 40x slower than BLAS
-            if active.any():
-                probes = (x[None] + np.diag(h))[active]
-                JT[active] = (residuals(probes) - r[None]) / h[active, None]
-            evaluations += int(active.sum())
-        g, A = _normal_equations(JT, r)
-        # a coordinate held at a bound by a gradient pushing it out does not move
-        held = ((x <= lower) & (g > 0)) | ((x >= upper) & (g < 0))
-        moving = ~held & (np.diag(A) > 0)
-        if not moving.any():
-            break
-        Am, gm = A[np.ix_(moving, moving)], g[moving]
-        scale = np.diag(Am).copy()
-        accepted = False
-        for _ in range(12):
-            try:
-                delta = np.linalg.solve(Am + damping * np.diag(scale), -gm)
-            except np.linalg.LinAlgError:
-                damping *= 10.0
-                continue
-            trial = x.copy()
-            trial[moving] += delta
-            trial = np.clip(trial, lower, upper)
-            r_trial = residuals(trial[None])[0]
-            evaluations += 1
-            cost_trial = float(r_trial @ r_trial)
-            if np.isfinite(cost_trial) and cost_trial < cost:
-                decrease = (cost - cost_trial) / cost
-                x, r, cost = trial, r_trial, cost_trial
-                damping = max(damping / 3.0, 1e-12)
-                accepted = True
-                break
-            damping *= 4.0
-        if not accepted or decrease < relative_decrease:
-            break
-    return LMResult(x, cost, start_cost, iteration, evaluations)
-
-
 # --------------------------------------------------------------------------- the fit
 
 @dataclass
@@ -477,54 +341,6 @@ class FitResult:
     by_phase: dict = field(default_factory=dict)
 
 
-def _vector(model: Model, resolved: dict, free) -> np.ndarray:
-    parts = []
-    for name in free:
-        value = resolved[name]
-        parts += list(value) if model.inputs[name].type == "color" else [float(value)]
-    return np.array(parts, float)
-
-
-def _unpack(model: Model, x, free) -> dict:
-    out, column = {}, 0
-    for name in free:
-        if model.inputs[name].type == "color":
-            out[name] = tuple(float(v) for v in x[column:column + 3])
-            column += 3
-        else:
-            value = float(x[column])
-            out[name] = int(round(value)) if model.inputs[name].type == "int" else value
-            column += 1
-    return out
-
-
-def _starts(model: Model, rule: dict, floats, bounds: Bounds) -> list:
-    """The rule, the model's defaults, and the rule's colours with every scalar float at a
-    quarter and three quarters of its fitted range (to the soft maximum where there is one)."""
-    starts = [_vector(model, rule, floats)]
-    defaults = model.resolve({})
-    starts.append(bounds.to_fitted(_vector(model, defaults, floats)))
-    starts[0] = bounds.to_fitted(starts[0])
-    scalar = np.array([model.inputs[n].type in ("float", "int") for n in floats
-                       for _ in range(3 if model.inputs[n].type == "color" else 1)], bool)
-    if scalar.any():
-        soft = []
-        for name in floats:
-            spec = model.inputs[name]
-            hi = spec.soft_max if spec.soft_max is not None else spec.max
-            soft += [hi] * (3 if spec.type == "color" else 1)
-        top = bounds.to_fitted(np.array(soft, float))
-        for t in (0.25, 0.75):
-            x = starts[0].copy()
-            x[scalar] = bounds.lower[scalar] + t * (top[scalar] - bounds.lower[scalar])
-            starts.append(x)
-    unique = []
-    for x in starts:
-        if not any(np.allclose(x, u) for u in unique):
-            unique.append(x)
-    return unique
-
-
 def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dict | None = None,
         tolerance: float = MATCH_TOLERANCE, max_iterations: int = MAX_ITERATIONS,
         progress=None) -> FitResult:
@@ -540,25 +356,69 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
     rule = model.resolve({**(start or {}), **fixed})
     names = fitted_inputs(model, fixed)
     choices, floats = _choice_inputs(model, names), _float_inputs(model, names)
-    bounds = Bounds.of(model, floats)
-    def error_of(prediction):
-        return relative_rmse(prediction, samples)
+    objective = _Objective(model, samples, rule, floats)
+    rule_choice = {name: rule[name] for name in choices}
+    before = objective.radiance(rule_choice, rule)
+    error_before = relative_rmse(before, samples)
+    screen = samples.subset(SCREEN_SAMPLES)
+    combos = _choices_to_try(objective, choices, rule_choice, screen)
+    starts = fit_coordinates.starts(model, rule, floats, objective.bounds)
+    runs, refined, evaluations = _search(objective, combos, starts, screen, max_iterations,
+                                         progress)
+    best = _best(runs, refined, samples)
+    if best is None:  # nothing to vary: the fit is the rule
+        params, after = rule, before
+    else:
+        params = model.resolve({**rule, **best.choice, **fit_coordinates.unpack(
+            model, objective.bounds.to_model(best.result.x), floats)})
+        after = objective.radiance(best.choice, params)
+    error_after = relative_rmse(after, samples)
+    if error_after > error_before:  # cannot happen with the rule as a start; kept as a guard
+        params, after, error_after = rule, before, error_before
+    matched, message = _verdict(model, samples, error_before, error_after, tolerance)
+    return FitResult(model=model.id, params=params, start=rule, error_before=error_before,
+                     error_after=error_after, rmse_before=rmse(before, samples),
+                     rmse_after=rmse(after, samples), matched=matched, message=message,
+                     fitted=names, samples=len(samples),
+                     runs=[(run.choice, run.start) for run in refined],
+                     evaluations=evaluations, seconds=time.perf_counter() - begin,
+                     by_phase=residual_by_phase(after, samples))
 
-    evaluators, programs = {}, {}
 
-    def evaluator(choice, over=samples):
+class _Objective:
+    """What the fit minimises for one model, its samples and the rule: the weighted
+    residuals of an evaluator per choice of enums and bools and per set of samples (the
+    samples, or the screening subset), with one compiled program per choice for both."""
+
+    def __init__(self, model: Model, samples: Samples, rule: dict, floats: list):
+        self.model, self.samples, self.rule, self.floats = model, samples, rule, floats
+        self.bounds = fit_coordinates.Bounds.of(model, floats)
+        self._evaluators, self._programs = {}, {}
+
+    def evaluator(self, choice: dict, over: Samples | None = None) -> _Evaluator:
+        over = self.samples if over is None else over
         key = (tuple(choice.items()), id(over))
-        if key not in evaluators:
-            if key[0] not in programs:  # one program per choice, for every subset
-                programs[key[0]] = _fit_program(model, {**rule, **choice}, floats, over.light)
-            evaluators[key] = _Evaluator(model, {**rule, **choice}, floats, over,
-                                         programs[key[0]])
-        return evaluators[key]
+        if key not in self._evaluators:
+            if key[0] not in self._programs:  # one program per choice, for every subset
+                self._programs[key[0]] = _fit_program(self.model, {**self.rule, **choice},
+                                                      self.floats, over.light)
+            self._evaluators[key] = _Evaluator(self.model, {**self.rule, **choice}, self.floats,
+                                               over, self._programs[key[0]])
+        return self._evaluators[key]
 
-    def residuals_of(choice, over):
-        evaluate_choice = evaluator(choice, over)
+    def radiance(self, choice: dict, params: dict, over: Samples | None = None) -> np.ndarray:
+        """(n, 3) the radiance at ``over`` (the samples) of ``params`` (Model.resolve form)
+        under ``choice``."""
+        vector = fit_coordinates.vector(self.model, params, self.floats)
+        return self.evaluator(choice, over)(vector[None])[0]
+
+    def residuals(self, choice: dict, over: Samples):
+        """r(U) for ``levenberg_marquardt``: U (k, p) fitted coordinates -> (k, n * 3)
+        weighted residuals; its ``inert`` the coordinates the program does not read."""
+        evaluate_choice = self.evaluator(choice, over)
         weights = np.sqrt(over.weights)[None, :, None]
         target = over.target[None]
+        bounds = self.bounds
 
         def residuals(U):
             values = evaluate_choice(bounds.to_model(U))
@@ -566,94 +426,102 @@ def fit(model: Model, samples: Samples, start: dict | None = None, *, fixed: dic
         residuals.inert = evaluate_choice.inert
         return residuals
 
-    rule_choice = {name: rule[name] for name in choices}
-    before = evaluator(rule_choice)(_vector(model, rule, floats)[None])[0]
-    error_before = error_of(before)
-    screen = samples.subset(SCREEN_SAMPLES)
-    rule_vector = _vector(model, rule, floats)
-    # a choice that changes nothing here (a light falloff under a sun) is not tried
+
+def _choices_to_try(objective: _Objective, choices: list, rule_choice: dict,
+                    screen: Samples) -> list:
+    """Every combination of the enum and bool inputs' values, the rule's first; an input
+    whose values change nothing over the screening samples (a light falloff under a sun)
+    is held at the rule's value, not tried."""
+    model, rule = objective.model, objective.rule
     options = []
     for name in choices:
         values = model.inputs[name].choices if model.inputs[name].type == "enum" else (False, True)
-        reference = evaluator(rule_choice, screen)(rule_vector[None])[0]
-        if all(np.array_equal(evaluator({**rule_choice, name: v}, screen)(rule_vector[None])[0],
+        reference = objective.radiance(rule_choice, rule, screen)
+        if all(np.array_equal(objective.radiance({**rule_choice, name: v}, rule, screen),
                               reference) for v in values):
             values = (rule[name],)
         options.append(values)
     combos = [dict(zip(choices, values)) for values in itertools.product(*options)]
     combos.sort(key=lambda c: c != rule_choice)  # the rule's choice first
-    starts = _starts(model, rule, floats, bounds)
-    total_evaluations = 1
-    runs = []  # [cost, choice, start index, LMResult], in the order tried
+    return combos
+
+
+@dataclass(eq=False)
+class _Run:
+    """One Levenberg-Marquardt run: its cost, the choice, the start (an index into the
+    starts) and the solver's result."""
+
+    cost: float
+    choice: dict
+    start: int
+    result: LMResult
+
+
+def _search(objective: _Objective, combos: list, starts: list, screen: Samples,
+            max_iterations: int, progress):
+    """Every choice from the rule on the screening samples, the SCREENED_CHOICES best from
+    every other start too, then the REFINED_RUNS best to the end on every sample: (every
+    run in the order tried, the refined ones, how many parameter vectors were evaluated)."""
+    model, bounds = objective.model, objective.bounds
+    runs, evaluations = [], 1
 
     def short_run(choice, index):
-        residuals = residuals_of(choice, screen)
+        residuals = objective.residuals(choice, screen)
         result = levenberg_marquardt(residuals, starts[index], bounds.lower, bounds.upper,
                                      max_iterations=min(SHORT_ITERATIONS, max_iterations),
                                      inert=residuals.inert)
-        runs.append([result.cost, choice, index, result])
+        runs.append(_Run(result.cost, choice, index, result))
         return result.evaluations
 
-    # every choice from the rule, then the SCREENED_CHOICES best from every other start
     for choice in combos:
-        total_evaluations += short_run(choice, 0)
+        evaluations += short_run(choice, 0)
         if progress is not None:
             progress(f"{model.id}: tried "
                      f"{', '.join(f'{k}={v}' for k, v in choice.items()) or 'its inputs'}")
     # costs within float64 rounding of an exact fit rank equal (sorted() keeps the order
-    # tried, the rule's choice first): see ``exact`` below
+    # tried, the rule's choice first): see ``_best``
     screen_exact = 1e-24 * float(np.sum(screen.weights[:, None] * screen.target ** 2))
 
     def rank(run):
-        return max(run[0], screen_exact)
+        return max(run.cost, screen_exact)
 
     for run in sorted(runs, key=rank)[:SCREENED_CHOICES]:
         for index in range(1, len(starts)):
-            total_evaluations += short_run(run[1], index)
+            evaluations += short_run(run.choice, index)
     refined = sorted(runs, key=rank)[:REFINED_RUNS]
     for run in refined:
-        if not floats:
+        if not objective.floats:
             continue
-        residuals = residuals_of(run[1], samples)
-        result = levenberg_marquardt(residuals, run[3].x, bounds.lower, bounds.upper,
+        residuals = objective.residuals(run.choice, objective.samples)
+        result = levenberg_marquardt(residuals, run.result.x, bounds.lower, bounds.upper,
                                      max_iterations=max_iterations, inert=residuals.inert)
-        total_evaluations += result.evaluations
-        run[0], run[3] = result.cost, result
-    # the best; of (nearly) equal ones the first tried, so the rule's choice wins a tie
-    lowest = min((run[0] for run in refined), default=0.0)
+        evaluations += result.evaluations
+        run.cost, run.result = result.cost, result
+    return runs, refined, evaluations
+
+
+def _best(runs: list, refined: list, samples: Samples) -> _Run | None:
+    """The best refined run; of (nearly) equal ones the first tried, so the rule's choice
+    wins a tie. None if none has a finite cost."""
+    lowest = min((run.cost for run in refined), default=0.0)
     # exact ties too: two choices that both fit to float64 rounding (relative RMSE 1e-12,
     # e.g. Cook-Torrance's two normalizations, one specular 4x the other) differ in their
     # last bits only by the order of their operations, which is no reason to leave the rule
     exact = 1e-24 * float(np.sum(samples.weights[:, None] * samples.target ** 2))
-    best = next((run for run in runs
-                 if run in refined and run[0] <= lowest * (1 + 1e-6) + exact + 1e-300),
+    return next((run for run in runs
+                 if run in refined and run.cost <= lowest * (1 + 1e-6) + exact + 1e-300),
                 None)
-    if best is None:  # nothing to vary: the fit is the rule
-        params, after = rule, before
-    else:
-        _, best_choice, _, result = best
-        params = model.resolve({**rule, **best_choice,
-                                **_unpack(model, bounds.to_model(result.x), floats)})
-        after = evaluator(best_choice)(_vector(model, params, floats)[None])[0]
-    error_after = error_of(after)
-    if error_after > error_before:  # cannot happen with the rule as a start; kept as a guard
-        params, after, error_after = rule, before, error_before
-    matched = error_after <= tolerance
+
+
+def _verdict(model: Model, samples: Samples, error_before: float, error_after: float,
+             tolerance: float) -> tuple:
+    """(matched, a sentence for the user)."""
     if not np.any(samples.target):
-        message = ("the material reflects no direct light in the direction set (black, or a "
-                   "perfect mirror under a point-like sun): there is nothing to fit")
-        matched = False
-    elif matched:
-        message = (f"{model.name} matches within {error_after:.1%} relative RMSE "
-                   f"(the rule: {error_before:.1%})")
-    else:
-        message = (f"{model.name} cannot match this material: {error_after:.1%} relative RMSE "
-                   f"remains after the fit (the rule: {error_before:.1%}; tolerance "
+        return False, ("the material reflects no direct light in the direction set (black, "
+                       "or a perfect mirror under a point-like sun): there is nothing to fit")
+    if error_after <= tolerance:
+        return True, (f"{model.name} matches within {error_after:.1%} relative RMSE "
+                      f"(the rule: {error_before:.1%})")
+    return False, (f"{model.name} cannot match this material: {error_after:.1%} relative "
+                   f"RMSE remains after the fit (the rule: {error_before:.1%}; tolerance "
                    f"{tolerance:.0%})")
-    return FitResult(model=model.id, params=params, start=rule, error_before=error_before,
-                     error_after=error_after, rmse_before=rmse(before, samples),
-                     rmse_after=rmse(after, samples), matched=matched, message=message,
-                     fitted=names, samples=len(samples),
-                     runs=[(run[1], run[2]) for run in refined],
-                     evaluations=total_evaluations, seconds=time.perf_counter() - begin,
-                     by_phase=residual_by_phase(after, samples))

@@ -1,5 +1,5 @@
-"""The fit in the core: Levenberg-Marquardt on problems with known answers, and fits to
-targets the models made themselves (the fit must recover the parameters)."""
+"""The fit in the core: fits to targets the models made themselves (the fit must recover
+the parameters); the solver's own tests are in test_least_squares.py."""
 
 import numpy as np
 import pytest
@@ -10,40 +10,6 @@ from addon.core import fitting, models
 @pytest.fixture(scope="module")
 def registry():
     return models.registry()
-
-
-def test_lm_rosenbrock_reaches_the_minimum():
-    def residuals(X):
-        x, y = X[:, 0], X[:, 1]
-        return np.stack([10 * (y - x * x), 1 - x], axis=1)
-
-    result = fitting.levenberg_marquardt(residuals, [-1.2, 1.0], [-5, -5], [5, 5],
-                                         max_iterations=200)
-    assert np.allclose(result.x, [1.0, 1.0], atol=1e-6)
-    assert result.cost < 1e-12 < result.start_cost
-
-
-def test_lm_exponential_decay_with_bounds():
-    t = np.linspace(0, 4, 40)
-    data = 2.5 * np.exp(-1.3 * t)
-
-    def residuals(X):
-        return X[:, :1] * np.exp(-X[:, 1:2] * t[None]) - data[None]
-
-    result = fitting.levenberg_marquardt(residuals, [1.0, 0.1], [0, 0], [10, 10])
-    assert np.allclose(result.x, [2.5, 1.3], rtol=1e-6)
-    # the bound holds the answer when the truth is outside: a at most 2
-    held = fitting.levenberg_marquardt(residuals, [1.0, 0.1], [0, 0], [2.0, 10])
-    assert held.x[0] == 2.0 and held.cost < held.start_cost
-
-
-def test_lm_never_ends_worse_than_its_start():
-    def residuals(X):  # a bumpy cost: many local minima
-        return np.stack([np.sin(5 * X[:, 0]) + 0.1 * X[:, 0]], axis=1)
-
-    for x0 in np.linspace(-3, 3, 13):
-        result = fitting.levenberg_marquardt(residuals, [x0], [-3], [3])
-        assert result.cost <= result.start_cost
 
 
 @pytest.mark.parametrize("model_id, truth, start", [
