@@ -24,7 +24,6 @@ numpy backend reads it so far; the others sum ``radiance`` and add ``ambient``.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import re
 import stat
@@ -32,28 +31,17 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import ir, lighting
-from .inputs import INPUT_TYPES, Input
+from . import ir, lighting, model_checks
+from .inputs import Input
 
-PER_LIGHT_BUILTINS = ("N", "V", "L", "E", "P", "r")
 AMBIENT_BUILTINS = ("N", "V", "P")
 BUNDLED_MODELS = Path(__file__).resolve().parents[2] / "nodegroups"
 
 # Limits on a model file (docs/extending.md, "Limits"), checked before the expensive work:
-# the size before the file is read, names before anything is registered in Blender, the
-# formula's size and nesting (ir.MAX_FORMULA_NODES, ir.MAX_NESTING) before IR is built.
+# the size before the file is read, names before anything is registered in Blender
+# (``model_checks``: names, texts, input tables), the formula's size and nesting
+# (ir.MAX_FORMULA_NODES, ir.MAX_NESTING) before IR is built.
 MAX_FILE_BYTES = 256 * 1024  # the largest bundled model is under 5 KB
-#: ids and input names; Blender refuses class names over 63 characters and the settings
-#: class of a model is named SM_PG_params_<id>.
-MAX_NAME_LENGTH = 40
-MAX_TEXT_LENGTH = 2000  # name, summary, source, notes, descriptions: shown in the UI
-MAX_CHOICES = 64
-_NAME = re.compile(r"[a-z_][a-z0-9_]*")
-#: Names an input may not take: what formulas read already, and what Blender's property
-#: groups own (every PropertyGroup has a ``name``).
-RESERVED_NAMES = frozenset({*PER_LIGHT_BUILTINS, *lighting.PRELUDE_INPUTS,
-                            *lighting.COMMON_INPUTS, *ir.FUNCTIONS, "pi", "radiance",
-                            "name", "rna_type", "True", "False"})
 
 
 class ModelError(ValueError):
@@ -130,94 +118,14 @@ def _line_of(text: str, pattern: str) -> int | None:
     return text.count("\n", 0, match.start()) + 1 if match else None
 
 
-def _number(value, what: str) -> float:
-    """A finite number from a TOML value (not a bool, not a string)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{what} must be a finite number; got {value!r}")
-    return float(value)
-
-
-def _text(value, what: str) -> str:
-    if not isinstance(value, str):
-        raise ValueError(f"{what} must be a string; got {value!r}")
-    if len(value) > MAX_TEXT_LENGTH:
-        raise ValueError(f"{what} is longer than {MAX_TEXT_LENGTH} characters")
-    return value
-
-
-TEXT_KEYS = ("name", "summary", "source", "notes")
-
-
-def _year(value, what: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{what} must be a whole number; got {value!r}")
-
-
-def check_name(name, what: str = "name") -> None:
-    """ValueError unless ``name`` is a usable id or input name (see MAX_NAME_LENGTH)."""
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
-        raise ValueError(f"{what} {name!r} must be lower_case_with_underscores (a-z, 0-9, _)")
-    if len(name) > MAX_NAME_LENGTH:
-        raise ValueError(f"{what} '{name[:MAX_NAME_LENGTH]}...' is longer than "
-                         f"{MAX_NAME_LENGTH} characters")
-
-
-def _parse_input(path, text: str, name: str, table: dict) -> Input:
-    line = _line_of(text, rf"^[ \t]*\[inputs\.{re.escape(name)}\]")
-
-    def fail(message):
-        return ModelError(path, f"input '{name[:MAX_NAME_LENGTH]}': {message}", line)
-
+def _parse_input(path, text: str, name: str, table) -> Input:
+    """``model_checks.input_from_table``, its ValueError a ModelError on the table's line."""
     try:
-        check_name(name, "the input name")
+        return model_checks.input_from_table(name, table)
     except ValueError as exc:
-        raise fail(str(exc)) from None
-    if name in RESERVED_NAMES:
-        raise fail("is a built-in name (formulas read it already, or every model has it): "
-                   "choose another")
-    if not isinstance(table, dict):
-        raise fail("must be a table with type and default")
-    known = {"type", "default", "description", "min", "max", "soft_max", "choices"}
-    extra = sorted(set(table) - known)
-    if extra:
-        raise fail(f"unknown field {', '.join(extra)} (fields: {', '.join(sorted(known))})")
-    type_ = table.get("type")
-    if type_ not in INPUT_TYPES:
-        raise fail(f"type must be one of {', '.join(INPUT_TYPES)}; got {type_!r}")
-    if "default" not in table:
-        raise fail("has no default")
-    try:
-        ranged = type_ in ("float", "int", "color")
-        if ranged and not ("min" in table and "max" in table):
-            raise ValueError("needs a finite min and max (the values the model accepts)")
-        if not ranged and {"min", "max", "soft_max"} & set(table):
-            raise ValueError(f"a {type_} takes no min, max or soft_max")
-        low = _number(table["min"], "min") if ranged else -math.inf
-        high = _number(table["max"], "max") if ranged else math.inf
-        if not low < high:
-            raise ValueError(f"min {low} must be less than max {high}")
-        soft_max = None
-        if "soft_max" in table:
-            soft_max = _number(table["soft_max"], "soft_max")
-            if not low <= soft_max <= high:
-                raise ValueError(f"soft_max {soft_max} must be within [{low}, {high}]")
-        choices = table.get("choices", ())
-        if type_ == "enum":
-            if (not isinstance(choices, list) or not choices or len(choices) > MAX_CHOICES
-                    or len(set(choices)) != len(choices)):
-                raise ValueError(f"an enum needs a list of 1 to {MAX_CHOICES} different "
-                                 "choices")
-            for choice in choices:
-                check_name(choice, "the choice")
-        elif "choices" in table:
-            raise ValueError(f"a {type_} takes no choices")
-        spec = Input(name=name, type=type_, default=None,
-                     description=_text(table.get("description", ""), "description"),
-                     min=low, max=high, soft_max=soft_max, choices=tuple(choices))
-        default = spec.validate(table["default"])
-    except (TypeError, ValueError) as exc:
-        raise fail(str(exc)) from None
-    return Input(**{**spec.__dict__, "default": default})
+        line = _line_of(text, rf"^[ \t]*\[inputs\.{re.escape(name)}\]")
+        raise ModelError(path, f"input '{name[:model_checks.MAX_NAME_LENGTH]}': {exc}",
+                         line) from None
 
 
 def _parse_section(path, text, scope, enums, section: str, source: str):
@@ -250,7 +158,9 @@ def parse_model(text: str, path="<model>") -> Model:
     for key in ("id", "name"):
         if not isinstance(data.get(key), str) or not data[key]:
             raise ModelError(path, f"needs a '{key}' (a string)")
-    for key, check in (("id", check_name), *((k, _text) for k in TEXT_KEYS), ("year", _year)):
+    for key, check in (("id", model_checks.check_name),
+                       *((k, model_checks.checked_text) for k in model_checks.TEXT_KEYS),
+                       ("year", model_checks.check_year)):
         if key in data:
             try:
                 check(data[key], key)
@@ -273,7 +183,8 @@ def parse_model(text: str, path="<model>") -> Model:
     input_exprs = {name: ir.inp(name, spec.ir_type) for name, spec in inputs.items()}
     enums = {name: list(spec.choices) for name, spec in inputs.items() if spec.type == "enum"}
 
-    scope = {**input_exprs, **{b: lighting.builtin(b) for b in PER_LIGHT_BUILTINS}}
+    scope = {**input_exprs,
+             **{b: lighting.builtin(b) for b in model_checks.PER_LIGHT_BUILTINS}}
     terms, _ = _parse_section(path, text, scope, enums, "per_light", formula["per_light"])
     if "radiance" not in terms.names:
         raise ModelError(path, "per_light must assign 'radiance' (one light's color)",

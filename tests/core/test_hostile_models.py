@@ -7,7 +7,8 @@ import threading
 import pytest
 
 from addon.core import ir, models
-from addon.core.models import MAX_FILE_BYTES, MAX_NAME_LENGTH, load_models
+from addon.core.model_checks import MAX_NAME_LENGTH
+from addon.core.models import MAX_FILE_BYTES, load_models
 
 GOOD = '''id = "{id}"
 name = "Good"
