@@ -50,7 +50,11 @@ def _common(sub, file_help="the .blend file", nargs="?"):
                      help="one mesh object by its exact name, commas and spaces included "
                           "(repeatable; with or instead of --objects)")
     sub.add_argument("--param", action="append", metavar="NAME=VALUE",
-                     help="a model parameter, e.g. shininess=64 or diffuse=0.8,0.2,0.1")
+                     help="a model parameter, e.g. shininess=64 or diffuse=0.8,0.2,0.1; "
+                          "a colour band (shade, render) as JSON stops, e.g. "
+                          "diffuse_ramp='[[0,[0,0,0,1]],[0.5,[1,1,1,1]]]', or read from a "
+                          "ColorRamp node of the file: diffuse_ramp='@MATERIAL:NODE' (a "
+                          "material's node, else a node group's; its interpolation too)")
     sub.add_argument("--json", action="store_true", help="print a machine-readable report")
     sub.add_argument("--quiet", action="store_true", help="no progress on stderr")
     # argparse %-formats help texts: a literal percent sign is written %%

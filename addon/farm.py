@@ -423,7 +423,7 @@ def shade(args, files, say) -> list:
 
     models = jobs.parse_models([args.model])  # bad usage is refused before any task
     jobs.parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)
-    jobs.parse_params(args.param, models)
+    jobs.parse_params(args.param, models, colorbands=True)
     if files == [None]:
         if not bpy.data.filepath:
             raise jobs.CliError(f"give a .blend file (or run as blender -b FILE -c "

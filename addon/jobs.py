@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import math
 import os
 import re
 import string
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from .core import budget, interrupts, models as model_files
@@ -225,10 +227,56 @@ def _value(text: str):
     return numbers[0] if len(numbers) == 1 else tuple(numbers)
 
 
-def parse_params(values, models) -> dict:
+#: The commands whose looks carry a colour band (the software pass): ``shade`` and
+#: ``render`` (its flat and Gouraud always, per pixel with --engine software).
+BAND_COMMANDS = ("shade", "render")
+#: The longest band text read (32 stops of [position, [r, g, b, a]] fit in under 3 KB).
+MAX_BAND_TEXT = 16 * 1024
+BAND_EXAMPLE = "'[[0,[0,0,0,1]],[0.5,[1,1,1,1]]]'"
+
+
+@dataclass(frozen=True)
+class BandReference:
+    """A band to read from a ColorRamp node of the job's file, ``@MATERIAL:NODE`` (a
+    material's node, else a node group's): ``resolve_band_references`` reads it once the
+    file is open."""
+    name: str  # the parameter
+    owner: str  # the material or node group
+    node: str
+    text: str  # as given
+
+    def where(self) -> str:
+        return f"--param {self.name}={self.text[:80]}"
+
+
+def _band_value(name: str, text: str):
+    """A colour band's --param text: JSON stops, or ``@MATERIAL:NODE`` (a BandReference)."""
+    text = text.strip()
+    if text.startswith("@"):
+        owner, sep, node = text[1:].rpartition(":")
+        if not (sep and owner and node):
+            raise CliError(f"--param {name}={text[:60]}: expected @MATERIAL:NODE, a ColorRamp "
+                           f"node of the file, e.g. {name}='@Material:Color Ramp'")
+        return BandReference(name, owner, node, text)
+    if len(text) > MAX_BAND_TEXT:
+        raise CliError(f"--param {name}: {len(text)} characters; a colour band is at most "
+                       f"{MAX_BAND_TEXT}")
+    try:
+        return json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        why = f"{exc.msg} at character {exc.pos}" if isinstance(exc, json.JSONDecodeError) \
+            else "nested too deeply"
+        raise CliError(f"--param {name}={text[:60]}: not a colour band ({why}): expected "
+                       f"JSON stops [[position, [r, g, b, a]], ...], e.g. {name}={BAND_EXAMPLE}, "
+                       f"or @MATERIAL:NODE") from None
+
+
+def parse_params(values, models, colorbands: bool = False) -> dict:
     """--param NAME=VALUE (repeatable): numbers, colours 'r,g,b', true/false or a choice,
-    checked against every chosen model (ids) that has that parameter."""
-    registry = model_files.registry()
+    checked against every chosen model (ids) that has that parameter. colorbands (the
+    BAND_COMMANDS): the full models, whose colour bands are given as JSON stops or
+    ``@MATERIAL:NODE`` (a BandReference, read by ``resolve_band_references``)."""
+    registry = model_files.registry(colorbands=colorbands)
     ids = [m if isinstance(m, str) else m.id for m in models]
     params = {}
     for item in values or []:
@@ -238,16 +286,82 @@ def parse_params(values, models) -> dict:
             raise CliError(f"--param {item[:60]!r}: expected NAME=VALUE, e.g. shininess=64")
         owners = [registry[m] for m in ids if name in registry[m].inputs]
         if not owners:
+            full = model_files.registry(colorbands=True)
+            if not colorbands and any(name in full[m].inputs for m in ids if m in full):
+                raise CliError(f"--param {name[:60]}: colour bands and their settings reach "
+                               f"only {' and '.join(BAND_COMMANDS)} so far")
             raise CliError(f"--param {name[:60]}: none of the models {', '.join(ids)} has a "
                            f"parameter {name[:60]!r}")
-        value = _value(text)
+        band = any(m.inputs[name].type == "colorband" for m in owners)
+        value = _band_value(name, text) if band else _value(text)
+        if isinstance(value, BandReference):
+            params[name] = value
+            continue
         for model in owners:
             try:
-                model.inputs[name].validate(value)
+                checked = model.inputs[name].validate(value)
             except (TypeError, ValueError) as exc:
                 raise CliError(f"--param {name}={text[:60]}: {exc}") from None
-        params[name] = value
+        params[name] = checked if band else value  # a band in its canonical form
     return params
+
+
+def resolve_band_references(params: dict, models, label: str = "the file") -> dict:
+    """``params`` with each ``@MATERIAL:NODE`` band read from the open file's ColorRamp
+    node (``blender.reading.colour_bands``): the stops, and the node's interpolation as
+    the band's ``<band>_interpolation`` unless that was given too. A missing material or
+    node, a node that is no ColorRamp or a band the model refuses is one CliError."""
+    references = {n: v for n, v in params.items() if isinstance(v, BandReference)}
+    if not references:
+        return params
+    bpy = need_bpy("a band read from a ColorRamp node")
+    from .blender.reading import colour_bands
+
+    registry = model_files.registry(colorbands=True)
+    owners = [registry[m if isinstance(m, str) else m.id] for m in models]
+    resolved = dict(params)
+    for name, ref in references.items():
+        holder = bpy.data.materials.get(ref.owner)
+        tree = holder.node_tree if holder is not None else bpy.data.node_groups.get(ref.owner)
+        if tree is None:
+            raise CliError(f"{ref.where()}: {label} has no material or node group "
+                           f"{ref.owner[:60]!r}")
+        node = tree.nodes.get(ref.node)
+        if node is None or node.bl_idname != colour_bands.NODE_IDNAME:
+            ramps = [n.name for n in tree.nodes if n.bl_idname == colour_bands.NODE_IDNAME]
+            raise CliError(f"{ref.where()}: {ref.owner[:60]!r} has no ColorRamp node "
+                           f"{ref.node[:60]!r} (its ColorRamp nodes: "
+                           f"{', '.join(map(repr, ramps)) or 'none'})")
+        try:
+            band, interpolation = colour_bands.read(node.color_ramp)
+            for model in owners:
+                if name in model.inputs:
+                    band = model.inputs[name].validate(band)
+        except ValueError as exc:
+            raise CliError(f"{ref.where()}: {exc}") from None
+        resolved[name] = band
+        for model in owners:
+            setting = colour_bands.interpolation_input(model, name)
+            if setting is not None and setting not in params:
+                resolved[setting] = interpolation
+    return resolved
+
+
+def check_ramp_backend(params: dict, models, engine: str, frequencies) -> None:
+    """UNTIL THE NODE BACKENDS CARRY BANDS (as ``applying.refuse_bands_until_node_backends_
+    carry_them``, which apply runs too): a ramp look rendered per pixel by a Blender engine
+    is refused here, once, before the file's renders start."""
+    per_pixel = [f for f in frequencies if f not in SOFTWARE_FREQUENCIES]
+    if engine == "software" or not per_pixel:
+        return
+    registry = model_files.registry(colorbands=True)
+    for model_id in models:
+        bands = model_files.switched_bands(registry[model_id], params)
+        if bands:
+            raise CliError(f"--param use_{bands[0]}: a ramp look cannot be rendered per pixel "
+                           f"({', '.join(per_pixel)}) by {engine} yet (the node groups do not "
+                           "carry a colour band): use --engine software, or --frequencies "
+                           "flat,gouraud")
 
 
 # --------------------------------------------------------------------------- folders
@@ -418,7 +532,8 @@ def render_job(args, check_folders: bool = True):
     models = parse_models(args.models, default=["blinn_phong"])
     valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
     frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
-    params = parse_params(args.param, models)
+    params = parse_params(args.param, models, colorbands=True)
+    check_ramp_backend(params, models, args.engine, frequencies)
     held = _check_tokens(args.output)
     frames = parse_frames(args.frames)
     if frames is not None:  # counted before the file is opened: nothing is built
@@ -430,6 +545,7 @@ def render_job(args, check_folders: bool = True):
     scene, label = open_file(args.file)
     frames = frames if frames is not None else range(scene.frame_current,
                                                      scene.frame_current + 1)
+    params = resolve_band_references(params, models, label)
     objects, camera = scene_parts(args, scene, say)
     from .blender.batch import job_scene
     from .blender.batch.render import RenderJob
@@ -495,8 +611,9 @@ def shade_target(args, path):
     frequency, params, scene, label, objects, target)."""
     models = parse_models([args.model])
     frequency = parse_frequencies([args.frequency], SOFTWARE_FREQUENCIES)[0]
-    params = parse_params(args.param, models)
+    params = parse_params(args.param, models, colorbands=True)
     scene, label = open_file(path)
+    params = resolve_band_references(params, models, label)
     from .blender.batch import files
 
     target = Path(args.output) if args.output else files.current_path()

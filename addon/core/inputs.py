@@ -74,15 +74,17 @@ class Input:
         """The canonical band: a tuple of (position, (r, g, b, a)), sorted by position."""
         problem = (f"'{self.name}' must be 1 to {ir.MAX_COLORBAND_STOPS} stops "
                    "[position, [r, g, b, a]], each number within [0, 1]")
+        shown = repr(value)
+        shown = shown if len(shown) <= 120 else shown[:117] + "..."  # (one line, however long)
         try:
             stops = [(float(position), tuple(float(c) for c in rgba)) for position, rgba in value]
         except (TypeError, ValueError):
-            raise ValueError(f"{problem}; got {value!r}") from None
+            raise ValueError(f"{problem}; got {shown}") from None
         if not 1 <= len(stops) <= ir.MAX_COLORBAND_STOPS:
             raise ValueError(f"{problem}; got {len(stops)} stops")
         for position, rgba in stops:
             if len(rgba) != 4 or not all(0.0 <= v <= 1.0 for v in (position, *rgba)):
-                raise ValueError(f"{problem}; got {value!r}")
+                raise ValueError(f"{problem}; got {shown}")
         return tuple(sorted(stops, key=lambda stop: stop[0]))  # stable: ties keep their order
 
     def _check_range(self, x: float) -> None:

@@ -400,7 +400,7 @@ def bundled(*, colorbands: bool = False) -> Registry:
     """The bundled models only, loaded once (for references and tests: the product reads
     ``registry()``, which has the user's models too). As ``registry()``, each in the form
     ``without_colorbands`` gives; ``colorbands=True``: the full models, bands and all (what
-    the numpy and JavaScript backends can run; nothing offers them to users yet)."""
+    the numpy and JavaScript backends can run; ``registry(colorbands=True)`` offers them)."""
     global _bundled
     if _bundled is None:
         _bundled = load_models()
@@ -427,27 +427,36 @@ def _without_colorbands(loaded: Registry) -> Registry:
 # then the user's folders by source ("preferences": the add-on's preference; "session":
 # folders added by ``api.add_models_dir`` or the CLI's ``--models-dir``).
 _user_folders: dict[str, tuple[str, ...]] = {}
-_registry: Registry | None = None
+_registry: Registry | None = None  # the models as loaded, colour bands and all
 
 
-def registry() -> Registry:
+def registry(*, colorbands: bool = False) -> Registry:
     """Every model the extension offers: bundled first, then the user's folders. A user file
     that fails is in ``errors``; it never stops the others (nor the bundled ones) loading.
-    Each model in the form ``without_colorbands`` gives: the Blender side (the panel's
-    properties, the shader and Geometry Nodes groups, the CLI's parameters) cannot carry a
-    colour band yet; ``bundled(colorbands=True)`` has the full models (the numpy and
-    JavaScript backends run them)."""
+    By default each model in the form ``without_colorbands`` gives (what the shader and
+    Geometry Nodes groups, the comparison, the fit and the CLI's listing carry);
+    ``colorbands=True``: the same load's full models, bands and all (what the Blender
+    glue chooses, stores, applies and shades a look with: the settings, the panel, apply,
+    the software pass, the API, the CLI's ``shade``)."""
     global _registry
     if _registry is None:
         folders = [BUNDLED_MODELS, *(f for fs in _user_folders.values() for f in fs)]
-        _registry = _without_colorbands(load_models(*dict.fromkeys(str(f) for f in folders)))
-    return _registry
+        _registry = load_models(*dict.fromkeys(str(f) for f in folders))
+    return _registry if colorbands else _without_colorbands(_registry)
 
 
-def lookup(model) -> Model:
-    """``model`` itself if it is a Model, else the registry's model of that id
-    (UnknownModelError, a ValueError, naming the ids there are)."""
-    return model if isinstance(model, Model) else registry()[model]
+def lookup(model, *, colorbands: bool = False) -> Model:
+    """``model`` itself if it is a Model, else the registry's model of that id (in the form
+    ``registry(colorbands=...)`` gives; UnknownModelError, a ValueError, naming the ids
+    there are)."""
+    return model if isinstance(model, Model) else registry(colorbands=colorbands)[model]
+
+
+def switched_bands(model: Model, params: dict) -> list:
+    """The colour-band inputs of ``model`` whose switch (``use_<band>``) ``params`` turns on
+    (names, in file order): a look that needs a backend able to carry a band."""
+    return [n for n, s in model.inputs.items()
+            if s.type == "colorband" and params.get("use_" + n)]
 
 
 COLORBAND_OPERATIONS = frozenset({"colorband", "colorband_alpha"})
@@ -517,9 +526,9 @@ def without_colorbands(model: Model) -> Model:
 def reject(model_id: str, error: ModelError) -> None:
     """Take a loaded model out of the registry with the reason (Blender refused to register
     its settings, say), until the next reload."""
-    reg = registry()
-    reg.models.pop(model_id, None)
-    reg.errors.append(error)
+    for reg in (registry(colorbands=True), registry()):  # (each has its errors list)
+        reg.models.pop(model_id, None)
+        reg.errors.append(error)
 
 
 def user_folders() -> tuple[str, ...]:

@@ -24,10 +24,10 @@ import math
 
 import bpy
 
-from ...core import frequencies, ir, lighting, looks
+from ...core import frequencies, ir, lighting, looks, models as model_files
 from ...core.models import Model
 from . import nodes, pixel_shadows
-from ..reading import versions
+from ..reading import colour_bands, versions
 from .light_rigs import LIGHT_KIND, ensure_light_rig  # noqa: F401  (LIGHT_KIND: tests)
 from .node_build import math_node
 from ..reading.sockets import XYZ, socket_in, socket_out
@@ -269,6 +269,30 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
     output.location = (1500, 0)
     tree.links.new(surface, output.inputs["Surface"])
     return material
+
+
+def store_bands(material, model: Model, resolved: dict) -> list:
+    """The look's colour bands that are switched on, stored in ``material``'s node tree: a
+    ColorRamp node each, named after its input (``diffuse_ramp``), in a frame of its own,
+    holding the band and its interpolation as applied (``colour_bands``), so the generated
+    material says which band it shows and a file keeps it. Returns the nodes."""
+    bands = model_files.switched_bands(model, resolved)
+    if not bands:
+        return []
+    tree = material.node_tree
+    frame = tree.nodes.new("NodeFrame")
+    frame.label = f"{model.name} colour bands (as applied)"
+    made = []
+    for i, name in enumerate(bands):
+        node = tree.nodes.new(colour_bands.NODE_IDNAME)
+        node.name = node.label = name
+        node.location = (-900, 300 - 250 * i)
+        node.parent = frame
+        interpolation = colour_bands.interpolation_input(model, name)
+        colour_bands.write(node.color_ramp, resolved[name],
+                           resolved[interpolation] if interpolation else None)
+        made.append(node)
+    return made
 
 
 def ensure_traced_group(model: Model):

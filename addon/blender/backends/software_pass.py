@@ -641,7 +641,7 @@ def _pass_input(report, model, frequency, params, shadows, threads, scene):
     in ``report.errors`` (then nothing runs)."""
     try:  # a model, something shaped like one (a test's stand-in), or an id
         if not (hasattr(model, "radiance") and hasattr(model, "resolve")):
-            model = model_files.lookup(model)
+            model = model_files.lookup(model, colorbands=True)  # the full model: bands too
     except ValueError as exc:
         report.errors.append(str(exc))
     try:

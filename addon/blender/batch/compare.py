@@ -123,7 +123,8 @@ def cell_params(model, look: dict, extra: dict | None, fit: bool = False) -> dic
         model.resolve({k: v for k, v in (extra or {}).items() if k in model.inputs})
         return fitting.look_params(model, look, extra)
     params = params_from_look(model, look)
-    params.update(look.get("own", {}).get(model.id, {}))
+    own = look.get("own", {}).get(model.id, {})  # (a band there: only for a model with it)
+    params.update({k: v for k, v in own.items() if k in model.inputs})
     params.update({k: v for k, v in (extra or {}).items() if k in model.inputs})
     model.resolve(params)
     return params

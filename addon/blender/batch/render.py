@@ -72,7 +72,7 @@ def _shown_as(suffix, view) -> str:
 
 def _software(job: RenderJob) -> list:
     rows = []
-    registry = model_files.registry()
+    registry = model_files.registry(colorbands=True)
     scene, params = job.scene, dict(job.params)
     view = colour_io.view_settings(scene, job.view_transform)
     shown_as = _shown_as(job.suffix, view)
@@ -126,7 +126,7 @@ def _blender(job: RenderJob) -> list:
             for model_id in job.models:
                 for frequency in job.frequencies:
                     if frequency in SOFTWARE_FREQUENCIES:
-                        model = model_files.registry()[model_id]
+                        model = model_files.registry(colorbands=True)[model_id]
                         for obj in objects:  # each with its own look, as the software engine
                             own = bc.cell_params(model, looks[obj.name], params)
                             shaded = software_pass.shade([obj], model_id, frequency,

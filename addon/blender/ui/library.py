@@ -1,4 +1,5 @@
-"""The models the add-on offers, in Blender: the core's one registry (``models.registry()``:
+"""The models the add-on offers, in Blender: the core's one registry (``models.registry()``, its
+full form with the colour bands:
 bundled models, the preference's folder, folders added by ``api.add_models_dir`` or the
 CLI's ``--models-dir``), fed with the preference's folder.
 
@@ -35,12 +36,16 @@ def reload() -> models.Registry:
         return models.set_user_folders(PREFERENCES_SOURCE, [folder] if folder else [])
     except ValueError as exc:
         reg = models.set_user_folders(PREFERENCES_SOURCE, [])
-        reg.errors.append(models.ModelError(folder, str(exc).split(": ", 1)[-1]))
+        error = models.ModelError(folder, str(exc).split(": ", 1)[-1])
+        for each in (reg, registry()):
+            each.errors.append(error)
         return reg
 
 
 def registry() -> models.Registry:
-    return models.registry()
+    """The full models, colour bands and all: the settings, the panel, apply and the
+    software pass carry a band (``models.registry(colorbands=True)``)."""
+    return models.registry(colorbands=True)
 
 
 def reject(model, exc: Exception) -> None:

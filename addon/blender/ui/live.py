@@ -28,13 +28,14 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import library, preferences, properties
-from ..reading import app_handlers, handlers
+from ..reading import app_handlers, colour_bands, handlers
 from ..backends import applying
 
 THROTTLE = 0.1  # seconds between live passes
 
 _state = {"pending": set(), "everything": False, "rendering": False, "timer": False,
-          "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None}
+          "last_seconds": 0.0, "last_report": None, "last_geometry_nodes": None,
+          "bands": {}, "last_errors": []}
 
 
 def vertex_limit() -> int:
@@ -61,11 +62,48 @@ def live_objects(scene):
     return shown
 
 
+def band_edits(scene) -> bool:
+    """Whether a band node of ours (``properties.BAND_PROP``) changed since the last look,
+    and each changed band's interpolation setting brought in step with its node. The band
+    node groups are used by no material, so the depsgraph does not list them among its
+    updates (measured on 4.5 and 5.3: an edit still sends depsgraph_update_post, with no
+    update of the tree): the handler compares each band's digest instead (a few
+    microseconds a band)."""
+    seen, changed = _state["bands"], []
+    for tree in bpy.data.node_groups:
+        name = tree.get(properties.BAND_PROP)
+        node = colour_bands.band_node(tree, name) if isinstance(name, str) else None
+        if node is None:
+            continue
+        digest = colour_bands.digest(node.color_ramp)
+        key = tree.as_pointer()
+        if key in seen and seen[key] != digest:
+            changed.append(tree)
+        seen[key] = digest
+    if changed:
+        owners = [scene, *(o for o in scene.objects
+                           if getattr(getattr(o, "sm_settings", None), "override", False))]
+        for owner in owners:
+            for model in library.registry():
+                group = getattr(owner.sm_settings, properties.params_attr(model.id), None)
+                for band in (n for n, spec in model.inputs.items() if spec.type == "colorband"):
+                    if group is not None and getattr(group, band) in changed:
+                        properties.sync_band_interpolation(group, band)
+                        if isinstance(owner, bpy.types.Object):
+                            _state["pending"].add(owner.name)
+                        else:
+                            _state["everything"] = True
+    return bool(changed)
+
+
 @persistent
 def _on_depsgraph_update(scene, depsgraph):
-    if _state["rendering"] or handlers.is_ignoring() \
-            or not getattr(scene.sm_settings, "live", False):
+    if _state["rendering"] or handlers.is_ignoring():
         return  # during a render, or the pass's own color writes
+    band_edits(scene)  # (also keeps the interpolation settings in step when not live)
+    if not getattr(scene.sm_settings, "live", False):
+        _state["pending"], _state["everything"] = set(), False
+        return
     for update in depsgraph.updates:
         data = update.id.original if hasattr(update.id, "original") else update.id
         if isinstance(data, bpy.types.Object):
@@ -122,6 +160,7 @@ def flush(scene=None):
     targets = [o for o in live_objects(scene) if everything or o.name in pending]
     started = time.perf_counter()
     reports = []
+    _state["last_errors"] = []
     for model, frequency, params, objs in properties.settings_groups(targets, scene):
         reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene,
                                            shadows=properties.shadows_choice(scene)))
@@ -146,8 +185,13 @@ def _refresh_geometry_nodes(scene, pending, everything) -> dict:
     total = {"inputs": 0, "rebuilt": 0}
     targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
     for model, frequency, params, objs in properties.settings_groups(targets, scene):
-        done = applying.refresh_live(objs, model, frequency, params, scene=scene,
-                                      shadows=properties.shadows_choice(scene))
+        try:
+            done = applying.refresh_live(objs, model, frequency, params, scene=scene,
+                                          shadows=properties.shadows_choice(scene))
+        except ValueError as exc:  # a ramp look the modifier cannot carry: one line
+            _state["last_errors"].append(str(exc))
+            print(f"Shading Models: live: {exc}")
+            continue
         for key in total:
             total[key] += done[key]
     return total
@@ -155,6 +199,7 @@ def _refresh_geometry_nodes(scene, pending, everything) -> dict:
 
 def _reset(*_args):
     _state["pending"], _state["everything"] = set(), False
+    _state["bands"] = {}  # (pointers of another file, or of the state before an undo)
 
 
 @persistent

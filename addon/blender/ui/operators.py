@@ -10,6 +10,11 @@ other objects, reports through ``self.report`` and is undoable (``{'REGISTER', '
     wm.sm_write_asset_library  every model's group into an asset library (Preferences)
     object.sm_compare       the selection under every model and frequency next to a Cycles
                             reference: the comparison sheet, opened as an Image
+    scene.sm_add_band       give a colour band of the settings its ColorRamp node, to edit
+
+A ramp look (a colour band switched on) applied at flat or Gouraud is baked by the software
+pass and shown with backend "software" until the Geometry Nodes modifier carries bands
+(``apply_settings``); per pixel, apply refuses it with its one message.
 """
 
 
@@ -19,6 +24,8 @@ from pathlib import Path
 import bpy
 
 from ...core.frequencies import RENDERED
+from ...core import models
+from ...core.models import switched_bands
 from ..batch import compare
 from . import library, properties
 from ..backends import applying
@@ -54,8 +61,23 @@ def apply_settings(objects, scene):
 
     applied, problems = 0, []
     for model, frequency, params, objs in properties.settings_groups(objects, scene):
+        backend = "geometry_nodes"
+        if frequency in properties.SOFTWARE_FREQUENCIES and switched_bands(model, params):
+            # UNTIL THE NODE BACKENDS CARRY BANDS (applying.refuse_bands_until_node_back-
+            # ends_carry_them): a ramp look at flat / Gouraud is the numpy pass's, baked
+            from ..backends import software_pass
+
+            shaded = software_pass.shade(objs, model, frequency, params=params, scene=scene,
+                                         shadows=properties.shadows_choice(scene))
+            if shaded.errors:
+                raise ValueError(shaded.errors[0])
+            problems += [f"{o.name}: {o.reason}" for o in shaded.skipped]
+            objs = [o for o in objs if o.name not in {s.name for s in shaded.skipped}]
+            if not objs:
+                continue
+            backend = "software"
         result = applying.apply(objs, model, frequency, params, scene=scene,
-                                 shadows=properties.shadows_choice(scene))
+                                 shadows=properties.shadows_choice(scene), backend=backend)
         problems += result.get("warnings", [])
         problems += [f"{name}: {why}" for name, why in result["skipped"]]
         applied += len(objs) - len(result["skipped"])
@@ -246,11 +268,37 @@ FIT_MESSAGE_PROP = "sm_fit_message"
 
 
 def set_params(settings, model, params) -> None:
-    """Write ``params`` (the model file's names) into ``settings``' group for ``model``."""
+    """Write ``params`` (the model file's names) into ``settings``' group for ``model``: a
+    colour band into its node (``properties.set_band``, validated first)."""
     group = getattr(settings, properties.params_attr(model.id))
     for name, value in params.items():
-        if name in model.inputs:
+        spec = model.inputs.get(name)
+        if spec is None:
+            continue
+        if spec.type == "colorband":
+            properties.set_band(group, name, spec.validate(value))
+        else:
             setattr(group, name, value)
+
+
+class SCENE_OT_sm_add_band(bpy.types.Operator):
+    """Give this colour band its ColorRamp (the model's default band), to edit in the panel"""
+
+    bl_idname = "scene.sm_add_band"
+    bl_label = "Edit Colour Band"
+    bl_options = {"REGISTER", "UNDO"}
+
+    input: bpy.props.StringProperty(name="Input", description="The band's input name")
+
+    def execute(self, context):
+        settings = properties.effective(context.active_object, context.scene)
+        model = library.registry().models.get(settings.model)
+        spec = model.inputs.get(self.input) if model is not None else None
+        if spec is None or spec.type != "colorband":
+            self.report({"ERROR"}, f"{settings.model} has no colour band {self.input!r}")
+            return {"CANCELLED"}
+        properties.ensure_band(getattr(settings, properties.params_attr(model.id)), self.input)
+        return {"FINISHED"}
 
 
 class OBJECT_OT_sm_match_material(bpy.types.Operator):
@@ -274,7 +322,7 @@ class OBJECT_OT_sm_match_material(bpy.types.Operator):
 
         obj = context.active_object
         settings = properties.effective(obj, context.scene)
-        model = library.registry().models.get(settings.model)
+        model = models.registry().models.get(settings.model)  # a fit varies no band
         if model is None:
             self.report({"ERROR"}, f"unknown model {settings.model!r}")
             return {"CANCELLED"}
@@ -380,7 +428,7 @@ class WM_OT_sm_write_asset_library(bpy.types.Operator):
 
 
 classes = (OBJECT_OT_sm_apply_model, OBJECT_OT_sm_match_material, OBJECT_OT_sm_revert,
-           OBJECT_OT_sm_bake, OBJECT_OT_sm_ab_toggle, SCENE_OT_sm_enable_osl,
+           OBJECT_OT_sm_bake, OBJECT_OT_sm_ab_toggle, SCENE_OT_sm_enable_osl, SCENE_OT_sm_add_band,
            OBJECT_OT_sm_compare, WM_OT_sm_write_asset_library)
 _keymaps = []
 

@@ -7,7 +7,8 @@ import bpy
 
 from . import library
 from ..backends import pixel_shadows
-from .properties import effective, params_attr
+from ..reading import colour_bands
+from .properties import band_node, effective, params_attr
 
 LIGHT_ICONS = {"POINT": "LIGHT_POINT", "SUN": "LIGHT_SUN", "SPOT": "LIGHT_SPOT",
                "AREA": "LIGHT_AREA"}
@@ -46,8 +47,13 @@ def draw_shading(layout, context):
         params = getattr(settings, params_attr(model.id))
         choices = {n: getattr(params, n) for n, s in model.inputs.items() if s.type == "enum"}
         used = model.used_inputs(choices)  # as 2.79's panel: only what the choices read
-        for name in model.inputs:
-            if name in used:
+        hidden = _hidden_band_settings(model, params)
+        for name, spec in model.inputs.items():
+            if name not in used or name in hidden:
+                continue
+            if spec.type == "colorband":
+                _draw_band(box, params, name, spec)
+            else:
                 box.prop(params, name)
 
     lights = [o for o in scene.objects if o.type == "LIGHT"]
@@ -76,6 +82,32 @@ def draw_shading(layout, context):
     row.prop(scene.sm_settings, "model_b", text="")
     row.operator("object.sm_ab_toggle", text="A/B")
     layout.prop(scene.sm_settings, "live", icon="PLAY" if not scene.sm_settings.live else "PAUSE")
+
+
+def _hidden_band_settings(model, params) -> set:
+    """Settings not drawn: a band's and its companions' (``x``, ``x_*``) while its switch
+    ``use_x`` is off, and a band's interpolation setting once its ColorRamp is there (the
+    widget shows and sets it)."""
+    hidden = set()
+    for band, spec in model.inputs.items():
+        if spec.type != "colorband":
+            continue
+        if not getattr(params, "use_" + band):
+            hidden |= {n for n in model.inputs if n == band or n.startswith(band + "_")}
+        elif band_node(params, band) is not None:
+            hidden.add(colour_bands.interpolation_input(model, band))
+    return hidden
+
+
+def _draw_band(layout, params, name, spec):
+    """The band's ColorRamp widget (2.79's band editor: stops, colours, interpolation), or,
+    before its node is made, the button that makes it (a panel may not write data)."""
+    layout.label(text=spec.name.replace("_", " ").title())
+    node = band_node(params, name)
+    if node is None:
+        layout.operator("scene.sm_add_band", icon="ADD").input = name
+        return
+    layout.template_color_ramp(node, "color_ramp", expand=True)
 
 
 class VIEW3D_PT_sm_shading(bpy.types.Panel):

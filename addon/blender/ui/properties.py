@@ -12,6 +12,7 @@ import math
 import bpy
 
 from ...core import frequencies
+from ..reading import colour_bands
 from . import library
 
 _DESCRIPTIONS = {
@@ -74,10 +75,115 @@ def settings_groups(objects, scene):
 _UPDATE = {"update": _changed}
 
 
-def _property(spec):
+# --------------------------------------------------------------------------------------
+# Colour bands: a band is not a Blender property type, so its setting is a pointer to a
+# node group of ours (BAND_PROP) holding one ColorRamp node named after the input: the
+# panel's widget edits that node, the file saves it (the pointer is its user), undo
+# restores it with everything else, and ``params_of`` reads the band and its
+# interpolation from it (``reading.colour_bands``). Until the node is made (switching the
+# band on, or ``set_band``) the setting is the model's default band.
+# --------------------------------------------------------------------------------------
+
+#: On a band's node group: the input it holds.
+BAND_PROP = "sm_band"
+
+
+def band_node(group, name: str):
+    """The ColorRamp node holding band ``name`` of a params group, or None (not made yet)."""
+    return colour_bands.band_node(getattr(group, name, None), name)
+
+
+def _band_model(group):
+    return library.registry().models.get(getattr(group, "sm_model_id", ""))
+
+
+def ensure_band(group, name: str):
+    """The band's ColorRamp node, made (with the model's default band and the group's
+    interpolation) when there is none. Writes ID data: not from a panel's draw()."""
+    node = band_node(group, name)
+    if node is not None:
+        return node
+    tree = getattr(group, name)
+    if tree is None:
+        owner = group.id_data
+        tree = bpy.data.node_groups.new(f".SM Band {owner.name} {name}", "ShaderNodeTree")
+        tree[BAND_PROP] = name
+        setattr(group, name, tree)
+    node = tree.nodes.new(colour_bands.NODE_IDNAME)
+    node.name = node.label = name
+    model = _band_model(group)
+    spec = model.inputs[name] if model is not None else None
+    interpolation = colour_bands.interpolation_input(model, name) if model else None
+    if spec is not None:
+        colour_bands.write(node.color_ramp, spec.default,
+                           getattr(group, interpolation) if interpolation else None)
+    return node
+
+
+def set_band(group, name: str, band, interpolation: str | None = None) -> None:
+    """Store ``band`` (canonical: validated by the caller) and, when given, its
+    interpolation choice in the group's band node (made if needed); the model's
+    interpolation setting follows."""
+    node = ensure_band(group, name)
+    colour_bands.write(node.color_ramp, band, interpolation)
+    model = _band_model(group)
+    setting = colour_bands.interpolation_input(model, name) if model else None
+    if setting and interpolation and getattr(group, setting) != interpolation:
+        setattr(group, setting, interpolation)
+
+
+def sync_band_interpolation(group, name: str) -> bool:
+    """The model's interpolation setting of band ``name`` set to its node's (the widget's),
+    when they differ; True when it was set."""
+    node, model = band_node(group, name), _band_model(group)
+    setting = colour_bands.interpolation_input(model, name) if model else None
+    if node is None or setting is None:
+        return False
+    choice = colour_bands.CHOICES.get(node.color_ramp.interpolation)
+    if choice is None or getattr(group, setting) == choice:
+        return False
+    setattr(group, setting, choice)
+    return True
+
+
+def _switch_update(band):
+    def update(group, context):
+        if getattr(group, "use_" + band):
+            ensure_band(group, band)
+        _changed(group, context)
+    return update
+
+
+def _interpolation_update(band):
+    def update(group, context):
+        node = band_node(group, band)
+        item = colour_bands.INTERPOLATIONS.get(getattr(group, band + colour_bands.INTERPOLATION_SUFFIX))
+        if node is not None and item is not None and node.color_ramp.interpolation != item:
+            node.color_ramp.interpolation = item
+        _changed(group, context)
+    return update
+
+
+def _is_shader_tree(_group, tree) -> bool:
+    return tree.bl_idname == "ShaderNodeTree"
+
+
+def _property(spec, model=None):
     """The bpy property for one model input."""
     name = spec.name.replace("_", " ").title()
-    common = {"name": name, "description": spec.description, **_UPDATE}
+    update = _UPDATE
+    bands = {n for n, s in (model.inputs.items() if model else ()) if s.type == "colorband"}
+    if spec.type == "bool" and spec.name.removeprefix("use_") in bands:
+        update = {"update": _switch_update(spec.name.removeprefix("use_"))}
+    for band in bands:
+        if colour_bands.interpolation_input(model, band) == spec.name:
+            update = {"update": _interpolation_update(band)}
+    common = {"name": name, "description": spec.description, **update}
+    if spec.type == "colorband":
+        return bpy.props.PointerProperty(
+            type=bpy.types.NodeTree, name=name, poll=_is_shader_tree,
+            description=f"{spec.description} (the ColorRamp node {spec.name!r} in this node "
+                        "group holds it)")
     if spec.type == "color":
         return bpy.props.FloatVectorProperty(subtype="COLOR", size=3, default=spec.default,
                                              **common, **_float_limits(spec))
@@ -93,7 +199,7 @@ def _property(spec):
 
 
 def _params_class(model):
-    annotations = {name: _property(spec) for name, spec in model.inputs.items()}
+    annotations = {name: _property(spec, model) for name, spec in model.inputs.items()}
     return type(f"SM_PG_params_{model.id}", (bpy.types.PropertyGroup,),
                 {"__annotations__": annotations, "sm_model_id": model.id})
 
@@ -133,8 +239,37 @@ def params_of(settings, model) -> dict:
     group = getattr(settings, params_attr(model.id))
     values = {}
     for name, spec in model.inputs.items():
+        if spec.type == "colorband":
+            continue
         value = getattr(group, name)
         values[name] = tuple(value) if spec.type == "color" else value
+    values.update(_bands(model, lambda name: getattr(group, name)))
+    return values
+
+
+def _bands(model, tree_of) -> dict:
+    """{band: its stops, its interpolation input: the node's} of every band of ``model``
+    (``tree_of(name)``: the node group its setting points to); a band without its node is
+    the model's default (its interpolation the setting's). A ColorRamp the model cannot
+    take (HSV colour mode) is a ValueError naming the setting."""
+    values = {}
+    for name, spec in model.inputs.items():
+        if spec.type != "colorband":
+            continue
+        tree = tree_of(name)
+        node = colour_bands.band_node(tree if isinstance(tree, bpy.types.NodeTree) else None,
+                                      name)
+        if node is None:
+            values[name] = spec.default
+            continue
+        try:
+            band, interpolation = colour_bands.read(node.color_ramp)
+        except colour_bands.BandError as exc:
+            raise ValueError(f"{model.name}: {name} ({node.id_data.name}): {exc}") from None
+        values[name] = band
+        setting = colour_bands.interpolation_input(model, name)
+        if setting is not None:
+            values[setting] = interpolation
     return values
 
 
@@ -151,7 +286,8 @@ def own_params(obj) -> dict:
             return {}
         return _set_values(lambda model: getattr(settings, params_attr(model.id), None),
                            lambda group, name: group.is_property_set(name),
-                           lambda group, name, spec: getattr(group, name))
+                           lambda group, name, spec: getattr(group, name),
+                           lambda group: (lambda name: getattr(group, name)))
     raw = obj.get("sm_settings") if hasattr(obj, "get") else None
     if raw is None or not hasattr(raw, "get") or not raw.get("override"):
         return {}
@@ -165,18 +301,28 @@ def own_params(obj) -> dict:
         return value
 
     return _set_values(lambda model: raw.get(params_attr(model.id)),
-                       lambda group, name: name in group, stored)
+                       lambda group, name: name in group, stored,
+                       lambda group: group.get)
 
 
-def _set_values(group_of, is_set, value_of) -> dict:
+def _set_values(group_of, is_set, value_of, trees_of) -> dict:
     found = {}
     for model in library.registry():
         group = group_of(model)
         if group is None:
             continue
         values = {}
+        try:  # the bands whose node was made (their interpolation is the node's)
+            made = {n for n, s in model.inputs.items()
+                    if s.type == "colorband" and is_set(group, n)}
+            bands = _bands(model, trees_of(group)) if made else {}
+        except ValueError:
+            bands = {}  # a band the model cannot take: its defaults
+        for name, value in bands.items():  # a made band, a made band's interpolation
+            if name in made or model.inputs[name].type != "colorband":
+                values[name] = value
         for name, spec in model.inputs.items():
-            if not is_set(group, name):
+            if not is_set(group, name) or spec.type == "colorband" or name in values:
                 continue
             try:
                 values[name] = spec.validate(value_of(group, name, spec))
