@@ -4,7 +4,7 @@ window): every property path and operator id drawn must exist, in every state.""
 import bpy
 import pytest
 
-from addon.blender.ui import library, panels
+from addon.blender.ui import library, panels, properties
 
 
 class RecordingLayout:
@@ -71,7 +71,9 @@ def test_every_model_draws_in_every_state(scene_objects, state):
         settings.model = model.id
         log = draw(selected, active)
         drawn = {entry[2] for entry in log if entry[0] == "prop"}
-        shown = model.used_inputs({})  # the default choices
+        params = getattr(settings, properties.params_attr(model.id))
+        # the default choices; a colour band's settings only while its switch is on
+        shown = model.used_inputs({}) - panels.hidden_band_settings(model, params)
         assert "falloff_constant" not in shown and "falloff" in shown
         assert shown <= drawn, f"{model.id}: missing {shown - drawn}"
         ops = {entry[1] for entry in log if entry[0] == "operator"}

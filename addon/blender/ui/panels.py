@@ -47,7 +47,7 @@ def draw_shading(layout, context):
         params = getattr(settings, params_attr(model.id))
         choices = {n: getattr(params, n) for n, s in model.inputs.items() if s.type == "enum"}
         used = model.used_inputs(choices)  # as 2.79's panel: only what the choices read
-        hidden = _hidden_band_settings(model, params)
+        hidden = hidden_band_settings(model, params)
         for name, spec in model.inputs.items():
             if name not in used or name in hidden:
                 continue
@@ -84,7 +84,7 @@ def draw_shading(layout, context):
     layout.prop(scene.sm_settings, "live", icon="PLAY" if not scene.sm_settings.live else "PAUSE")
 
 
-def _hidden_band_settings(model, params) -> set:
+def hidden_band_settings(model, params) -> set:
     """Settings not drawn: a band's and its companions' (``x``, ``x_*``) while its switch
     ``use_x`` is off, and a band's interpolation setting once its ColorRamp is there (the
     widget shows and sets it)."""
