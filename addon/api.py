@@ -33,7 +33,10 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
                 included, is a TypeError)
     model     : a model id from ``nodegroups/`` (e.g. "lambert", "blinn_phong")
     frequency : "flat" (one color per face) or "gouraud" (one color per vertex)
-    params    : {parameter name: value} by the model file's names; the rest are defaults
+    params    : {parameter name: value} by the model file's names; the rest are defaults. A
+                colour band (Blender Internal's ramps) is a list of 1 to 32 stops
+                [position, [r, g, b, a]], e.g. {"use_diffuse_ramp": True, "diffuse_ramp":
+                [[0.0, [0, 0, 0, 1]], [0.5, [1, 1, 1, 1]]]}
     scene     : the scene whose lights and camera are used (default: the context's)
     shadows   : None follows the scene (a light casts when its Cast Shadow is on; an object
                 blocks light when it is visible to shadow rays and not hidden for render),
@@ -71,7 +74,10 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows
                 the same; applying with the other backend or a per-pixel frequency removes
                 the modifier, and ``revert`` removes it too.
     params    : starting values override those read from each slot's Principled BSDF
-                (the modifier takes the object's first slot's)
+                (the modifier takes the object's first slot's); colour bands as for
+                ``shade``. A ramp look (a band switched on) is shown only with
+                backend="software" for now: per pixel and with the Geometry Nodes
+                modifier it is a ValueError (those backends do not carry a band yet)
 
     shadows   : per pixel (phong, flat_normal), None gives each light with Cast Shadow an
                 exact shadow in Cycles through an OSL script node (CPU, Shading System: Open
