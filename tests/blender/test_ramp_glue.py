@@ -415,7 +415,8 @@ def test_the_cli_takes_a_band_as_json_or_from_a_colorramp_node(saved_scene, tmp_
     ("[[0,[0,0,0,1]],[0.5,[1,1,1]]]", "1 to 32 stops"),
     ("[[0,[0,0,0,1]", "not a colour band"),
     ("[" * 100000 + "]" * 100000, "a colour band is at most"),
-    ("[" * 5000 + "]" * 5000, "1 to 32 stops"),
+    # (Python 3.11's json, in 4.5, stops at its recursion limit; 3.13's reads it)
+    ("[" * 5000 + "]" * 5000, ("1 to 32 stops", "nested too deeply")),
     ("@Clay:No Such Node", "its ColorRamp nodes: 'Color Ramp'"),
     ("@Nothing:Color Ramp", "no material or node group 'Nothing'"),
     ("@Clay", "expected @MATERIAL:NODE"),
@@ -427,7 +428,9 @@ def test_a_bad_band_on_the_cli_is_one_line_and_the_file_is_unchanged(saved_scene
                           "use_diffuse_ramp=true", "--param", f"diffuse_ramp={value}")
     lines = [line for line in err.splitlines() if line.strip()]
     assert code == 2 and len(lines) == 1, (code, err)
-    assert lines[0].startswith("shading_models: ") and fragment in lines[0], lines[0][:300]
+    fragments = fragment if isinstance(fragment, tuple) else (fragment,)
+    assert lines[0].startswith("shading_models: ") and any(f in lines[0] for f in fragments), \
+        lines[0][:300]
     assert len(lines[0]) < 400  # the value shown cut short
     assert Path(saved_scene).read_bytes() == before
 
