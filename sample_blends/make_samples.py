@@ -228,6 +228,65 @@ def blender_internal_row():
     return scene
 
 
+#: The classic ramp looks (name, the sphere's colour, its parameters; bands as 2.79's stops).
+RAMP_LOOKS = (
+    ("Cel", (0.8, 0.3, 0.2), {
+        "use_diffuse_ramp": True, "diffuse_ramp_interpolation": "constant",
+        "diffuse_ramp": [[0.0, [0.25, 0.06, 0.05, 1.0]], [0.5, [1.0, 0.45, 0.3, 1.0]]]}),
+    ("Toon", (0.3, 0.5, 0.8), {
+        "use_diffuse_ramp": True, "diffuse_ramp_interpolation": "constant",
+        "diffuse_ramp": [[0.0, [0.05, 0.08, 0.2, 1.0]], [0.3, [0.2, 0.35, 0.65, 1.0]],
+                         [0.7, [0.55, 0.75, 1.0, 1.0]]],
+        "use_specular_ramp": True, "specular_ramp_interpolation": "constant",
+        "specular_ramp": [[0.0, [0.0, 0.0, 0.0, 1.0]], [0.5, [1.0, 1.0, 1.0, 1.0]]],
+        "specular_hardness": 30}),
+    ("Rim", (0.35, 0.35, 0.35), {
+        "use_diffuse_ramp": True, "diffuse_ramp_input": "normal",
+        "diffuse_ramp_blend": "add", "diffuse_ramp_interpolation": "linear",
+        "diffuse_ramp": [[0.0, [0.3, 0.9, 1.0, 1.0]], [0.6, [0.0, 0.0, 0.0, 0.0]]]}),
+    ("Energy Gradient", (0.8, 0.8, 0.8), {
+        "use_diffuse_ramp": True, "diffuse_ramp_input": "energy",
+        "diffuse_ramp_interpolation": "linear",
+        "diffuse_ramp": [[0.0, [0.1, 0.05, 0.3, 1.0]], [0.15, [0.9, 0.3, 0.1, 1.0]],
+                         [0.5, [1.0, 0.9, 0.4, 1.0]]]}),
+)
+
+
+def ramps():
+    """Blender Internal's classic ramp looks, one sphere each with Own Settings (model
+    blender_internal, its bands in the settings' ColorRamp nodes), baked by the software
+    pass (Gouraud) and applied with backend "software", so the file shows the looks in the
+    viewport and in a render without the add-on too."""
+    from addon.blender.backends import applying, software_pass
+    from addon.blender.ui import operators, properties
+    from addon.core import models
+
+    scene = reset()
+    model = models.registry(colorbands=True)["blender_internal"]
+    for i, (name, color, look) in enumerate(RAMP_LOOKS):
+        obj = mesh_object(scene, name, sphere(48, 24, 0.5), (1.2 * (i - 1.5), 0, 0),
+                          mat=material(name, color, 0.4))
+        settings = obj.sm_settings
+        settings.override = True
+        settings.model, settings.frequency = "blender_internal", "gouraud"
+        settings.params_blender_internal.diffuse_color = color
+        settings.params_blender_internal.diffuse_intensity = 1.0
+        operators.set_params(settings, model, look)
+    scene.sm_settings.model, scene.sm_settings.frequency = "blender_internal", "gouraud"
+    light(scene, "Key", "POINT", 500.0, (-1.5, -3, 2.5))
+    light(scene, "Fill", "SUN", 0.6, (0, 0, 10), rotation=(math.radians(60), 0, math.radians(-40)),
+          color=(0.8, 0.9, 1.0))
+    camera(scene, (0, -8, 1.2), (0, 0, 0), lens=50)
+    bpy.context.view_layer.update()
+    for obj in [o for o in scene.objects if o.type == "MESH"]:
+        params = properties.params_of(obj.sm_settings, model)
+        report = software_pass.shade([obj], model, "gouraud", params=params, scene=scene)
+        if report.errors:
+            raise RuntimeError(report.errors[0])
+        applying.apply([obj], model, "gouraud", params, scene=scene, backend="software")
+    return scene
+
+
 def stress():
     """Geometry that breaks naive code: n-gons, concave and zero-area faces, a loose vertex,
     huge and tiny objects, a negatively scaled one."""
@@ -264,6 +323,7 @@ SAMPLES = {
     "cook_torrance_roughness": cook_torrance_roughness,
     "stress": stress,
     "blender_internal_row": blender_internal_row,
+    "ramps": ramps,
 }
 
 

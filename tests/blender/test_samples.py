@@ -15,6 +15,7 @@ EXPECTED = {
     "stress": {"Awkward", "Huge", "Tiny", "Mirrored", "Key", "Sun", "Camera"},
     "blender_internal_row": {"Lambert + CookTorr", "Toon + Toon", "Oren-Nayar + WardIso",
                              "Minnaert + Blinn", "Fresnel + Phong", "Key", "Fill", "Camera"},
+    "ramps": {"Cel", "Toon", "Rim", "Energy Gradient", "Key", "Fill", "Camera"},
 }
 
 
@@ -51,6 +52,38 @@ def test_blender_internal_row_keeps_each_spheres_shader_pair(registered):
             pair = {"Oren-Nayar": "oren_nayar", "CookTorr": "cooktorr", "WardIso": "wardiso"}
             diffuse, specular = (pair.get(n, n.lower()) for n in obj.name.split(" + "))
             assert (params.diffuse_shader, params.specular_shader) == (diffuse, specular)
+
+
+def test_the_ramps_sample_keeps_its_bands_and_shows_them(registered):
+    """Each sphere's band is in its settings' ColorRamp node, and the colours the file
+    was saved with (written by 4.5) are what the software pass gives for those settings."""
+    import numpy as np
+
+    from addon.blender.backends import software_pass
+    from addon.blender.ui import properties
+    from addon.core import models
+
+    scene = open_sample("ramps")
+    model = models.registry(colorbands=True)["blender_internal"]
+    looks = set()
+    for obj in (o for o in scene.objects if o.type == "MESH"):
+        settings = obj.sm_settings
+        assert settings.override and settings.model == "blender_internal"
+        group = settings.params_blender_internal
+        assert group.use_diffuse_ramp and properties.band_node(group, "diffuse_ramp")
+        assert obj.material_slots[0].material.name.startswith("SM Blender Internal")
+        saved = np.empty(len(obj.data.vertices) * 4, np.float32)
+        obj.data.attributes["sm_gouraud"].data.foreach_get("color", saved)
+        params = properties.params_of(settings, model)
+        looks.add((params["diffuse_ramp_input"], params["use_specular_ramp"]))
+        report = software_pass.shade([obj], model, "gouraud", params=params, use_cache=False)
+        assert report.ok, str(report)
+        shaded = np.empty_like(saved)
+        obj.data.attributes["sm_gouraud"].data.foreach_get("color", shaded)
+        error = float(np.abs(shaded - saved).max())
+        print(f"{obj.name}: saved vs shaded now, max {error:g}")
+        assert error <= 1e-6
+    assert looks == {("shader", False), ("shader", True), ("normal", False), ("energy", False)}
 
 
 def test_stress_scene_has_the_awkward_cases():
