@@ -343,6 +343,20 @@ def test_apply_per_pixel_from_the_panel_refuses_the_ramp_with_one_message(ramp_s
     assert slot_names(sphere) == ["Clay"] and not sphere.modifiers
 
 
+def test_a_colorramp_the_model_cannot_take_is_one_message_and_changes_nothing(ramp_scene):
+    _, sphere = ramp_scene
+    settings = chosen_in_the_panel(ramp_scene, "gouraud", CEL)
+    group = getattr(settings, properties.params_attr(MODEL))
+    properties.band_node(group, "diffuse_ramp").color_ramp.color_mode = "HSV"  # the widget
+    with pytest.raises(RuntimeError) as caught:
+        bpy.ops.object.sm_apply_model()
+    message = str(caught.value).strip()
+    assert "diffuse_ramp" in message and "colour mode is HSV" in message
+    assert "\n" not in message
+    assert bpy.ops.object.sm_bake(frequency="gouraud") == {"CANCELLED"}  # (a warning line)
+    assert slot_names(sphere) == ["Clay"] and "sm_gouraud" not in sphere.data.attributes
+
+
 def test_an_edit_in_the_widget_reaches_the_live_colours(ramp_scene):
     _, sphere = ramp_scene
     settings = chosen_in_the_panel(ramp_scene, "gouraud", CEL)

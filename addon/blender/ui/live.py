@@ -161,13 +161,24 @@ def flush(scene=None):
     started = time.perf_counter()
     reports = []
     _state["last_errors"] = []
-    for model, frequency, params, objs in properties.settings_groups(targets, scene):
+    for model, frequency, params, objs in _settings_groups(targets, scene):
         reports.append(software_pass.shade(objs, model, frequency, params=params, scene=scene,
                                            shadows=properties.shadows_choice(scene)))
     _state["last_geometry_nodes"] = _refresh_geometry_nodes(scene, pending, everything)
     _state["last_seconds"] = time.perf_counter() - started
     _state["last_report"] = reports
     return reports
+
+
+def _settings_groups(targets, scene) -> list:
+    """``properties.settings_groups``; a setting the model refuses (a band's ColorRamp in
+    HSV mode) is one line, remembered in ``last_errors``, and nothing is re-shaded."""
+    try:
+        return properties.settings_groups(targets, scene)
+    except ValueError as exc:
+        _state["last_errors"].append(str(exc))
+        print(f"Shading Models: live: {exc}")
+        return []
 
 
 def geometry_nodes_objects(scene):
@@ -184,7 +195,7 @@ def _refresh_geometry_nodes(scene, pending, everything) -> dict:
 
     total = {"inputs": 0, "rebuilt": 0}
     targets = [o for o in geometry_nodes_objects(scene) if everything or o.name in pending]
-    for model, frequency, params, objs in properties.settings_groups(targets, scene):
+    for model, frequency, params, objs in _settings_groups(targets, scene):
         try:
             done = applying.refresh_live(objs, model, frequency, params, scene=scene,
                                           shadows=properties.shadows_choice(scene))

@@ -175,7 +175,11 @@ class OBJECT_OT_sm_bake(_SelectionOperator, bpy.types.Operator):
 
         settings = properties.effective(obj, context.scene)
         model = library.registry()[settings.model]
-        params = properties.params_of(settings, model)
+        try:
+            params = properties.params_of(settings, model)
+        except ValueError as exc:  # a band's ColorRamp the model cannot take
+            self._problems.append(f"{obj.name}: {exc}")
+            return
         report = software_pass.shade([obj], model, self.frequency, params=params,
                                      scene=context.scene,
                                      shadows=properties.shadows_choice(context.scene))
