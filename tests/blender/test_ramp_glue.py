@@ -20,7 +20,7 @@ from addon.blender.reading import colour_bands, mesh_io, scene as scene_io
 from addon.blender.ui import live, operators, panels, properties
 from addon.core import geometry, models, shading
 from addon.core.looks import Look
-from tests.blender.test_panel import Context, RecordingLayout
+from tests.blender.test_panels import Context, RecordingLayout
 
 MODEL = "blender_internal"
 
