@@ -180,10 +180,9 @@ def _property(spec, model=None):
             update = {"update": _interpolation_update(band)}
     common = {"name": name, "description": spec.description, **update}
     if spec.type == "colorband":
-        return bpy.props.PointerProperty(
-            type=bpy.types.NodeTree, name=name, poll=_is_shader_tree,
-            description=f"{spec.description} (the ColorRamp node {spec.name!r} in this node "
-                        "group holds it)")
+        # (the ColorRamp node named after the input, in the node group this points to)
+        return bpy.props.PointerProperty(type=bpy.types.NodeTree, name=name,
+                                         poll=_is_shader_tree, description=spec.description)
     if spec.type == "color":
         return bpy.props.FloatVectorProperty(subtype="COLOR", size=3, default=spec.default,
                                              **common, **_float_limits(spec))
