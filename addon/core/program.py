@@ -28,7 +28,8 @@ import numpy as np
 
 from .numerics import MAX_INTEGER_POWER, NEGLIGIBLE_EXPONENT
 from .operations import (COLORBAND, KERNELS, SCALAR, UFUNCS, Components, divide_nonnegative,
-                         scalar_value, scalar_value_quiet, walk)
+                         scalar_value, walk)
+from .uniforms import equal_to_first, generate
 
 
 class Node:
@@ -208,12 +209,6 @@ class Trace:
 
 
 Scalar = "float | Node"
-
-
-def _equal_to_first(values) -> tuple:
-    """For each value, the index of the first one equal to it (itself for a NaN)."""
-    return tuple(next(j for j in range(i + 1) if j == i or values[j] == values[i])
-                 for i in range(len(values)))
 
 
 def _is(value, number: float) -> bool:
@@ -596,6 +591,8 @@ class Program:
     guards: tuple = ()
     traced_slots: tuple = ()
     traced_equal: tuple = ()
+    #: ``_evaluator``'s two functions, made on first use
+    _generated: tuple | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def compile(cls, components, trace: Trace | None = None) -> "Program":
@@ -688,6 +685,7 @@ class Program:
         compiled for unequal ones, given equal ones, would round differently from a fresh
         one (1 ulp, measured on a shadowed Lambert)."""
         slot = lambda v: self._known_slot(v) if isinstance(v, Known) else float(v)  # noqa: E731
+        self._generated = None  # the guards and uniform steps change here
         self.guards = tuple((op, slot(a), slot(b), outcome)
                             for op, a, b, outcome in trace.guards.values())
         # within one input (a colour's components): equal values of different inputs
@@ -700,22 +698,14 @@ class Program:
                 by_input.setdefault(name, []).append((index, float(value[component])))
         slots = tuple(tuple(i for i, _ in found) for found in by_input.values() if len(found) > 1)
         self.traced_slots = slots
-        self.traced_equal = tuple(_equal_to_first([v for _, v in found])
+        self.traced_equal = tuple(equal_to_first([v for _, v in found])
                                   for found in by_input.values() if len(found) > 1)
 
     def admits(self, values) -> bool:
         """True when ``values`` (``uniform_values``) pass every guard and each traced
         colour's components are equal where they were: the program is then what lowering
         would build for them."""
-        for slots, equal in zip(self.traced_slots, self.traced_equal):
-            if _equal_to_first([values[i] for i in slots]) != equal:
-                return False
-        for op, a, b, outcome in self.guards:
-            x = values[a[1]] if type(a) is tuple else a
-            y = values[b[1]] if type(b) is tuple else b
-            if _COMPARISONS[op](x, y) != outcome:
-                return False
-        return True
+        return self._evaluator()[1](values)
 
     def uniform_values(self, uniforms: dict | None, dtype=None):
         """The program's uniform values (float64) for ``uniforms``: name -> a float or a
@@ -723,19 +713,21 @@ class Program:
         ``dtype``, an array of that dtype: each rounded once, a value beyond its range
         becoming inf quietly, as that dtype's arithmetic would make it (an intermediate
         uniform such as 1/|L + V| of a sun facing the viewer can be 1e45)."""
-        values = [0.0] * self.uniforms
-        for index, name, component in self.uniform_inputs:
-            if uniforms is None or name not in uniforms:
-                raise KeyError(f"no value given for the uniform input '{name}'")
-            value = uniforms[name]
-            values[index] = float(value[component] if hasattr(value, "__getitem__") else value)
-        with np.errstate(all="ignore"):  # once, not per step (it costs more than the step)
-            for op, args, index in self.uniform_steps:
-                values[index] = scalar_value_quiet(
-                    op, *(values[a[1]] if isinstance(a, tuple) else a for a in args))
-            if dtype is not None:
+        values = self._evaluator()[0](uniforms)
+        if dtype is not None:
+            with np.errstate(all="ignore"):
                 return np.array(values, dtype)
         return values
+
+    def _evaluator(self):
+        """(values(uniforms), admits(values)): ``uniform_values`` and ``admits`` as two
+        straight-line Python functions, generated once per program (``uniforms.generate``):
+        a lookup of a traced program then costs a few microseconds, not one interpreted
+        step per uniform and guard."""
+        found = self._generated
+        if found is None:
+            found = self._generated = generate(self)
+        return found
 
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,

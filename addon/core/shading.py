@@ -94,9 +94,25 @@ def placement(lights, view: View | None) -> dict:
     values = {} if view is None else {
         name: lighting.view_bindings(view)[name] for name in lighting.VIEW_PLACEMENT}
     for index, light in enumerate(lights):
-        for name, value in lighting.light_placement(light).items():
+        for name, value in _light_placement(light).items():
             values[placement_input(name, index)] = value
     return values
+
+
+#: id(light) -> (light, its placement): the pass reuses its Light objects while they are
+#: unchanged, so each pass finds its lights here (7 us a light to compute); at most
+#: _PROGRAM_CACHE_SIZE, the oldest first out
+_placements: "OrderedDict[int, tuple]" = OrderedDict()
+
+
+def _light_placement(light: Light) -> dict:
+    """``lighting.light_placement(light)``, kept per Light object."""
+    found = _placements.get(id(light))
+    if found is None or found[0] is not light:
+        found = _placements[id(light)] = (light, lighting.light_placement(light))
+        if len(_placements) > _PROGRAM_CACHE_SIZE:
+            _placements.popitem(last=False)
+    return found[1]
 
 
 def _described(light: Light) -> tuple:
@@ -216,10 +232,11 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
     zeros = {name: tuple(0.0 if c == 0 else None for c in value)
              for name, value in uniforms.items()}
     model = look.model
+    bands = _bands(look)
     key = (model.id, model.path, model.radiance, model.ambient, tuple(map(_described, lights)),
            None if view is None else view.orthographic, with_normal_length, unit_normals,
-           shadowed, term_of, tuple(zeros.values()), tuple(_bands(look).items()))
-    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
+           shadowed, term_of, tuple(zeros.values()), tuple(bands.items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in bands}
     inputs = {**uniforms, **parameters}
     variants = _programs.get(key)
     if variants is not None:
@@ -409,7 +426,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
             chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
         length2 = values[3]  # n.n: finite and non-zero for every good normal
-        zero = isinstance(length2, np.ndarray) and not np.all(length2)
+        zero = isinstance(length2, np.ndarray) and not length2.all()
         p, n = ((positions[:, start:stop].T, normals[:, start:stop].T) if rows
                 else (positions[start:stop], normals[start:stop]))
         if (zero or not finite or not _all_finite(p)
@@ -469,8 +486,9 @@ def radiance_vanishes_without_light(look: Look) -> bool:
     light. Checked by folding, the parameters traced: once per model and shape of its
     parameters (``program.Trace``), not per value."""
     model = look.model
-    key = (model.id, model.path, model.radiance, model.ambient, tuple(_bands(look).items()))
-    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
+    bands = _bands(look)
+    key = (model.id, model.path, model.radiance, model.ambient, tuple(bands.items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in bands}
     variants = _vanishes_without_light.get(key)
     if variants is not None:
         _vanishes_without_light.move_to_end(key)
