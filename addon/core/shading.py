@@ -286,10 +286,66 @@ def _as_points(name: str, array, dtype, rows: bool = False) -> np.ndarray:
     return array
 
 
-def _all_finite(array) -> bool:
-    """True only if every element is finite: a finite sum cannot hold a NaN or an inf
-    (an overflowing sum of finite values just sends the caller to the exact check)."""
-    return bool(np.isfinite(np.add.reduce(array, axis=None)))
+def _finite(array) -> bool:
+    """True only if every element is finite: its maximum and minimum are (a NaN is
+    either, as numpy's maximum and minimum pass it on). Two min/max reductions are 3x
+    faster than the one sum that would tell the same (4 against 12.6 us for 3 x 32k)."""
+    return bool(np.maximum.reduce(array, axis=None) < np.inf
+                and np.minimum.reduce(array, axis=None) > -np.inf)
+
+
+def _finite_nonnegative(array) -> bool:
+    """``_finite`` for values that are >= 0 or NaN (a clamped colour, a squared length):
+    the maximum alone."""
+    return bool(np.maximum.reduce(array, axis=None) < np.inf)
+
+
+class _Store:
+    """``shade_points``' store, per chunk while its values are in cache: clamp the colours
+    at 0 (but for the outputs that cannot be negative), write them into ``colors`` column
+    by column, and make bad points black (``bad_rows``). The checks read each value once,
+    by min/max reductions: a chunk whose colours, positions and squared normal lengths are
+    all finite and whose normals are non-zero (nearly every one) is done; another takes
+    the exact per-point test."""
+
+    def __init__(self, colors, positions, normals, rows: bool, never_negative):
+        self.colors, self.positions, self.normals, self.rows = colors, positions, normals, rows
+        self.never_negative = never_negative
+        self.bad_rows: list = []
+        self.seconds = 0.0  # with threads: summed over them (for a profile only)
+
+    def __call__(self, start, stop, values):
+        begun = time.perf_counter()
+        self._store(start, stop, values)
+        self.seconds += time.perf_counter() - begun
+
+    def _store(self, start, stop, values):
+        rgb = values[:3]
+        finite, seen = True, set()
+        for column, v in enumerate(rgb):
+            if not isinstance(v, np.ndarray):
+                finite = finite and math.isfinite(v)
+            elif id(v) not in seen:  # a grey's three columns are one buffer
+                seen.add(id(v))
+                if column not in self.never_negative:  # NaN stays NaN, caught below
+                    np.maximum(v, 0, out=v)
+                finite = finite and _finite_nonnegative(v)
+        chunk_colors = self.colors[start:stop]
+        for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
+            chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
+        length2 = values[3]  # n.n: finite and non-zero for every good normal
+        p, n = ((self.positions[:, start:stop].T, self.normals[:, start:stop].T) if self.rows
+                else (self.positions[start:stop], self.normals[start:stop]))
+        if isinstance(length2, np.ndarray):  # >= 0 or NaN: its minimum > 0 has no zero
+            normals_good = (bool(np.minimum.reduce(length2) > 0)
+                            and _finite_nonnegative(length2))
+        else:
+            normals_good = _finite(n)
+        if not (finite and normals_good and _finite(p)):
+            good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
+                    & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
+            chunk_colors[~good] = 0
+            self.bad_rows.append(np.flatnonzero(~good) + start)
 
 
 def _varying_inputs(positions, normals, view, view_directions, dtype, rows=False):
@@ -395,7 +451,6 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
     program, values = _program(look, tuple(used), view, with_normal_length=True,
                                unit_normals=unit_normals, shadowed=shadowed)
     compiled = time.perf_counter()
-    stored = [0.0]  # seconds in store (with threads: summed over them, for a profile only)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -404,45 +459,14 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             raise ValueError(f"out must be ({count}, >= 3) {np.dtype(dtype)}; got "
                              f"{out.shape} {out.dtype}")
         colors = out[:, :3]
-    bad_rows = []
-    never_negative = program.never_negative  # these outputs need no clamp at 0
-
-    def store(start, stop, values):
-        """Per chunk, in cache: clamp at 0, store, and make bad points black."""
-        begun = time.perf_counter()
-        _store(start, stop, values)
-        stored[0] += time.perf_counter() - begun
-
-    def _store(start, stop, values):
-        rgb = values[:3]
-        distinct = {id(v): (v, column) for column, v in enumerate(rgb)
-                    if isinstance(v, np.ndarray)}.values()
-        finite = all(np.isfinite(v) for v in rgb if not isinstance(v, np.ndarray))
-        for v, column in distinct:
-            if column not in never_negative:  # NaN stays NaN, and is caught below
-                np.maximum(v, 0, out=v)
-            finite = finite and _all_finite(v)
-        chunk_colors = colors[start:stop]
-        for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
-            chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
-        length2 = values[3]  # n.n: finite and non-zero for every good normal
-        zero = isinstance(length2, np.ndarray) and not length2.all()
-        p, n = ((positions[:, start:stop].T, normals[:, start:stop].T) if rows
-                else (positions[start:stop], normals[start:stop]))
-        if (zero or not finite or not _all_finite(p)
-                or not _all_finite(length2 if isinstance(length2, np.ndarray) else n)):
-            good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
-                    & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
-            chunk_colors[~good] = 0
-            bad_rows.append(np.flatnonzero(~good) + start)
-
+    store = _Store(colors, positions, normals, rows, program.never_negative)
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, values=values,
                 threads=threads)
     finished = time.perf_counter()
-    bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
+    bad = np.concatenate(store.bad_rows) if store.bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
     timings = {"compile": compiled - started,
-               "formula": max(finished - compiled - stored[0], 0.0), "store": stored[0]}
+               "formula": max(finished - compiled - store.seconds, 0.0), "store": store.seconds}
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
                        operations, bad, groups=[(None, operations)], timings=timings)
 

@@ -215,8 +215,23 @@ def _look(model, params) -> Look:
     if same:
         return last[2]
     look = Look(model, params)
-    _last_look[0] = (model, copy.deepcopy(params), look)
+    _last_look[0] = (model, _kept(params), look)
     return look
+
+
+_IMMUTABLE = (bool, int, float, str)
+
+
+def _kept(params):
+    """A copy of ``params`` the caller's later edits cannot change: a plain copy of a dict
+    of numbers, strings and tuples of numbers (what sliders give; 1 us), else a deep one
+    (15 us)."""
+    if isinstance(params, dict) and all(
+            isinstance(v, _IMMUTABLE) or (type(v) is tuple and all(isinstance(c, _IMMUTABLE)
+                                                                  for c in v))
+            for v in params.values()):
+        return dict(params)
+    return copy.deepcopy(params)
 
 
 def clear_cache():
@@ -232,7 +247,12 @@ def _world_transform(matrix) -> Transform:
     """The core's Transform of ``matrix_world``; its 3x3 inverse and determinant come from
     ``mathutils`` (under 1 us an object; numpy's ``linalg`` took 10-30 us for the same)."""
     linear = matrix.to_3x3()
-    world = Transform(matrix, inverse=linear.inverted_safe(), determinant=linear.determinant())
+    # as numpy arrays, row by row: numpy reads a mathutils Matrix element by element
+    # (5 us for a 4x4, against 1.5 us by its rows' tuples), the same float32 values
+    world = Transform(np.array([tuple(row) for row in matrix], np.float64),
+                      inverse=np.array([tuple(row) for row in linear.inverted_safe()],
+                                       np.float64),
+                      determinant=linear.determinant())
     if world.degenerate:  # the real cause: zero, not finite, or beyond float32
         raise Skip(degenerate_reason(matrix)
                    or "its transform has zero scale on some axis (nothing to shade)")
@@ -465,8 +485,11 @@ def _batch(jobs, frequency):
     """(points, normals, offsets, rows) of the jobs one after the other in world space:
     (3, n) float32 component rows (rows True), or for one object that does not move its
     own (n, 3) arrays, uncopied; offsets (k + 1,) int64."""
-    offsets = np.zeros(len(jobs) + 1, np.int64)
-    np.cumsum([job.count for job in jobs], out=offsets[1:])
+    offsets, total = [0], 0
+    for job in jobs:
+        total += job.count
+        offsets.append(total)
+    offsets = np.array(offsets, np.int64)
     if len(jobs) == 1 and jobs[0].transform.identity:
         return (*_local(jobs[0], frequency), offsets, False)
     points = np.empty((3, int(offsets[-1])), np.float32)
