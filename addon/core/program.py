@@ -762,7 +762,6 @@ class Program:
         dtype = np.dtype(dtype)
         if out is None and on_chunk is None:
             out = np.empty((count, len(self.outputs)), dtype)
-        columns = min(out.shape[1], len(self.outputs)) if out is not None else 0
         if count == 0:
             return out
         chunk = max(1, min(int(chunk), count))
@@ -770,55 +769,31 @@ class Program:
         starts = range(0, count, chunk)
         lanes = max(1, min(int(threads), len(starts)))
         spaces = [_workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
-        uniform_outputs = ()  # as plain floats (of dtype's rounding), once per run
-        if self.uniforms:
-            if values is None:
-                values = self.uniform_values(uniforms, dtype)
-            else:
-                with np.errstate(all="ignore"):  # as uniform_values rounds: inf quietly
-                    values = np.array(values, dtype)
-            for space in spaces:
-                space.uniforms[:] = values
-            uniform_outputs = [(column, float(spaces[0].uniforms[s[1]]))
-                               for column, s in enumerate(self.outputs)
-                               if isinstance(s, tuple) and s[0] == "u"]
-
-        def run_lane(space, lane_starts):
-            staging = space.staging
-            with np.errstate(all="ignore"):  # numpy's error state is per thread
-                for start in lane_starts:
-                    stop = min(start + chunk, count)
-                    n = stop - start
-                    steps, values = space.plan(self, n)
-                    if uniform_outputs:
-                        values = list(values)
-                        for column, value in uniform_outputs:
-                            values[column] = value
-                    for name, staged in staging.items():
-                        source = inputs[name]
-                        np.copyto(staged[:, :n], source[:, start:stop] if rows
-                                  else source[start:stop].T, casting="unsafe")
-                    for function, args in steps:
-                        function(*args)
-                    if on_chunk is not None:
-                        on_chunk(start, stop, values)
-                        continue
-                    for column in range(columns):
-                        out[start:stop, column] = values[column]
-
-        if lanes == 1:
-            run_lane(spaces[0], starts)
-            return out
-        # contiguous runs of chunks per lane; the calling thread takes the first
-        parts = [starts[len(starts) * k // lanes:len(starts) * (k + 1) // lanes]
-                 for k in range(lanes)]
-        pending = [_pool(lanes).submit(run_lane, space, part)
-                   for space, part in zip(spaces[1:], parts[1:])]
-        try:
-            run_lane(spaces[0], parts[0])
-        finally:
-            for future in pending:
-                future.result()
+        run = _Run(self, inputs, count, chunk, rows, out, on_chunk)
+        # numpy's error state is per thread: this one's once for the uniforms' rounding
+        # (a value beyond dtype's range becomes inf quietly) and its own chunks
+        with np.errstate(all="ignore"):
+            if self.uniforms:
+                values = np.array(self.uniform_values(uniforms) if values is None else values,
+                                  dtype)
+                for space in spaces:
+                    space.uniforms[:] = values
+                run.uniform_outputs = [(column, float(spaces[0].uniforms[s[1]]))
+                                       for column, s in enumerate(self.outputs)
+                                       if isinstance(s, tuple) and s[0] == "u"]
+            if lanes == 1:
+                run.chunks(spaces[0], starts)
+                return out
+            # contiguous runs of chunks per lane; the calling thread takes the first
+            parts = [starts[len(starts) * k // lanes:len(starts) * (k + 1) // lanes]
+                     for k in range(lanes)]
+            pending = [_pool(lanes).submit(run.quiet_chunks, space, part)
+                       for space, part in zip(spaces[1:], parts[1:])]
+            try:
+                run.chunks(spaces[0], parts[0])
+            finally:
+                for future in pending:
+                    future.result()
         return out
 
     def _bind(self, n, buffers, staging, masks, dtype, uniforms):
@@ -847,6 +822,48 @@ class Program:
                 kernel = divide_nonnegative if index in self.nonnegative_div else KERNELS[op]
                 steps.append((kernel, (views[target], mask, *values)))
         return steps, [get(s) for s in self.outputs]
+
+
+class _Run:
+    """One ``Program.run``: its chunks, lane by lane (a lane: a workspace and a contiguous
+    share of the chunks)."""
+
+    def __init__(self, program, inputs, count, chunk, rows, out, on_chunk):
+        self.program, self.inputs, self.count, self.chunk = program, inputs, count, chunk
+        self.rows, self.out, self.on_chunk = rows, out, on_chunk
+        self.columns = min(out.shape[1], len(program.outputs)) if out is not None else 0
+        self.uniform_outputs = ()  # (column, float of dtype's rounding), set once per run
+
+    def quiet_chunks(self, space, lane_starts):
+        """``chunks`` on a thread of its own, with numpy's errors ignored there."""
+        with np.errstate(all="ignore"):
+            self.chunks(space, lane_starts)
+
+    def chunks(self, space, lane_starts):
+        """Stage each chunk's inputs into contiguous rows, run the bound steps, hand the
+        output values on (``on_chunk``) or write them into ``out``."""
+        program, inputs, rows, count, chunk = (self.program, self.inputs, self.rows,
+                                               self.count, self.chunk)
+        staging, uniform_outputs, on_chunk = space.staging, self.uniform_outputs, self.on_chunk
+        for start in lane_starts:
+            stop = min(start + chunk, count)
+            n = stop - start
+            steps, values = space.plan(program, n)
+            if uniform_outputs:
+                values = list(values)
+                for column, value in uniform_outputs:
+                    values[column] = value
+            for name, staged in staging.items():
+                source = inputs[name]
+                np.copyto(staged[:, :n], source[:, start:stop] if rows
+                          else source[start:stop].T, casting="unsafe")
+            for function, args in steps:
+                function(*args)
+            if on_chunk is not None:
+                on_chunk(start, stop, values)
+                continue
+            for column in range(self.columns):
+                self.out[start:stop, column] = values[column]
 
 
 #: numpy 2.4 deprecates a positional out for these two (a later numpy refuses it): they run
