@@ -84,7 +84,9 @@ def visibility_input(index: int) -> str:
 
 
 def placement_input(name: str, index: int) -> str:
-    """The uniform input that carries light ``index``'s placement input ``name``."""
+    """The input that carries light ``index``'s prelude input ``name`` in a program made
+    by ``_program``: a placement's (a uniform, see ``placement``) or a light setting's (a
+    traced value, see ``light_settings``)."""
     return f"{name}_{index}"
 
 
@@ -94,30 +96,40 @@ def placement(lights, view: View | None) -> dict:
     values = {} if view is None else {
         name: lighting.view_bindings(view)[name] for name in lighting.VIEW_PLACEMENT}
     for index, light in enumerate(lights):
-        for name, value in _light_placement(light).items():
+        for name, value in _light_inputs(light)[0].items():
             values[placement_input(name, index)] = value
     return values
 
 
-#: id(light) -> (light, its placement): the pass reuses its Light objects while they are
-#: unchanged, so each pass finds its lights here (7 us a light to compute); at most
-#: _PROGRAM_CACHE_SIZE, the oldest first out
-_placements: "OrderedDict[int, tuple]" = OrderedDict()
+#: id(light) -> (light, its placement, its settings): the pass reuses its Light objects
+#: while they are unchanged, so each pass finds its lights here (7 us a light for the
+#: placement, 60 for the settings' folding); at most _PROGRAM_CACHE_SIZE, oldest first out
+_light_values: "OrderedDict[int, tuple]" = OrderedDict()
 
 
-def _light_placement(light: Light) -> dict:
-    """``lighting.light_placement(light)``, kept per Light object."""
-    found = _placements.get(id(light))
+def _light_inputs(light: Light) -> tuple:
+    """(``lighting.light_placement(light)``, ``lighting.light_bindings(light)``), kept per
+    Light object."""
+    found = _light_values.get(id(light))
     if found is None or found[0] is not light:
-        found = _placements[id(light)] = (light, lighting.light_placement(light))
-        if len(_placements) > _PROGRAM_CACHE_SIZE:
-            _placements.popitem(last=False)
-    return found[1]
+        found = _light_values[id(light)] = (light, lighting.light_placement(light),
+                                            lighting.light_bindings(light))
+        if len(_light_values) > _PROGRAM_CACHE_SIZE:
+            _light_values.popitem(last=False)
+    return found[1:]
 
 
-def _described(light: Light) -> tuple:
-    """What a light's program depends on: all but its placement (see ``placement``)."""
-    return (light.kind, light.power, light.color, light.spot_size, light.spot_blend)
+def light_settings(lights) -> dict:
+    """The traced values of a program made by ``_program`` for these lights: each light's
+    colour, cone and cone slope as ``lighting.light_bindings`` folds them from its power,
+    colour, spot size and blend (``lighting.LIGHT_SETTINGS_OUTPUTS``). They are traced as
+    the look's parameters are, so a light's power or colour changed compiles nothing."""
+    values = {}
+    for index, light in enumerate(lights):
+        settings = _light_inputs(light)[1]
+        for name in lighting.LIGHT_SETTINGS_OUTPUTS:
+            values[placement_input(name, index)] = settings[name]
+    return values
 
 
 def _shared_bindings(look: Look, view: View | None, placed: bool = True,
@@ -144,18 +156,20 @@ def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
                           term: ir.Expr | None = None) -> ir.Expr:
     """One light's term of the shading (no ambient), as a color expression. placed False:
     the light's and viewer's placement are inputs (``placement_input(name, index)``).
-    traced: the look's parameters are inputs (see ``_shared_bindings``). term: which of
-    the model's per_light terms (default: its radiance)."""
+    traced: the look's parameters are inputs (see ``_shared_bindings``), and with placed
+    False the light's settings too (``light_settings``). term: which of the model's
+    per_light terms (default: its radiance)."""
     term = look.model.radiance if term is None else term
     values = {**_shared_bindings(look, view, placed, traced), **lighting.light_bindings(light)}
     if placed:
         return substitute(term, values)
-    for name in lighting.LIGHT_PLACEMENT:
+    left = lighting.LIGHT_PLACEMENT + (lighting.LIGHT_SETTINGS_OUTPUTS if traced else ())
+    for name in left:
         del values[name]
     term = substitute(term, values)
     types = ir.inputs_of([term])
     return ir.replace_inputs([term], {name: ir.inp(placement_input(name, index), types[name])
-                                      for name in lighting.LIGHT_PLACEMENT if name in types})[0]
+                                      for name in left if name in types})[0]
 
 
 def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True,
@@ -233,10 +247,13 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
              for name, value in uniforms.items()}
     model = look.model
     bands = _bands(look)
-    key = (model.id, model.path, model.radiance, model.ambient, tuple(map(_described, lights)),
-           None if view is None else view.orthographic, with_normal_length, unit_normals,
-           shadowed, term_of, tuple(zeros.values()), tuple(bands.items()))
+    key = (model.id, model.path, model.radiance, model.ambient,
+           tuple(light.kind for light in lights), None if view is None else view.orthographic,
+           with_normal_length, unit_normals, shadowed, term_of, tuple(zeros.values()),
+           tuple(bands.items()))
     parameters = {n: v for n, v in look.bindings().items() if n not in bands}
+    parameters.update(light_settings(lights if term_of is None
+                                     else lights[term_of:term_of + 1]))
     inputs = {**uniforms, **parameters}
     variants = _programs.get(key)
     if variants is not None:
