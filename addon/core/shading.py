@@ -7,11 +7,11 @@ float64 on request through ``dtype``):
 
 The model and its parameters come bound as a :class:`~.looks.Look` (validated once, where
 it is made); the public entry points also take a model and a ``params`` dict and bind them
-there. Every model's formula is specialised for the look, lights and view (constants
-folded, zero terms dropped), compiled into a :class:`~.program.Program` and run over all
-points in chunks. A program is kept per *structure* (model, lights' kinds, the view's
-kind, the placement's exact zeros) with the parameters traced (``program.Trace``): a
-new parameter value that keeps the program's shape (the same zero coefficients, the same
+there. Every model's formula is specialised for the look, lights and view
+(``expressions``; constants folded, zero terms dropped), compiled into a
+:class:`~.program.Program` and run over all points in chunks. A program is kept per *structure* (model, lights' kinds, the view's
+kind, the placement's exact zeros) with the parameters and the lights' settings traced
+(``program.Trace``): a new value that keeps the program's shape (the same zero coefficients, the same
 integer exponent, the same branches) runs it again with its constants recomputed, and
 compiles nothing. Output colors are linear radiance, always finite and >= 0: a point
 with a non-finite position or normal, a zero normal, or a non-finite result is black and
@@ -27,13 +27,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry, ir, lighting, models
+from . import geometry, ir, lighting
 from .lighting import Light, View
 from .looks import Look, bind
 from .numerics import DEFAULT_CHUNK
+from .expressions import (VARYING, colour_bands, frame_invariant, light_settings,
+                          light_term_expression, placement, placement_input,
+                          radiance_expression, shared_bindings, substitute, visibility_input)
 from .program import Lowering, Program, Trace, compile_shortest
 
-VARYING = {"P": 3, "normal": 3}
+#: The expressions' names, named here too (shading's callers import them from here)
+__all__ = ["ShadeResult", "VARYING", "compile_program", "evaluate_expressions",
+           "frame_invariant", "inside_cone", "light_settings", "light_term_expression",
+           "light_term_nonzero", "placement", "placement_input", "radiance_expression",
+           "radiance_vanishes_without_light", "shade_corners", "shade_flat", "shade_gouraud",
+           "shade_points", "spot_groups", "substitute", "visibility_input"]
+
 #: Structures kept (model, lights, the view's kind, the normals' options, ...), the least
 #: recently used evicted first: a scene has a few (the pass's, each spot group's, the
 #: shadows' per-light terms); 64 is what the cache held before structures, of programs of
@@ -68,146 +77,6 @@ class ShadeResult:
     groups: list = field(default_factory=list)
     outside: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
-
-
-def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
-    """``expr`` with the named inputs replaced by constants (folding what becomes constant)."""
-    types = ir.inputs_of([expr])
-    constants = {name: ir.const(value, types[name]) for name, value in values.items()
-                 if name in types}
-    return ir.replace_inputs([expr], constants)[0]
-
-
-def visibility_input(index: int) -> str:
-    """The name of the varying input that carries light ``index``'s visibility."""
-    return f"visibility_{index}"
-
-
-def placement_input(name: str, index: int) -> str:
-    """The input that carries light ``index``'s prelude input ``name`` in a program made
-    by ``_program``: a placement's (a uniform, see ``placement``) or a light setting's (a
-    traced value, see ``light_settings``)."""
-    return f"{name}_{index}"
-
-
-def placement(lights, view: View | None) -> dict:
-    """The uniform values of a program made by ``_cached_program`` for these lights and
-    view: each light's position and axis (``lighting.light_placement``), the viewer's."""
-    values = {} if view is None else {
-        name: lighting.view_bindings(view)[name] for name in lighting.VIEW_PLACEMENT}
-    for index, light in enumerate(lights):
-        for name, value in _light_inputs(light)[0].items():
-            values[placement_input(name, index)] = value
-    return values
-
-
-#: id(light) -> (light, its placement, its settings): the pass reuses its Light objects
-#: while they are unchanged, so each pass finds its lights here (7 us a light for the
-#: placement, 60 for the settings' folding); at most _PROGRAM_CACHE_SIZE, oldest first out
-_light_values: "OrderedDict[int, tuple]" = OrderedDict()
-
-
-def _light_inputs(light: Light) -> tuple:
-    """(``lighting.light_placement(light)``, ``lighting.light_bindings(light)``), kept per
-    Light object."""
-    found = _light_values.get(id(light))
-    if found is None or found[0] is not light:
-        found = _light_values[id(light)] = (light, lighting.light_placement(light),
-                                            lighting.light_bindings(light))
-        if len(_light_values) > _PROGRAM_CACHE_SIZE:
-            _light_values.popitem(last=False)
-    return found[1:]
-
-
-def light_settings(lights) -> dict:
-    """The traced values of a program made by ``_program`` for these lights: each light's
-    colour, cone and cone slope as ``lighting.light_bindings`` folds them from its power,
-    colour, spot size and blend (``lighting.LIGHT_SETTINGS_OUTPUTS``). They are traced as
-    the look's parameters are, so a light's power or colour changed compiles nothing."""
-    values = {}
-    for index, light in enumerate(lights):
-        settings = _light_inputs(light)[1]
-        for name in lighting.LIGHT_SETTINGS_OUTPUTS:
-            values[placement_input(name, index)] = settings[name]
-    return values
-
-
-def _shared_bindings(look: Look, view: View | None, placed: bool = True,
-                     traced: bool = False) -> dict:
-    """view None: the view direction varies per point (the varying ``view_vector``, unit,
-    towards the viewer, with view_w = 0), as for the hits of traced rays. placed False:
-    the viewer's placement is left an input (a uniform, see ``placement``). traced: the
-    look's parameters are left inputs too (bound as a ``program.Trace`` when lowering)."""
-    view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
-    if not placed:
-        view_values = {k: v for k, v in view_values.items() if k not in lighting.VIEW_PLACEMENT}
-    return {**_bands(look), **view_values} if traced else {**look.bindings(), **view_values}
-
-
-def _bands(look: Look) -> dict:
-    """The look's colour bands (``inputs`` type colorband): tables, not numbers a trace can
-    follow, so they are bound as constants and a different band is another structure."""
-    inputs = look.model.inputs
-    return {n: v for n, v in look.bindings().items() if inputs[n].type == "colorband"}
-
-
-def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
-                          placed: bool = True, traced: bool = False,
-                          term: ir.Expr | None = None) -> ir.Expr:
-    """One light's term of the shading (no ambient), as a color expression. placed False:
-    the light's and viewer's placement are inputs (``placement_input(name, index)``).
-    traced: the look's parameters are inputs (see ``_shared_bindings``), and with placed
-    False the light's settings too (``light_settings``). term: which of the model's
-    per_light terms (default: its radiance)."""
-    term = look.model.radiance if term is None else term
-    values = {**_shared_bindings(look, view, placed, traced), **lighting.light_bindings(light)}
-    if placed:
-        return substitute(term, values)
-    left = lighting.LIGHT_PLACEMENT + (lighting.LIGHT_SETTINGS_OUTPUTS if traced else ())
-    for name in left:
-        del values[name]
-    term = substitute(term, values)
-    types = ir.inputs_of([term])
-    return ir.replace_inputs([term], {name: ir.inp(placement_input(name, index), types[name])
-                                      for name in left if name in types})[0]
-
-
-def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True,
-                        traced: bool = False) -> ir.Expr:
-    """The whole shading of one point as one color expression: ambient + sum over lights.
-
-    shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
-    (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
-    only place where shadows enter the shading; ambient is never multiplied.
-    placed: False leaves the lights' and viewer's placement as inputs (``placement``).
-    traced: the look's parameters are left inputs too.
-    """
-    model = look.model
-    shared = _shared_bindings(look, view, placed, traced)
-    ambient = substitute(model.ambient, shared)
-    if model.result is None:
-        return _light_sum(look, lights, view, shadowed, placed, traced, model.radiance, ambient)
-    # The model's result formula, fed the sums over the lights of the terms it reads
-    result = substitute(model.result, shared)
-    read = ir.inputs_of([result])
-    sums = {models.AMBIENT_LIGHT: ambient}
-    for name, term in model.terms.names.items():
-        if models.summed_input(name) in read:
-            zero = ir.const(0.0) if term.type == ir.SCALAR else ir.const((0.0,) * 3, term.type)
-            sums[models.summed_input(name)] = _light_sum(look, lights, view, shadowed, placed,
-                                                         traced, term, zero)
-    return ir.replace_inputs([result], sums)[0]
-
-
-def _light_sum(look, lights, view, shadowed, placed, traced, term, total):
-    """``total`` plus the per-light ``term`` of every light (times its visibility where
-    shadowed)."""
-    for index, light in enumerate(lights):
-        value = light_term_expression(look, light, view, index, placed, traced, term)
-        if index in shadowed:
-            value = ir.make("mul", value, ir.inp(visibility_input(index), ir.SCALAR))
-        total = ir.make("add", total, value)
-    return total
 
 
 #: structure key -> [(the Model its programs were made for, a program), ...] (its variants,
@@ -246,7 +115,7 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
     zeros = {name: tuple(0.0 if c == 0 else None for c in value)
              for name, value in uniforms.items()}
     model = look.model
-    bands = _bands(look)
+    bands = colour_bands(look)
     key = (model.id, model.path, model.radiance, model.ambient,
            tuple(light.kind for light in lights), None if view is None else view.orthographic,
            with_normal_length, unit_normals, shadowed, term_of, tuple(zeros.values()),
@@ -498,36 +367,13 @@ MAX_CULLED_SPOTS = 16
 _vanishes_without_light: "OrderedDict[tuple, list]" = OrderedDict()
 
 
-_frame_invariant: dict = {}
-
-
-def frame_invariant(model) -> bool:
-    """True when the model reads the position P only through the prelude's vectors to the
-    lights and the viewer (every bundled model): its shading is then the same in any frame
-    that keeps lengths, angles and handedness, so an object under a rotation and a
-    translation can be shaded in its own space (``transform.Transform.rigid``). A model
-    that reads P itself (a world-space pattern) is shaded in world space."""
-    found = _frame_invariant.get(id(model))
-    if found is None or found[0] is not model:
-        position = ir.inp("P", ir.VECTOR)
-        names = lighting.prelude().names
-        relative = {id(node) for node in ir.walk([names["V"], names["to_light"]])
-                    if any(a is position for a in node.args)}
-        invariant = all(id(node) in relative or not any(a is position for a in node.args)
-                        for node in ir.walk([model.radiance, model.ambient]))
-        if len(_frame_invariant) > _PROGRAM_CACHE_SIZE:
-            _frame_invariant.clear()
-        found = _frame_invariant[id(model)] = (model, invariant)
-    return found[1]
-
-
 def radiance_vanishes_without_light(look: Look) -> bool:
     """True when a light of zero color contributes exactly zero (it does for every bundled
     model: radiance is a multiple of E), so a light can be left out where it gives no
     light. Checked by folding, the parameters traced: once per model and shape of its
     parameters (``program.Trace``), not per value."""
     model = look.model
-    bands = _bands(look)
+    bands = colour_bands(look)
     key = (model.id, model.path, model.radiance, model.ambient, tuple(bands.items()))
     parameters = {n: v for n, v in look.bindings().items() if n not in bands}
     variants = _vanishes_without_light.get(key)
@@ -682,7 +528,7 @@ def evaluate_expressions(look, exprs, positions, normals, view_directions,
     if cached is not None:
         _expression_programs.move_to_end(key)
     if cached is None or cached[0] is not look.model:
-        shared = _shared_bindings(look, None)
+        shared = shared_bindings(look, None)
         lowering = Lowering(varying={**VARYING, "view_vector": 3})
         components, widths = [], []
         for expr in exprs:
