@@ -9,7 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .operations import KERNELS, UFUNCS, divide_nonnegative
+from .kernels import KERNELS, UFUNCS, divide_nonnegative
 
 
 class Run:
@@ -55,7 +55,7 @@ class Run:
 
 
 #: numpy 2.4 deprecates a positional out for these two (a later numpy refuses it): they run
-#: as their KERNELS, with out= (operations.KERNELS["max"], ["min"]).
+#: as their KERNELS, with out= (KERNELS["max"], ["min"]).
 _KEYWORD_OUT = (np.maximum, np.minimum)
 
 

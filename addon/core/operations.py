@@ -12,6 +12,7 @@ Divide), the normalize of a zero vector is the zero vector (Vector Math > Normal
     Components                     each operation on tuples of components (1 for a scalar,
                                    3 for a vector or color) in terms of scalar operations
     UFUNCS, KERNELS                the scalar operations on numpy arrays, into a buffer
+                                   (defined in ``core.kernels``)
     divide_nonnegative             KERNELS' div for a divisor that cannot be negative
     walk(roots, children)          a DAG's nodes, children before parents
 
@@ -36,6 +37,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+# the array semantics of each operation (named here too: its callers import them from here)
+from .kernels import KERNELS, POW_FRACTIONAL_NEGATIVE_BASE, UFUNCS, divide_nonnegative
+
+__all__ = ["KERNELS", "UFUNCS", "divide_nonnegative"]
 
 SCALAR, VECTOR, COLOR = "scalar", "vector", "color"
 TYPES = (SCALAR, VECTOR, COLOR)
@@ -118,7 +124,6 @@ OPERATIONS = {op.name: op for op in (
 SCALAR_OPERATIONS = ("pow", "sqrt", "exp", "log", "gt", "lt", "eq",
                      "floor", "fmod", "acos", "sin", "cos", "tan")
 
-_POW_FRACTIONAL_NEGATIVE_BASE = 0.0  # Blender's safe_powf
 
 
 # --------------------------------------------------------------------------------------
@@ -160,7 +165,7 @@ def scalar_value_quiet(op: str, *a: float) -> float:
     if op == "pow":
         base, exponent = a
         if base < 0 and exponent != int(exponent):
-            return _POW_FRACTIONAL_NEGATIVE_BASE
+            return POW_FRACTIONAL_NEGATIVE_BASE
         return float(np.power(x(base), exponent))
     if op == "gt":
         return 1.0 if a[0] > a[1] else 0.0
@@ -493,115 +498,6 @@ _BLENDS = {
     "color": _hsv_blend("color"),
     "soft_light": _per_channel(_soft_light),
     "linear_light": _per_channel(_linear_light),
-}
-
-
-# --------------------------------------------------------------------------------------
-# On arrays: each scalar operation into a buffer, as the numpy backend runs it
-# --------------------------------------------------------------------------------------
-
-# Each operation may write into the buffer of one of its arguments (the allocator reuses
-# buffers at their last use), so masks are taken before the output is written.
-
-def _safe_divide(out, mask, a, b):
-    np.equal(b, 0, out=mask)
-    np.divide(a, b, out=out)
-    if mask.any():  # rare: skip the masked copy when no divisor is zero
-        np.copyto(out, 0, where=mask)
-
-
-def divide_nonnegative(out, mask, a, b):
-    """_safe_divide for a divisor known to be >= 0 or NaN (a length, a sum of squares): one
-    reduction (its minimum) says whether any is 0, instead of a mask and its test."""
-    if np.minimum.reduce(b) > 0:  # False for a NaN too: that chunk takes the masked path
-        np.divide(a, b, out=out)
-    else:
-        _safe_divide(out, mask, a, b)
-
-
-def _safe_sqrt(out, mask, a):
-    np.maximum(a, 0, out=out)
-    np.sqrt(out, out=out)
-
-
-def _safe_log(out, mask, a):
-    np.less_equal(a, 0, out=mask)
-    np.log(a, out=out)
-    np.copyto(out, 0, where=mask)
-
-
-def _power(out, mask, a, b):
-    if isinstance(b, np.generic) or b.size == 1:  # a constant, or a run's uniform
-        b = b if isinstance(b, np.generic) else b.reshape(-1)[0]
-        fractional = bool(b != np.floor(b))  # as the array case: inf is not, NaN is
-        if fractional:
-            # a^b = exp(b log a) for a >= 0 (log 0 = -inf gives 0 for b > 0 and inf for
-            # b < 0, as pow does; a < 0 is masked to 0 below): numpy's float32 pow is a
-            # scalar loop, 14 ns a point on numpy 1.26 and 8 on 2.3 against 3 and 2.4 for
-            # the three vectorized passes, within a few ulps of b log a of pow's value
-            np.less(a, 0, out=mask)
-            np.log(a, out=out)
-            np.multiply(out, b, out=out)
-            np.exp(out, out=out)
-            np.copyto(out, _POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
-            return
-    else:
-        fractional = True
-        np.logical_and(np.less(a, 0), b != np.floor(b), out=mask)
-    np.power(a, b, out=out)
-    if fractional:
-        np.copyto(out, _POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
-
-
-def _safe_fmod(out, mask, a, b):
-    np.equal(b, 0, out=mask)
-    np.fmod(a, b, out=out)
-    if mask.any():
-        np.copyto(out, 0, where=mask)
-
-
-def _safe_acos(out, mask, a):
-    np.clip(a, -1, 1, out=out)
-    np.arccos(out, out=out)
-
-
-def _select(out, mask, c, a, b):
-    if out is a:  # keep a where c != 0, take b elsewhere
-        np.equal(c, 0, out=mask)
-        np.copyto(out, b, where=mask)
-    else:
-        np.not_equal(c, 0, out=mask)
-        out[...] = b
-        np.copyto(out, a, where=mask)
-
-
-#: Operations that are one numpy ufunc, called as ufunc(*args, out=buffer).
-UFUNCS = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "neg": np.negative,
-          "max": np.maximum, "min": np.minimum, "abs": np.absolute, "gt": np.greater,
-          "lt": np.less, "eq": np.equal, "floor": np.floor, "sin": np.sin, "cos": np.cos,
-          "tan": np.tan}
-
-#: Every scalar operation as kernel(out, mask, *args): ``out`` the result's buffer, ``mask``
-#: a bool buffer of the same length to use as scratch.
-KERNELS = {
-    "add": lambda out, m, a, b: np.add(a, b, out=out),
-    "sub": lambda out, m, a, b: np.subtract(a, b, out=out),
-    "mul": lambda out, m, a, b: np.multiply(a, b, out=out),
-    "div": _safe_divide,
-    "neg": lambda out, m, a: np.negative(a, out=out),
-    "max": lambda out, m, a, b: np.maximum(a, b, out=out),
-    "min": lambda out, m, a, b: np.minimum(a, b, out=out),
-    "abs": lambda out, m, a: np.absolute(a, out=out),
-    "sqrt": _safe_sqrt,
-    "exp": lambda out, m, a: np.exp(a, out=out),
-    "log": _safe_log,
-    "pow": _power,
-    "gt": lambda out, m, a, b: np.greater(a, b, out=out),
-    "lt": lambda out, m, a, b: np.less(a, b, out=out),
-    "eq": lambda out, m, a, b: np.equal(a, b, out=out),
-    "select": _select,
-    "fmod": _safe_fmod,
-    "acos": _safe_acos,
 }
 
 
