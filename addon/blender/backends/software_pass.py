@@ -267,9 +267,29 @@ def _corner_colors(face_rgba, face_offsets) -> np.ndarray:
     return np.repeat(face_rgba, sizes, axis=0)
 
 
+#: Points up to which the pass keeps its RGBA buffer between passes (32 MiB): a fresh
+#: buffer of 1M points costs 0.4-1.3 ms of page faults and the alpha column's strided
+#: write, 5-10 % of a Lambert pass; a larger pass allocates its own each time.
+RGBA_KEPT_POINTS = 1 << 21
+
+#: [the kept buffer (alpha 1 in every row: the core writes columns 0-2), whether this
+#: pass has handed it out already]
+_rgba: list = [None, False]
+
+
 def _rgba_buffer(n) -> np.ndarray:
+    """(n, 4) float32 with alpha 1 for one core call: the first call of a pass takes rows
+    of the kept buffer (see RGBA_KEPT_POINTS), the others a buffer of their own (all of a
+    pass's colours are written into Blender after its last call; ``_shade_jobs`` hands the
+    kept one out again at the next pass)."""
+    kept, taken = _rgba
+    if not taken and kept is not None and len(kept) >= n:
+        _rgba[1] = True
+        return kept[:n]
     out = np.empty((n, 4), np.float32)
     out[:, 3] = 1.0
+    if not taken and n <= RGBA_KEPT_POINTS:
+        _rgba[:] = [out, True]
     return out
 
 
@@ -555,6 +575,7 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
     look, lights and view. Fills each job's colors and report; the shade and transform
     times of a batch are shared out by points."""
     groups: dict[bool, list] = {}
+    _rgba[1] = False  # the last pass's colours are written: its buffer is free again
     for job in jobs:
         if _in_own_space(job, look, caster):
             t = time.perf_counter()
