@@ -98,8 +98,8 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
              shadowed=(), term_of=None, uniforms=None) -> tuple:
     """(program, its uniform values): compile_program, optionally with one more output:
     the normal's squared length (already computed by normalize, so it costs no
-    operation), which is how shade_points finds zero normals without another pass over
-    the points. shadowed: see radiance_expression. term_of: a light index: the program of
+    operation), which is how shade_points finds zero normals that are not unit length
+    without another pass over the points. shadowed: see radiance_expression. term_of: a light index: the program of
     that light's term alone. view None: the view direction is the varying
     ``view_vector``. uniforms: ``placement`` of these lights (or of ``lights[term_of]``)
     and view, when the caller has it already.
@@ -186,6 +186,13 @@ def _finite_nonnegative(array) -> bool:
     return bool(np.maximum.reduce(array, axis=None) < np.inf)
 
 
+def _no_zero_normal(block, rows: bool) -> bool:
+    """True when no normal of ``block`` ((3, n) with ``rows``, else (n, 3)) is zero in all
+    three components: at once when no component is zero at all (4 us for 32k points: what
+    nearly every curved mesh gives), else row by row."""
+    return bool(block.all()) or bool(np.any(block != 0, axis=0 if rows else 1).all())
+
+
 class _Store:
     """``shade_points``' store, per chunk while its values are in cache: clamp the colours
     at 0 (but for the outputs that cannot be negative), write them into ``colors`` column
@@ -219,12 +226,16 @@ class _Store:
         chunk_colors = self.colors[start:stop]
         for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
             chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
-        length2 = values[3]  # n.n: finite and non-zero for every good normal
-        p, n = ((self.positions[:, start:stop].T, self.normals[:, start:stop].T) if self.rows
-                else (self.positions[start:stop], self.normals[start:stop]))
+        # n.n, when the program gives it: finite and non-zero for every good normal
+        length2 = values[3] if len(values) > 3 else None
+        block = self.normals[:, start:stop] if self.rows else self.normals[start:stop]
+        p, n = ((self.positions[:, start:stop].T, block.T) if self.rows
+                else (self.positions[start:stop], block))
         if isinstance(length2, np.ndarray):  # >= 0 or NaN: its minimum > 0 has no zero
             normals_good = (bool(np.minimum.reduce(length2) > 0)
                             and _finite_nonnegative(length2))
+        elif length2 is None:  # unit normals: read from the normals themselves
+            normals_good = _finite(block) and _no_zero_normal(block, self.rows)
         else:
             normals_good = _finite(n)
         if not (finite and normals_good and _finite(p)):
@@ -334,7 +345,9 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
     started = time.perf_counter()
-    program, values = _program(look, tuple(used), view, with_normal_length=True,
+    # normals not unit: normalize computes n.n, its output costs no operation; unit ones
+    # are checked by the store instead of 5 operations a point
+    program, values = _program(look, tuple(used), view, with_normal_length=not unit_normals,
                                unit_normals=unit_normals, shadowed=shadowed)
     compiled = time.perf_counter()
     if out is None:

@@ -148,3 +148,20 @@ def test_flat_shades_each_face_at_its_centroid_with_its_normal():
     points = shading.shade_points(Look(LAMBERT), centroids, normals, [light], VIEW)
     np.testing.assert_allclose(flat.colors, points.colors, rtol=1e-6)
     assert flat.colors.shape == (2, 3) and flat.colors[1].tolist() == [0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("rows", [False, True])
+def test_unit_normals_find_zero_and_bad_normals_without_their_length(rows):
+    light = Light("POINT", 1000.0, position=(0.0, 0.0, 2.0))
+    # axis-aligned normals (zero components, not zero normals), a zero one, a NaN one
+    normals = np.float32([[0, 0, 1], [1, 0, 0], [0, 0, 0], [0, np.nan, 0], [0, -1, 0]])
+    positions = np.zeros((5, 3), np.float32)
+    look = Look(LAMBERT, {"ambient": (0.25, 0.25, 0.25)})
+    taken = (positions.T.copy(), normals.T.copy()) if rows else (positions, normals)
+    result = shading.shade_points(look, *taken, [light], VIEW, unit_normals=True, rows=rows)
+    assert result.bad_rows.tolist() == [2, 3]
+    assert result.colors[[0, 1, 4], 0].tolist() == [
+        np.float32(0.25 + _lambert(1000, 0.8, 2, 1.0)), 0.25, 0.25]
+    with_length = shading._cached_program(look, (light,), VIEW, with_normal_length=True,
+                                          unit_normals=True)
+    assert len(with_length.steps) == result.operations + 5  # n.n: 3 mul + 2 add
