@@ -16,9 +16,9 @@ class Run:
     """One ``Program.run``: its chunks, lane by lane (a lane: a workspace and a contiguous
     share of the chunks)."""
 
-    def __init__(self, program, inputs, count, chunk, rows, out, on_chunk):
+    def __init__(self, program, inputs, count, chunk, rows, out, on_chunk, staged=False):
         self.program, self.inputs, self.count, self.chunk = program, inputs, count, chunk
-        self.rows, self.out, self.on_chunk = rows, out, on_chunk
+        self.rows, self.out, self.on_chunk, self.staged = rows, out, on_chunk, staged
         self.columns = min(out.shape[1], len(program.outputs)) if out is not None else 0
         self.uniform_outputs = ()  # (column, float of dtype's rounding), set once per run
 
@@ -48,7 +48,10 @@ class Run:
             for function, args in steps:
                 function(*args)
             if on_chunk is not None:
-                on_chunk(start, stop, values)
+                if self.staged:
+                    on_chunk(start, stop, values, staging)
+                else:
+                    on_chunk(start, stop, values)
                 continue
             for column in range(self.columns):
                 self.out[start:stop, column] = values[column]

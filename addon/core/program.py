@@ -221,7 +221,7 @@ class Program:
     def run(self, inputs: dict[str, np.ndarray], count: int, dtype=np.float32,
             chunk: int = 16384, *, out: np.ndarray | None = None,
             on_chunk=None, rows: bool = False, uniforms: dict | None = None,
-            threads: int = 1, values: list | None = None) -> np.ndarray:
+            threads: int = 1, values: list | None = None, staged: bool = False) -> np.ndarray:
         """Evaluate over ``count`` points. inputs: name -> (count, k) arrays of ``dtype``,
         or with ``rows`` (k, count): one contiguous row per component.
 
@@ -229,7 +229,10 @@ class Program:
         columns take the first m outputs. With ``on_chunk(start, stop, values)`` the caller
         takes each chunk's output values (arrays or floats, still in cache) and stores them
         itself; nothing is written to ``out``. Non-finite values are left as they are: the
-        caller decides what a bad point becomes.
+        caller decides what a bad point becomes. staged: ``on_chunk`` also takes the
+        chunk's staged inputs, ``on_chunk(start, stop, values, staging)``: name -> (k,
+        chunk) rows of the program's varying inputs (``varying``), whose first stop - start
+        columns are this chunk's points, contiguous and still in cache.
 
         Each chunk's inputs are first copied into contiguous per-component rows (one
         strided copy, then every use is a contiguous read), and the chunk's operations are
@@ -258,7 +261,7 @@ class Program:
         starts = range(0, count, chunk)
         lanes = max(1, min(int(threads), len(starts)))
         spaces = [chunks.workspace(self, chunk, dtype, widths, lane) for lane in range(lanes)]
-        run = chunks.Run(self, inputs, count, chunk, rows, out, on_chunk)
+        run = chunks.Run(self, inputs, count, chunk, rows, out, on_chunk, staged)
         # numpy's error state is per thread: this one's once for the uniforms' rounding
         # (a value beyond dtype's range becomes inf quietly) and its own chunks
         with np.errstate(all="ignore"):

@@ -186,11 +186,11 @@ def _finite_nonnegative(array) -> bool:
     return bool(np.maximum.reduce(array, axis=None) < np.inf)
 
 
-def _no_zero_normal(block, rows: bool) -> bool:
-    """True when no normal of ``block`` ((3, n) with ``rows``, else (n, 3)) is zero in all
-    three components: at once when no component is zero at all (4 us for 32k points: what
-    nearly every curved mesh gives), else row by row."""
-    return bool(block.all()) or bool(np.any(block != 0, axis=0 if rows else 1).all())
+def _no_zero_normal(rows) -> bool:
+    """True when no normal of ``rows`` ((3, n): x, y, z) is zero in all three components:
+    at once when no component is zero at all (8 us for 32k points), else by the three
+    rows' or (8 us more; a mesh's normals often have exact zero components)."""
+    return bool(rows.all()) or bool(np.any(rows != 0, axis=0).all())
 
 
 class _Store:
@@ -207,12 +207,12 @@ class _Store:
         self.bad_rows: list = []
         self.seconds = 0.0  # with threads: summed over them (for a profile only)
 
-    def __call__(self, start, stop, values):
+    def __call__(self, start, stop, values, staging):
         begun = time.perf_counter()
-        self._store(start, stop, values)
+        self._store(start, stop, values, staging)
         self.seconds += time.perf_counter() - begun
 
-    def _store(self, start, stop, values):
+    def _store(self, start, stop, values, staging):
         rgb = values[:3]
         finite, seen = True, set()
         for column, v in enumerate(rgb):
@@ -228,17 +228,23 @@ class _Store:
             chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
         # n.n, when the program gives it: finite and non-zero for every good normal
         length2 = values[3] if len(values) > 3 else None
-        block = self.normals[:, start:stop] if self.rows else self.normals[start:stop]
-        p, n = ((self.positions[:, start:stop].T, block.T) if self.rows
-                else (self.positions[start:stop], block))
+        p, n = ((self.positions[:, start:stop].T, self.normals[:, start:stop].T) if self.rows
+                else (self.positions[start:stop], self.normals[start:stop]))
+        # the checks read the program's staged rows where it has them (contiguous, in
+        # cache); a model that reads no P or no normal has none of them
+        count = stop - start
+        p_rows = staging["P"][:, :count] if "P" in staging else p
         if isinstance(length2, np.ndarray):  # >= 0 or NaN: its minimum > 0 has no zero
             normals_good = (bool(np.minimum.reduce(length2) > 0)
                             and _finite_nonnegative(length2))
-        elif length2 is None:  # unit normals: read from the normals themselves
-            normals_good = _finite(block) and _no_zero_normal(block, self.rows)
+        elif length2 is None and "normal" in staging:  # unit normals: from their rows
+            n_rows = staging["normal"][:, :count]
+            normals_good = _finite(n_rows) and _no_zero_normal(n_rows)
+        elif length2 is None:
+            normals_good = _finite(n) and bool(np.any(n != 0, axis=1).all())
         else:
             normals_good = _finite(n)
-        if not (finite and normals_good and _finite(p)):
+        if not (finite and normals_good and _finite(p_rows)):
             good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
                     & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
             chunk_colors[~good] = 0
@@ -346,7 +352,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         inputs[visibility_input(new_index)] = values
     started = time.perf_counter()
     # normals not unit: normalize computes n.n, its output costs no operation; unit ones
-    # are checked by the store instead of 5 operations a point
+    # are checked by the store from their staged rows instead of 5 operations a point
     program, values = _program(look, tuple(used), view, with_normal_length=not unit_normals,
                                unit_normals=unit_normals, shadowed=shadowed)
     compiled = time.perf_counter()
@@ -360,7 +366,7 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         colors = out[:, :3]
     store = _Store(colors, positions, normals, rows, program.never_negative)
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, values=values,
-                threads=threads)
+                threads=threads, staged=True)
     finished = time.perf_counter()
     bad = np.concatenate(store.bad_rows) if store.bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)

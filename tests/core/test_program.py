@@ -60,6 +60,11 @@ def test_chunks_rows_out_and_on_chunk():
     assert seen == [(0, 4, [-0.0, -1.0, -2.0, -3.0]), (4, 8, [-4.0, -5.0, -6.0, -7.0]),
                     (8, 10, [-8.0, -9.0])]
     assert program.run({"x": x[:0, None]}, 0).shape == (0, 2)
+    staged = []
+    program.run({"x": x[:, None]}, 10, chunk=4, staged=True,
+                on_chunk=lambda start, stop, values, staging: staged.append(
+                    staging["x"][0, :stop - start].tolist()))
+    assert staged == [[0.0, 1.0, 2.0, 3.0], [4.0, 5.0, 6.0, 7.0], [8.0, 9.0]]
 
 
 def test_threads_give_the_same_values_bit_for_bit():

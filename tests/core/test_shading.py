@@ -151,7 +151,8 @@ def test_flat_shades_each_face_at_its_centroid_with_its_normal():
 
 
 @pytest.mark.parametrize("rows", [False, True])
-def test_unit_normals_find_zero_and_bad_normals_without_their_length(rows):
+def test_unit_normals_find_zero_and_bad_normals(rows):
+    """Without computing n.n per point: from the normals' staged rows, either layout."""
     light = Light("POINT", 1000.0, position=(0.0, 0.0, 2.0))
     # axis-aligned normals (zero components, not zero normals), a zero one, a NaN one
     normals = np.float32([[0, 0, 1], [1, 0, 0], [0, 0, 0], [0, np.nan, 0], [0, -1, 0]])
@@ -164,4 +165,4 @@ def test_unit_normals_find_zero_and_bad_normals_without_their_length(rows):
         np.float32(0.25 + _lambert(1000, 0.8, 2, 1.0)), 0.25, 0.25]
     with_length = shading._cached_program(look, (light,), VIEW, with_normal_length=True,
                                           unit_normals=True)
-    assert len(with_length.steps) == result.operations + 5  # n.n: 3 mul + 2 add
+    assert len(with_length.steps) == result.operations + 5  # 3 mul + 2 add
