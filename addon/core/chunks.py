@@ -9,7 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .kernels import KERNELS, UFUNCS, divide_nonnegative
+from .kernels import KERNELS, UFUNCS, divide_nonnegative, power_nonnegative
 
 
 class Run:
@@ -150,6 +150,8 @@ def bind(program, n, buffers, staging, masks, dtype, uniforms):
             # out positional: half the call's overhead of out=
             steps.append((ufunc, (*values, views[target])))
         else:
-            kernel = divide_nonnegative if index in program.nonnegative_div else KERNELS[op]
+            kernel = (divide_nonnegative if index in program.nonnegative_div
+                      else power_nonnegative if index in program.nonnegative_pow
+                      else KERNELS[op])
             steps.append((kernel, (views[target], mask, *values)))
     return steps, [get(s) for s in program.outputs]

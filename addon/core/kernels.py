@@ -65,6 +65,20 @@ def _power(out, mask, a, b):
         np.copyto(out, POW_FRACTIONAL_NEGATIVE_BASE, where=mask)
 
 
+def power_nonnegative(out, mask, a, b):
+    """_power for a base known to be >= 0 or NaN (max(n.h, 0), a length): no negative base
+    to mask, so a fractional uniform exponent is the three passes of exp(b log a) alone
+    (the mask's two passes skipped); the same values."""
+    if isinstance(b, np.generic) or b.size == 1:
+        b = b if isinstance(b, np.generic) else b.reshape(-1)[0]
+        if b != np.floor(b):  # as _power: inf is not fractional, NaN is
+            np.log(a, out=out)
+            np.multiply(out, b, out=out)
+            np.exp(out, out=out)
+            return
+    _power(out, mask, a, b)
+
+
 def _safe_fmod(out, mask, a, b):
     np.equal(b, 0, out=mask)
     np.fmod(a, b, out=out)

@@ -70,8 +70,11 @@ class Program:
     #: they skip the clamp at 0, which changes no result (NaN stays NaN either way)
     plain_sqrt: frozenset = frozenset()
     #: indices of 'div' steps whose divisor cannot be negative: the cheaper zero test of
-    #: operations.divide_nonnegative (same results)
+    #: kernels.divide_nonnegative (same results)
     nonnegative_div: frozenset = frozenset()
+    #: indices of 'pow' steps whose base cannot be negative: no mask for a negative base
+    #: (kernels.power_nonnegative, same results)
+    nonnegative_pow: frozenset = frozenset()
     #: indices of the outputs that cannot be negative (``_never_negative``: a clamp at 0
     #: changes nothing there)
     never_negative: frozenset = frozenset()
@@ -137,6 +140,8 @@ class Program:
                 program.plain_sqrt = program.plain_sqrt | {len(program.steps)}
             if node.op == "div" and never_negative(node.args[1]):
                 program.nonnegative_div = program.nonnegative_div | {len(program.steps)}
+            if node.op == "pow" and never_negative(node.args[0]):
+                program.nonnegative_pow = program.nonnegative_pow | {len(program.steps)}
             program.steps.append((node.op, args, target))
         program.outputs = [slot(c) for c in components]
         program.never_negative = frozenset(i for i, c in enumerate(components)

@@ -4,7 +4,8 @@ Blender node, as ``operations.scalar_value`` gives them on floats."""
 import numpy as np
 import pytest
 
-from addon.core.kernels import KERNELS, POW_FRACTIONAL_NEGATIVE_BASE, UFUNCS, divide_nonnegative
+from addon.core.kernels import (KERNELS, POW_FRACTIONAL_NEGATIVE_BASE, UFUNCS, divide_nonnegative,
+                                 power_nonnegative)
 from addon.core.operations import SCALAR_OPERATIONS, scalar_value
 
 F = np.float32
@@ -65,3 +66,13 @@ def test_select_keeps_a_where_the_condition_holds():
 def test_every_scalar_operation_has_a_kernel_and_ufuncs_are_kernels_too():
     assert set(SCALAR_OPERATIONS) <= set(KERNELS) | set(UFUNCS)
     assert set(UFUNCS) - {"floor", "sin", "cos", "tan"} <= set(KERNELS)
+
+
+@pytest.mark.parametrize("exponent", [F(0.37), F(3.0), F(np.inf), F(np.nan),
+                                      np.float32([0.5, 2.0, 1.5, 0.0])])
+def test_pow_of_a_nonnegative_base_is_pow_without_the_mask(exponent):
+    base = np.float32([0.0, 0.25, 2.0, np.nan])
+    fast, mask = np.empty(4, F), np.empty(4, bool)
+    with np.errstate(all="ignore"):
+        power_nonnegative(fast, mask, base, exponent)
+    np.testing.assert_array_equal(fast, _run("pow", base, exponent))
