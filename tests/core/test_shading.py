@@ -11,6 +11,9 @@ from addon.core import Light, View, bundled, shading
 from addon.core.looks import Look
 from addon.core.lowering import Lowering
 from addon.core.program import compile_shortest
+from tests.core import test_traced_parameters
+
+compiles = test_traced_parameters.compiles  # the fixture: how many programs shading compiles
 
 LAMBERT = bundled()["lambert"]
 VIEW = View(position=(0.0, -5.0, 5.0))
@@ -60,20 +63,6 @@ def test_the_colours_go_into_an_rgba_buffer_and_leave_its_alpha():
     with pytest.raises(ValueError, match="out must be"):
         shading.shade_points(Look(LAMBERT), np.zeros((3, 3), np.float32), normals, [light],
                              VIEW, out=np.empty((3, 4), np.float64))
-
-
-@pytest.fixture
-def compiles(monkeypatch):
-    count = [0]
-    original = shading.compile_shortest
-
-    def counting(*args, **kwargs):
-        count[0] += 1
-        return original(*args, **kwargs)
-
-    monkeypatch.setattr(shading, "compile_shortest", counting)
-    shading._programs.clear()
-    return count
 
 
 def _points(count=512):
