@@ -13,6 +13,8 @@ off its default, Blinn-Phong-like shininess fractional) found in the cache of pr
   ratio       traced / folded, medians of --rounds alternated runs
   lookup us   shading._program for a new value of the same shape: the structure's key,
               the uniform values, the guards (median of 200)
+  light us    the same for the lights' power and colour changed instead (their settings
+              are traced too; before, a light's energy changed compiled the program)
   compile ms  the same with the cache emptied first (what every new value cost before)
 """
 
@@ -70,8 +72,9 @@ def main():
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     inputs = {"P": 2 * normals, "normal": normals}
     print(f"numpy {np.__version__}, {n} points, 4 point lights, unit normals")
-    print("| model | steps | traced ms | folded ms | traced / folded | lookup us | compile ms |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| model | steps | traced ms | folded ms | traced / folded | lookup us | light us "
+          "| compile ms |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for model in bundled():
         options = {"with_normal_length": True, "unit_normals": True}
         shading._program(Look(model, nudged(model, 1.01)), LIGHTS, VIEW, **options)
@@ -94,6 +97,13 @@ def main():
             start = time.perf_counter()
             shading._program(value, LIGHTS, VIEW, **options)
             lookups.append(time.perf_counter() - start)
+        light_lookups = []
+        for i in range(200):
+            lights = tuple(Light("POINT", 1000.0 + i, color=(1.0, 0.9 - 1e-4 * i, 0.8),
+                                 position=light.position) for light in LIGHTS)
+            start = time.perf_counter()
+            shading._program(look, lights, VIEW, **options)
+            light_lookups.append(time.perf_counter() - start)
         compiles = []
         for i in range(3):
             shading._programs.clear()
@@ -102,7 +112,8 @@ def main():
             compiles.append(time.perf_counter() - start)
         print(f"| {model.id} | {len(traced.steps)} | {median['traced'] * 1e3:.2f} | "
               f"{median['folded'] * 1e3:.2f} | {median['traced'] / median['folded']:.3f} | "
-              f"{np.median(lookups) * 1e6:.0f} | {np.median(compiles) * 1e3:.1f} |", flush=True)
+              f"{np.median(lookups) * 1e6:.0f} | {np.median(light_lookups) * 1e6:.0f} | "
+              f"{np.median(compiles) * 1e3:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

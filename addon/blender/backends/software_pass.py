@@ -512,13 +512,30 @@ def _batch(jobs, frequency):
     offsets = np.array(offsets, np.int64)
     if len(jobs) == 1 and jobs[0].transform.identity:
         return (*_local(jobs[0], frequency), offsets, False)
-    points = np.empty((3, int(offsets[-1])), np.float32)
-    normals = np.empty_like(points)
+    points, normals = _rows("points", int(offsets[-1])), _rows("normals", int(offsets[-1]))
     for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
         local_points, local_normals = _local(job, frequency)
         job.transform.points(local_points, points[:, start:stop], rows=True)
         job.transform.normals(local_normals, normals[:, start:stop], rows=True)
     return points, normals, offsets, True
+
+
+#: name -> a kept flat float32 buffer for a batch's (3, n) world-space rows, reused by every
+#: batch (each is shaded before the next is made; the shadow rays' cache keeps digests of
+#: the points, not the arrays): 2 x 12 MB of fresh pages a pass of 1M points otherwise.
+#: Up to RGBA_KEPT_POINTS points (24 MiB each).
+_kept_rows: dict = {}
+
+
+def _rows(name: str, n: int) -> np.ndarray:
+    """(3, n) float32, C-contiguous: the kept buffer ``name``'s first 3n floats."""
+    kept = _kept_rows.get(name)
+    if kept is None or len(kept) < 3 * n:
+        kept = np.empty(3 * n, np.float32)
+        if n > RGBA_KEPT_POINTS:
+            return kept.reshape(3, n)
+        _kept_rows[name] = kept
+    return kept[:3 * n].reshape(3, n)
 
 
 def _own_faces(group, frequency, caster):
