@@ -52,19 +52,34 @@ def placement(lights, view: View | None) -> dict:
 
 #: id(light) -> (light, its placement, its settings): the pass reuses its Light objects
 #: while they are unchanged, so each pass finds its lights here (7 us a light for the
-#: placement, 60 for the settings' folding); at most LIGHTS_KEPT, oldest first out
+#: placement); at most LIGHTS_KEPT, oldest first out
 _light_values: "OrderedDict[int, tuple]" = OrderedDict()
+#: a light's settings (kind, power, colour, cone) -> ``lighting.light_bindings`` of them
+#: (60 us a light to fold): an object's own-space copies of the lights (new Light objects
+#: each pass, moved) find their settings here; at most LIGHTS_KEPT
+_settings: "OrderedDict[tuple, dict]" = OrderedDict()
+
+
+def _kept(cache: OrderedDict, key, make):
+    found = cache.get(key)
+    if found is None:
+        found = cache[key] = make()
+        if len(cache) > LIGHTS_KEPT:
+            cache.popitem(last=False)
+    return found
 
 
 def _light_inputs(light: Light) -> tuple:
     """(``lighting.light_placement(light)``, ``lighting.light_bindings(light)``), kept per
-    Light object."""
+    Light object, the second also per light setting."""
     found = _light_values.get(id(light))
     if found is None or found[0] is not light:
-        found = _light_values[id(light)] = (light, lighting.light_placement(light),
-                                            lighting.light_bindings(light))
-        if len(_light_values) > LIGHTS_KEPT:
-            _light_values.popitem(last=False)
+        described = (light.kind, light.power, tuple(light.color), light.spot_size,
+                     light.spot_blend)
+        settings = _kept(_settings, described, lambda: lighting.light_bindings(light))
+        _light_values.pop(id(light), None)
+        found = _kept(_light_values, id(light),
+                      lambda: (light, lighting.light_placement(light), settings))
     return found[1:]
 
 
