@@ -1,6 +1,5 @@
-"""A model's formula as one expression for a look, its lights and a view: what the numpy
-programs are compiled from, the lights' placement and settings and the look's parameters
-left as inputs where a program takes them at run time.
+"""A model's formula as one expression for a look, its lights and a view (what the numpy
+programs are compiled from), with the inputs a program takes at run time left open.
 """
 
 from __future__ import annotations

@@ -1,7 +1,5 @@
-"""Each scalar operation on arrays, into a buffer, as the numpy backend runs it: one
-numpy ufunc (``UFUNCS``), or a kernel with the operation's edge semantics (``KERNELS``:
-x / 0 = 0, sqrt and log of x <= 0, Blender's safe pow). Their meaning on floats is
-``operations.scalar_value``'s.
+"""Each scalar operation on arrays, into a buffer, as the numpy backend runs it, with the
+edge semantics ``operations.scalar_value`` gives on floats (x / 0 = 0, Blender's safe pow).
 """
 
 from __future__ import annotations
