@@ -7,11 +7,11 @@ float64 on request through ``dtype``):
 
 The model and its parameters come bound as a :class:`~.looks.Look` (validated once, where
 it is made); the public entry points also take a model and a ``params`` dict and bind them
-there. Every model's formula is specialised for the look, lights and view (constants
-folded, zero terms dropped), compiled into a :class:`~.program.Program` and run over all
-points in chunks. A program is kept per *structure* (model, lights' kinds, the view's
-kind, the placement's exact zeros) with the parameters traced (``program.Trace``): a
-new parameter value that keeps the program's shape (the same zero coefficients, the same
+there. Every model's formula is specialised for the look, lights and view
+(``expressions``; constants folded, zero terms dropped), compiled into a
+:class:`~.program.Program` and run over all points in chunks. A program is kept per *structure* (model, lights' kinds, the view's
+kind, the placement's exact zeros) with the parameters and the lights' settings traced
+(``program.Trace``): a new value that keeps the program's shape (the same zero coefficients, the same
 integer exponent, the same branches) runs it again with its constants recomputed, and
 compiles nothing. Output colors are linear radiance, always finite and >= 0: a point
 with a non-finite position or normal, a zero normal, or a non-finite result is black and
@@ -27,13 +27,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import geometry, ir, lighting, models
+from . import geometry, ir, lighting
 from .lighting import Light, View
 from .looks import Look, bind
 from .numerics import DEFAULT_CHUNK
+from .expressions import (VARYING, colour_bands, frame_invariant, light_settings,
+                          light_term_expression, placement, placement_input,
+                          radiance_expression, shared_bindings, substitute, visibility_input)
 from .program import Lowering, Program, Trace, compile_shortest
 
-VARYING = {"P": 3, "normal": 3}
+#: The expressions' names, named here too (shading's callers import them from here)
+__all__ = ["ShadeResult", "VARYING", "compile_program", "evaluate_expressions",
+           "frame_invariant", "inside_cone", "light_settings", "light_term_expression",
+           "light_term_nonzero", "placement", "placement_input", "radiance_expression",
+           "radiance_vanishes_without_light", "shade_corners", "shade_flat", "shade_gouraud",
+           "shade_points", "spot_groups", "substitute", "visibility_input"]
+
 #: Structures kept (model, lights, the view's kind, the normals' options, ...), the least
 #: recently used evicted first: a scene has a few (the pass's, each spot group's, the
 #: shadows' per-light terms); 64 is what the cache held before structures, of programs of
@@ -70,116 +79,6 @@ class ShadeResult:
     timings: dict = field(default_factory=dict)
 
 
-def substitute(expr: ir.Expr, values: dict) -> ir.Expr:
-    """``expr`` with the named inputs replaced by constants (folding what becomes constant)."""
-    types = ir.inputs_of([expr])
-    constants = {name: ir.const(value, types[name]) for name, value in values.items()
-                 if name in types}
-    return ir.replace_inputs([expr], constants)[0]
-
-
-def visibility_input(index: int) -> str:
-    """The name of the varying input that carries light ``index``'s visibility."""
-    return f"visibility_{index}"
-
-
-def placement_input(name: str, index: int) -> str:
-    """The uniform input that carries light ``index``'s placement input ``name``."""
-    return f"{name}_{index}"
-
-
-def placement(lights, view: View | None) -> dict:
-    """The uniform values of a program made by ``_cached_program`` for these lights and
-    view: each light's position and axis (``lighting.light_placement``), the viewer's."""
-    values = {} if view is None else {
-        name: lighting.view_bindings(view)[name] for name in lighting.VIEW_PLACEMENT}
-    for index, light in enumerate(lights):
-        for name, value in lighting.light_placement(light).items():
-            values[placement_input(name, index)] = value
-    return values
-
-
-def _described(light: Light) -> tuple:
-    """What a light's program depends on: all but its placement (see ``placement``)."""
-    return (light.kind, light.power, light.color, light.spot_size, light.spot_blend)
-
-
-def _shared_bindings(look: Look, view: View | None, placed: bool = True,
-                     traced: bool = False) -> dict:
-    """view None: the view direction varies per point (the varying ``view_vector``, unit,
-    towards the viewer, with view_w = 0), as for the hits of traced rays. placed False:
-    the viewer's placement is left an input (a uniform, see ``placement``). traced: the
-    look's parameters are left inputs too (bound as a ``program.Trace`` when lowering)."""
-    view_values = {"view_w": 0.0} if view is None else lighting.view_bindings(view)
-    if not placed:
-        view_values = {k: v for k, v in view_values.items() if k not in lighting.VIEW_PLACEMENT}
-    return {**_bands(look), **view_values} if traced else {**look.bindings(), **view_values}
-
-
-def _bands(look: Look) -> dict:
-    """The look's colour bands (``inputs`` type colorband): tables, not numbers a trace can
-    follow, so they are bound as constants and a different band is another structure."""
-    inputs = look.model.inputs
-    return {n: v for n, v in look.bindings().items() if inputs[n].type == "colorband"}
-
-
-def light_term_expression(look: Look, light: Light, view: View, index: int = 0,
-                          placed: bool = True, traced: bool = False,
-                          term: ir.Expr | None = None) -> ir.Expr:
-    """One light's term of the shading (no ambient), as a color expression. placed False:
-    the light's and viewer's placement are inputs (``placement_input(name, index)``).
-    traced: the look's parameters are inputs (see ``_shared_bindings``). term: which of
-    the model's per_light terms (default: its radiance)."""
-    term = look.model.radiance if term is None else term
-    values = {**_shared_bindings(look, view, placed, traced), **lighting.light_bindings(light)}
-    if placed:
-        return substitute(term, values)
-    for name in lighting.LIGHT_PLACEMENT:
-        del values[name]
-    term = substitute(term, values)
-    types = ir.inputs_of([term])
-    return ir.replace_inputs([term], {name: ir.inp(placement_input(name, index), types[name])
-                                      for name in lighting.LIGHT_PLACEMENT if name in types})[0]
-
-
-def radiance_expression(look: Look, lights, view: View, shadowed=(), placed: bool = True,
-                        traced: bool = False) -> ir.Expr:
-    """The whole shading of one point as one color expression: ambient + sum over lights.
-
-    shadowed: indices into ``lights`` whose term is multiplied by a per-point visibility
-    (the varying scalar ``visibility_input(i)``: 0 in shadow, 1 lit). This product is the
-    only place where shadows enter the shading; ambient is never multiplied.
-    placed: False leaves the lights' and viewer's placement as inputs (``placement``).
-    traced: the look's parameters are left inputs too.
-    """
-    model = look.model
-    shared = _shared_bindings(look, view, placed, traced)
-    ambient = substitute(model.ambient, shared)
-    if model.result is None:
-        return _light_sum(look, lights, view, shadowed, placed, traced, model.radiance, ambient)
-    # The model's result formula, fed the sums over the lights of the terms it reads
-    result = substitute(model.result, shared)
-    read = ir.inputs_of([result])
-    sums = {models.AMBIENT_LIGHT: ambient}
-    for name, term in model.terms.names.items():
-        if models.summed_input(name) in read:
-            zero = ir.const(0.0) if term.type == ir.SCALAR else ir.const((0.0,) * 3, term.type)
-            sums[models.summed_input(name)] = _light_sum(look, lights, view, shadowed, placed,
-                                                         traced, term, zero)
-    return ir.replace_inputs([result], sums)[0]
-
-
-def _light_sum(look, lights, view, shadowed, placed, traced, term, total):
-    """``total`` plus the per-light ``term`` of every light (times its visibility where
-    shadowed)."""
-    for index, light in enumerate(lights):
-        value = light_term_expression(look, light, view, index, placed, traced, term)
-        if index in shadowed:
-            value = ir.make("mul", value, ir.inp(visibility_input(index), ir.SCALAR))
-        total = ir.make("add", total, value)
-    return total
-
-
 #: structure key -> [(the Model its programs were made for, a program), ...] (its variants,
 #: most recently used last); see _PROGRAM_CACHE_SIZE and _VARIANTS
 _programs: "OrderedDict[tuple, list]" = OrderedDict()
@@ -199,8 +98,8 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
              shadowed=(), term_of=None, uniforms=None) -> tuple:
     """(program, its uniform values): compile_program, optionally with one more output:
     the normal's squared length (already computed by normalize, so it costs no
-    operation), which is how shade_points finds zero normals without another pass over
-    the points. shadowed: see radiance_expression. term_of: a light index: the program of
+    operation), which is how shade_points finds zero normals that are not unit length
+    without another pass over the points. shadowed: see radiance_expression. term_of: a light index: the program of
     that light's term alone. view None: the view direction is the varying
     ``view_vector``. uniforms: ``placement`` of these lights (or of ``lights[term_of]``)
     and view, when the caller has it already.
@@ -216,10 +115,14 @@ def _program(look: Look, lights, view, *, with_normal_length, unit_normals=False
     zeros = {name: tuple(0.0 if c == 0 else None for c in value)
              for name, value in uniforms.items()}
     model = look.model
-    key = (model.id, model.path, model.radiance, model.ambient, tuple(map(_described, lights)),
-           None if view is None else view.orthographic, with_normal_length, unit_normals,
-           shadowed, term_of, tuple(zeros.values()), tuple(_bands(look).items()))
-    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
+    bands = colour_bands(look)
+    key = (model.id, model.path, model.radiance, model.ambient,
+           tuple(light.kind for light in lights), None if view is None else view.orthographic,
+           with_normal_length, unit_normals, shadowed, term_of, tuple(zeros.values()),
+           tuple(bands.items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in bands}
+    parameters.update(light_settings(lights if term_of is None
+                                     else lights[term_of:term_of + 1]))
     inputs = {**uniforms, **parameters}
     variants = _programs.get(key)
     if variants is not None:
@@ -269,10 +172,83 @@ def _as_points(name: str, array, dtype, rows: bool = False) -> np.ndarray:
     return array
 
 
-def _all_finite(array) -> bool:
-    """True only if every element is finite: a finite sum cannot hold a NaN or an inf
-    (an overflowing sum of finite values just sends the caller to the exact check)."""
-    return bool(np.isfinite(np.add.reduce(array, axis=None)))
+def _finite(array) -> bool:
+    """True only if every element is finite: its maximum and minimum are (a NaN is
+    either, as numpy's maximum and minimum pass it on). Two min/max reductions are 3x
+    faster than the one sum that would tell the same (4 against 12.6 us for 3 x 32k)."""
+    return bool(np.maximum.reduce(array, axis=None) < np.inf
+                and np.minimum.reduce(array, axis=None) > -np.inf)
+
+
+def _finite_nonnegative(array) -> bool:
+    """``_finite`` for values that are >= 0 or NaN (a clamped colour, a squared length):
+    the maximum alone."""
+    return bool(np.maximum.reduce(array, axis=None) < np.inf)
+
+
+def _no_zero_normal(rows) -> bool:
+    """True when no normal of ``rows`` ((3, n): x, y, z) is zero in all three components:
+    at once when no component is zero at all (8 us for 32k points), else by the three
+    rows' or (8 us more; a mesh's normals often have exact zero components)."""
+    return bool(rows.all()) or bool(np.any(rows != 0, axis=0).all())
+
+
+class _Store:
+    """``shade_points``' store, per chunk while its values are in cache: clamp the colours
+    at 0 (but for the outputs that cannot be negative), write them into ``colors`` column
+    by column, and make bad points black (``bad_rows``). The checks read each value once,
+    by min/max reductions: a chunk whose colours, positions and squared normal lengths are
+    all finite and whose normals are non-zero (nearly every one) is done; another takes
+    the exact per-point test."""
+
+    def __init__(self, colors, positions, normals, rows: bool, never_negative):
+        self.colors, self.positions, self.normals, self.rows = colors, positions, normals, rows
+        self.never_negative = never_negative
+        self.bad_rows: list = []
+        self.seconds = 0.0  # with threads: summed over them (for a profile only)
+
+    def __call__(self, start, stop, values, staging):
+        begun = time.perf_counter()
+        self._store(start, stop, values, staging)
+        self.seconds += time.perf_counter() - begun
+
+    def _store(self, start, stop, values, staging):
+        rgb = values[:3]
+        finite, seen = True, set()
+        for column, v in enumerate(rgb):
+            if not isinstance(v, np.ndarray):
+                finite = finite and math.isfinite(v)
+            elif id(v) not in seen:  # a grey's three columns are one buffer
+                seen.add(id(v))
+                if column not in self.never_negative:  # NaN stays NaN, caught below
+                    np.maximum(v, 0, out=v)
+                finite = finite and _finite_nonnegative(v)
+        chunk_colors = self.colors[start:stop]
+        for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
+            chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
+        # n.n, when the program gives it: finite and non-zero for every good normal
+        length2 = values[3] if len(values) > 3 else None
+        p, n = ((self.positions[:, start:stop].T, self.normals[:, start:stop].T) if self.rows
+                else (self.positions[start:stop], self.normals[start:stop]))
+        # the checks read the program's staged rows where it has them (contiguous, in
+        # cache); a model that reads no P or no normal has none of them
+        count = stop - start
+        p_rows = staging["P"][:, :count] if "P" in staging else p
+        if isinstance(length2, np.ndarray):  # >= 0 or NaN: its minimum > 0 has no zero
+            normals_good = (bool(np.minimum.reduce(length2) > 0)
+                            and _finite_nonnegative(length2))
+        elif length2 is None and "normal" in staging:  # unit normals: from their rows
+            n_rows = staging["normal"][:, :count]
+            normals_good = _finite(n_rows) and _no_zero_normal(n_rows)
+        elif length2 is None:
+            normals_good = _finite(n) and bool(np.any(n != 0, axis=1).all())
+        else:
+            normals_good = _finite(n)
+        if not (finite and normals_good and _finite(p_rows)):
+            good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
+                    & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
+            chunk_colors[~good] = 0
+            self.bad_rows.append(np.flatnonzero(~good) + start)
 
 
 def _varying_inputs(positions, normals, view, view_directions, dtype, rows=False):
@@ -375,10 +351,11 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
         shadowed.append(new_index)
         inputs[visibility_input(new_index)] = values
     started = time.perf_counter()
-    program, values = _program(look, tuple(used), view, with_normal_length=True,
+    # normals not unit: normalize computes n.n, its output costs no operation; unit ones
+    # are checked by the store from their staged rows instead of 5 operations a point
+    program, values = _program(look, tuple(used), view, with_normal_length=not unit_normals,
                                unit_normals=unit_normals, shadowed=shadowed)
     compiled = time.perf_counter()
-    stored = [0.0]  # seconds in store (with threads: summed over them, for a profile only)
     if out is None:
         colors = np.empty((count, 3), dtype)
     else:
@@ -387,45 +364,14 @@ def shade_points(look, positions, normals, lights=(), view: View = View(),
             raise ValueError(f"out must be ({count}, >= 3) {np.dtype(dtype)}; got "
                              f"{out.shape} {out.dtype}")
         colors = out[:, :3]
-    bad_rows = []
-    never_negative = program.never_negative  # these outputs need no clamp at 0
-
-    def store(start, stop, values):
-        """Per chunk, in cache: clamp at 0, store, and make bad points black."""
-        begun = time.perf_counter()
-        _store(start, stop, values)
-        stored[0] += time.perf_counter() - begun
-
-    def _store(start, stop, values):
-        rgb = values[:3]
-        distinct = {id(v): (v, column) for column, v in enumerate(rgb)
-                    if isinstance(v, np.ndarray)}.values()
-        finite = all(np.isfinite(v) for v in rgb if not isinstance(v, np.ndarray))
-        for v, column in distinct:
-            if column not in never_negative:  # NaN stays NaN, and is caught below
-                np.maximum(v, 0, out=v)
-            finite = finite and _all_finite(v)
-        chunk_colors = colors[start:stop]
-        for column, v in enumerate(rgb):  # column by column: 6x faster than a broadcast
-            chunk_colors[:, column] = v if isinstance(v, np.ndarray) else max(v, 0.0)
-        length2 = values[3]  # n.n: finite and non-zero for every good normal
-        zero = isinstance(length2, np.ndarray) and not np.all(length2)
-        p, n = ((positions[:, start:stop].T, normals[:, start:stop].T) if rows
-                else (positions[start:stop], normals[start:stop]))
-        if (zero or not finite or not _all_finite(p)
-                or not _all_finite(length2 if isinstance(length2, np.ndarray) else n)):
-            good = (np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
-                    & np.any(n != 0, axis=1) & np.isfinite(chunk_colors).all(axis=1))
-            chunk_colors[~good] = 0
-            bad_rows.append(np.flatnonzero(~good) + start)
-
+    store = _Store(colors, positions, normals, rows, program.never_negative)
     program.run(inputs, count, dtype, chunk, on_chunk=store, rows=rows, values=values,
-                threads=threads)
+                threads=threads, staged=True)
     finished = time.perf_counter()
-    bad = np.concatenate(bad_rows) if bad_rows else np.empty(0, np.int64)
+    bad = np.concatenate(store.bad_rows) if store.bad_rows else np.empty(0, np.int64)
     operations = len(program.steps)
     timings = {"compile": compiled - started,
-               "formula": max(finished - compiled - stored[0], 0.0), "store": stored[0]}
+               "formula": max(finished - compiled - store.seconds, 0.0), "store": store.seconds}
     return ShadeResult(colors, len(bad), [light.name for light in used], skipped,
                        operations, bad, groups=[(None, operations)], timings=timings)
 
@@ -440,37 +386,15 @@ MAX_CULLED_SPOTS = 16
 _vanishes_without_light: "OrderedDict[tuple, list]" = OrderedDict()
 
 
-_frame_invariant: dict = {}
-
-
-def frame_invariant(model) -> bool:
-    """True when the model reads the position P only through the prelude's vectors to the
-    lights and the viewer (every bundled model): its shading is then the same in any frame
-    that keeps lengths, angles and handedness, so an object under a rotation and a
-    translation can be shaded in its own space (``transform.Transform.rigid``). A model
-    that reads P itself (a world-space pattern) is shaded in world space."""
-    found = _frame_invariant.get(id(model))
-    if found is None or found[0] is not model:
-        position = ir.inp("P", ir.VECTOR)
-        names = lighting.prelude().names
-        relative = {id(node) for node in ir.walk([names["V"], names["to_light"]])
-                    if any(a is position for a in node.args)}
-        invariant = all(id(node) in relative or not any(a is position for a in node.args)
-                        for node in ir.walk([model.radiance, model.ambient]))
-        if len(_frame_invariant) > _PROGRAM_CACHE_SIZE:
-            _frame_invariant.clear()
-        found = _frame_invariant[id(model)] = (model, invariant)
-    return found[1]
-
-
 def radiance_vanishes_without_light(look: Look) -> bool:
     """True when a light of zero color contributes exactly zero (it does for every bundled
     model: radiance is a multiple of E), so a light can be left out where it gives no
     light. Checked by folding, the parameters traced: once per model and shape of its
     parameters (``program.Trace``), not per value."""
     model = look.model
-    key = (model.id, model.path, model.radiance, model.ambient, tuple(_bands(look).items()))
-    parameters = {n: v for n, v in look.bindings().items() if n not in _bands(look)}
+    bands = colour_bands(look)
+    key = (model.id, model.path, model.radiance, model.ambient, tuple(bands.items()))
+    parameters = {n: v for n, v in look.bindings().items() if n not in bands}
     variants = _vanishes_without_light.get(key)
     if variants is not None:
         _vanishes_without_light.move_to_end(key)
@@ -623,7 +547,7 @@ def evaluate_expressions(look, exprs, positions, normals, view_directions,
     if cached is not None:
         _expression_programs.move_to_end(key)
     if cached is None or cached[0] is not look.model:
-        shared = _shared_bindings(look, None)
+        shared = shared_bindings(look, None)
         lowering = Lowering(varying={**VARYING, "view_vector": 3})
         components, widths = [], []
         for expr in exprs:

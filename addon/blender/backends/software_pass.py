@@ -215,8 +215,23 @@ def _look(model, params) -> Look:
     if same:
         return last[2]
     look = Look(model, params)
-    _last_look[0] = (model, copy.deepcopy(params), look)
+    _last_look[0] = (model, _kept(params), look)
     return look
+
+
+_IMMUTABLE = (bool, int, float, str)
+
+
+def _kept(params):
+    """A copy of ``params`` the caller's later edits cannot change: a plain copy of a dict
+    of numbers, strings and tuples of numbers (what sliders give; 1 us), else a deep one
+    (15 us)."""
+    if isinstance(params, dict) and all(
+            isinstance(v, _IMMUTABLE) or (type(v) is tuple and all(isinstance(c, _IMMUTABLE)
+                                                                  for c in v))
+            for v in params.values()):
+        return dict(params)
+    return copy.deepcopy(params)
 
 
 def clear_cache():
@@ -232,7 +247,12 @@ def _world_transform(matrix) -> Transform:
     """The core's Transform of ``matrix_world``; its 3x3 inverse and determinant come from
     ``mathutils`` (under 1 us an object; numpy's ``linalg`` took 10-30 us for the same)."""
     linear = matrix.to_3x3()
-    world = Transform(matrix, inverse=linear.inverted_safe(), determinant=linear.determinant())
+    # as numpy arrays, row by row: numpy reads a mathutils Matrix element by element
+    # (5 us for a 4x4, against 1.5 us by its rows' tuples), the same float32 values
+    world = Transform(np.array([tuple(row) for row in matrix], np.float64),
+                      inverse=np.array([tuple(row) for row in linear.inverted_safe()],
+                                       np.float64),
+                      determinant=linear.determinant())
     if world.degenerate:  # the real cause: zero, not finite, or beyond float32
         raise Skip(degenerate_reason(matrix)
                    or "its transform has zero scale on some axis (nothing to shade)")
@@ -247,9 +267,29 @@ def _corner_colors(face_rgba, face_offsets) -> np.ndarray:
     return np.repeat(face_rgba, sizes, axis=0)
 
 
+#: Points up to which the pass keeps its RGBA buffer between passes (32 MiB): a fresh
+#: buffer of 1M points costs 0.4-1.3 ms of page faults and the alpha column's strided
+#: write, 5-10 % of a Lambert pass; a larger pass allocates its own each time.
+RGBA_KEPT_POINTS = 1 << 21
+
+#: [the kept buffer (alpha 1 in every row: the core writes columns 0-2), whether this
+#: pass has handed it out already]
+_rgba: list = [None, False]
+
+
 def _rgba_buffer(n) -> np.ndarray:
+    """(n, 4) float32 with alpha 1 for one core call: the first call of a pass takes rows
+    of the kept buffer (see RGBA_KEPT_POINTS), the others a buffer of their own (all of a
+    pass's colours are written into Blender after its last call; ``_shade_jobs`` hands the
+    kept one out again at the next pass)."""
+    kept, taken = _rgba
+    if not taken and kept is not None and len(kept) >= n:
+        _rgba[1] = True
+        return kept[:n]
     out = np.empty((n, 4), np.float32)
     out[:, 3] = 1.0
+    if not taken and n <= RGBA_KEPT_POINTS:
+        _rgba[:] = [out, True]
     return out
 
 
@@ -465,17 +505,37 @@ def _batch(jobs, frequency):
     """(points, normals, offsets, rows) of the jobs one after the other in world space:
     (3, n) float32 component rows (rows True), or for one object that does not move its
     own (n, 3) arrays, uncopied; offsets (k + 1,) int64."""
-    offsets = np.zeros(len(jobs) + 1, np.int64)
-    np.cumsum([job.count for job in jobs], out=offsets[1:])
+    offsets, total = [0], 0
+    for job in jobs:
+        total += job.count
+        offsets.append(total)
+    offsets = np.array(offsets, np.int64)
     if len(jobs) == 1 and jobs[0].transform.identity:
         return (*_local(jobs[0], frequency), offsets, False)
-    points = np.empty((3, int(offsets[-1])), np.float32)
-    normals = np.empty_like(points)
+    points, normals = _rows("points", int(offsets[-1])), _rows("normals", int(offsets[-1]))
     for job, start, stop in zip(jobs, offsets[:-1], offsets[1:]):
         local_points, local_normals = _local(job, frequency)
         job.transform.points(local_points, points[:, start:stop], rows=True)
         job.transform.normals(local_normals, normals[:, start:stop], rows=True)
     return points, normals, offsets, True
+
+
+#: name -> a kept flat float32 buffer for a batch's (3, n) world-space rows, reused by every
+#: batch (each is shaded before the next is made; the shadow rays' cache keeps digests of
+#: the points, not the arrays): 2 x 12 MB of fresh pages a pass of 1M points otherwise.
+#: Up to RGBA_KEPT_POINTS points (24 MiB each).
+_kept_rows: dict = {}
+
+
+def _rows(name: str, n: int) -> np.ndarray:
+    """(3, n) float32, C-contiguous: the kept buffer ``name``'s first 3n floats."""
+    kept = _kept_rows.get(name)
+    if kept is None or len(kept) < 3 * n:
+        kept = np.empty(3 * n, np.float32)
+        if n > RGBA_KEPT_POINTS:
+            return kept.reshape(3, n)
+        _kept_rows[name] = kept
+    return kept[:3 * n].reshape(3, n)
 
 
 def _own_faces(group, frequency, caster):
@@ -532,6 +592,7 @@ def _shade_jobs(jobs, look, frequency, lights, light_notes, view, caster=None,
     look, lights and view. Fills each job's colors and report; the shade and transform
     times of a batch are shared out by points."""
     groups: dict[bool, list] = {}
+    _rgba[1] = False  # the last pass's colours are written: its buffer is free again
     for job in jobs:
         if _in_own_space(job, look, caster):
             t = time.perf_counter()
