@@ -10,7 +10,7 @@ import pytest
 from mathutils import Matrix, Vector
 
 import addon.api as sm
-from addon.blender.backends import software_pass
+from addon.blender.backends import pass_cache, software_pass
 
 ALBEDO = 0.8  # Lambert's default diffuse
 RTOL = 2e-5  # float32 pass against a float64 formula
@@ -570,7 +570,7 @@ def test_the_pass_reuses_its_look_only_for_equal_parameters():
     params["diffuse"][0] = 0.25  # changed in place: a new look
     second = software_pass.shade(obj, "lambert", "gouraud", params=params, use_cache=False)
     assert first.ok and second.ok
-    assert software_pass._last_look[0][2].resolved["diffuse"] == (0.25, 0.5, 0.5)
+    assert pass_cache.last_look[0][2].resolved["diffuse"] == (0.25, 0.5, 0.5)
     for _ in range(2):
         arrays = software_pass.shade(obj, "lambert", "gouraud",
                                      params={"diffuse": np.array([0.3, 0.3, 0.3])})

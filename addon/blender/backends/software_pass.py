@@ -15,7 +15,7 @@ Per object:
   5. colors are written as FLOAT_COLOR attributes on the original mesh:
        sm_gouraud  POINT domain, or CORNER where the mesh has split normals
        sm_flat     CORNER domain, one color per face
-Where the modifiers change the topology (Subdivision), see ``_topology_source``.
+Where the modifiers change the topology (Subdivision), see ``reading.evaluated_mesh.topology_source``.
 
 An object whose mesh (depsgraph geometry updates, see ``handlers``), transform, lights,
 camera, model and parameters are unchanged since its last pass is reported 'cached' and
@@ -24,9 +24,8 @@ not recomputed. Nothing here raises for bad input: every problem is a line in th
 
 from __future__ import annotations
 
-import copy
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,12 +33,13 @@ import bpy
 
 from ...core import frequencies, geometry, models as model_files, shading
 from ...core import shadows as core_shadows
-from ...core.looks import Look
 from ...core.raycast import OwnFaces
 from ...core.transform import Transform, degenerate_reason
-from ..reading import occluders
-from ..reading import handlers, mesh_io, scene as scene_io
+from ..reading import evaluated_mesh, handlers, mesh_io, occluders, scene as scene_io
 from ..ui import preferences
+from . import pass_cache
+from .pass_cache import clear_cache  # noqa: F401  (the pass's API: forget every object's last pass)
+from .pass_report import ObjectReport, ShadeReport, Skip
 
 ATTRIBUTES = frequencies.ATTRIBUTES
 
@@ -62,181 +62,6 @@ THREADED_CHUNK = 131072
 #: costs 8-10 ns a point here (10 ms at 1M) and a core call of its own 65-180 us (Lambert
 #: with 1 light, Blinn-Phong with 4): from one chunk up, the own call is the cheaper.
 OWN_SPACE_POINTS = PASS_CHUNK
-
-#: Modifiers that add elements but keep the original vertices first, in order (Blender's
-#: subdivision code numbers the coarse vertices before edge and face points).
-VERTEX_PREFIX_MODIFIERS = {"SUBSURF", "MULTIRES"}
-
-
-# --------------------------------------------------------------------------------------
-# The report
-# --------------------------------------------------------------------------------------
-
-@dataclass
-class ObjectReport:
-    """What the pass did with one object.
-
-    status: 'done' (computed and written), 'cached' (unchanged since the last pass, not
-    recomputed), or 'skipped' (nothing changed; ``reason`` says why).
-    """
-
-    name: str
-    status: str
-    reason: str = ""
-    model: str = ""
-    frequency: str = ""
-    attribute: str = ""
-    domain: str = ""
-    count: int = 0  # colors written (points, corners)
-    shadow_rays: int = 0  # points x casting lights (points facing away then skip theirs)
-    points: int = 0  # points shaded (vertices, corners or faces)
-    seconds: float = 0.0
-    timings: dict = field(default_factory=dict)  # step -> seconds
-    operations: int = 0  # array operations per point left after folding
-    bad: int = 0  # points made black (non-finite or zero normal)
-    batch: int = 0  # objects shaded together in the same core call (this one included)
-    space: str = ""  # 'world', or 'object': shaded in its own space (see OWN_SPACE_POINTS)
-    lights_used: list = field(default_factory=list)
-    lights_skipped: list = field(default_factory=list)  # (light, reason)
-    notes: list = field(default_factory=list)
-
-    def line(self) -> str:
-        text = f"{self.name}: {self.status}"
-        if self.status == "skipped":
-            return f"{text} ({self.reason})"
-        text += (f", {self.model} {self.frequency} -> {self.attribute} ({self.domain}, "
-                 f"{self.count} colors) in {self.seconds * 1e3:.2f} ms")
-        if self.reason:
-            text += f" ({self.reason})"
-        if self.bad:
-            text += f"; {self.bad} points black (non-finite values or a zero normal)"
-        for light, why in self.lights_skipped:
-            text += f"; light {light} skipped: {why}"
-        for note in self.notes:
-            text += f"; {note}"
-        return text
-
-
-@dataclass
-class ShadeReport:
-    """The pass over a list of objects: one ObjectReport each, plus scene-wide messages.
-
-    errors: input that stopped the whole pass (unknown model, bad parameter): nothing was
-    changed. warnings: things the user should know (no lights, no camera).
-    """
-
-    objects: list = field(default_factory=list)
-    errors: list = field(default_factory=list)
-    warnings: list = field(default_factory=list)
-    seconds: float = 0.0
-    timings: dict = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return not self.errors
-
-    def _with(self, status):
-        return [o for o in self.objects if o.status == status]
-
-    @property
-    def done(self):
-        return self._with("done")
-
-    @property
-    def cached(self):
-        return self._with("cached")
-
-    @property
-    def skipped(self):
-        return self._with("skipped")
-
-    def __getitem__(self, name: str) -> ObjectReport:
-        for entry in self.objects:
-            if entry.name == name:
-                return entry
-        raise KeyError(f"no object '{name}' in this report")
-
-    def __str__(self) -> str:
-        lines = [f"Shading Models: {len(self.done)} shaded, {len(self.cached)} unchanged, "
-                 f"{len(self.skipped)} skipped in {self.seconds * 1e3:.1f} ms"]
-        lines += [f"error: {e}" for e in self.errors]
-        lines += [f"warning: {w}" for w in self.warnings]
-        lines += ["  " + o.line() for o in self.objects]
-        return "\n".join(lines)
-
-
-class Skip(Exception):
-    """An object the pass cannot shade; the message is the reason given in the report."""
-
-
-# --------------------------------------------------------------------------------------
-# The cache
-# --------------------------------------------------------------------------------------
-
-@dataclass
-class _Entry:
-    """What an object's last pass depended on: the pass's shared inputs (``scene``: model,
-    frequency, parameters, lights, view), the object's transform and mesh, the geometry
-    versions, the handlers' epoch; and its report."""
-
-    scene: tuple
-    matrix: object  # mathutils.Matrix, a copy
-    mesh: int
-    versions: tuple
-    epoch: int
-    report: ObjectReport
-    cached: ObjectReport | None = None  # the report of a cache hit, made once
-
-
-_last_scene_key = [()]
-
-
-def _scene_key(key: tuple) -> tuple:
-    """``key``, or the equal key of the previous pass: so each object compares its entry's
-    key by identity (one comparison of lights and parameters per pass, not per object)."""
-    if key != _last_scene_key[0]:
-        _last_scene_key[0] = key
-    return _last_scene_key[0]
-
-
-_cache: dict[tuple, _Entry] = {}
-
-_last_look: list = [None]  # (model, a deep copy of params, their Look)
-
-
-def _look(model, params) -> Look:
-    """Look(model, params), reusing the last pass's when both are the same (validating
-    took 5 us of the 40 us a pass of one unchanged object takes)."""
-    last = _last_look[0]
-    try:
-        same = last is not None and last[0] is model and bool(last[1] == params)
-    except (TypeError, ValueError):  # values that do not compare to one bool (arrays)
-        same = False
-    if same:
-        return last[2]
-    look = Look(model, params)
-    _last_look[0] = (model, _kept(params), look)
-    return look
-
-
-_IMMUTABLE = (bool, int, float, str)
-
-
-def _kept(params):
-    """A copy of ``params`` the caller's later edits cannot change: a plain copy of a dict
-    of numbers, strings and tuples of numbers (what sliders give; 1 us), else a deep one
-    (15 us)."""
-    if isinstance(params, dict) and all(
-            isinstance(v, _IMMUTABLE) or (type(v) is tuple and all(isinstance(c, _IMMUTABLE)
-                                                                  for c in v))
-            for v in params.values()):
-        return dict(params)
-    return copy.deepcopy(params)
-
-
-def clear_cache():
-    _cache.clear()
-    occluders.clear_cache()
 
 
 # --------------------------------------------------------------------------------------
@@ -341,86 +166,6 @@ def _shade_points(look, positions, normals, lights, view, offsets, unit_normals=
 
 
 # --------------------------------------------------------------------------------------
-# Where the arrays come from
-# --------------------------------------------------------------------------------------
-
-def _topology_source(obj, evaluated):
-    """(mesh to read, vertex count to keep or None, note) when the modifiers changed the
-    topology of the evaluated mesh.
-
-    A color attribute can only be stored on the original mesh, and Blender carries it
-    through the modifier stack by interpolation. So when the topology differs:
-      * Subdivision / Multires keep the original vertices first: the original vertices
-        are shaded where the evaluated (subdivided, limit) surface puts them, with its
-        normals, and the Subdivision modifier interpolates those colors over the surface
-        the user sees;
-      * any other topology change (Decimate, Boolean, ...): the mesh before modifiers is
-        shaded, and the note says so.
-    """
-    original = obj.data
-    counts = (len(original.vertices), len(original.loops), len(original.polygons))
-    if (len(evaluated.vertices), len(evaluated.loops), len(evaluated.polygons)) == counts:
-        return evaluated, None, ""
-    changing = [m for m in obj.modifiers if m.show_render or m.show_viewport]
-    kinds = {m.type for m in changing}
-    if len(evaluated.vertices) >= counts[0] and kinds & VERTEX_PREFIX_MODIFIERS:
-        names = ", ".join(m.name for m in changing if m.type in VERTEX_PREFIX_MODIFIERS)
-        return evaluated, counts[0], (
-            f"the modifiers ({names}) change the topology: shaded at the original vertices "
-            f"on the subdivided surface; the modifier interpolates the colors")
-    names = ", ".join(m.name for m in changing) or "the modifiers"
-    return None, None, (f"{names} change the topology in a way that cannot be mapped back: "
-                        f"shaded the mesh before modifiers")
-
-
-def _read(obj, evaluated, frequency, topology=False):
-    """Object-space arrays for the pass, in the original mesh's topology. topology: Gouraud
-    reads the faces too (corner_verts, face_offsets), for the own-face rule of shadow rays
-    (``_own_faces``); read here, with the rest, so the pass reads each mesh once."""
-    source, keep, note = _topology_source(obj, evaluated)
-    original = obj.data
-    mesh = source if source is not None else original
-    timings = {}
-    t = time.perf_counter()
-    positions = mesh_io.read_positions(mesh)
-    data = {"note": note}
-    if keep is not None:
-        positions = positions[:keep]
-    data["positions"] = positions
-    domain = mesh_io.normals_domain(original)
-    if frequency == "gouraud":
-        if domain == "POINT":
-            normals = mesh_io.read_vertex_normals(mesh)
-            data["vertex_normals"] = normals[:keep] if keep is not None else normals
-        else:
-            data["corner_verts"] = mesh_io.read_corner_verts(original)
-            data["corner_normals"] = mesh_io.read_corner_normals(
-                original if keep is not None else mesh)
-        data["domain"] = "POINT" if domain == "POINT" else "CORNER"
-        if topology:
-            if "corner_verts" not in data:
-                data["corner_verts"] = mesh_io.read_corner_verts(mesh)
-            data["face_offsets"] = mesh_io.read_face_offsets(mesh)
-    else:
-        data["corner_verts"] = mesh_io.read_corner_verts(original)
-        data["face_offsets"] = mesh_io.read_face_offsets(original)
-        if keep is None:
-            normals = mesh_io.read_face_normals(mesh)
-            # Blender gives a zero-area face the normal (0, 0, 1); the core calls it
-            # degenerate (zero normal, black, counted): found from the positions here too.
-            normals[geometry.degenerate_faces(positions, data["corner_verts"],
-                                              data["face_offsets"],
-                                              mesh_io.read_face_areas(mesh))] = 0
-            data["face_normals"] = normals
-        else:
-            data["face_normals"], _ = geometry.face_normals(
-                positions, data["corner_verts"], data["face_offsets"], np.float32)
-        data["domain"] = "CORNER"
-    timings["read"] = time.perf_counter() - t
-    return data, timings
-
-
-# --------------------------------------------------------------------------------------
 # The pass
 # --------------------------------------------------------------------------------------
 
@@ -455,7 +200,7 @@ class _Job:
 
 def _prepare(obj, model, frequency, depsgraph, topology=False) -> _Job:
     """Validate what needs the mesh, evaluate it and read it (object space); topology: see
-    ``_read``."""
+    ``evaluated_mesh.read_arrays``."""
     started = time.perf_counter()
     report = ObjectReport(obj.name, "done", model=model.id, frequency=frequency,
                           attribute=ATTRIBUTES[frequency])
@@ -472,7 +217,7 @@ def _prepare(obj, model, frequency, depsgraph, topology=False) -> _Job:
                        "are not shaded): end the node tree with a Realize Instances node")
         if len(evaluated.polygons) == 0:
             raise Skip("its mesh has no faces (nothing to shade)")
-        data, timings = _read(obj, evaluated, frequency, topology)
+        data, timings = evaluated_mesh.read_arrays(obj, evaluated, frequency, topology)
     finally:
         evaluated_object.to_mesh_clear()
     report.timings.update(timings)
@@ -677,7 +422,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     state = _scene_state(report, scene, shadows)
     # the look compares the formula's Exprs themselves (interned, kept alive by it), not
     # id(model), which a reloaded model could reuse
-    scene_key = _scene_key((look, frequency, tuple(state.lights), tuple(state.light_notes),
+    scene_key = pass_cache.scene_key((look, frequency, tuple(state.lights), tuple(state.light_notes),
                             state.view, state.caster_version))
     epoch = handlers.epoch()
     jobs = _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch,
@@ -691,7 +436,7 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
             state.view_layer.update()
         report.timings["sync"] = time.perf_counter() - t
     for job in written:
-        _cache[job.key].versions = (handlers.geometry_version(job.obj),
+        pass_cache.entries[job.key].versions = (handlers.geometry_version(job.obj),
                                     handlers.geometry_version(job.obj.data))
     report.seconds = time.perf_counter() - started
     return report
@@ -713,7 +458,7 @@ def _pass_input(report, model, frequency, params, shadows, threads, scene):
     look = None
     if not report.errors:
         try:
-            look = _look(model, params)  # validated here, once for the whole pass
+            look = pass_cache.look_of(model, params)  # validated here, once for the whole pass
         except (TypeError, ValueError) as exc:
             report.errors.append(str(exc))
     if scene_io.check_shadows(shadows):
@@ -779,9 +524,9 @@ def _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch, u
                 continue
             seen.add(pointer)
             key = (pointer, frequency)
-            entry = _cache.get(key) if use_cache else None
-            if entry is not None and _unchanged(entry, obj, pointer, scene_key, epoch):
-                report.objects.append(_cached_report(entry, checked))
+            entry = pass_cache.entries.get(key) if use_cache else None
+            if entry is not None and pass_cache.unchanged(entry, obj, pointer, scene_key, epoch):
+                report.objects.append(pass_cache.cached_report(entry, checked))
                 continue
             _validate(obj)
             matrix = obj.matrix_world
@@ -796,7 +541,7 @@ def _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch, u
         except Exception as exc:  # a failure on one object must not stop the others
             report.objects.append(ObjectReport(getattr(obj, "name", str(obj)), "skipped",
                                                reason=f"failed: {type(exc).__name__}: {exc}"))
-            _cache.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
+            pass_cache.entries.pop((getattr(obj, "as_pointer", lambda: 0)(), frequency), None)
     return jobs
 
 
@@ -817,7 +562,7 @@ def _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache, 
     for job in jobs:
         try:
             _write(job, frequency)
-            _cache[job.key] = _Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
+            pass_cache.entries[job.key] = pass_cache.Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
                                      epoch, job.report)
             written.append(job)
         except Exception as exc:
@@ -825,50 +570,7 @@ def _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache, 
     return written
 
 
-def _unchanged(entry: _Entry, obj, pointer: int, scene_key: tuple, epoch: int) -> bool:
-    """True when nothing the entry's result depends on has changed (see the module doc).
-    An object that was valid then and is unchanged is still valid (its mesh is the same
-    local datablock), unless its mesh is in Edit Mode now: the miss then validates it."""
-    if entry.epoch != epoch or not (entry.scene is scene_key or entry.scene == scene_key):
-        return False
-    mesh = obj.data
-    if (mesh is None or mesh.as_pointer() != entry.mesh or entry.matrix != obj.matrix_world
-            or mesh.is_editmode):
-        return False
-    # The attribute is still there under its name: its type and domain cannot change in
-    # place, only by removing it and adding another, which the depsgraph reports as a
-    # geometry update (the versions; measured on 4.2 and 5.0), while a rename is not
-    # reported at all, hence the lookup (0.5 us of an object's 3)
-    return (entry.versions == handlers.geometry_versions_of(pointer, entry.mesh)
-            and mesh.attributes.get(entry.report.attribute) is not None)
-
-
-def _cached_report(entry: _Entry, checked: float) -> ObjectReport:
-    """The report of an object found unchanged: its last pass's, marked cached (a copy of
-    a template made once per entry)."""
-    if entry.cached is None:
-        done = entry.report
-        entry.cached = _report_copy(
-            done, status="cached",
-            reason=(f"unchanged since the last pass: not recomputed, saving about "
-                    f"{done.seconds * 1e3:.2f} ms"))
-    return _report_copy(entry.cached, seconds=time.perf_counter() - checked)
-
-
-def _report_copy(report: ObjectReport, **changes) -> ObjectReport:
-    """A copy of ``report`` with ``changes`` and no timings, its lists copied too (each
-    report is its caller's): 0.6 us, where dataclasses.replace takes 3 and __dict__.update
-    and list() after 1.1."""
-    fields = report.__dict__.copy()
-    fields["notes"], fields["lights_used"] = list(report.notes), list(report.lights_used)
-    fields["lights_skipped"], fields["timings"] = list(report.lights_skipped), {}
-    fields.update(changes)
-    result = object.__new__(ObjectReport)
-    result.__dict__ = fields
-    return result
-
-
 def _fail(job, exc):
     report = job.report
     report.status, report.reason = "skipped", f"failed: {type(exc).__name__}: {exc}"
-    _cache.pop(job.key, None)
+    pass_cache.entries.pop(job.key, None)
