@@ -17,12 +17,12 @@ import json
 import math
 import os
 import re
-import string
 import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import output_patterns
 from .core import budget, interrupts, models as model_files
 from .core.frequencies import ALIASES as FREQUENCY_ALIASES, FLAT_NORMAL, RENDERED
 from .core.frequencies import SOFTWARE as SOFTWARE_FREQUENCIES
@@ -463,64 +463,11 @@ def check_view_transform(args, scene) -> None:
 
 # --------------------------------------------------------------------------- render
 
-OUTPUT_TOKENS = ("model", "frequency", "engine", "frame")
-#: A plain format spec: fill/align and a width of at most two digits ({frame:04d}, {model:>8}).
-_PLAIN_SPEC = re.compile(r"(?:.?[<>^])?0?\d{0,2}d?")
-#: Up to this many outputs the pattern's names are all made and compared; beyond it the
-#: pattern must hold each token that varies (a set of millions of paths is gigabytes).
-NAMES_CHECKED = 100_000
-
-
-def _check_tokens(pattern: str) -> set:
-    """Only the documented tokens, no attribute or index access, plain specs only; the
-    tokens the pattern holds ('frame' also for #)."""
-    usage = (f"(tokens: {{model}}, {{frequency}}, {{engine}}, {{frame}} with a plain width "
-             "such as {frame:04d}, or # for the frame)")
+def _pattern(check, *arguments):
     try:
-        fields = list(string.Formatter().parse(pattern))
-    except ValueError as exc:
-        raise CliError(f"--output {pattern!r}: {exc} {usage}") from None
-    held = {"frame"} if "#" in pattern else set()
-    for _, name, spec, conversion in fields:
-        if name is None:
-            continue
-        if name not in OUTPUT_TOKENS or conversion or not _PLAIN_SPEC.fullmatch(spec or ""):
-            shown = "{" + name + (f"!{conversion}" if conversion else "") + \
-                    (f":{spec}" if spec else "") + "}"
-            raise CliError(f"--output {pattern!r}: {shown} is not allowed {usage}")
-        if spec and spec.endswith("d") and name != "frame":
-            raise CliError(f"--output {pattern!r}: {{{name}:{spec}}} is not a number {usage}")
-        held.add(name)
-    return held
-
-
-def output_path(pattern: str, **tokens) -> Path:
-    """One output's path; ``pattern`` was checked once by ``_check_tokens``."""
-    frame = tokens["frame"]
-    text = re.sub(r"#+", lambda m: f"{frame:0{len(m.group())}d}", pattern)
-    return Path(text.format(**tokens))
-
-
-def _check_pattern(pattern, held, models, frequencies, frames, engine):
-    suffix = Path(pattern).suffix.lower()
-    if suffix not in (".png", ".exr"):
-        raise CliError(f"--output {pattern!r}: the file name must end in .png or .exr")
-    clash = (f"--output {pattern!r}: several renders would share a file name; put "
-             "{model}, {frequency} and # (the frame) in the pattern")
-    count = len(models) * len(frequencies) * len(frames)
-    if count > NAMES_CHECKED:
-        varying = {"model": len(models), "frequency": len(frequencies), "frame": len(frames)}
-        if any(n > 1 and token not in held for token, n in varying.items()):
-            raise CliError(clash)
-        frames = (frames[0], frames[-1])  # the models' and frequencies' names at two frames
-    names = {output_path(pattern, model=m, frequency=f, engine=engine, frame=t)
-             for m in models for f in frequencies for t in frames}
-    if len(names) < len(models) * len(frequencies) * len(frames):
-        raise CliError(clash)
-    if any(len(part.encode("utf-8", "surrogateescape")) > 255 for p in names
-           for part in p.parts):
-        raise CliError(f"--output {pattern!r}: a file or folder name longer than 255 bytes")
-    return suffix
+        return check(*arguments)
+    except output_patterns.PatternError as exc:
+        raise CliError(str(exc)) from None
 
 
 def render_job(args, check_folders: bool = True):
@@ -534,7 +481,7 @@ def render_job(args, check_folders: bool = True):
     frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
     params = parse_params(args.param, models, colorbands=True)
     check_ramp_backend(params, models, args.engine, frequencies)
-    held = _check_tokens(args.output)
+    held = _pattern(output_patterns.check_tokens, args.output)
     frames = parse_frames(args.frames)
     if frames is not None:  # counted before the file is opened: nothing is built
         outputs = len(models) * len(frequencies) * len(frames)
@@ -556,10 +503,11 @@ def render_job(args, check_folders: bool = True):
                  args, f"a {width}x{height} render")
     outputs = len(models) * len(frequencies) * len(frames)
     check_view_transform(args, scene)
-    suffix = _check_pattern(args.output, held, models, frequencies, frames, args.engine)
+    suffix = _pattern(output_patterns.check_pattern, args.output, held, models, frequencies,
+                      frames, args.engine)
     job = RenderJob(scene=scene, objects=objects, models=models, frequencies=frequencies,
                     frames=frames, engine=args.engine,
-                    path_for=functools.partial(output_path, args.output), suffix=suffix,
+                    path_for=functools.partial(output_patterns.output_path, args.output), suffix=suffix,
                     samples=args.samples, params=params, camera=camera,
                     view_transform=args.view_transform,
                     shadows=SHADOW_CHOICES[getattr(args, "shadows", "scene")], report=say,

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 ADDON = Path(__file__).resolve().parents[2] / "addon"
-OUTER = {"api", "cli", "jobs", "farm", "command", "__init__", "__main__", "cli_parser"}
+OUTER = {"api", "cli", "jobs", "output_patterns", "farm", "command", "__init__", "__main__", "cli_parser"}
 #: Modules outside the add-on that only the Blender glue (and the outer layer) may use.
 BLENDER_ONLY = {"bpy", "mathutils", "bmesh", "gpu", "bl_math", "idprop", "bpy_extras"}
 FARM_ONLY = {"distributed", "dask"}

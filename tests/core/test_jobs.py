@@ -3,7 +3,6 @@ output patterns, folders), every refusal one CliError line naming the option."""
 
 import argparse
 import math
-from pathlib import Path
 
 import pytest
 
@@ -71,15 +70,6 @@ def test_levels_and_frames_are_ranges_within_their_limits():
     assert jobs.parse_frames("3:5") == range(3, 6) and jobs.parse_frames(None) is None
     with pytest.raises(CliError, match="the range ends before it starts"):
         jobs.parse_frames("5-3")
-
-
-def test_output_patterns_take_only_the_documented_tokens():
-    assert jobs._check_tokens("out/{model}_{frame:04d}.png") == {"model", "frame"}
-    assert jobs.output_path("out/{model}_####.exr", model="phong", frame=7) == \
-        Path("out/phong_0007.exr")
-    for bad in ("{model.__class__}", "{frame!r}", "{model:04d}", "{secret}"):
-        with pytest.raises(CliError, match=r"^--output .*(is not allowed|is not a number)"):
-            jobs._check_tokens(bad)
 
 
 def test_writable_folder_makes_what_is_missing_and_only_empty_ones_go_again(tmp_path):
