@@ -542,17 +542,9 @@ def lookup(model) -> Model:
 COLORBAND_OPERATIONS = frozenset({"colorband", "colorband_alpha"})
 
 
-def without_colorbands(model: Model) -> Model:
-    """``model`` with its colour bands taken out, as the backends that cannot carry one yet
-    build it: every colour-band input ``x`` is bound at its default together with its
-    companions (by 2.79's naming: the bool ``use_x``, bound off, and every input ``x_*``,
-    at its default) and removed from the inputs; the formulas are folded, so no colour-band
-    operation remains and the shading is the model's with its ramps off (ModelError if one
-    does: the formula reads a band with its switch off). A model without a band is
-    returned as it is."""
-    bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
-    if not bands:
-        return model
+def colorband_defaults(model: Model, bands) -> dict:
+    """The values that switch the colour bands ``bands`` off, by 2.79's naming: the band
+    ``x`` and every input ``x_*`` at its default, the bool ``use_x`` off."""
     bound = {}
     for band in bands:
         for name, spec in model.inputs.items():
@@ -560,8 +552,35 @@ def without_colorbands(model: Model) -> Model:
                 bound[name] = spec.default
             elif name == "use_" + band:
                 bound[name] = False
+    return bound
+
+
+def without_colorbands(model: Model) -> Model:
+    """``model`` with its colour bands taken out, as the backends that cannot carry one yet
+    build it: every colour-band input ``x`` is bound at its default together with its
+    companions (``colorband_defaults``) and removed from the inputs; the formulas are
+    folded, so no colour-band operation remains and the shading is the model's with its
+    ramps off (ModelError if one does: the formula reads a band with its switch off). A
+    model without a band is returned as it is."""
+    bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
+    if not bands:
+        return model
+    bound = bind(model, colorband_defaults(model, bands))
+    left = {n.op for n in ir.walk([bound.radiance, bound.ambient, *bound.traced.values()])}
+    if left & COLORBAND_OPERATIONS:
+        switches = ", ".join(f"use_{b}" for b in bands)
+        raise ModelError(model.path, f"reads its colour band with {switches} off: the node "
+                                     "groups cannot carry a band yet, so a band must be read "
+                                     "only where its switch is on")
+    return bound
+
+
+def bind(model: Model, values: dict) -> Model:
+    """``model`` with the inputs named in ``values`` bound as constants (each validated)
+    and removed from its inputs; the formulas are folded, and only the terms that still
+    compute a part of the shading are kept (the node groups frame each term by its own)."""
     constants = {n: ir.const(model.inputs[n].binding(model.inputs[n].validate(v)),
-                             model.inputs[n].ir_type) for n, v in bound.items()}
+                             model.inputs[n].ir_type) for n, v in values.items()}
 
     def folded(formula):
         if formula is None:
@@ -572,16 +591,13 @@ def without_colorbands(model: Model) -> Model:
     radiance, ambient, *traced = ir.replace_inputs(
         [model.radiance, model.ambient, *model.traced.values()], constants)
     result = None if model.result is None else ir.replace_inputs([model.result], constants)[0]
-    left = {n.op for n in ir.walk([radiance, ambient, *traced])} & COLORBAND_OPERATIONS
-    if left:
-        switches = ", ".join(f"use_{b}" for b in bands)
-        raise ModelError(model.path, f"reads its colour band with {switches} off: the node "
-                                     "groups cannot carry a band yet, so a band must be read "
-                                     "only where its switch is on")
     terms = folded(model.terms)
     # Only the terms that still compute a part of the shading, each with some operation no
     # earlier term (the prelude's first) has: the node groups frame each term by its own.
-    needed = {id(n) for n in ir.walk([radiance, ambient])}
+    # A term the result formula reads summed is kept whole.
+    summed = {n for n in ir.inputs_of([result])} if result is not None else set()
+    needed = {id(n) for n in ir.walk([radiance, ambient, *(
+        e for n, e in terms.names.items() if summed_input(n) in summed)])}
 
     def own(expr, owned):
         return {id(n) for n in ir.walk([expr])
@@ -592,12 +608,12 @@ def without_colorbands(model: Model) -> Model:
         owned |= own(expr, owned)
     for name, expr in terms.names.items():
         members = own(expr, owned)
-        if members:
+        if members or summed_input(name) in summed:
             kept[name] = expr
             owned |= members
     terms = ir.Formula(kept, {n: terms.lines[n] for n in kept if n in terms.lines})
     return dataclasses.replace(
-        model, inputs={n: s for n, s in model.inputs.items() if n not in bound},
+        model, inputs={n: s for n, s in model.inputs.items() if n not in values},
         radiance=radiance, ambient=ambient, terms=terms,
         traced=dict(zip(model.traced, traced)), traced_terms=folded(model.traced_terms),
         result=result, result_terms=folded(model.result_terms), _used={})

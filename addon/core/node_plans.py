@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 
-from . import ir, lighting
+from . import ir, lighting, models, operations
 from .lighting import Light
 from .models import Model
 
@@ -51,13 +51,161 @@ class GroupPlan:
     inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
 
 
+# --------------------------------------------------------------------------------------
+# Colour bands: a look's bands baked into the groups, and the ramp operations as nodes
+# --------------------------------------------------------------------------------------
+
+#: The name of a group's bands part (``banded``): what a band's groups are keyed by.
+BANDS_KEY_LENGTH = 12
+
+
+def band_interpolations(model: Model, band: str) -> set:
+    """The inputs a colour-band operation on ``band`` reads as its interpolation (a node's
+    property, not a socket: baked with the band)."""
+    return {n.args[1].value for n in ir.walk([model.radiance, *(
+        [model.result] if model.result is not None else [])])
+        if n.op in models.COLORBAND_OPERATIONS and n.args[0].op == "input"
+        and n.args[0].value == band and n.args[1].op == "input"}
+
+
+def banded(model: Model, resolved: dict | None = None) -> tuple:
+    """(the model the node groups are built from, its bands key) for a look's parameter
+    values ``resolved`` (canonical, as ``Model.resolve`` gives them; missing ones take
+    their defaults). A band whose switch ``use_x`` is off is folded away as
+    ``models.without_colorbands`` does; a band that is on is a constant of the groups, with
+    its interpolation, and the key is a digest of those values: looks with equal bands
+    share their groups, and with every band off the key is "" and the model is
+    ``without_colorbands``'s, today's groups. The ramp's other inputs (its input, blend
+    mode and factor) stay sockets."""
+    bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
+    resolved = resolved or {}
+
+    def value(name):
+        spec = model.inputs[name]
+        return spec.validate(resolved.get(name, spec.default))
+
+    on = [b for b in bands if "use_" + b in model.inputs and value("use_" + b)]
+    if not on:
+        return models.without_colorbands(model), ""
+    values = models.colorband_defaults(model, [b for b in bands if b not in on])
+    for band in on:
+        values[band] = value(band)
+        values["use_" + band] = True
+        for name in sorted(band_interpolations(model, band)):
+            values[name] = value(name)
+    baked = sorted((n, v) for n, v in values.items() if not n.startswith("use_")
+                   and any(n == b or n in band_interpolations(model, b) for b in on))
+    digest = hashlib.sha256(repr((sorted(on), baked)).encode()).hexdigest()
+    return models.bind(model, values), digest[:BANDS_KEY_LENGTH]
+
+
+class _IRComponents(operations.Components):
+    """``operations.Components`` building IR: each scalar operation an ``ir.make`` (so
+    what is constant folds), a band's stops as (position, RGB constant, alpha constant),
+    so its colour is computed with colour operations, as one vector per node."""
+
+    def op(self, name, *args):
+        return ir.make(name, *(a if isinstance(a, ir.Expr) else ir.const(a) for a in args))
+
+    def stop_values(self, stops) -> tuple:
+        return tuple((float(s[0]), ir.const(s[1:4], ir.COLOR), ir.const(s[4])) for s in stops)
+
+
+#: The modes whose Mix node is not 2.79's ramp_blend (tests/blender/test_ramp_blend_modes.py
+#: measures each): built from 2.79's formula instead.
+REBUILT_BLEND_MODES = ("lighten",)
+
+
+def _blend(mode: int, base, fac, color) -> ir.Expr:
+    """ramp_blend of a known mode: LIGHTEN as 2.79's max(fac c, base) per channel (Vector
+    Math), the others the IR node the emitters make a Mix node of."""
+    if operations.RAMP_BLEND_MODES[mode] == "lighten":
+        return ir.make("max", ir.make("mul", fac, color), base)
+    return ir.make("ramp_blend", ir.const(float(mode)), base, fac, color)
+
+
+def for_nodes(roots, colorbands: str = "nodes") -> list:
+    """``roots`` with the ramp operations in the forms the node emitters make: a blend of
+    a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula), of a mode
+    read from a socket one per mode chosen by selects, as ``Components`` chooses;
+    ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS`` (in the same order
+    of sums); a colour band, ``colorbands`` "nodes", the ColorRamp node (Geometry Nodes
+    evaluates it as 2.79 did) or "expanded", 2.79's do_colorband in Math, Vector Math and
+    Mix nodes (``operations.Components.colorband``: Cycles reads a ColorRamp node from a
+    table of 256 entries, not the band)."""
+    components = _IRComponents()
+
+    def lower(node, args):
+        if node.op == "ramp_blend":
+            mode, base, fac, color = args
+            if mode.is_const:
+                return _blend(int(mode.value), base, fac, color)
+            chosen = _blend(len(operations.RAMP_BLEND_MODES) - 1, base, fac, color)
+            for k in range(len(operations.RAMP_BLEND_MODES) - 2, -1, -1):
+                chosen = ir.make("select", ir.make("eq", mode, ir.const(float(k))),
+                                 _blend(k, base, fac, color), chosen)
+            return chosen
+        if node.op == "luminance":
+            return ir.Expr("dot", ir.SCALAR, (args[0], ir.const(operations.LUMINANCE_WEIGHTS,
+                                                                ir.COLOR)))
+        if node.op in models.COLORBAND_OPERATIONS and colorbands == "expanded":
+            band, interpolation, x = args
+            if not (band.is_const and interpolation.is_const):
+                raise ValueError("a colour band in a node tree must be a constant (banded)")
+            rgb, alpha = components.colorband(band.value, interpolation.value, x)
+            return rgb if node.op == "colorband" else alpha
+        same = all(a is b for a, b in zip(args, node.args))
+        return node if same else ir.make(node.op, *args)
+
+    rebuilt: dict[int, ir.Expr] = {}
+    for node in ir.walk(list(roots)):
+        args = tuple(rebuilt[id(a)] for a in node.args)
+        rebuilt[id(node)] = lower(node, args) if node.args else node
+    return [rebuilt[id(r)] for r in roots]
+
+
+def summed_terms(model: Model) -> list:
+    """The per_light terms whose sums over the lights the model's ``result`` formula
+    reads, in formula order: [] when there is no result formula or it is the lights' sum
+    plus ambient (as with every ramp off), so the groups are then as without it."""
+    if model.result is None or model.result is ir.make(
+            "add", ir.inp(models.summed_input("radiance"), ir.COLOR),
+            ir.inp(models.AMBIENT_LIGHT, ir.COLOR)):
+        return []
+    read = ir.inputs_of([model.result])
+    return [n for n in model.terms.names if models.summed_input(n) in read]
+
+
+def result_plan(model: Model, colorbands: str = "nodes") -> GroupPlan:
+    """The ``result`` formula as a group: output ``Radiance``; inputs the sums it reads
+    (``sum_<term>``), ``ambient_light``, the parameters and prelude inputs it reads."""
+    radiance = for_nodes([model.result], colorbands)[0]
+    prelude = lighting.prelude()
+    terms = [(n, prelude.names[n], f"{n} = {lighting.PRELUDE_TEXT.splitlines()[prelude.lines[n] - 1].strip()}"[:63])
+             for n in ("N", "V")]
+    lines = model.text.splitlines()
+    formula = model.result_terms
+    for name, expr in formula.names.items():
+        number = formula.lines.get(name)
+        line = lines[number - 1] if number and number <= len(lines) else ""
+        terms.append((name, for_nodes([expr], colorbands)[0], _label(name, line, expr)))
+    read = ir.inputs_of([radiance])
+    inputs = {n: s.ir_type for n, s in model.inputs.items() if n in read}
+    inputs.update({models.summed_input(n): model.terms[n].type for n in summed_terms(model)})
+    inputs[models.AMBIENT_LIGHT] = ir.COLOR
+    inputs.update({n: t for n, t in lighting.PRELUDE_INPUTS.items() if n in read})
+    return GroupPlan({"Radiance": radiance}, terms, inputs)
+
+
 def _label(name: str, line: str, expr: ir.Expr) -> str:
     text = line.strip() if line.strip().startswith(name) else f"{name} = {expr!r}"
     return text if len(text) <= 63 else text[:60] + "..."
 
 
-def plan(model: Model) -> GroupPlan:
-    """The expressions and terms of ``model``'s group."""
+def plan(model: Model, colorbands: str = "expanded") -> GroupPlan:
+    """The expressions and terms of ``model``'s group (a model ``banded`` gives, when it
+    has colour bands): outputs ``Radiance``, ``Ambient`` and each of ``summed_terms``
+    under its term's name; the ramp operations as ``for_nodes`` makes them."""
     prelude = lighting.prelude()
     prelude_lines = lighting.PRELUDE_TEXT.splitlines()
     model_lines = model.text.splitlines()
@@ -72,7 +220,10 @@ def plan(model: Model) -> GroupPlan:
     named.append(("ambient", model.ambient, "ambient"))
 
     outputs = dict(zip(OUTPUTS, (model.radiance, model.ambient)))
-    terms = named
+    outputs.update({name: model.terms[name] for name in summed_terms(model)})
+    exprs = for_nodes(list(outputs.values()) + [e for _, e, _ in named], colorbands)
+    outputs = dict(zip(outputs, exprs))
+    terms = [(n, e, label) for (n, _, label), e in zip(named, exprs[len(outputs):])]
     inputs = {n: s.ir_type for n, s in model.inputs.items()}
     inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
     return GroupPlan(outputs, terms, inputs)
@@ -99,7 +250,7 @@ def light_input(name: str, index: int) -> str:
 
 def model_terms(model: Model, view_w: float):
     """The model's plan (``plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
-    base = plan(model)
+    base = plan(model, "nodes")
     view = {"view_w": ir.const(float(view_w))}
     exprs = ir.replace_inputs([base.outputs["Radiance"], base.outputs["Ambient"]]
                               + [e for _, e, _ in base.terms], view)

@@ -261,7 +261,7 @@ class Components:
     def colorband(self, stops, interpolation, x) -> tuple:
         """(r, g, b, a) of the band ``stops`` at ``x``. The stops are constants; x and the
         interpolation (an index into COLORBAND_INTERPOLATIONS) may vary."""
-        stops = tuple(tuple(float(v) for v in stop) for stop in stops)
+        stops = self.stop_values(stops)
         if len(stops) == 1:  # 'tot == 1': the one stop's colour everywhere
             return stops[0][1:]
         branch = {"ease": lambda: self._band_linear(stops, x, ease=True),
@@ -270,6 +270,13 @@ class Components:
                   "cardinal": lambda: self._band_spline(stops, x, cardinal=True),
                   "b_spline": lambda: self._band_spline(stops, x, cardinal=False)}
         return self._choose(interpolation, [branch[k] for k in COLORBAND_INTERPOLATIONS])
+
+    def stop_values(self, stops) -> tuple:
+        """The stops as the band's formulas read them: (position, r, g, b, a) floats. A
+        subclass may group the channels (``node_plans``: (position, RGB, alpha) constants,
+        so a node tree computes the colour with one vector operation, not three): every
+        formula below treats the entries after the position alike, channel by channel."""
+        return tuple(tuple(float(v) for v in stop) for stop in stops)
 
     def _by_segment(self, stops, x, segment):
         """segment(a) for a = the index of the first stop whose position is above x (0 to

@@ -24,7 +24,7 @@ import math
 
 import bpy
 
-from ...core import frequencies, ir, lighting, looks
+from ...core import frequencies, ir, lighting, looks, models
 from ...core.models import Model
 from . import nodes, pixel_shadows
 from ..reading import versions
@@ -203,18 +203,22 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         tree.links.new(socket_out(node, "Shader"), output.inputs["Surface"])
         return material
 
-    group = nodes.ensure_group(model)
+    group = nodes.ensure_group(model, resolved)
+    result_group = nodes.ensure_result_group(model, resolved)
+    built, _ = nodes.banded(model, resolved)
+    summed = nodes.summed_terms(built)
     geometry = tree.nodes.new("ShaderNodeNewGeometry")
     geometry.location = (-300, 300)
     normal = geometry.outputs["Normal" if frequency == "phong" else "True Normal"]
     params = tree.nodes.new("NodeFrame")
     params.label = f"{model.name} parameters"
     param_nodes = {}
-    for i, (key, spec) in enumerate(model.inputs.items()):
+    for i, (key, spec) in enumerate(built.inputs.items()):  # a band is in the group
         node = _parameter_node(tree, key, spec, resolved[key], (-600, -120 * i))
         node.parent = params
         param_nodes[key] = node
-    total, first = None, None
+    outputs = summed or ["Radiance"]  # the terms the result group sums, or the radiance
+    totals, first = {}, None
     for index, light in enumerate(list(light_objects) or [None]):
         node = tree.nodes.new("ShaderNodeGroup")
         node.node_tree = group
@@ -222,10 +226,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         node.label = f"{model.name}: {light.name}" if light else f"{model.name}: no light"
         for key, param in param_nodes.items():
             tree.links.new(_parameter_output(param), node.inputs[key])
-        tree.links.new(geometry.outputs["Position"], node.inputs["P"])
-        tree.links.new(normal, node.inputs["normal"])
-        tree.links.new(geometry.outputs["Incoming"], node.inputs["view_vector"])
-        node.inputs["view_w"].default_value = 0.0
+        _link_geometry(tree, node, geometry, normal)
         if light is None:
             node.inputs["light_color"].default_value = (0.0, 0.0, 0.0, 1.0)
         else:
@@ -235,30 +236,59 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
             rig.location = (-300, -700 * index - 300)
             for socket in rig.outputs:
                 tree.links.new(socket, node.inputs[socket.name])
-        radiance = node.outputs["Radiance"]
-        if light is not None and light.name in shadowed:  # this light's term x visibility
-            radiance, _ = pixel_shadows.times_visibility(tree, rig, radiance,
-                                                       (150, -700 * index - 200))
-        if first is None:
-            first = node
-            total = radiance
-        else:
+        visibility = None
+        if light is not None and light.name in shadowed:  # this light's terms x visibility
+            visibility = pixel_shadows.visibility_socket(tree, rig, (150, -700 * index - 200))
+        first = first or node
+        for number, name in enumerate(outputs):
+            term = node.outputs[name]
+            if visibility is not None:
+                term = pixel_shadows.times(tree, term, visibility,
+                                           (350, -700 * index - 200 - 120 * number))
+            if name not in totals:
+                totals[name] = term
+                continue
             add = tree.nodes.new("ShaderNodeVectorMath")
             add.operation = "ADD"
-            add.location = (250, -700 * index)
-            tree.links.new(total, socket_in(add, "Vector"))
-            tree.links.new(radiance, socket_in(add, "Vector_001"))
-            total = socket_out(add, "Vector")
-    add = tree.nodes.new("ShaderNodeVectorMath")
-    add.operation = "ADD"
-    add.label = "+ ambient"
-    add.location = (450, 0)
-    tree.links.new(total, socket_in(add, "Vector"))
-    tree.links.new(first.outputs["Ambient"], socket_in(add, "Vector_001"))
+            add.location = (250, -700 * index - 120 * number)
+            tree.links.new(totals[name], socket_in(add, "Vector"))
+            tree.links.new(term, socket_in(add, "Vector_001"))
+            totals[name] = socket_out(add, "Vector")
+    if result_group is None:
+        add = tree.nodes.new("ShaderNodeVectorMath")
+        add.operation = "ADD"
+        add.label = "+ ambient"
+        add.location = (450, 0)
+        tree.links.new(totals["Radiance"], socket_in(add, "Vector"))
+        tree.links.new(first.outputs["Ambient"], socket_in(add, "Vector_001"))
+        colour = socket_out(add, "Vector")
+    else:  # the model's result formula on the sums (Blender Internal's ramps)
+        result = tree.nodes.new("ShaderNodeGroup")
+        result.node_tree = result_group
+        result.label = f"{model.name}: result"
+        result.location = (450, 0)
+        sums = {models.summed_input(name): name for name in summed}
+        for socket in result.inputs:
+            if socket.name in param_nodes:
+                tree.links.new(_parameter_output(param_nodes[socket.name]), socket)
+            elif socket.name == models.AMBIENT_LIGHT:
+                tree.links.new(first.outputs["Ambient"], socket)
+            elif socket.name in sums:
+                tree.links.new(totals[sums[socket.name]], socket)
+        _link_geometry(tree, result, geometry, normal)
+        # clamped at 0 as the numpy pass clamps every colour (a ramp's blend, Subtract say,
+        # can make it negative; without a result formula no term is negative)
+        clamp = tree.nodes.new("ShaderNodeVectorMath")
+        clamp.operation = "MAXIMUM"
+        clamp.label = "max(colour, 0)"
+        clamp.location = (600, 0)
+        tree.links.new(socket_out(result, "Radiance"), socket_in(clamp, "Vector"))
+        socket_in(clamp, "Vector_001").default_value = (0.0, 0.0, 0.0)
+        colour = socket_out(clamp, "Vector")
     emission = tree.nodes.new("ShaderNodeEmission")
     emission.location = (650, 0)
     emission.inputs["Strength"].default_value = 1.0
-    tree.links.new(socket_out(add, "Vector"), emission.inputs["Color"])
+    tree.links.new(colour, emission.inputs["Color"])
     surface = socket_out(emission, "Emission")
     traced = model.traced
     if traced:
@@ -269,6 +299,16 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
     output.location = (1500, 0)
     tree.links.new(surface, output.inputs["Surface"])
     return material
+
+
+def _link_geometry(tree, node, geometry, normal) -> None:
+    """A group node's prelude inputs from the Geometry node, where it has them."""
+    for name, source in (("P", geometry.outputs["Position"]), ("normal", normal),
+                         ("view_vector", geometry.outputs["Incoming"])):
+        if name in node.inputs:
+            tree.links.new(source, node.inputs[name])
+    if "view_w" in node.inputs:
+        node.inputs["view_w"].default_value = 0.0
 
 
 def ensure_traced_group(model: Model):

@@ -40,8 +40,11 @@ import bpy
 
 from ...core import ir, lighting
 from ...core.models import Model
-from ...core.node_plans import PRELUDE_SOCKETS, GroupPlan, plan  # noqa: F401
+from ...core.models import AMBIENT_LIGHT
+from ...core.node_plans import (PRELUDE_SOCKETS, GroupPlan, banded, plan,  # noqa: F401
+                                result_plan, summed_terms)
 from ..reading.sockets import MATH_INPUTS, VECTOR_MATH_INPUTS, XYZ, socket_in, socket_out
+from . import node_build
 
 #: Bump when the emitted node structure changes: every group is then rebuilt on next use.
 EMITTER_VERSION = 1
@@ -125,10 +128,78 @@ def versioned_group(group_id: str, kind: str, name: str, version: str, build,
     return group
 
 
-def ensure_group(model: Model):
-    """The current node group of ``model``: reused, rebuilt in place, or made."""
-    return versioned_group(model.id, "model", group_name(model), model_version(model),
-                           lambda group: build_group(group, model))
+#: On a group built for a look's colour bands: their digest (``node_plans.banded``).
+BANDS_PROP = "sm_bands"
+
+
+def find_banded(group_id: str, kind: str, bands: str, tree_type: str = "ShaderNodeTree"):
+    """Our group ``group_id`` of ``kind`` built for the bands ``bands`` ("" for none: a
+    group with no bands property), a local one first, or None."""
+    found = [g for g in bpy.data.node_groups
+             if g.bl_idname == tree_type and is_ours(g, kind) and g.get(ID_PROP) == group_id
+             and g.get(BANDS_PROP, "") == bands]
+    found.sort(key=lambda g: g.library is not None)
+    return found[0] if found else None
+
+
+def banded_version(version: str, bands: str) -> str:
+    return version if not bands else hashlib.sha256(f"{version}:{bands}".encode()).hexdigest()[:16]
+
+
+def ensure_banded(group_id: str, kind: str, name: str, version: str, bands: str, build):
+    """``versioned_group`` for a group built for the bands ``bands`` (a digest, or ""),
+    found by it and named after it: equal bands share a group, a look with every band off
+    has the group it had before bands existed."""
+    def built(group):
+        build(group)
+        if bands:
+            group[BANDS_PROP] = bands
+        elif BANDS_PROP in group:
+            del group[BANDS_PROP]
+
+    label = f"{name} (ramps {bands[:6]})" if bands else name
+    return versioned_group(group_id, kind, label, banded_version(version, bands), built,
+                           find=lambda: find_banded(group_id, kind, bands))
+
+
+def ensure_group(model: Model, resolved: dict | None = None):
+    """The current node group of ``model`` for a look's parameters ``resolved`` (their
+    colour bands are constants of the group, ``node_plans.banded``; None: the defaults):
+    reused, rebuilt in place, or made."""
+    built, bands = banded(model, resolved)
+    return ensure_banded(model.id, "model", group_name(model), model_version(model), bands,
+                         lambda group: build_group(group, built))
+
+
+def ensure_result_group(model: Model, resolved: dict | None = None):
+    """``SM <model> Result``: the model's ``result`` formula (how the lights' sums become
+    the colour), for a model whose ``summed_terms`` are not empty with these bands; None
+    otherwise."""
+    built, bands = banded(model, resolved)
+    if not summed_terms(built):
+        return None
+
+    def build(group):
+        p = result_plan(built, "expanded")
+        wanted = [("OUTPUT", "Radiance", "NodeSocketColor")]
+        wanted += [("INPUT", n, socket_type(built.inputs[n]) if n in built.inputs
+                    else SOCKET_TYPES[t]) for n, t in p.inputs.items()]
+        sockets = sync_interface(group, wanted)
+        for name in p.inputs:
+            if name in built.inputs:
+                configure_input(sockets[("INPUT", name)], built.inputs[name])
+            else:
+                sockets[("INPUT", name)].description = PRELUDE_SOCKETS.get(
+                    name, "the sum over the lights of the group's output of this name"
+                    if name != AMBIENT_LIGHT else "the group's Ambient output")
+        group.nodes.clear()
+        TreeEmitter(group, p).emit()
+
+    return ensure_banded(model.id, RESULT_KIND, f"{group_name(model)} Result",
+                         model_version(model), bands, build)
+
+
+RESULT_KIND = "result"
 
 
 def sync_interface(tree, wanted: list) -> dict:
@@ -196,7 +267,7 @@ def socket_type(spec) -> str:
 def build_group(group, model: Model) -> None:
     """(Re)build ``group``'s interface and nodes for ``model``."""
     p = plan(model)
-    wanted = [("OUTPUT", "Radiance", "NodeSocketColor"), ("OUTPUT", "Ambient", "NodeSocketColor")]
+    wanted = [("OUTPUT", name, SOCKET_TYPES[expr.type]) for name, expr in p.outputs.items()]
     for name, spec in model.inputs.items():
         wanted.append(("INPUT", name, socket_type(spec)))
     for name in PRELUDE_SOCKETS:
@@ -249,6 +320,7 @@ class TreeEmitter:
         self.nodes: dict[int, object] = {}  # id(Expr) -> node
         self.owner: dict[int, int] = {}  # id(Expr) -> term index
         self.inputs_per_term: dict[tuple, object] = {}  # (term, input name) -> socket
+        self.bands: dict[tuple, object] = {}  # a ColorRamp node's band and Fac -> node
         self.keep = []
 
     # -- ownership and order ---------------------------------------------------------
@@ -308,7 +380,12 @@ class TreeEmitter:
     def _make_node(self, expr: ir.Expr, term: int, frame):
         nodes, op = self.tree.nodes, expr.op
         wide = expr.type != ir.SCALAR or any(a.type != ir.SCALAR for a in expr.args)
-        if op == "select" and self.tree.bl_idname == "GeometryNodeTree":
+        if op in ("colorband", "colorband_alpha", "ramp_blend"):
+            node, out = node_build.ramp_node(self.tree, expr, self.bands)
+            if node is None:  # the band's other output: the node made for it
+                self.made[id(expr)] = out
+                return
+        elif op == "select" and self.tree.bl_idname == "GeometryNodeTree":
             # Geometry Nodes' Switch: on a single-value condition (a parameter) it evaluates
             # only the branch it takes, where a Mix would compute both at every point
             node = nodes.new("GeometryNodeSwitch")
@@ -341,6 +418,8 @@ class TreeEmitter:
     def _arg_sockets(self, expr: ir.Expr, node) -> list:
         """The input sockets that take ``expr.args``, in order (and constants to set)."""
         op = expr.op
+        if op in ("colorband", "colorband_alpha", "ramp_blend"):
+            return node_build.ramp_sockets(node, op)
         if op == "select" and node.bl_idname == "GeometryNodeSwitch":
             return [socket_in(node, key) for key in ("Switch", "True", "False")]
         if op == "select":
@@ -371,11 +450,14 @@ class TreeEmitter:
         return [first, second, third][:len(expr.args)]
 
     def _link_args(self, expr: ir.Expr, term: int, frame):
-        node = self.nodes[id(expr)]
+        node = self.nodes.get(id(expr))
+        if node is None:  # a colour band's second output (``node_build.ramp_node``)
+            return
         targets = self._arg_sockets(expr, node)
         for arg, socket in zip(expr.args, targets):
-            self._connect(arg, socket, term, frame)
-        used = {s.identifier for s in targets}
+            if socket is not None:  # None: a node property (a band, its mode)
+                self._connect(arg, socket, term, frame)
+        used = {s.identifier for s in targets if s is not None}
         if expr.op == "eq":
             used.add("Value_002")  # the epsilon set above: shown
         for socket in node.inputs:
@@ -446,7 +528,8 @@ class TreeEmitter:
                                           default=0)
             columns: dict[int, list] = {}
             for expr in members:
-                columns.setdefault(local[id(expr)], []).append(self.nodes[id(expr)])
+                if id(expr) in self.nodes:
+                    columns.setdefault(local[id(expr)], []).append(self.nodes[id(expr)])
             inputs = [s.node for (t, _), s in self.inputs_per_term.items() if t == index]
             if inputs:
                 columns[0] = inputs

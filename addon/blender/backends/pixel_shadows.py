@@ -87,23 +87,37 @@ def times_visibility(tree, rig_node, radiance, location):
     """``radiance`` (a vector socket) times the visibility of the light whose rig is
     ``rig_node``. Returns (socket, ok); ok False (and ``radiance`` unchanged) if the
     visibility group could not be made (OSL without sockets)."""
+    visibility = visibility_socket(tree, rig_node, location)
+    if visibility is None:
+        return radiance, False
+    return times(tree, radiance, visibility, (location[0] + 200, location[1])), True
+
+
+def visibility_socket(tree, rig_node, location):
+    """The visibility (a float socket: 1 lit, 0 in shadow) of the light whose rig is
+    ``rig_node``, or None (recorded in ``failures``) if its group could not be made."""
     group = ensure_raycast_group() if uses_raycast() else osl_shadows.ensure_group()
     if group is None:
         failures.append(rig_node.label)
-        return radiance, False
+        return None
     node = tree.nodes.new("ShaderNodeGroup")
     node.node_tree = group
     node.label = f"shadow: {rig_node.label}"
     node.location = location
     tree.links.new(rig_node.outputs["light_vector"], node.inputs["light_vector"])
     tree.links.new(rig_node.outputs["light_w"], node.inputs["light_w"])
+    return node.outputs["Visibility"]
+
+
+def times(tree, radiance, visibility, location):
+    """``radiance`` (a vector socket) times ``visibility``."""
     scale = tree.nodes.new("ShaderNodeVectorMath")
     scale.operation = "SCALE"
     scale.label = "x visibility"
-    scale.location = (location[0] + 200, location[1])
+    scale.location = location
     tree.links.new(radiance, socket_in(scale, "Vector"))
-    tree.links.new(node.outputs["Visibility"], socket_in(scale, "Scale"))
-    return socket_out(scale, "Vector"), True
+    tree.links.new(visibility, socket_in(scale, "Scale"))
+    return socket_out(scale, "Vector")
 
 
 def ensure_raycast_group():

@@ -1,0 +1,211 @@
+"""Blender Internal's ramps in the node backends against the numpy pass (``addon/core``,
+the full model of ``bundled(colorbands=True)``, itself tested against the C restatement in
+tests/core/test_ramps.py): the shader groups per pixel in one Cycles render of many
+spheres, one look each (every input kind of both ramps, every blend mode, every
+interpolation, a factor below 1, bands of 1 and 32 stops, stops at equal positions).
+
+A band makes the shading discontinuous (a CONSTANT band's steps, stops at equal
+positions): a pixel whose band input lies within float32 rounding of a step may take
+either side in Cycles and in the numpy pass. Each pixel is therefore compared with the
+numpy pass at its own position and normal and at NEIGHBOURS nearby normals (1e-5 apart):
+it agrees when one of them is within the tolerance; how many needed a neighbour is
+reported and bounded (DISCONTINUITY_PIXELS).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+
+from addon.blender.backends import materials, nodes  # noqa: E402
+from addon.blender.reading import scene as sm_scene  # noqa: E402
+from addon.core import bundled, operations, shade_points  # noqa: E402
+from tests.blender import test_nodegroups as harness  # noqa: E402
+from tests.core.test_ramps import BANDS, TOON  # noqa: E402
+
+#: |render - numpy| <= TOLERANCE * max(1, |numpy|), per channel.
+TOLERANCE = 1e-4
+#: Pixels allowed to agree only with a neighbouring normal (see the module docstring).
+DISCONTINUITY_PIXELS = 3
+NEIGHBOUR_OFFSET = 1e-5
+PIXELS_PER_SPHERE = 24
+
+
+def _stops(name):
+    return [[p, list(rgba)] for p, rgba in BANDS[name]]
+
+
+EQUAL = _stops("equal positions")
+RAMPS_ON = {**TOON, "use_diffuse_ramp": True, "use_specular_ramp": True,
+            "diffuse_ramp": EQUAL, "specular_ramp": EQUAL, "diffuse_intensity": 0.9,
+            "specular_intensity": 0.9, "specular_shader": "phong"}
+INPUTS = ("shader", "energy", "normal", "result")
+
+
+def _cases() -> dict:
+    """label -> a look's parameters (few bands, so few groups are built: the band and its
+    interpolation are the groups' constants, everything else a socket)."""
+    cases = {}
+    for kind in INPUTS:  # every input kind on both ramps
+        cases[f"input {kind}"] = {**RAMPS_ON, "diffuse_ramp_input": kind,
+                                  "specular_ramp_input": kind}
+    for number, mode in enumerate(operations.RAMP_BLEND_MODES):  # every blend mode
+        cases[f"blend {mode}"] = {**RAMPS_ON, "diffuse_ramp_blend": mode,
+                                  "specular_ramp_blend": mode,
+                                  "diffuse_ramp_input": "normal",
+                                  "specular_ramp_input": INPUTS[number % 4],
+                                  "diffuse_ramp_factor": 0.6}
+    for interpolation in operations.COLORBAND_INTERPOLATIONS:
+        cases[f"interpolation {interpolation}"] = {
+            **RAMPS_ON, "diffuse_ramp_interpolation": interpolation,
+            "specular_ramp_interpolation": interpolation, "diffuse_ramp_input": "normal",
+            "specular_ramp_input": "energy", "specular_ramp_factor": 0.7}
+    cases["1 and 32 stops"] = {**RAMPS_ON, "diffuse_ramp": _stops("one stop"),
+                               "specular_ramp": _stops("32 stops"),
+                               "specular_ramp_input": "normal", "diffuse_ramp_blend": "hue"}
+    cases["32 stops constant, diffuse only"] = {
+        **RAMPS_ON, "diffuse_ramp": _stops("32 stops"), "diffuse_ramp_input": "normal",
+        "diffuse_ramp_interpolation": "constant", "use_specular_ramp": False}
+    cases["ramps off"] = {**RAMPS_ON, "use_diffuse_ramp": False, "use_specular_ramp": False}
+    return cases
+
+
+CASES = _cases()
+
+
+def _grid(count, columns, spacing=2.4):
+    """``count`` smooth unit spheres in rows of ``columns`` facing an orthographic camera
+    on -y; returns them in order."""
+    sphere = harness.build_scene(plane=False)[0]
+    rows = math.ceil(count / columns)
+    spheres = [sphere]
+    for _ in range(1, count):
+        copy = sphere.copy()
+        copy.data = sphere.data.copy()
+        bpy.context.scene.collection.objects.link(copy)
+        spheres.append(copy)
+    for i, obj in enumerate(spheres):
+        obj.location = (spacing * (i % columns - (columns - 1) / 2), 0.0,
+                        spacing * ((rows - 1) / 2 - i // columns))
+    scene = bpy.context.scene
+    scene.render.resolution_x = columns * PIXELS_PER_SPHERE
+    scene.render.resolution_y = rows * PIXELS_PER_SPHERE
+    camera = scene.camera
+    camera.location = (0.0, -10.0, 0.0)
+    camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
+    camera.data.ortho_scale = spacing * columns
+    return spheres
+
+
+def _neighbours(normals):
+    """The normals and NEIGHBOURS slightly turned copies of them."""
+    turned = [normals]
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            moved = normals.astype(np.float64).copy()
+            moved[:, axis] += sign * NEIGHBOUR_OFFSET
+            turned.append(moved / np.linalg.norm(moved, axis=1, keepdims=True))
+    return turned
+
+
+def agreement(model, positions, normals, rendered, lights, view, params) -> dict:
+    """The worst error of ``rendered`` against the numpy pass at these points, each point
+    taking the nearest of its neighbours' values (module docstring)."""
+    errors = []
+    for turned in _neighbours(normals):
+        reference = shade_points(model, positions, turned.astype(np.float32), lights, view,
+                                 params).colors.astype(np.float64)
+        errors.append((np.abs(rendered - reference) / np.maximum(1.0, np.abs(reference))
+                       ).max(axis=1))
+    own, best = errors[0], np.min(errors, axis=0)
+    return {"max_error": float(best.max(initial=0.0)),
+            "max_error_own_normal": float(own.max(initial=0.0)),
+            "needed_a_neighbour": int(((own > TOLERANCE) & (best <= TOLERANCE)).sum()),
+            "pixels": len(own), "peak": float(np.abs(rendered).max(initial=0.0))}
+
+
+def _lights():
+    harness.add_light("POINT", 900.0, location=(-3.0, -6.0, 4.0), color=(1.0, 0.95, 0.9))
+    harness.add_light("POINT", 500.0, location=(4.0, -5.0, -2.0), color=(0.6, 0.8, 1.0))
+    return harness.lights_of_scene()
+
+
+def _owners(points, spheres):
+    centres = np.array([[o.location.x, o.location.z] for o in spheres])
+    distance = np.linalg.norm(points[:, None, [0, 2]] - centres[None], axis=2)
+    return np.argmin(distance, axis=1)
+
+
+@pytest.fixture(scope="module")
+def cycles_agreement(tmp_path_factory):
+    """One Cycles render of every case (a sphere each, through ``materials.build_material``,
+    the lights through their rigs): label -> agreement with the numpy pass."""
+    bpy.ops.wm.read_homefile(app_template="", use_factory_startup=True)
+    model = bundled(colorbands=True)["blender_internal"]
+    spheres = _grid(len(CASES), 6)
+    lights = _lights()
+    light_objects = [o for o in bpy.context.scene.objects if o.type == "LIGHT"]
+    for obj, (label, params) in zip(spheres, CASES.items()):
+        material = materials.build_material(model, "phong", model.resolve(params),
+                                            light_objects, f"ramp {label}")
+        obj.data.materials.clear()
+        obj.data.materials.append(material)
+    image = harness.render(tmp_path_factory.mktemp("ramps") / "ramps.exr")
+    view = sm_scene.view_from_camera(bpy.context.scene.camera)
+    owner = _owners(image["P"], spheres)
+    results = {}
+    for i, (label, params) in enumerate(CASES.items()):
+        mine = owner == i
+        results[label] = agreement(model, image["P"][mine], image["N"][mine],
+                                   image["rgb"][mine].astype(np.float64), lights, view, params)
+        print("cycles", label, results[label])
+    results["groups"] = len([g for g in bpy.data.node_groups if nodes.is_ours(g)])
+    return results
+
+
+def _check(result):
+    assert result["pixels"] > 250, result
+    assert result["max_error"] <= TOLERANCE, result
+    assert result["needed_a_neighbour"] <= DISCONTINUITY_PIXELS, result
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", list(CASES))
+def test_shader_groups_match_the_numpy_pass_per_pixel_in_cycles(cycles_agreement, label):
+    _check(cycles_agreement[label])
+
+
+@pytest.mark.slow
+def test_looks_with_equal_bands_share_their_groups(cycles_agreement):
+    """Bands: equal positions (linear, and one group per other interpolation), one and 32
+    stops, 32 stops constant with the specular ramp off, and ramps off: 8 model groups, and
+    a result group for each but the last."""
+    assert cycles_agreement["groups"] == 8
+
+
+def test_ramps_off_is_todays_group_and_a_band_is_keyed_by_its_values():
+    model = bundled(colorbands=True)["blender_internal"]
+    plain = nodes.ensure_group(bundled()["blender_internal"])
+    off = nodes.ensure_group(model, model.resolve({**RAMPS_ON, "use_diffuse_ramp": False,
+                                                   "use_specular_ramp": False}))
+    assert off is plain and nodes.BANDS_PROP not in off
+    assert nodes.ensure_result_group(model, model.resolve({})) is None
+    on = model.resolve(RAMPS_ON)
+    banded = nodes.ensure_group(model, on)
+    assert banded is not plain and banded[nodes.BANDS_PROP]
+    # the blend, input and factor are sockets: the same group
+    same = model.resolve({**RAMPS_ON, "diffuse_ramp_blend": "screen",
+                          "specular_ramp_factor": 0.2, "diffuse_ramp_input": "result"})
+    assert nodes.ensure_group(model, same) is banded
+    # a stop moved, or another interpolation: another group
+    moved = [[p + (0.01 if i == 0 else 0.0), rgba] for i, (p, rgba) in enumerate(EQUAL)]
+    for other in ({"diffuse_ramp": moved}, {"specular_ramp_interpolation": "ease"}):
+        assert nodes.ensure_group(model, model.resolve({**RAMPS_ON, **other})) is not banded
+    assert {"diffuse_ramp", "diffuse_ramp_interpolation", "use_diffuse_ramp"}.isdisjoint(
+        s.name for s in banded.interface.items_tree)
+    assert {"diffuse_ramp_blend", "diffuse_ramp_input", "diffuse_ramp_factor"} <= {
+        s.name for s in banded.interface.items_tree}
