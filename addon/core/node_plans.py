@@ -127,9 +127,9 @@ def _blend(mode: int, base, fac, color) -> ir.Expr:
 def for_nodes(roots, colorbands: str = "nodes") -> list:
     """``roots`` with the ramp operations in the forms the node emitters make: a blend of
     a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula), of a mode
-    read from a socket one per mode chosen by selects, as ``Components`` chooses;
-    ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS`` (in the same order
-    of sums); a colour band, ``colorbands`` "nodes", the ColorRamp node (Geometry Nodes
+    read from a socket one per mode chosen by selects, as ``Components`` chooses (the
+    emitters make ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS``, in
+    the same order of sums); a colour band, ``colorbands`` "nodes", the ColorRamp node (Geometry Nodes
     evaluates it as 2.79 did) or "expanded", 2.79's do_colorband in Math, Vector Math and
     Mix nodes (``operations.Components.colorband``: Cycles reads a ColorRamp node from a
     table of 256 entries, not the band)."""
@@ -145,9 +145,6 @@ def for_nodes(roots, colorbands: str = "nodes") -> list:
                 chosen = ir.make("select", ir.make("eq", mode, ir.const(float(k))),
                                  _blend(k, base, fac, color), chosen)
             return chosen
-        if node.op == "luminance":
-            return ir.Expr("dot", ir.SCALAR, (args[0], ir.const(operations.LUMINANCE_WEIGHTS,
-                                                                ir.COLOR)))
         if node.op in models.COLORBAND_OPERATIONS and colorbands == "expanded":
             band, interpolation, x = args
             if not (band.is_const and interpolation.is_const):
@@ -248,14 +245,24 @@ def light_input(name: str, index: int) -> str:
 # What the groups compute (pure IR)
 # --------------------------------------------------------------------------------------
 
+def light_outputs(group_plan: GroupPlan) -> dict:
+    """What a light group gives per light: the terms the model's result formula sums
+    (``summed_terms``), or else its ``Radiance``."""
+    summed = {n: e for n, e in group_plan.outputs.items() if n not in OUTPUTS}
+    return summed or {"Radiance": group_plan.outputs["Radiance"]}
+
+
 def model_terms(model: Model, view_w: float):
-    """The model's plan (``plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
+    """The model's plan (``plan``, its bands as ColorRamp nodes) with ``view_w`` bound:
+    (the per-light outputs, ``light_outputs``, ambient, terms)."""
     base = plan(model, "nodes")
     view = {"view_w": ir.const(float(view_w))}
-    exprs = ir.replace_inputs([base.outputs["Radiance"], base.outputs["Ambient"]]
+    per_light = light_outputs(base)
+    count = len(per_light)
+    exprs = ir.replace_inputs(list(per_light.values()) + [base.outputs["Ambient"]]
                               + [e for _, e, _ in base.terms], view)
-    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[2:])]
-    return exprs[0], exprs[1], terms
+    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[count + 1:])]
+    return dict(zip(per_light, exprs[:count])), exprs[count], terms
 
 #: The falloff a light group may be specialized for (see ``variants``).
 FAST_FALLOFF = "inverse_square"
@@ -269,21 +276,23 @@ def variants(model: Model, kind: str) -> list:
         return [None]
     return [None, FAST_FALLOFF]
 
-def radiance_for_kind(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
-    """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
-    ``falloff`` choice when given), rewritten for fields (``for_fields``). A term that the
-    binding changed is named for the variant (``attenuation_linear (sun)``), so the shared
-    group never gives two variants' different values one name."""
+def radiance_for_kind(outputs: dict, terms, kind: str, falloff: str | None = None, model=None):
+    """The per-light outputs and terms for one light of ``kind`` (its kind's inputs bound,
+    and the ``falloff`` choice when given), rewritten for fields (``for_fields``). A term
+    that the binding changed is named for the variant (``attenuation_linear (sun)``), so
+    the shared group never gives two variants' different values one name."""
     constants = lighting.light_bindings(Light(kind, 1.0))
     mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
     qualifier = kind.lower()
     if falloff is not None:
         mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
         qualifier += f", {falloff}"
-    bound = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
-    exprs = for_fields(bound)
-    return exprs[0], [(n if b is old else f"{n} ({qualifier})", e, label)
-                      for (n, old, label), b, e in zip(terms, bound[1:], exprs[1:])]
+    count = len(outputs)
+    bound = ir.replace_inputs(list(outputs.values()) + [e for _, e, _ in terms], mapping)
+    exprs = for_fields(bound, count)
+    return dict(zip(outputs, exprs[:count])), [
+        (n if b is old else f"{n} ({qualifier})", e, label)
+        for (n, old, label), b, e in zip(terms, bound[count:], exprs[count:])]
 
 # --------------------------------------------------------------------------------------
 # Lowering for fields (pure IR): fewer per-point operations, the same values
@@ -293,8 +302,9 @@ def radiance_for_kind(radiance: ir.Expr, terms, kind: str, falloff: str | None =
 #: parameters, the light rigs' outputs, the camera) is a single value, computed once.
 VARYING = frozenset({"P", "normal"})
 
-def for_fields(roots) -> list:
-    """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
+def for_fields(roots, outputs: int = 1) -> list:
+    """``roots`` (the first ``outputs`` are what a group gives, the radiance, the rest its
+    terms) rewritten so that Blender's
     field evaluator does less per point; the values are the same up to float rounding, and
     a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
     a float3 add 0.5 ms, a Scale 0.66, a dot product 1.3, a length 1.9, a scalar operation
@@ -314,7 +324,7 @@ def for_fields(roots) -> list:
       (``program.REWRITES``' note)."""
     roots = list(roots)
     uses: dict[int, int] = {}
-    for node in ir.walk(roots[:1]):
+    for node in ir.walk(roots[:outputs]):
         for a in node.args:
             uses[id(a)] = uses.get(id(a), 0) + 1
     keep = []  # the Exprs made here stay alive, so no id is reused while the memos live
@@ -399,12 +409,13 @@ def shared_name(expr: ir.Expr, names: dict) -> str:
         return name
     return "shared " + hashlib.sha256(repr(expr).encode()).hexdigest()[:6]
 
-def light_frontier(radiance: ir.Expr) -> list:
-    """The light-independent nodes that light-dependent nodes read (N, V, ...), in walk
-    order: computed once per point in the shared group, inputs of each light's group."""
+def light_frontier(outputs) -> list:
+    """The light-independent nodes that light-dependent nodes of ``outputs`` (a light
+    group's) read (N, V, ...), in walk order: computed once per point in the shared group,
+    inputs of each light's group."""
     depends: set[int] = set()
     frontier: dict[int, ir.Expr] = {}
-    for node in ir.walk([radiance]):
+    for node in ir.walk(list(outputs)):
         if node.op == "input" and node.value in LIGHT_SOCKETS:
             depends.add(id(node))
         elif any(id(a) in depends for a in node.args):
@@ -412,8 +423,9 @@ def light_frontier(radiance: ir.Expr) -> list:
             for a in node.args:
                 if id(a) not in depends and a.op not in ("const", "input"):
                     frontier[id(a)] = a
-    if id(radiance) not in depends and radiance.op not in ("const", "input"):
-        frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
+    for radiance in outputs:
+        if id(radiance) not in depends and radiance.op not in ("const", "input"):
+            frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
     return list(frontier.values())
 
 def plan_inputs(model: Model, used: dict, extra: dict) -> dict:
@@ -427,22 +439,24 @@ def plan_inputs(model: Model, used: dict, extra: dict) -> dict:
 
 def light_plan(model: Model, kind: str, view_w: float,
                falloff: str | None = None) -> GroupPlan:
-    """One light of ``kind`` (and ``falloff``, see ``variants``): output ``Radiance``;
-    inputs the parameters and prelude inputs it reads, the light's sockets
-    (``LIGHT_SOCKETS``) and the shared values it reads (``shared_plan``'s outputs, by
-    name)."""
-    radiance, ambient, terms = model_terms(model, view_w)
-    radiance, terms = radiance_for_kind(radiance, terms, kind, falloff, model)
+    """One light of ``kind`` (and ``falloff``, see ``variants``): outputs
+    ``light_outputs`` (``Radiance``, or the terms a result formula sums); inputs the
+    parameters and prelude inputs it reads, the light's sockets (``LIGHT_SOCKETS``) and
+    the shared values it reads (``shared_plan``'s outputs, by name)."""
+    outputs, ambient, terms = model_terms(model, view_w)
+    outputs, terms = radiance_for_kind(outputs, terms, kind, falloff, model)
     names = {id(e): n for n, e, _ in terms}
-    cut = {e: ir.inp(shared_name(e, names), e.type) for e in light_frontier(radiance)}
-    exprs = ir.replace_nodes([radiance] + [e for _, e, _ in terms], cut)
-    radiance = exprs[0]
-    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[1:])
+    cut = {e: ir.inp(shared_name(e, names), e.type)
+           for e in light_frontier(outputs.values())}
+    count = len(outputs)
+    exprs = ir.replace_nodes(list(outputs.values()) + [e for _, e, _ in terms], cut)
+    outputs = dict(zip(outputs, exprs[:count]))
+    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[count:])
             if e.op not in ("const", "input")]
-    used = ir.inputs_of([radiance])
+    used = ir.inputs_of(list(outputs.values()))
     extra = {node.value: node.type for node in cut.values()}
     extra.update({n: lighting.PRELUDE_INPUTS[n] for n in LIGHT_SOCKETS})
-    return GroupPlan({"Radiance": radiance}, kept, plan_inputs(model, used, extra))
+    return GroupPlan(outputs, kept, plan_inputs(model, used, extra))
 
 def split_product(e: ir.Expr, varies):
     """(per-point scalar, single-value colour or vector) when ``e`` is their product, else
@@ -469,15 +483,15 @@ def shared_plan(model: Model, kinds, view_w: float,
     point, and the ambient term: outputs ``Ambient`` then the shared values by name.
     ``unit_normals``: the normals are unit length (``unit_normal_mapping``); the outputs
     keep their names, so the light groups are the same."""
-    radiance, ambient, base_terms = model_terms(model, view_w)
+    per_light, ambient, base_terms = model_terms(model, view_w)
     outputs = {"Ambient": ambient}
     terms = {}
     for kind in dict.fromkeys(kinds):
         for falloff in variants(model, kind):
-            kind_radiance, kind_terms = radiance_for_kind(radiance, base_terms, kind, falloff,
-                                                       model)
+            kind_outputs, kind_terms = radiance_for_kind(per_light, base_terms, kind, falloff,
+                                                         model)
             names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
-            for expr in light_frontier(kind_radiance):
+            for expr in light_frontier(kind_outputs.values()):
                 outputs.setdefault(shared_name(expr, names), expr)
             for term in kind_terms:
                 terms.setdefault(id(term[1]), term)

@@ -209,3 +209,63 @@ def test_ramps_off_is_todays_group_and_a_band_is_keyed_by_its_values():
         s.name for s in banded.interface.items_tree)
     assert {"diffuse_ramp_blend", "diffuse_ramp_input", "diffuse_ramp_factor"} <= {
         s.name for s in banded.interface.items_tree}
+
+
+# --------------------------------------------------------------------------------------
+# The Geometry Nodes backend: Gouraud colours of the same looks, per vertex
+# --------------------------------------------------------------------------------------
+
+def _vertices(obj):
+    """World positions and unit normals of ``obj``'s vertices (the spheres are only
+    moved, so the normals are the mesh's own)."""
+    mesh = obj.data
+    count = len(mesh.vertices)
+    positions = np.empty(count * 3, np.float32)
+    mesh.vertices.foreach_get("co", positions)
+    normals = np.empty(count * 3, np.float32)
+    mesh.vertices.foreach_get("normal", normals)
+    offset = np.array(obj.location, np.float32)
+    return positions.reshape(-1, 3) + offset, normals.reshape(-1, 3)
+
+
+@pytest.fixture(scope="module")
+def geometry_nodes_agreement():
+    """Every case on a sphere through ``geometry_nodes.apply_to_object`` (Gouraud): label
+    -> agreement of the stored colours with the numpy pass at the vertices."""
+    from addon.blender.backends import geometry_nodes as gn
+    from tests.blender.test_geometry_nodes import evaluated_colors
+
+    bpy.ops.wm.read_homefile(app_template="", use_factory_startup=True)
+    model = bundled(colorbands=True)["blender_internal"]
+    spheres = _grid(len(CASES), 6)
+    lights = _lights()
+    scene = bpy.context.scene
+    light_objects = [o for o in scene.objects if o.type == "LIGHT"]
+    for obj, params in zip(spheres, CASES.values()):
+        gn.apply_to_object(obj, model, "gouraud", model.resolve(params), light_objects, scene,
+                           shadows=False)
+    view = sm_scene.view_from_camera(scene.camera)
+    results = {}
+    for obj, (label, params) in zip(spheres, CASES.items()):
+        assert gn.gouraud_domain(obj) == "POINT"
+        positions, normals = _vertices(obj)
+        got = evaluated_colors(obj, "gouraud").astype(np.float64)
+        results[label] = agreement(model, positions, normals, got, lights, view, params)
+        print("geometry nodes", label, results[label])
+    results["trees"] = len([g for g in bpy.data.node_groups
+                            if nodes.is_ours(g, gn.MODIFIER_KIND)])
+    return results
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("label", list(CASES))
+def test_geometry_nodes_match_the_numpy_pass_per_vertex(geometry_nodes_agreement, label):
+    result = geometry_nodes_agreement[label]
+    assert result["pixels"] > 400, result  # vertices here
+    assert result["max_error"] <= TOLERANCE, result
+    assert result["needed_a_neighbour"] <= DISCONTINUITY_PIXELS, result
+
+
+@pytest.mark.slow
+def test_geometry_nodes_trees_are_shared_by_equal_bands(geometry_nodes_agreement):
+    assert geometry_nodes_agreement["trees"] == 8  # as the shader groups (above)

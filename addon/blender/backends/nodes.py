@@ -39,6 +39,7 @@ import math
 import bpy
 
 from ...core import ir, lighting
+from ...core.operations import LUMINANCE_WEIGHTS
 from ...core.models import Model
 from ...core.models import AMBIENT_LIGHT
 from ...core.node_plans import (PRELUDE_SOCKETS, GroupPlan, banded, plan,  # noqa: F401
@@ -73,7 +74,8 @@ _MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVIDE",
 _VECTOR_MATH = {"add": "ADD", "sub": "SUBTRACT", "mul": "MULTIPLY", "div": "DIVIDE",
                 "max": "MAXIMUM", "min": "MINIMUM", "abs": "ABSOLUTE", "neg": "SCALE",
                 "dot": "DOT_PRODUCT", "cross": "CROSS_PRODUCT", "length": "LENGTH",
-                "normalize": "NORMALIZE", "reflect": "REFLECT"}
+                "normalize": "NORMALIZE", "reflect": "REFLECT",
+                "luminance": "DOT_PRODUCT"}  # with the Rec.709 weights (operations)
 
 
 def model_version(model: Model) -> str:
@@ -437,6 +439,8 @@ class TreeEmitter:
                     return [vector]
                 scalar_first = expr.args[0].type == ir.SCALAR
                 return [scale, vector] if scalar_first else [vector, scale]
+            if op == "luminance":  # the same sum as operations.Components' luminance
+                socket_in(node, "Vector_001").default_value = LUMINANCE_WEIGHTS
             return [socket_in(node, key) for key in VECTOR_MATH_INPUTS[:len(expr.args)]]
         first, second, third = (socket_in(node, key) for key in MATH_INPUTS)
         if op == "neg":
@@ -460,6 +464,8 @@ class TreeEmitter:
         used = {s.identifier for s in targets if s is not None}
         if expr.op == "eq":
             used.add("Value_002")  # the epsilon set above: shown
+        if expr.op == "luminance":
+            used.add("Vector_001")  # the weights: shown
         for socket in node.inputs:
             if socket.identifier not in used and socket.enabled and socket.name != "Scale":
                 socket.hide = True

@@ -12,11 +12,13 @@ from ....core import ir
 from ....core.models import Model
 from .. import nodes
 from .ours import KEY_PROP
-from ....core.node_plans import light_plan, shared_plan
+from ....core.node_plans import light_plan, result_plan, shared_plan
 from .primitives import TREE, link, new_node
 
 
 SHARED_KIND = "gn_shared"
+
+RESULT_KIND = "gn_result"
 
 LIGHT_GROUP_KIND = "gn_light"
 
@@ -79,22 +81,44 @@ def plan_group(kind_prop: str, key: str, name: str, model: Model, make_plan):
 
     return ensure_tree(kind_prop, key, name, model, build)
 
-def ensure_shared_group(model: Model, kinds, view_w: float, unit_normals: bool = False):
+def banded_key(model: Model, bands: str) -> str:
+    """The start of a tree's key: the model, and the digest of the bands it was built for
+    (``node_plans.banded``; none with every band off, as before bands existed)."""
+    return model.id + (f"|bands:{bands}" if bands else "")
+
+
+def banded_name(name: str, bands: str) -> str:
+    return f"{name} (ramps {bands[:6]})" if bands else name
+
+
+def ensure_shared_group(model: Model, kinds, view_w: float, unit_normals: bool = False,
+                        bands: str = ""):
     """``SM GN <model> shared``: per point, what every light reads (N, V, ...) and the
-    ambient term; ``(unit normals)``: the same for a rigid transform (``shared_plan``)."""
+    ambient term; ``(unit normals)``: the same for a rigid transform (``shared_plan``).
+    ``model``: the one ``node_plans.banded`` gives for the look, ``bands`` its key."""
     kinds = tuple(sorted(set(kinds)))
-    key = f"{model.id}|shared|{','.join(kinds)}|{view_w:g}" + ("|unit" if unit_normals else "")
+    key = (f"{banded_key(model, bands)}|shared|{','.join(kinds)}|{view_w:g}"
+           + ("|unit" if unit_normals else ""))
     name = f"SM GN {model.name} shared" + (" (unit normals)" if unit_normals else "")
-    return plan_group(SHARED_KIND, key, name, model,
+    return plan_group(SHARED_KIND, key, banded_name(name, bands), model,
                        lambda: shared_plan(model, kinds, view_w, unit_normals))
 
-def ensure_light_group(model: Model, kind: str, view_w: float, falloff: str | None = None):
-    """``SM GN <model> (<kind> light)``: one light's radiance; one group per light kind
-    (and falloff variant), instanced once per light."""
-    key = f"{model.id}|{kind}|{view_w:g}|{falloff or ''}"
+def ensure_light_group(model: Model, kind: str, view_w: float, falloff: str | None = None,
+                       bands: str = ""):
+    """``SM GN <model> (<kind> light)``: one light's radiance (or the terms the model's
+    result formula sums); one group per light kind (and falloff variant), instanced once
+    per light."""
+    key = f"{banded_key(model, bands)}|{kind}|{view_w:g}|{falloff or ''}"
     label = f"{kind.lower()} light" + (f", {falloff.replace('_', ' ')}" if falloff else "")
-    return plan_group(LIGHT_GROUP_KIND, key, f"SM GN {model.name} ({label})",
+    return plan_group(LIGHT_GROUP_KIND, key, banded_name(f"SM GN {model.name} ({label})", bands),
                        model, lambda: light_plan(model, kind, view_w, falloff))
+
+def ensure_result_group(model: Model, bands: str):
+    """``SM GN <model> result``: the model's result formula on the lights' sums
+    (``node_plans.result_plan``, its bands as ColorRamp nodes)."""
+    return plan_group(RESULT_KIND, f"{banded_key(model, bands)}|result",
+                      banded_name(f"SM GN {model.name} result", bands), model,
+                      lambda: result_plan(model, "nodes"))
 
 def lights_key(light_objects) -> str:
     return ";".join(f"{o.name}:{o.data.type}" for o in light_objects)

@@ -13,10 +13,12 @@ from .. import light_rigs, nodes
 from ..node_build import math_node
 from ...reading.sockets import XYZ, socket_in, socket_out
 from .casters import Caster, Shadows, object_info, split_casters
-from .groups import (ensure_light_group, ensure_shared_group, ensure_tree, lights_key,
-                     parameter_sockets)
+from .groups import (banded_key, banded_name, ensure_light_group, ensure_result_group,
+                     ensure_shared_group, ensure_tree, lights_key, parameter_sockets)
 from .ours import FREQUENCY_LABELS, MODIFIER_KIND
-from ....core.node_plans import FAST_FALLOFF, LIGHT_SOCKETS, reads_view, shared_plan, variants
+from ....core import models
+from ....core.node_plans import (FAST_FALLOFF, LIGHT_SOCKETS, reads_view, shared_plan,
+                                 summed_terms, variants)
 from .primitives import (SWITCH_TYPES, TREE, is_rigid, link, matrix_columns, matrix_times,
                          new_node, normal_source, rigid_switch, vector_math)
 from .shadow_rays import scene_scale, visibility
@@ -30,28 +32,32 @@ ATTRIBUTES = frequencies.ATTRIBUTES
 VIEW_MODES = {"perspective": 1.0, "orthographic": 0.0, "fixed": 1.0}
 
 def modifier_key(model: Model, frequency: str, domain: str, light_objects, view_mode: str,
-                 camera_position=(0.0, 0.0, 10.0), shadows: Shadows | None = None) -> str:
+                 camera_position=(0.0, 0.0, 10.0), shadows: Shadows | None = None,
+                 bands: str = "") -> str:
     """What a modifier tree is built for: a tree of another key is another tree (the
     shadows part names the casting lights and the casters: toggling a light's Cast Shadow
-    or an object's shadow visibility, adding or removing a caster changes it)."""
+    or an object's shadow visibility, adding or removing a caster changes it; ``bands``:
+    the look's colour bands, ``node_plans.banded``)."""
     uses_view = reads_view(model)
-    return (f"{model.id}|{frequency}|{domain}|{lights_key(light_objects)}|"
+    return (f"{banded_key(model, bands)}|{frequency}|{domain}|{lights_key(light_objects)}|"
             f"{view_mode if uses_view else '-'}|{tuple(camera_position) if uses_view else ''}"
             f"{shadows.key() if shadows is not None else ''}")
 
 def ensure_modifier_tree(model: Model, frequency: str, domain: str, light_objects,
                          view_mode: str, camera_position=(0.0, 0.0, 10.0),
-                         shadows: Shadows | None = None):
+                         shadows: Shadows | None = None, bands: str = ""):
     """The modifier's tree: world-space geometry, rigs, the shading group, shadow rays,
-    the store (``_TreeBuilder``, one method per stage)."""
+    the store (``_TreeBuilder``, one method per stage). ``model``: as ``node_plans.banded``
+    gives it for the look, ``bands`` its key."""
     light_objects = list(light_objects)
     shadows = shadows if shadows is not None and shadows.any else None
     key = modifier_key(model, frequency, domain, light_objects, view_mode, camera_position,
-                       shadows)
+                       shadows, bands)
     builder = _TreeBuilder(model, frequency, domain, light_objects, view_mode,
-                           camera_position, shadows)
+                           camera_position, shadows, bands)
     names = ", ".join(o.name for o in light_objects) or "no lights"
-    name = f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]} ({names})"[:63]
+    name = banded_name(f"SM GN Modifier {model.name} {FREQUENCY_LABELS[frequency]}", bands)
+    name = f"{name} ({names})"[:63]
     return ensure_tree(MODIFIER_KIND, key, name, model, builder.build)
 
 
@@ -59,8 +65,10 @@ class _TreeBuilder:
     """Builds one modifier tree; each stage leaves the sockets the next ones read."""
 
     def __init__(self, model, frequency, domain, light_objects, view_mode, camera_position,
-                 shadows):
+                 shadows, bands=""):
         self.model, self.frequency, self.domain = model, frequency, domain
+        self.bands = bands
+        self.summed = summed_terms(model)  # the result formula's sums, or [] (Radiance)
         self.light_objects, self.view_mode = light_objects, view_mode
         self.camera_position, self.shadows = camera_position, shadows
         self.kinds = [lighting_kind(o) for o in light_objects]
@@ -71,11 +79,22 @@ class _TreeBuilder:
         self.interface()
         self.world_space()
         self.sources()
-        total = self.shared()
+        ambient = self.shared()
         self.shadow_casters()
+        # without a result formula the sum starts at the ambient term, as the numpy pass's
+        totals = {n: None for n in self.summed} if self.summed else {"Radiance": ambient}
         for index, light in enumerate(self.light_objects):
-            total = self.add_light(index, light, total)
-        self.store(total)
+            totals = self.add_light(index, light, totals)
+        self.store(self.result(totals, ambient) if self.summed else totals["Radiance"])
+
+    def result(self, totals, ambient):
+        """The model's result formula on the lights' sums (a sum no light made is 0)."""
+        node = new_node(self.tree, "GeometryNodeGroup", (50, 150), f"{self.model.name}: result")
+        node.node_tree = ensure_result_group(self.model, self.bands)
+        sums = {models.summed_input(n): totals[n] for n in self.summed}
+        self.feed(node, {**{k: v for k, v in sums.items() if v is not None},
+                         models.AMBIENT_LIGHT: ambient})
+        return node.outputs["Radiance"]
 
     def interface(self):
         tree, model = self.tree, self.model
@@ -166,7 +185,7 @@ class _TreeBuilder:
         variant where it differs; returns the ambient term, the sum's start."""
         tree, model, kinds, view_w = self.tree, self.model, self.kinds, self.view_w
         shared = new_node(tree, "GeometryNodeGroup", (-500, 200), f"{model.name}: shared")
-        shared.node_tree = ensure_shared_group(model, kinds, view_w)
+        shared.node_tree = ensure_shared_group(model, kinds, view_w, bands=self.bands)
         self.feed(shared, {})
         self.shared_out = {s.name: s for s in shared.outputs}
         # rigid: the normals are unit, N = normalize(normal) is skipped (3.7 ms per million
@@ -176,7 +195,7 @@ class _TreeBuilder:
         if any(unit[n] is not general[n] for n in general):
             unit_shared = new_node(tree, "GeometryNodeGroup", (-500, 500),
                                    f"{model.name}: shared (unit normals)")
-            unit_shared.node_tree = ensure_shared_group(model, kinds, view_w, True)
+            unit_shared.node_tree = ensure_shared_group(model, kinds, view_w, True, self.bands)
             self.feed(unit_shared, {})
             for number, name in enumerate(n for n in general if unit[n] is not general[n]):
                 self.shared_out[name] = rigid_switch(
@@ -231,36 +250,47 @@ class _TreeBuilder:
         self.min_distance = math_node(tree, "MULTIPLY", scale, SELF_HIT_RELATIVE_DISTANCE,
                                       (-100, -1500), "self-hit distance", frame)
 
-    def add_light(self, index, light, total):
-        """``total`` plus this light's term: its rig, its shading group (per falloff
-        variant), times its visibility where it casts shadows."""
+    def add_light(self, index, light, totals):
+        """``totals`` (per output of the light groups, ``light_outputs``) plus this light's:
+        its rig, its shading group (per falloff variant), times its visibility where it
+        casts shadows."""
         tree, model, kind = self.tree, self.model, self.kinds[index]
         y = -250 - 300 * index
         rig = new_node(tree, "GeometryNodeGroup", (-500, y), light.name)
         rig.node_tree = light_rigs.ensure_light_rig(light, rebuild=False, tree_type=TREE)
-        instances = []
+        instances = {name: [] for name in totals}
         for number, falloff in enumerate(variants(model, kind)):
             one = new_node(tree, "GeometryNodeGroup", (-250, y - 150 * number),
                            f"{model.name}: {light.name}" + (f" ({falloff})" if falloff else ""))
-            one.node_tree = ensure_light_group(model, kind, self.view_w, falloff)
+            one.node_tree = ensure_light_group(model, kind, self.view_w, falloff, self.bands)
             one.width = 220
             moved = self.light_sources(rig, kind, y, {s.name for s in one.inputs})
             self.feed(one, {**self.shared_out, **moved})
-            instances.append(one.outputs["Radiance"])
-        radiance = instances[0]
-        if len(instances) > 1:
-            radiance = falloff_switch(tree, self.group_in.outputs["falloff"], model,
-                                      instances, (-50, y))
+            for name in totals:
+                instances[name].append(one.outputs[name])
+        visible = None
         if self.shadows is not None and self.shadows.casting[index]:
             visible = visibility(tree, self.casters, rig.outputs["light_vector"], kind,
                                  self.world_p, self.min_distance, (100, -2000 - 1500 * index),
                                  self.shadow_frame, self.own_face, self.own_vertex)
-            radiance = vector_math(tree, "SCALE", radiance, visible, (-50, y - 100),
-                                   f"{light.name} x visibility")
-        add = new_node(tree, "ShaderNodeVectorMath", (0, y), f"+ {light.name}", operation="ADD")
-        link(tree, total, socket_in(add, "Vector"))
-        link(tree, radiance, socket_in(add, "Vector_001"))
-        return socket_out(add, "Vector")
+        summed = {}
+        for number, (name, total) in enumerate(totals.items()):
+            radiance = instances[name][0]
+            if len(instances[name]) > 1:
+                radiance = falloff_switch(tree, self.group_in.outputs["falloff"], model,
+                                          instances[name], (-50, y - 60 * number))
+            if visible is not None:
+                radiance = vector_math(tree, "SCALE", radiance, visible, (-50, y - 100),
+                                       f"{light.name} x visibility")
+            if total is None:
+                summed[name] = radiance
+                continue
+            add = new_node(tree, "ShaderNodeVectorMath", (0, y - 60 * number),
+                           f"+ {light.name}", operation="ADD")
+            link(tree, total, socket_in(add, "Vector"))
+            link(tree, radiance, socket_in(add, "Vector_001"))
+            summed[name] = socket_out(add, "Vector")
+        return summed
 
     def store(self, total):
         """max(total, 0), black where the numpy pass is, into the colour attribute."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ....core.models import Model
+from ....core.node_plans import banded
 from .. import nodes
 from ...reading import versions
 from .casters import Casters, Shadows, scene_casters, shadow_setup
@@ -82,17 +83,19 @@ def shadows_of(obj, light_objects, shadows, scene, casters) -> Shadows:
                         casters if casters is not None else scene_casters(scene))
 
 def is_current(obj, model: Model, frequency: str, light_objects, scene, shadows=None,
-               casters: Casters | None = None) -> bool:
+               casters: Casters | None = None, resolved: dict | None = None) -> bool:
     """True when ``obj``'s modifier tree is the one ``apply_to_object`` would use now (same
     model version, frequency, normal domain, lights and their kinds, camera kind, casting
-    lights and shadow casters)."""
+    lights and shadow casters, and colour bands of the look ``resolved``: a band is a
+    constant of the tree, None takes the defaults, every band off)."""
+    model, bands = banded(model, resolved)
     found = our_modifiers(obj)
     if len(found) != 1 or found[0] != obj.modifiers[-1]:
         return False
     tree = found[0].node_group
     setup = shadows_of(obj, light_objects, shadows, scene, casters)
     key = modifier_key(model, frequency, attribute_domain(obj, frequency), light_objects,
-                       *view_mode(scene), setup if setup.any else None)
+                       *view_mode(scene), setup if setup.any else None, bands)
     return tree.get(KEY_PROP) == key and tree.get(nodes.VERSION_PROP) == tree_version(model, key)
 
 def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_objects,
@@ -100,12 +103,14 @@ def apply_to_object(obj, model: Model, frequency: str, resolved: dict, light_obj
     """Give ``obj`` our modifier (reusing one it has), last in its stack. shadows: the
     choice (None follows each light's Cast Shadow); casters: ``scene_casters`` (found
     here when not given; a caller doing many objects finds them once). Returns the
-    modifier and its ``Shadows``."""
+    modifier and its ``Shadows``. A colour band of ``resolved`` is a constant of the tree
+    (``node_plans.banded``); the other parameters are the modifier's inputs."""
+    built, bands = banded(model, resolved)
     domain = attribute_domain(obj, frequency)
     mode, position = view_mode(scene)
     setup = shadows_of(obj, light_objects, shadows, scene, casters)
-    tree = ensure_modifier_tree(model, frequency, domain, light_objects, mode, position,
-                                setup)
+    tree = ensure_modifier_tree(built, frequency, domain, light_objects, mode, position,
+                                setup, bands)
     existing = our_modifiers(obj)
     modifier = existing[0] if existing else obj.modifiers.new(modifier_name(model, frequency),
                                                               "NODES")
