@@ -269,3 +269,71 @@ def test_geometry_nodes_match_the_numpy_pass_per_vertex(geometry_nodes_agreement
 @pytest.mark.slow
 def test_geometry_nodes_trees_are_shared_by_equal_bands(geometry_nodes_agreement):
     assert geometry_nodes_agreement["trees"] == 8  # as the shader groups (above)
+
+
+# --------------------------------------------------------------------------------------
+# A saved file with ramp looks, opened in a Blender without the extension
+# --------------------------------------------------------------------------------------
+
+FRESH_CASES = ("input result", "blend lighten", "interpolation cardinal", "1 and 32 stops")
+
+
+@pytest.mark.slow
+def test_a_saved_file_with_ramp_looks_renders_the_same_without_the_extension(tmp_path):
+    """Shader materials and Geometry Nodes modifiers of four ramp looks: the file saved,
+    reopened in a fresh Blender without the extension (scripts off), rendered there: the
+    image and the modifiers' colours are this session's."""
+    import subprocess
+    import sys
+    import textwrap
+
+    from addon.blender.backends import geometry_nodes as gn
+    from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
+    from tests.blender.test_geometry_nodes import evaluated_colors
+
+    model = bundled(colorbands=True)["blender_internal"]
+    spheres = _grid(2 * len(FRESH_CASES), len(FRESH_CASES))
+    _lights()
+    scene = bpy.context.scene
+    light_objects = [o for o in scene.objects if o.type == "LIGHT"]
+    shaded, live = spheres[:len(FRESH_CASES)], spheres[len(FRESH_CASES):]
+    for label, obj, other in zip(FRESH_CASES, shaded, live):
+        resolved = model.resolve(CASES[label])
+        obj.data.materials.clear()
+        obj.data.materials.append(materials.build_material(model, "phong", resolved,
+                                                           light_objects, label))
+        gn.apply_to_object(other, model, "gouraud", resolved, light_objects, scene,
+                           shadows=False)
+        other.data.materials.clear()
+        other.data.materials.append(materials.build_material(model, "gouraud", resolved,
+                                                             light_objects, f"{label} live"))
+    here = harness.render(tmp_path / "here.exr")
+    colours = {o.name: evaluated_colors(o, "gouraud") for o in live}
+    blend = tmp_path / "ramps.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    script = tmp_path / "fresh.py"
+    script.write_text(OPEN_WITHOUT_EXTENSION + textwrap.dedent(f"""
+        bpy.context.scene.render.filepath = out + ".exr"
+        bpy.ops.render.render(write_still=True)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        colours = {{}}
+        for name in {[o.name for o in live]!r}:
+            data = bpy.data.objects[name].evaluated_get(depsgraph).data.attributes["sm_gouraud"].data
+            values = np.empty(len(data) * 4, np.float32)
+            data.foreach_get("color", values)
+            colours[name] = values.reshape(-1, 4)[:, :3]
+        np.savez(out, **colours)
+    """))
+    out = tmp_path / "fresh"
+    result = subprocess.run([sys.executable, str(script), str(blend), str(out)],
+                            capture_output=True, text=True, timeout=600, cwd=str(tmp_path))
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    channels = harness.read_exr(str(out) + ".exr")
+    layer = scene.view_layers[0].name
+    there = np.stack([channels[f"{layer}.Combined.{c}"] for c in "RGB"], -1)[here["mask"]]
+    assert len(there) == len(here["rgb"]) > 1000
+    assert np.abs(there - here["rgb"]).max() <= 1e-6
+    fresh = np.load(str(out) + ".npz")
+    for name, mine in colours.items():
+        assert np.abs(fresh[name] - mine).max() <= 1e-6, name
+        assert np.abs(mine).max() > 0.05
