@@ -23,6 +23,7 @@ bpy = pytest.importorskip("bpy")
 
 from addon.blender.backends import materials, nodes  # noqa: E402
 from addon.blender.reading import scene as sm_scene  # noqa: E402
+from addon.blender.reading.sockets import socket_in, socket_out  # noqa: E402
 from addon.core import bundled, operations, shade_points  # noqa: E402
 from tests.blender import test_nodegroups as harness  # noqa: E402
 from tests.core.test_ramps import BANDS, TOON  # noqa: E402
@@ -77,9 +78,9 @@ def _cases() -> dict:
 CASES = _cases()
 
 
-def _grid(count, columns, spacing=2.4):
+def _grid(count, columns, spacing=2.4, pixels=PIXELS_PER_SPHERE):
     """``count`` smooth unit spheres in rows of ``columns`` facing an orthographic camera
-    on -y; returns them in order."""
+    on -y, ``pixels`` wide each; returns them in order."""
     sphere = harness.build_scene(plane=False)[0]
     rows = math.ceil(count / columns)
     spheres = [sphere]
@@ -92,8 +93,8 @@ def _grid(count, columns, spacing=2.4):
         obj.location = (spacing * (i % columns - (columns - 1) / 2), 0.0,
                         spacing * ((rows - 1) / 2 - i // columns))
     scene = bpy.context.scene
-    scene.render.resolution_x = columns * PIXELS_PER_SPHERE
-    scene.render.resolution_y = rows * PIXELS_PER_SPHERE
+    scene.render.resolution_x = columns * pixels
+    scene.render.resolution_y = rows * pixels
     camera = scene.camera
     camera.location = (0.0, -10.0, 0.0)
     camera.rotation_euler = (math.pi / 2, 0.0, 0.0)
@@ -337,3 +338,57 @@ def test_a_saved_file_with_ramp_looks_renders_the_same_without_the_extension(tmp
     for name, mine in colours.items():
         assert np.abs(fresh[name] - mine).max() <= 1e-6, name
         assert np.abs(mine).max() > 0.05
+
+
+# --------------------------------------------------------------------------------------
+# Why the shader groups do not use the ColorRamp node
+# --------------------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_cycles_color_ramp_node_is_a_table_not_the_band(tmp_path):
+    """Cycles reads a ColorRamp node from a table of 256 entries (linear between them, or
+    the entry below for CONSTANT), not the band: a band whose stops lie off that grid is
+    off by far more than the tolerance, where Geometry Nodes evaluates the band itself
+    (test_ramp_blend_modes.py). So the shader groups build the band from Math nodes
+    (``node_plans.for_nodes``). Measured: each interpolation's largest error."""
+    from addon.blender.backends import node_build
+    from tests.core import bi_reference as bi
+
+    band = BANDS["equal positions"]
+    stops = [(p, *rgba) for p, rgba in band]
+    spheres = _grid(len(operations.COLORBAND_INTERPOLATIONS), 5, pixels=128)
+    for obj, interpolation in zip(spheres, operations.COLORBAND_INTERPOLATIONS):
+        material = bpy.data.materials.new(interpolation)
+        materials.ensure_nodes(material)
+        tree = material.node_tree
+        tree.nodes.clear()
+        geometry = tree.nodes.new("ShaderNodeNewGeometry")
+        nv = tree.nodes.new("ShaderNodeVectorMath")
+        nv.operation = "DOT_PRODUCT"
+        tree.links.new(geometry.outputs["Normal"], socket_in(nv, "Vector"))
+        tree.links.new(geometry.outputs["Incoming"], socket_in(nv, "Vector_001"))
+        ramp = node_build.color_ramp(tree, stops, interpolation)
+        tree.links.new(socket_out(nv, "Value"), ramp.inputs["Fac"])
+        emission = tree.nodes.new("ShaderNodeEmission")
+        tree.links.new(ramp.outputs["Color"], emission.inputs["Color"])
+        output = tree.nodes.new("ShaderNodeOutputMaterial")
+        tree.links.new(emission.outputs["Emission"], output.inputs["Surface"])
+        obj.data.materials.clear()
+        obj.data.materials.append(material)
+    image = harness.render(tmp_path / "color_ramp.exr")
+    view = sm_scene.view_from_camera(bpy.context.scene.camera)
+    towards = -np.asarray(view.direction, np.float64)
+    owner = _owners(image["P"], spheres)
+    errors = {}
+    for i, interpolation in enumerate(operations.COLORBAND_INTERPOLATIONS):
+        mine = owner == i
+        normals = image["N"][mine].astype(np.float64)
+        at = (normals / np.linalg.norm(normals, axis=1, keepdims=True)) @ towards
+        want = np.array([bi.do_colorband(band, interpolation, x)[:3] for x in at])
+        # not within rounding of a stop (where the band may jump, here and in 2.79)
+        away = np.min(np.abs(at[:, None] - np.array([p for p, _ in band])[None]), axis=1) > 1e-4
+        errors[interpolation] = float(np.abs(image["rgb"][mine] - want)[away].max())
+    print("Cycles ColorRamp vs 2.79 do_colorband, max error:", errors)
+    # a CONSTANT step off the grid moves to the entry below it: the whole step is off
+    assert errors["constant"] > 0.1, errors
+    assert max(errors.values()) > 1e-3, errors
