@@ -17,8 +17,9 @@ An optional ``result`` formula says how the lights' sums become the point's colo
 that is not simply their sum plus ambient (Blender Internal's Result ramps act once, on the
 summed diffuse and specular): it reads ``sum_<name>`` (any name per_light assigns, summed
 over the lights), ``ambient_light`` (the ambient expression's value), the inputs and N, V,
-P, and assigns ``radiance``. Without it, radiance = sum_radiance + ambient_light. Only the
-numpy backend reads it so far; the others sum ``radiance`` and add ``ambient``.
+P, and assigns ``radiance``. Without it, radiance = sum_radiance + ambient_light. The numpy
+pass reads it, and the node backends (``node_plans.summed_terms``: their light groups give
+the terms it sums, and a group of its own computes it).
 """
 
 from __future__ import annotations

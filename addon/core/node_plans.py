@@ -8,6 +8,7 @@ and cut into a shared group (what no light reads) and one group per light kind.
 from __future__ import annotations
 
 import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 from . import ir, lighting, models, operations
@@ -55,8 +56,12 @@ class GroupPlan:
 # Colour bands: a look's bands baked into the groups, and the ramp operations as nodes
 # --------------------------------------------------------------------------------------
 
-#: The name of a group's bands part (``banded``): what a band's groups are keyed by.
+#: The length of a bands digest (``banded``): what a band's groups are keyed by.
 BANDS_KEY_LENGTH = 12
+#: ``banded``'s results kept (live mode asks for every object on every update; binding
+#: Blender Internal's bands and folding its formulas takes 25-50 ms).
+BANDED_CACHE_SIZE = 32
+_banded_cache: "OrderedDict[tuple, tuple]" = OrderedDict()
 
 
 def band_interpolations(model: Model, band: str) -> set:
@@ -78,6 +83,8 @@ def banded(model: Model, resolved: dict | None = None) -> tuple:
     ``without_colorbands``'s, today's groups. The ramp's other inputs (its input, blend
     mode and factor) stay sockets."""
     bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
+    if not bands:
+        return model, ""
     resolved = resolved or {}
 
     def value(name):
@@ -85,18 +92,27 @@ def banded(model: Model, resolved: dict | None = None) -> tuple:
         return spec.validate(resolved.get(name, spec.default))
 
     on = [b for b in bands if "use_" + b in model.inputs and value("use_" + b)]
-    if not on:
-        return models.without_colorbands(model), ""
-    values = models.colorband_defaults(model, [b for b in bands if b not in on])
+    baked = {}  # the values the groups are built for: the bands that are on
     for band in on:
-        values[band] = value(band)
-        values["use_" + band] = True
+        baked[band] = value(band)
         for name in sorted(band_interpolations(model, band)):
-            values[name] = value(name)
-    baked = sorted((n, v) for n, v in values.items() if not n.startswith("use_")
-                   and any(n == b or n in band_interpolations(model, b) for b in on))
-    digest = hashlib.sha256(repr((sorted(on), baked)).encode()).hexdigest()
-    return models.bind(model, values), digest[:BANDS_KEY_LENGTH]
+            baked[name] = value(name)
+    key = (id(model), tuple(on), tuple(baked.items()))
+    cached = _banded_cache.get(key)
+    if cached is not None and cached[0] is model:
+        _banded_cache.move_to_end(key)
+        return cached[1]
+    if not on:
+        result = models.without_colorbands(model), ""
+    else:
+        values = {**models.colorband_defaults(model, [b for b in bands if b not in on]),
+                  **baked, **{"use_" + band: True for band in on}}
+        digest = hashlib.sha256(repr((on, sorted(baked.items()))).encode()).hexdigest()
+        result = models.bind(model, values), digest[:BANDS_KEY_LENGTH]
+    _banded_cache[key] = (model, result)
+    while len(_banded_cache) > BANDED_CACHE_SIZE:
+        _banded_cache.popitem(last=False)
+    return result
 
 
 class _IRComponents(operations.Components):
@@ -129,10 +145,10 @@ def for_nodes(roots, colorbands: str = "nodes") -> list:
     a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula), of a mode
     read from a socket one per mode chosen by selects, as ``Components`` chooses (the
     emitters make ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS``, in
-    the same order of sums); a colour band, ``colorbands`` "nodes", the ColorRamp node (Geometry Nodes
-    evaluates it as 2.79 did) or "expanded", 2.79's do_colorband in Math, Vector Math and
-    Mix nodes (``operations.Components.colorband``: Cycles reads a ColorRamp node from a
-    table of 256 entries, not the band)."""
+    the same order of sums); a colour band, with ``colorbands`` "nodes", the ColorRamp
+    node (Geometry Nodes evaluates it as 2.79 did) or, "expanded", 2.79's do_colorband in
+    Math, Vector Math and Mix nodes (``operations.Components.colorband``: Cycles reads a
+    ColorRamp node from a table of 256 entries, not the band)."""
     components = _IRComponents()
 
     def lower(node, args):
@@ -177,8 +193,8 @@ def result_plan(model: Model, colorbands: str = "nodes") -> GroupPlan:
     """The ``result`` formula as a group: output ``Radiance``; inputs the sums it reads
     (``sum_<term>``), ``ambient_light``, the parameters and prelude inputs it reads."""
     radiance = for_nodes([model.result], colorbands)[0]
-    prelude = lighting.prelude()
-    terms = [(n, prelude.names[n], f"{n} = {lighting.PRELUDE_TEXT.splitlines()[prelude.lines[n] - 1].strip()}"[:63])
+    prelude, prelude_lines = lighting.prelude(), lighting.PRELUDE_TEXT.splitlines()
+    terms = [(n, prelude.names[n], _label(n, prelude_lines[prelude.lines[n] - 1], prelude.names[n]))
              for n in ("N", "V")]
     lines = model.text.splitlines()
     formula = model.result_terms

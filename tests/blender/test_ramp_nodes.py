@@ -319,7 +319,8 @@ def test_a_saved_file_with_ramp_looks_renders_the_same_without_the_extension(tmp
         depsgraph = bpy.context.evaluated_depsgraph_get()
         colours = {{}}
         for name in {[o.name for o in live]!r}:
-            data = bpy.data.objects[name].evaluated_get(depsgraph).data.attributes["sm_gouraud"].data
+            mesh = bpy.data.objects[name].evaluated_get(depsgraph).data
+            data = mesh.attributes["sm_gouraud"].data
             values = np.empty(len(data) * 4, np.float32)
             data.foreach_get("color", values)
             colours[name] = values.reshape(-1, 4)[:, :3]
