@@ -276,7 +276,7 @@ def test_geometry_nodes_trees_are_shared_by_equal_bands(geometry_nodes_agreement
 # A saved file with ramp looks, opened in a Blender without the extension
 # --------------------------------------------------------------------------------------
 
-FRESH_CASES = ("input result", "blend lighten", "interpolation cardinal", "1 and 32 stops")
+FRESH_CASES = ("input result", "blend lighten", "interpolation cardinal", "blend hue")
 
 
 @pytest.mark.slow

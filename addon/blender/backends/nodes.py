@@ -12,7 +12,14 @@ expression the numpy pass evaluates (``core.shading``), node for node:
              ``light_vector`` / ``light_w``, ``light_color`` (radiant intensity times color,
              see ``lighting``), ``spot_*`` and ``light_is_*``.
     outputs  ``Radiance`` (this light's contribution, a color) and ``Ambient`` (the model's
-             ambient term: a material adds it once, not once per light).
+             ambient term: a material adds it once, not once per light); for a model
+             whose ``result`` formula is more than that sum (Blender Internal with a ramp
+             on), also the per-light terms it sums, which ``ensure_result_group``'s group
+             turns into the colour.
+
+A look's colour bands are constants of its group (``ensure_group(model, resolved)``,
+``node_plans.banded``): the group carries their digest (``sm_bands``) and equal bands share
+it; every band off gives the group as it was before bands existed (docs/nodegroups.md).
 
 The falloff: the prelude computes the attenuation from the model's ``falloff`` choice and
 its coefficients (model inputs every model has, ``lighting.COMMON_INPUTS``); a sun,
@@ -39,9 +46,8 @@ import math
 import bpy
 
 from ...core import ir, lighting
+from ...core.models import AMBIENT_LIGHT, Model
 from ...core.operations import LUMINANCE_WEIGHTS
-from ...core.models import Model
-from ...core.models import AMBIENT_LIGHT
 from ...core.node_plans import (PRELUDE_SOCKETS, GroupPlan, banded, plan,  # noqa: F401
                                 result_plan, summed_terms)
 from ..reading.sockets import MATH_INPUTS, VECTOR_MATH_INPUTS, XYZ, socket_in, socket_out
@@ -132,6 +138,7 @@ def versioned_group(group_id: str, kind: str, name: str, version: str, build,
 
 #: On a group built for a look's colour bands: their digest (``node_plans.banded``).
 BANDS_PROP = "sm_bands"
+RESULT_KIND = "result"  # the group of a model's result formula (``ensure_result_group``)
 
 
 def find_banded(group_id: str, kind: str, bands: str, tree_type: str = "ShaderNodeTree"):
@@ -200,8 +207,6 @@ def ensure_result_group(model: Model, resolved: dict | None = None):
     return ensure_banded(model.id, RESULT_KIND, f"{group_name(model)} Result",
                          model_version(model), bands, build)
 
-
-RESULT_KIND = "result"
 
 
 def sync_interface(tree, wanted: list) -> dict:
