@@ -188,6 +188,7 @@ def test_looks_with_equal_bands_share_their_groups(cycles_agreement):
     assert cycles_agreement["groups"] == 8
 
 
+@pytest.mark.slow
 def test_ramps_off_is_todays_group_and_a_band_is_keyed_by_its_values():
     model = bundled(colorbands=True)["blender_internal"]
     plain = nodes.ensure_group(bundled()["blender_internal"])
