@@ -268,17 +268,25 @@ def light_outputs(group_plan: GroupPlan) -> dict:
     return summed or {"Radiance": group_plan.outputs["Radiance"]}
 
 
-def model_terms(model: Model, view_w: float):
+def light_terms(model: Model, view_w: float, outputs=None):
     """The model's plan (``plan``, its bands as ColorRamp nodes) with ``view_w`` bound:
-    (the per-light outputs, ``light_outputs``, ambient, terms)."""
+    (its ``outputs(plan)``, default ``light_outputs``: what a light group gives per light,
+    ambient, terms)."""
     base = plan(model, "nodes")
     view = {"view_w": ir.const(float(view_w))}
-    per_light = light_outputs(base)
+    per_light = (outputs or light_outputs)(base)
     count = len(per_light)
     exprs = ir.replace_inputs(list(per_light.values()) + [base.outputs["Ambient"]]
                               + [e for _, e, _ in base.terms], view)
     terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[count + 1:])]
     return dict(zip(per_light, exprs[:count])), exprs[count], terms
+
+
+def model_terms(model: Model, view_w: float):
+    """The model's plan (``plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
+    outputs, ambient, terms = light_terms(
+        model, view_w, lambda base: {"Radiance": base.outputs["Radiance"]})
+    return outputs["Radiance"], ambient, terms
 
 #: The falloff a light group may be specialized for (see ``variants``).
 FAST_FALLOFF = "inverse_square"
@@ -459,7 +467,7 @@ def light_plan(model: Model, kind: str, view_w: float,
     ``light_outputs`` (``Radiance``, or the terms a result formula sums); inputs the
     parameters and prelude inputs it reads, the light's sockets (``LIGHT_SOCKETS``) and
     the shared values it reads (``shared_plan``'s outputs, by name)."""
-    outputs, ambient, terms = model_terms(model, view_w)
+    outputs, ambient, terms = light_terms(model, view_w)
     outputs, terms = radiance_for_kind(outputs, terms, kind, falloff, model)
     names = {id(e): n for n, e, _ in terms}
     cut = {e: ir.inp(shared_name(e, names), e.type)
@@ -499,7 +507,7 @@ def shared_plan(model: Model, kinds, view_w: float,
     point, and the ambient term: outputs ``Ambient`` then the shared values by name.
     ``unit_normals``: the normals are unit length (``unit_normal_mapping``); the outputs
     keep their names, so the light groups are the same."""
-    per_light, ambient, base_terms = model_terms(model, view_w)
+    per_light, ambient, base_terms = light_terms(model, view_w)
     outputs = {"Ambient": ambient}
     terms = {}
     for kind in dict.fromkeys(kinds):
