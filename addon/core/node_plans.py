@@ -8,9 +8,10 @@ and cut into a shared group (what no light reads) and one group per light kind.
 from __future__ import annotations
 
 import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
-from . import ir, lighting
+from . import ir, lighting, models, operations
 from .lighting import Light
 from .models import Model
 
@@ -51,13 +52,173 @@ class GroupPlan:
     inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
 
 
+# --------------------------------------------------------------------------------------
+# Colour bands: a look's bands baked into the groups, and the ramp operations as nodes
+# --------------------------------------------------------------------------------------
+
+#: The length of a bands digest (``banded``): what a band's groups are keyed by.
+BANDS_KEY_LENGTH = 12
+#: ``banded``'s results kept (live mode asks for every object on every update; binding
+#: Blender Internal's bands and folding its formulas takes 25-50 ms).
+BANDED_CACHE_SIZE = 32
+_banded_cache: "OrderedDict[tuple, tuple]" = OrderedDict()
+
+
+def band_interpolations(model: Model, band: str) -> set:
+    """The inputs a colour-band operation on ``band`` reads as its interpolation (a node's
+    property, not a socket: baked with the band)."""
+    return {n.args[1].value for n in ir.walk([model.radiance, *(
+        [model.result] if model.result is not None else [])])
+        if n.op in models.COLORBAND_OPERATIONS and n.args[0].op == "input"
+        and n.args[0].value == band and n.args[1].op == "input"}
+
+
+def banded(model: Model, resolved: dict | None = None) -> tuple:
+    """(the model the node groups are built from, its bands key) for a look's parameter
+    values ``resolved`` (canonical, as ``Model.resolve`` gives them; missing ones take
+    their defaults). A band whose switch ``use_x`` is off is folded away as
+    ``models.without_colorbands`` does; a band that is on is a constant of the groups, with
+    its interpolation, and the key is a digest of those values: looks with equal bands
+    share their groups, and with every band off the key is "" and the model is
+    ``without_colorbands``'s, today's groups. The ramp's other inputs (its input, blend
+    mode and factor) stay sockets."""
+    bands = [n for n, s in model.inputs.items() if s.type == "colorband"]
+    if not bands:
+        return model, ""
+    resolved = resolved or {}
+
+    def value(name):
+        spec = model.inputs[name]
+        return spec.validate(resolved.get(name, spec.default))
+
+    on = [b for b in bands if "use_" + b in model.inputs and value("use_" + b)]
+    baked = {}  # the values the groups are built for: the bands that are on
+    for band in on:
+        baked[band] = value(band)
+        for name in sorted(band_interpolations(model, band)):
+            baked[name] = value(name)
+    key = (id(model), tuple(on), tuple(baked.items()))
+    cached = _banded_cache.get(key)
+    if cached is not None and cached[0] is model:
+        _banded_cache.move_to_end(key)
+        return cached[1]
+    if not on:
+        result = models.without_colorbands(model), ""
+    else:
+        values = {**models.colorband_defaults(model, [b for b in bands if b not in on]),
+                  **baked, **{"use_" + band: True for band in on}}
+        digest = hashlib.sha256(repr((on, sorted(baked.items()))).encode()).hexdigest()
+        result = models.bind(model, values), digest[:BANDS_KEY_LENGTH]
+    _banded_cache[key] = (model, result)
+    while len(_banded_cache) > BANDED_CACHE_SIZE:
+        _banded_cache.popitem(last=False)
+    return result
+
+
+class _IRComponents(operations.Components):
+    """``operations.Components`` building IR: each scalar operation an ``ir.make`` (so
+    what is constant folds), a band's stops as (position, RGB constant, alpha constant),
+    so its colour is computed with colour operations, as one vector per node."""
+
+    def op(self, name, *args):
+        return ir.make(name, *(a if isinstance(a, ir.Expr) else ir.const(a) for a in args))
+
+    def stop_values(self, stops) -> tuple:
+        return tuple((float(s[0]), ir.const(s[1:4], ir.COLOR), ir.const(s[4])) for s in stops)
+
+
+#: The modes whose Mix node is not 2.79's ramp_blend (tests/blender/test_ramp_blend_modes.py
+#: measures each): built from 2.79's formula instead.
+REBUILT_BLEND_MODES = ("lighten",)
+
+
+def _blend(mode: int, base, fac, color) -> ir.Expr:
+    """ramp_blend of a known mode: LIGHTEN as 2.79's max(fac c, base) per channel (Vector
+    Math), the others the IR node the emitters make a Mix node of."""
+    if operations.RAMP_BLEND_MODES[mode] == "lighten":
+        return ir.make("max", ir.make("mul", fac, color), base)
+    return ir.make("ramp_blend", ir.const(float(mode)), base, fac, color)
+
+
+def for_nodes(roots, colorbands: str = "nodes") -> list:
+    """``roots`` with the ramp operations in the forms the node emitters make: a blend of
+    a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula), of a mode
+    read from a socket one per mode chosen by selects, as ``Components`` chooses (the
+    emitters make ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS``, in
+    the same order of sums); a colour band, with ``colorbands`` "nodes", the ColorRamp
+    node (Geometry Nodes evaluates it as 2.79 did) or, "expanded", 2.79's do_colorband in
+    Math, Vector Math and Mix nodes (``operations.Components.colorband``: Cycles reads a
+    ColorRamp node from a table of 256 entries, not the band)."""
+    components = _IRComponents()
+
+    def lower(node, args):
+        if node.op == "ramp_blend":
+            mode, base, fac, color = args
+            if mode.is_const:
+                return _blend(int(mode.value), base, fac, color)
+            chosen = _blend(len(operations.RAMP_BLEND_MODES) - 1, base, fac, color)
+            for k in range(len(operations.RAMP_BLEND_MODES) - 2, -1, -1):
+                chosen = ir.make("select", ir.make("eq", mode, ir.const(float(k))),
+                                 _blend(k, base, fac, color), chosen)
+            return chosen
+        if node.op in models.COLORBAND_OPERATIONS and colorbands == "expanded":
+            band, interpolation, x = args
+            if not (band.is_const and interpolation.is_const):
+                raise ValueError("a colour band in a node tree must be a constant (banded)")
+            rgb, alpha = components.colorband(band.value, interpolation.value, x)
+            return rgb if node.op == "colorband" else alpha
+        same = all(a is b for a, b in zip(args, node.args))
+        return node if same else ir.make(node.op, *args)
+
+    rebuilt: dict[int, ir.Expr] = {}
+    for node in ir.walk(list(roots)):
+        args = tuple(rebuilt[id(a)] for a in node.args)
+        rebuilt[id(node)] = lower(node, args) if node.args else node
+    return [rebuilt[id(r)] for r in roots]
+
+
+def summed_terms(model: Model) -> list:
+    """The per_light terms whose sums over the lights the model's ``result`` formula
+    reads, in formula order: [] when there is no result formula or it is the lights' sum
+    plus ambient (as with every ramp off), so the groups are then as without it."""
+    if model.result is None or model.result is ir.make(
+            "add", ir.inp(models.summed_input("radiance"), ir.COLOR),
+            ir.inp(models.AMBIENT_LIGHT, ir.COLOR)):
+        return []
+    read = ir.inputs_of([model.result])
+    return [n for n in model.terms.names if models.summed_input(n) in read]
+
+
+def result_plan(model: Model, colorbands: str = "nodes") -> GroupPlan:
+    """The ``result`` formula as a group: output ``Radiance``; inputs the sums it reads
+    (``sum_<term>``), ``ambient_light``, the parameters and prelude inputs it reads."""
+    radiance = for_nodes([model.result], colorbands)[0]
+    prelude, prelude_lines = lighting.prelude(), lighting.PRELUDE_TEXT.splitlines()
+    terms = [(n, prelude.names[n], _label(n, prelude_lines[prelude.lines[n] - 1], prelude.names[n]))
+             for n in ("N", "V")]
+    lines = model.text.splitlines()
+    formula = model.result_terms
+    for name, expr in formula.names.items():
+        number = formula.lines.get(name)
+        line = lines[number - 1] if number and number <= len(lines) else ""
+        terms.append((name, for_nodes([expr], colorbands)[0], _label(name, line, expr)))
+    read = ir.inputs_of([radiance])
+    inputs = {n: s.ir_type for n, s in model.inputs.items() if n in read}
+    inputs.update({models.summed_input(n): model.terms[n].type for n in summed_terms(model)})
+    inputs[models.AMBIENT_LIGHT] = ir.COLOR
+    inputs.update({n: t for n, t in lighting.PRELUDE_INPUTS.items() if n in read})
+    return GroupPlan({"Radiance": radiance}, terms, inputs)
+
+
 def _label(name: str, line: str, expr: ir.Expr) -> str:
     text = line.strip() if line.strip().startswith(name) else f"{name} = {expr!r}"
     return text if len(text) <= 63 else text[:60] + "..."
 
 
-def plan(model: Model) -> GroupPlan:
-    """The expressions and terms of ``model``'s group."""
+def plan(model: Model, colorbands: str = "expanded") -> GroupPlan:
+    """The expressions and terms of ``model``'s group (a model ``banded`` gives, when it
+    has colour bands): outputs ``Radiance``, ``Ambient`` and each of ``summed_terms``
+    under its term's name; the ramp operations as ``for_nodes`` makes them."""
     prelude = lighting.prelude()
     prelude_lines = lighting.PRELUDE_TEXT.splitlines()
     model_lines = model.text.splitlines()
@@ -72,7 +233,10 @@ def plan(model: Model) -> GroupPlan:
     named.append(("ambient", model.ambient, "ambient"))
 
     outputs = dict(zip(OUTPUTS, (model.radiance, model.ambient)))
-    terms = named
+    outputs.update({name: model.terms[name] for name in summed_terms(model)})
+    exprs = for_nodes(list(outputs.values()) + [e for _, e, _ in named], colorbands)
+    outputs = dict(zip(outputs, exprs))
+    terms = [(n, e, label) for (n, _, label), e in zip(named, exprs[len(outputs):])]
     inputs = {n: s.ir_type for n, s in model.inputs.items()}
     inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
     return GroupPlan(outputs, terms, inputs)
@@ -97,14 +261,32 @@ def light_input(name: str, index: int) -> str:
 # What the groups compute (pure IR)
 # --------------------------------------------------------------------------------------
 
+def light_outputs(group_plan: GroupPlan) -> dict:
+    """What a light group gives per light: the terms the model's result formula sums
+    (``summed_terms``), or else its ``Radiance``."""
+    summed = {n: e for n, e in group_plan.outputs.items() if n not in OUTPUTS}
+    return summed or {"Radiance": group_plan.outputs["Radiance"]}
+
+
+def light_terms(model: Model, view_w: float, outputs=None):
+    """The model's plan (``plan``, its bands as ColorRamp nodes) with ``view_w`` bound:
+    (its ``outputs(plan)``, default ``light_outputs``: what a light group gives per light,
+    ambient, terms)."""
+    base = plan(model, "nodes")
+    view = {"view_w": ir.const(float(view_w))}
+    per_light = (outputs or light_outputs)(base)
+    count = len(per_light)
+    exprs = ir.replace_inputs(list(per_light.values()) + [base.outputs["Ambient"]]
+                              + [e for _, e, _ in base.terms], view)
+    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[count + 1:])]
+    return dict(zip(per_light, exprs[:count])), exprs[count], terms
+
+
 def model_terms(model: Model, view_w: float):
     """The model's plan (``plan``) with ``view_w`` bound: (radiance, ambient, terms)."""
-    base = plan(model)
-    view = {"view_w": ir.const(float(view_w))}
-    exprs = ir.replace_inputs([base.outputs["Radiance"], base.outputs["Ambient"]]
-                              + [e for _, e, _ in base.terms], view)
-    terms = [(name, e, label) for (name, _, label), e in zip(base.terms, exprs[2:])]
-    return exprs[0], exprs[1], terms
+    outputs, ambient, terms = light_terms(
+        model, view_w, lambda base: {"Radiance": base.outputs["Radiance"]})
+    return outputs["Radiance"], ambient, terms
 
 #: The falloff a light group may be specialized for (see ``variants``).
 FAST_FALLOFF = "inverse_square"
@@ -118,21 +300,23 @@ def variants(model: Model, kind: str) -> list:
         return [None]
     return [None, FAST_FALLOFF]
 
-def radiance_for_kind(radiance: ir.Expr, terms, kind: str, falloff: str | None = None, model=None):
-    """Radiance and terms for one light of ``kind`` (its kind's inputs bound, and the
-    ``falloff`` choice when given), rewritten for fields (``for_fields``). A term that the
-    binding changed is named for the variant (``attenuation_linear (sun)``), so the shared
-    group never gives two variants' different values one name."""
+def radiance_for_kind(outputs: dict, terms, kind: str, falloff: str | None = None, model=None):
+    """The per-light outputs and terms for one light of ``kind`` (its kind's inputs bound,
+    and the ``falloff`` choice when given), rewritten for fields (``for_fields``). A term
+    that the binding changed is named for the variant (``attenuation_linear (sun)``), so
+    the shared group never gives two variants' different values one name."""
     constants = lighting.light_bindings(Light(kind, 1.0))
     mapping = {n: ir.const(constants[n]) for n in KIND_CONSTANTS}
     qualifier = kind.lower()
     if falloff is not None:
         mapping["falloff"] = ir.const(float(model.inputs["falloff"].choices.index(falloff)))
         qualifier += f", {falloff}"
-    bound = ir.replace_inputs([radiance] + [e for _, e, _ in terms], mapping)
-    exprs = for_fields(bound)
-    return exprs[0], [(n if b is old else f"{n} ({qualifier})", e, label)
-                      for (n, old, label), b, e in zip(terms, bound[1:], exprs[1:])]
+    count = len(outputs)
+    bound = ir.replace_inputs(list(outputs.values()) + [e for _, e, _ in terms], mapping)
+    exprs = for_fields(bound, count)
+    return dict(zip(outputs, exprs[:count])), [
+        (n if b is old else f"{n} ({qualifier})", e, label)
+        for (n, old, label), b, e in zip(terms, bound[count:], exprs[count:])]
 
 # --------------------------------------------------------------------------------------
 # Lowering for fields (pure IR): fewer per-point operations, the same values
@@ -142,8 +326,9 @@ def radiance_for_kind(radiance: ir.Expr, terms, kind: str, falloff: str | None =
 #: parameters, the light rigs' outputs, the camera) is a single value, computed once.
 VARYING = frozenset({"P", "normal"})
 
-def for_fields(roots) -> list:
-    """``roots`` (the first is the radiance, the rest its terms) rewritten so that Blender's
+def for_fields(roots, outputs: int = 1) -> list:
+    """``roots`` (the first ``outputs`` are what a group gives, the radiance, the rest its
+    terms) rewritten so that Blender's
     field evaluator does less per point; the values are the same up to float rounding, and
     a product's sign, so its zeros, exactly. Measured per million points (bpy 5.0.1, CPU):
     a float3 add 0.5 ms, a Scale 0.66, a dot product 1.3, a length 1.9, a scalar operation
@@ -163,7 +348,7 @@ def for_fields(roots) -> list:
       (``program.REWRITES``' note)."""
     roots = list(roots)
     uses: dict[int, int] = {}
-    for node in ir.walk(roots[:1]):
+    for node in ir.walk(roots[:outputs]):
         for a in node.args:
             uses[id(a)] = uses.get(id(a), 0) + 1
     keep = []  # the Exprs made here stay alive, so no id is reused while the memos live
@@ -248,12 +433,13 @@ def shared_name(expr: ir.Expr, names: dict) -> str:
         return name
     return "shared " + hashlib.sha256(repr(expr).encode()).hexdigest()[:6]
 
-def light_frontier(radiance: ir.Expr) -> list:
-    """The light-independent nodes that light-dependent nodes read (N, V, ...), in walk
-    order: computed once per point in the shared group, inputs of each light's group."""
+def light_frontier(outputs) -> list:
+    """The light-independent nodes that light-dependent nodes of ``outputs`` (a light
+    group's) read (N, V, ...), in walk order: computed once per point in the shared group,
+    inputs of each light's group."""
     depends: set[int] = set()
     frontier: dict[int, ir.Expr] = {}
-    for node in ir.walk([radiance]):
+    for node in ir.walk(list(outputs)):
         if node.op == "input" and node.value in LIGHT_SOCKETS:
             depends.add(id(node))
         elif any(id(a) in depends for a in node.args):
@@ -261,8 +447,9 @@ def light_frontier(radiance: ir.Expr) -> list:
             for a in node.args:
                 if id(a) not in depends and a.op not in ("const", "input"):
                     frontier[id(a)] = a
-    if id(radiance) not in depends and radiance.op not in ("const", "input"):
-        frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
+    for radiance in outputs:
+        if id(radiance) not in depends and radiance.op not in ("const", "input"):
+            frontier[id(radiance)] = radiance  # a model whose radiance ignores the light
     return list(frontier.values())
 
 def plan_inputs(model: Model, used: dict, extra: dict) -> dict:
@@ -276,22 +463,24 @@ def plan_inputs(model: Model, used: dict, extra: dict) -> dict:
 
 def light_plan(model: Model, kind: str, view_w: float,
                falloff: str | None = None) -> GroupPlan:
-    """One light of ``kind`` (and ``falloff``, see ``variants``): output ``Radiance``;
-    inputs the parameters and prelude inputs it reads, the light's sockets
-    (``LIGHT_SOCKETS``) and the shared values it reads (``shared_plan``'s outputs, by
-    name)."""
-    radiance, ambient, terms = model_terms(model, view_w)
-    radiance, terms = radiance_for_kind(radiance, terms, kind, falloff, model)
+    """One light of ``kind`` (and ``falloff``, see ``variants``): outputs
+    ``light_outputs`` (``Radiance``, or the terms a result formula sums); inputs the
+    parameters and prelude inputs it reads, the light's sockets (``LIGHT_SOCKETS``) and
+    the shared values it reads (``shared_plan``'s outputs, by name)."""
+    outputs, ambient, terms = light_terms(model, view_w)
+    outputs, terms = radiance_for_kind(outputs, terms, kind, falloff, model)
     names = {id(e): n for n, e, _ in terms}
-    cut = {e: ir.inp(shared_name(e, names), e.type) for e in light_frontier(radiance)}
-    exprs = ir.replace_nodes([radiance] + [e for _, e, _ in terms], cut)
-    radiance = exprs[0]
-    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[1:])
+    cut = {e: ir.inp(shared_name(e, names), e.type)
+           for e in light_frontier(outputs.values())}
+    count = len(outputs)
+    exprs = ir.replace_nodes(list(outputs.values()) + [e for _, e, _ in terms], cut)
+    outputs = dict(zip(outputs, exprs[:count]))
+    kept = [(n, e, f"{label}") for (n, _, label), e in zip(terms, exprs[count:])
             if e.op not in ("const", "input")]
-    used = ir.inputs_of([radiance])
+    used = ir.inputs_of(list(outputs.values()))
     extra = {node.value: node.type for node in cut.values()}
     extra.update({n: lighting.PRELUDE_INPUTS[n] for n in LIGHT_SOCKETS})
-    return GroupPlan({"Radiance": radiance}, kept, plan_inputs(model, used, extra))
+    return GroupPlan(outputs, kept, plan_inputs(model, used, extra))
 
 def split_product(e: ir.Expr, varies):
     """(per-point scalar, single-value colour or vector) when ``e`` is their product, else
@@ -318,15 +507,15 @@ def shared_plan(model: Model, kinds, view_w: float,
     point, and the ambient term: outputs ``Ambient`` then the shared values by name.
     ``unit_normals``: the normals are unit length (``unit_normal_mapping``); the outputs
     keep their names, so the light groups are the same."""
-    radiance, ambient, base_terms = model_terms(model, view_w)
+    per_light, ambient, base_terms = light_terms(model, view_w)
     outputs = {"Ambient": ambient}
     terms = {}
     for kind in dict.fromkeys(kinds):
         for falloff in variants(model, kind):
-            kind_radiance, kind_terms = radiance_for_kind(radiance, base_terms, kind, falloff,
-                                                       model)
+            kind_outputs, kind_terms = radiance_for_kind(per_light, base_terms, kind, falloff,
+                                                         model)
             names = {id(e): n for n, e, _ in kind_terms}  # as light_plan names them
-            for expr in light_frontier(kind_radiance):
+            for expr in light_frontier(kind_outputs.values()):
                 outputs.setdefault(shared_name(expr, names), expr)
             for term in kind_terms:
                 terms.setdefault(id(term[1]), term)
