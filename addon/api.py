@@ -75,9 +75,9 @@ def apply(objects, model, frequency="phong", params=None, *, scene=None, shadows
                 the modifier, and ``revert`` removes it too.
     params    : starting values override those read from each slot's Principled BSDF
                 (the modifier takes the object's first slot's); colour bands as for
-                ``shade``. A ramp look (a band switched on) is shown only with
-                backend="software" for now: per pixel and with the Geometry Nodes
-                modifier it is a ValueError (those backends do not carry a band yet)
+                ``shade``; every backend carries them (a band is baked into the look's
+                node groups: the first apply of a new band builds them, seconds for
+                Blender Internal)
 
     shadows   : per pixel (phong, flat_normal), None gives each light with Cast Shadow an
                 exact shadow in Cycles through an OSL script node (CPU, Shading System: Open

@@ -347,23 +347,6 @@ def resolve_band_references(params: dict, models, label: str = "the file") -> di
     return resolved
 
 
-def check_ramp_backend(params: dict, models, engine: str, frequencies) -> None:
-    """UNTIL THE NODE BACKENDS CARRY BANDS (as ``applying.refuse_bands_until_node_backends_
-    carry_them``, which apply runs too): a ramp look rendered per pixel by a Blender engine
-    is refused here, once, before the file's renders start."""
-    per_pixel = [f for f in frequencies if f not in SOFTWARE_FREQUENCIES]
-    if engine == "software" or not per_pixel:
-        return
-    registry = model_files.registry(colorbands=True)
-    for model_id in models:
-        bands = model_files.switched_bands(registry[model_id], params)
-        if bands:
-            raise CliError(f"--param use_{bands[0]}: a ramp look cannot be rendered per pixel "
-                           f"({', '.join(per_pixel)}) by {engine} yet (the node groups do not "
-                           "carry a colour band): use --engine software, or --frequencies "
-                           "flat,gouraud")
-
-
 # --------------------------------------------------------------------------- folders
 
 #: Folders this run created, removed again (when still empty) if the run fails.
@@ -480,7 +463,6 @@ def render_job(args, check_folders: bool = True):
     valid = RENDER_FREQUENCIES + ((FLAT_NORMAL,) if args.engine != "software" else ())
     frequencies = parse_frequencies(args.frequencies, valid, default=["phong"])
     params = parse_params(args.param, models, colorbands=True)
-    check_ramp_backend(params, models, args.engine, frequencies)
     held = _pattern(output_patterns.check_tokens, args.output)
     frames = parse_frames(args.frames)
     if frames is not None:  # counted before the file is opened: nothing is built

@@ -20,6 +20,7 @@ from addon.blender.reading import colour_bands, mesh_io, scene as scene_io
 from addon.blender.ui import live, operators, panels, properties
 from addon.core import geometry, models, shading
 from addon.core.looks import Look
+from tests.blender.test_geometry_nodes import evaluated_colors
 from tests.blender.test_panels import Context, RecordingLayout
 
 MODEL = "blender_internal"
@@ -274,23 +275,22 @@ def test_a_bad_band_is_one_message_and_changes_nothing(ramp_scene):
 
 # ------------------------------------------------------------------ apply, revert, reopen
 
-def test_the_node_backends_refuse_a_ramp_look_and_change_nothing(ramp_scene):
+@pytest.mark.slow  # a banded Blender Internal group is hundreds of nodes (10-30 s here)
+def test_the_node_backends_carry_a_ramp_look_and_revert_gives_everything_back(ramp_scene):
     _, sphere = ramp_scene
-    materials, groups = set(bpy.data.materials.keys()), set(bpy.data.node_groups.keys())
-    for frequency, backend, where in (("phong", "geometry_nodes", "per pixel"),
-                                      ("flat_normal", "software", "per pixel"),
-                                      ("gouraud", "geometry_nodes", "Geometry Nodes")):
-        with pytest.raises(ValueError, match="ramp look") as caught:
-            applying.apply([sphere], MODEL, frequency, TOON, backend=backend)
-        message = str(caught.value)
-        assert where in message and "use_diffuse_ramp, use_specular_ramp" in message
-        assert "nothing was changed" in message and "\n" not in message
+    materials_before = set(bpy.data.materials.keys())
+    report = applying.apply([sphere], MODEL, "phong", TOON)
+    generated = sphere.material_slots[0].material
+    assert report["materials"] == [generated.name]
+    banded = [g for g in bpy.data.node_groups if "(ramps " in g.name]
+    assert banded  # the look's bands are baked into its groups, named by their digest
+    assert colour_bands.read(generated.node_tree.nodes["diffuse_ramp"].color_ramp)[0] == \
+        canonical(TOON)["diffuse_ramp"]
+    applying.apply([sphere], MODEL, "gouraud", TOON)  # the live Geometry Nodes modifier
+    assert sphere.modifiers and sphere.modifiers[-1].node_group is not None
+    assert applying.revert([sphere])["restored"] == 1
     assert slot_names(sphere) == ["Clay"] and not sphere.modifiers
-    assert set(bpy.data.materials.keys()) == materials
-    assert set(bpy.data.node_groups.keys()) == groups
-    # ramps off: the node backends build the model without its bands, as before
-    report = applying.apply([sphere], MODEL, "phong", {"diffuse_ramp": CEL["diffuse_ramp"]})
-    assert report["materials"] and applying.revert([sphere])["restored"] == 1
+    assert set(bpy.data.materials.keys()) == materials_before
 
 
 def chosen_in_the_panel(ramp_scene, frequency, look):
@@ -303,18 +303,20 @@ def chosen_in_the_panel(ramp_scene, frequency, look):
     return settings
 
 
+@pytest.mark.slow  # the banded Geometry Nodes tree: 10-30 s here
 def test_apply_revert_save_and_reopen_with_a_ramp_look(ramp_scene, tmp_path):
     scene, sphere = ramp_scene
     settings = chosen_in_the_panel(ramp_scene, "gouraud", TOON)
-    assert bpy.ops.object.sm_apply_model() == {"FINISHED"}  # baked by the software pass
-    assert not sphere.modifiers  # (the live modifier cannot carry the band yet)
+    assert bpy.ops.object.sm_apply_model() == {"FINISHED"}  # the live modifier, bands baked
+    assert sphere.modifiers
     generated = sphere.material_slots[0].material
     assert generated.name.startswith("SM Blender Internal") and generated is not None
     stored_band = colour_bands.read(generated.node_tree.nodes["diffuse_ramp"].color_ramp)
     assert stored_band == (canonical(TOON)["diffuse_ramp"], "constant")
     assert "specular_ramp" in generated.node_tree.nodes
-    colours = stored(sphere, "gouraud").copy()
-    assert np.array_equal(colours, core_colours(sphere, TOON, "gouraud"))
+    colours = evaluated_colors(sphere, "gouraud")[:, :3].copy()
+    expected = core_colours(sphere, TOON, "gouraud")
+    assert np.abs(colours - expected).max() <= 1e-4 * max(1.0, float(expected.max()))
     look = properties.params_of(settings, full_model())
 
     path = tmp_path / "ramps.blend"
@@ -323,7 +325,7 @@ def test_apply_revert_save_and_reopen_with_a_ramp_look(ramp_scene, tmp_path):
     scene = bpy.context.scene
     sphere = scene.objects["Sphere"]
     assert properties.params_of(scene.sm_settings, full_model()) == look  # the band survives
-    assert np.array_equal(stored(sphere, "gouraud"), colours)
+    assert np.array_equal(evaluated_colors(sphere, "gouraud")[:, :3], colours)
     generated = sphere.material_slots[0].material
     assert colour_bands.read(generated.node_tree.nodes["diffuse_ramp"].color_ramp) == stored_band
     assert applying.revert([sphere])["restored"] == 1
@@ -331,16 +333,6 @@ def test_apply_revert_save_and_reopen_with_a_ramp_look(ramp_scene, tmp_path):
     assert not [m for m in bpy.data.materials if m.name.startswith("SM ")]
     group = getattr(scene.sm_settings, properties.params_attr(MODEL))
     assert properties.band_node(group, "diffuse_ramp") is not None  # the setting stays
-
-
-def test_apply_per_pixel_from_the_panel_refuses_the_ramp_with_one_message(ramp_scene):
-    _, sphere = ramp_scene
-    chosen_in_the_panel(ramp_scene, "phong", CEL)
-    with pytest.raises(RuntimeError) as caught:  # (bpy.ops raises an operator's ERROR)
-        bpy.ops.object.sm_apply_model()
-    message = str(caught.value).strip()
-    assert "ramp look (use_diffuse_ramp on)" in message and "\n" not in message
-    assert slot_names(sphere) == ["Clay"] and not sphere.modifiers
 
 
 def test_a_colorramp_the_model_cannot_take_is_one_message_and_changes_nothing(ramp_scene):
@@ -357,6 +349,7 @@ def test_a_colorramp_the_model_cannot_take_is_one_message_and_changes_nothing(ra
     assert slot_names(sphere) == ["Clay"] and "sm_gouraud" not in sphere.data.attributes
 
 
+@pytest.mark.slow  # two banded Geometry Nodes trees: 10-30 s each here
 def test_an_edit_in_the_widget_reaches_the_live_colours(ramp_scene):
     _, sphere = ramp_scene
     settings = chosen_in_the_panel(ramp_scene, "gouraud", CEL)
@@ -365,17 +358,17 @@ def test_an_edit_in_the_widget_reaches_the_live_colours(ramp_scene):
     live.flush()
     bpy.context.view_layer.update()
     live.flush()
-    before = stored(sphere, "gouraud").copy()
+    before = evaluated_colors(sphere, "gouraud")[:, :3].copy()
     group = getattr(settings, properties.params_attr(MODEL))
     node = properties.band_node(group, "diffuse_ramp")
     node.color_ramp.elements[1].color = (0.0, 1.0, 0.0, 1.0)  # as the widget does
     bpy.context.view_layer.update()  # the depsgraph update the edit sends
-    reports = live.flush()
-    assert reports and reports[0][sphere.name].status == "done"
+    live.flush()
     edited = {**CEL, "diffuse_ramp": [CEL["diffuse_ramp"][0], [0.5, [0.0, 1.0, 0.0, 1.0]]]}
-    after = stored(sphere, "gouraud")
+    after = evaluated_colors(sphere, "gouraud")[:, :3]
+    expected = core_colours(sphere, edited, "gouraud")
     assert not np.array_equal(after, before)
-    assert np.array_equal(after, core_colours(sphere, edited, "gouraud"))
+    assert np.abs(after - expected).max() <= 1e-4 * max(1.0, float(expected.max()))
 
 
 # ------------------------------------------------------------------ the command line
@@ -453,6 +446,3 @@ def test_cli_commands_without_bands_say_so(saved_scene, capfd):
     code, out, err = call(capfd, "fit", saved_scene, "--model", MODEL, "--param",
                           "diffuse_ramp=[[0,[0,0,0,1]]]")
     assert code == 2 and "colour bands and their settings reach only shade and render" in err
-    code, out, err = call(capfd, "render", saved_scene, "--models", MODEL, "--engine",
-                          "cycles", "--param", "use_diffuse_ramp=true")
-    assert code == 2 and "cannot be rendered per pixel (phong) by cycles yet" in err

@@ -268,3 +268,52 @@ def test_the_farm_does_not_import_the_command_line():
     from jobs, so there is no cycle between the two."""
     assert not {n for n in _imports(ADDON / "farm.py") if n.startswith("addon.cli")}
     assert "addon.jobs" in _imports(ADDON / "farm.py")
+
+
+# -- sizes and the test tree --------------------------------------------------------------
+
+#: A module a newcomer reads in one sitting, a function that does one job (issue 26).
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+
+
+def _long_functions(source: str) -> list:
+    return [(node.name, node.end_lineno - node.lineno + 1)
+            for node in ast.walk(ast.parse(source))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES]
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ADDON)))
+def test_modules_and_functions_stay_short(path):
+    source = path.read_text(encoding="utf-8")
+    assert source.count("\n") <= MAX_MODULE_LINES, f"{source.count(chr(10))} lines"
+    assert not _long_functions(source)
+
+
+def test_the_length_check_sees_a_long_function():
+    body = "".join(f"    x{i} = {i}\n" for i in range(MAX_FUNCTION_LINES))
+    assert _long_functions(f"def f():\n{body}") == [("f", MAX_FUNCTION_LINES + 1)]
+    assert _long_functions("def g():\n    return 1\n") == []
+
+
+TESTS = ADDON.parent / "tests"
+#: Modules without behaviour of their own to test: package markers, entry points that only
+#: hand over to a tested function, constants and page text (numerics: the tolerances;
+#: package: the extension's name; explorer_page: the explorer's HTML and script, run by the
+#: browser tests of test_explorer*).
+NO_BEHAVIOUR = {"__init__", "__main__", "numerics", "package", "explorer_page"}
+#: Modules whose tests still live under an older name: the file that tests each (it must
+#: name the module). A new module gets a file of its own.
+TESTED_IN = {"nodes": "blender/test_nodegroups.py", "render": "blender/test_cli.py",
+             "shadow_rays": "blender/test_geometry_nodes.py"}
+
+
+def test_every_module_has_a_test_file_named_after_it():
+    tested = {p.stem.removeprefix("test_") for p in TESTS.rglob("test_*.py")}
+    for module, test_file in TESTED_IN.items():
+        assert module in (TESTS / test_file).read_text(), (module, test_file)
+    tested |= set(TESTED_IN)
+    missing = sorted(str(p.relative_to(ADDON)) for p in FILES
+                     if p.stem not in NO_BEHAVIOUR and p.stem not in tested)
+    assert not missing, f"no tests/**/test_<module>.py for {missing}"

@@ -140,42 +140,6 @@ def _model(model) -> Model:
     return model_files.lookup(model, colorbands=True)
 
 
-_node_forms: dict = {}  # id(model) -> (model, its form without colour bands)
-
-
-def refuse_bands_until_node_backends_carry_them(model: Model, frequency: str, backend: str,
-                                                starts: dict) -> Model:
-    """UNTIL THE NODE BACKENDS CARRY BANDS: delete this check (and pass ``model`` itself)
-    once ``nodes.ensure_group`` and ``geometry_nodes`` take a model with colour-band
-    inputs. The form of ``model`` the shader node groups (per pixel) and the Geometry Nodes
-    modifier (live flat and Gouraud) are built from: ``models.without_colorbands``, the
-    same shading while every band is off. A look that switches a band on (any slot's
-    ``starts``) for one of them is a ValueError, before anything changes: those backends
-    would drop the ramp. The software pass (flat and Gouraud with backend "software")
-    carries bands and needs no node form."""
-    if frequency in ATTRIBUTES and backend == "software":
-        return model
-    where = ("by the live Geometry Nodes modifier" if frequency in ATTRIBUTES
-             else f"per pixel ({frequency}, the shader node groups)")
-    for resolved in starts.values():
-        bands = model_files.switched_bands(model, resolved)
-        if bands:
-            switches = ", ".join(f"use_{b}" for b in bands)
-            raise ValueError(
-                f"{model.name}: a ramp look ({switches} on) cannot be shown {where} yet: "
-                "those node backends do not carry a colour band. Use flat or Gouraud "
-                "shaded by the software pass (the panel's Apply does; a script: shade(), then "
-                "apply(..., backend='software')); nothing was changed")
-    cached = _node_forms.get(id(model))
-    if cached is None or cached[0] is not model:
-        try:
-            form = model_files.without_colorbands(model)
-        except model_files.ModelError as exc:
-            raise ValueError(str(exc)) from None
-        cached = _node_forms[id(model)] = (model, form)
-    return cached[1]
-
-
 def _slots_capable(obj) -> bool:
     return obj.data is not None and hasattr(obj.data, "materials")
 
@@ -237,8 +201,6 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}; got {backend!r}")
     live = frequency in ATTRIBUTES and backend == "geometry_nodes"
     starts = _validated_starts(objects, model, params)  # raises before anything changes
-    nodes_model = refuse_bands_until_node_backends_carry_them(model, frequency, backend,
-                                                              starts)
     scene = scene or bpy.context.scene
     lights = _lit_objects(scene) if frequency not in ATTRIBUTES or live else []
     casting = [light.name for light in lights
@@ -277,7 +239,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
             if generated is None:
                 resolved = starts[key]
                 label = original.name if original is not None else "empty slot"
-                generated = build_material(nodes_model, frequency, resolved, lights,
+                generated = build_material(model, frequency, resolved, lights,
                                            f"SM {model.name} | {label}", shadowed)
                 store_bands(generated, model, resolved)
                 generated[GENERATED_PROP] = model.id
@@ -292,7 +254,7 @@ def apply(objects, model, frequency: str = "phong", params: dict | None = None,
         if live:
             first, _ = _original_of_slot(obj, 0)
             _, setup = geometry_nodes.apply_to_object(
-                obj, nodes_model, frequency,
+                obj, model, frequency,
                 starts[first.name_full if first is not None else None],
                 lights, scene, shadows, casters)
             for name, why in setup.left_out:
@@ -319,19 +281,17 @@ def refresh_live(objects, model, frequency: str, params: dict | None = None,
     model = _model(model)
     scene = scene or bpy.context.scene
     starts = _validated_starts(objects, model, params)
-    nodes_model = refuse_bands_until_node_backends_carry_them(model, frequency,
-                                                              "geometry_nodes", starts)
     lights = _lit_objects(scene)
     casters = geometry_nodes.scene_casters(scene) if any(
         light.data.use_shadow if shadows is None else shadows for light in lights) else None
     stale, fresh = [], []
     for obj in objects:
         current = _ours(obj, 0) is not None if obj.material_slots else False
-        if current and geometry_nodes.is_current(obj, nodes_model, frequency, lights, scene,
-                                                  shadows, casters):
-            first, _ = _original_of_slot(obj, 0)
-            geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], nodes_model,
-                                      starts[first.name_full if first is not None else None])
+        first, _ = _original_of_slot(obj, 0) if current else (None, None)
+        slot = first.name_full if first is not None else None
+        if current and geometry_nodes.is_current(obj, model, frequency, lights, scene,
+                                                  shadows, casters, starts.get(slot)):
+            geometry_nodes.set_inputs(geometry_nodes.our_modifiers(obj)[0], model, starts[slot])
             fresh.append(obj)
         else:
             stale.append(obj)

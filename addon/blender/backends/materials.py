@@ -254,6 +254,28 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
             tree.links.new(totals[name], socket_in(add, "Vector"))
             tree.links.new(term, socket_in(add, "Vector_001"))
             totals[name] = socket_out(add, "Vector")
+    colour = _summed_colour(tree, model, result_group, summed, totals, first, param_nodes,
+                            geometry, normal)
+    emission = tree.nodes.new("ShaderNodeEmission")
+    emission.location = (650, 0)
+    emission.inputs["Strength"].default_value = 1.0
+    tree.links.new(colour, emission.inputs["Color"])
+    surface = socket_out(emission, "Emission")
+    traced = model.traced
+    if traced:
+        weights = _traced_node(tree, model, param_nodes, geometry, normal, (300, 500))
+        surface = _add_traced(tree, weights, normal, surface, traced)
+        if "filter" in traced:
+            _add_absorption(tree, model, weights, output)
+    output.location = (1500, 0)
+    tree.links.new(surface, output.inputs["Surface"])
+    return material
+
+
+def _summed_colour(tree, model, result_group, summed, totals, first, param_nodes, geometry,
+                   normal):
+    """The material's colour socket from the lights' summed terms: radiance plus ambient, or
+    the model's result formula on the sums (Blender Internal's ramps), clamped at 0."""
     if result_group is None:
         add = tree.nodes.new("ShaderNodeVectorMath")
         add.operation = "ADD"
@@ -261,7 +283,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         add.location = (450, 0)
         tree.links.new(totals["Radiance"], socket_in(add, "Vector"))
         tree.links.new(first.outputs["Ambient"], socket_in(add, "Vector_001"))
-        colour = socket_out(add, "Vector")
+        return socket_out(add, "Vector")
     else:  # the model's result formula on the sums (Blender Internal's ramps)
         result = tree.nodes.new("ShaderNodeGroup")
         result.node_tree = result_group
@@ -284,21 +306,7 @@ def build_material(model: Model, frequency: str, resolved: dict, light_objects, 
         clamp.location = (600, 0)
         tree.links.new(socket_out(result, "Radiance"), socket_in(clamp, "Vector"))
         socket_in(clamp, "Vector_001").default_value = (0.0, 0.0, 0.0)
-        colour = socket_out(clamp, "Vector")
-    emission = tree.nodes.new("ShaderNodeEmission")
-    emission.location = (650, 0)
-    emission.inputs["Strength"].default_value = 1.0
-    tree.links.new(colour, emission.inputs["Color"])
-    surface = socket_out(emission, "Emission")
-    traced = model.traced
-    if traced:
-        weights = _traced_node(tree, model, param_nodes, geometry, normal, (300, 500))
-        surface = _add_traced(tree, weights, normal, surface, traced)
-        if "filter" in traced:
-            _add_absorption(tree, model, weights, output)
-    output.location = (1500, 0)
-    tree.links.new(surface, output.inputs["Surface"])
-    return material
+        return socket_out(clamp, "Vector")
 
 
 def store_bands(material, model: Model, resolved: dict) -> list:

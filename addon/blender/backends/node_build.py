@@ -6,6 +6,7 @@ are found with ``sockets``."""
 from __future__ import annotations
 
 from ...core import operations
+from ..reading import colour_bands
 from ..reading.sockets import MATH_INPUTS, socket_in, socket_out
 
 
@@ -36,18 +37,9 @@ def color_ramp(tree, stops, interpolation: str):
     """A ColorRamp node (``ShaderNodeValToRGB``, in shader and Geometry Nodes trees) holding
     the band ``stops`` ((position, r, g, b, a) each, sorted; stops at equal positions in
     their order) and ``interpolation`` (a choice of ``operations.COLORBAND_INTERPOLATIONS``)."""
-    node = tree.nodes.new("ShaderNodeValToRGB")
-    ramp = node.color_ramp
-    ramp.color_mode = "RGB"
-    ramp.interpolation = interpolation.upper()
-    elements = ramp.elements
-    while len(elements) > max(len(stops), 1) and len(elements) > 1:
-        elements.remove(elements[-1])
-    for index, (position, *rgba) in enumerate(stops):
-        if index < len(elements):
-            elements[index].position, elements[index].color = position, rgba
-        else:
-            elements.new(position).color = rgba
+    node = tree.nodes.new(colour_bands.NODE_IDNAME)
+    colour_bands.write(node.color_ramp, [(position, tuple(rgba)) for position, *rgba in stops],
+                       interpolation)  # the one writer of a band into a ColorRamp
     return node
 
 

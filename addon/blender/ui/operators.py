@@ -12,9 +12,8 @@ other objects, reports through ``self.report`` and is undoable (``{'REGISTER', '
                             reference: the comparison sheet, opened as an Image
     scene.sm_add_band       give a colour band of the settings its ColorRamp node, to edit
 
-A ramp look (a colour band switched on) applied at flat or Gouraud is baked by the software
-pass and shown with backend "software" until the Geometry Nodes modifier carries bands
-(``apply_settings``); per pixel, apply refuses it with its one message.
+A ramp look (a colour band switched on) is applied like any other: the node backends bake
+its bands into their groups.
 """
 
 
@@ -25,7 +24,6 @@ import bpy
 
 from ...core.frequencies import RENDERED
 from ...core import models
-from ...core.models import switched_bands
 from ..batch import compare
 from . import library, properties
 from ..backends import applying
@@ -58,26 +56,10 @@ def _skipped_text(others: int, extra: list) -> str:
 def apply_settings(objects, scene):
     """Apply each object's model at its frequency (flat and Gouraud: the live Geometry
     Nodes modifier, no software pass). Returns (applied count, problems)."""
-
     applied, problems = 0, []
     for model, frequency, params, objs in properties.settings_groups(objects, scene):
-        backend = "geometry_nodes"
-        if frequency in properties.SOFTWARE_FREQUENCIES and switched_bands(model, params):
-            # UNTIL THE NODE BACKENDS CARRY BANDS (applying.refuse_bands_until_node_back-
-            # ends_carry_them): a ramp look at flat / Gouraud is the numpy pass's, baked
-            from ..backends import software_pass
-
-            shaded = software_pass.shade(objs, model, frequency, params=params, scene=scene,
-                                         shadows=properties.shadows_choice(scene))
-            if shaded.errors:
-                raise ValueError(shaded.errors[0])
-            problems += [f"{o.name}: {o.reason}" for o in shaded.skipped]
-            objs = [o for o in objs if o.name not in {s.name for s in shaded.skipped}]
-            if not objs:
-                continue
-            backend = "software"
         result = applying.apply(objs, model, frequency, params, scene=scene,
-                                 shadows=properties.shadows_choice(scene), backend=backend)
+                                 shadows=properties.shadows_choice(scene))
         problems += result.get("warnings", [])
         problems += [f"{name}: {why}" for name, why in result["skipped"]]
         applied += len(objs) - len(result["skipped"])
