@@ -6,6 +6,7 @@ import pytest
 
 from addon.blender.backends import osl_shadows, pixel_shadows
 from addon.blender.reading import versions
+from addon.blender.reading.sockets import socket_in
 
 
 def test_cycles_gives_exact_shadows_once_enabled_and_software_frequencies_always():
@@ -56,7 +57,7 @@ def test_times_visibility_scales_the_term_by_one_shared_visibility_group():
     first, ok = pixel_shadows.times_visibility(tree, rig, radiance, (0, 0))
     second, _ = pixel_shadows.times_visibility(tree, rig, radiance, (0, -200))
     assert ok and first.node.bl_idname == "ShaderNodeVectorMath" and first.node.operation == "SCALE"
-    assert first.node.inputs[0].links[0].from_socket == radiance
+    assert socket_in(first.node, "Vector").links[0].from_socket == radiance
     groups = [n for n in tree.nodes if n.bl_idname == "ShaderNodeGroup" and n != rig]
     assert len(groups) == 2 and groups[0].node_tree == groups[1].node_tree
     assert groups[0].inputs["light_w"].links[0].from_node == rig
@@ -80,6 +81,7 @@ def test_the_raycast_group_starts_past_min_distance_and_is_built_once():
     group = pixel_shadows.ensure_raycast_group()
     rays = [n for n in group.nodes if n.bl_idname == "ShaderNodeRaycast"]
     assert len(rays) == 1
-    step = rays[0].inputs["Position"].links[0].from_node.inputs[1].links[0].from_node
+    start = rays[0].inputs["Position"].links[0].from_node  # start = point + step
+    step = socket_in(start, "Vector_001").links[0].from_node
     assert step.inputs["Scale"].default_value == pytest.approx(pixel_shadows.MIN_DISTANCE)
     assert pixel_shadows.ensure_raycast_group() == group

@@ -22,7 +22,7 @@ def test_a_name_finds_the_enabled_socket_of_the_compare_nodes_mode(tree):
 def test_an_identifier_wins_and_reaches_a_disabled_socket(tree):
     math = tree.nodes.new("ShaderNodeMath")
     math.operation = "SQRT"  # one operand: Value_001 and Value_002 are off
-    assert sockets.socket_in(math, "Value") == math.inputs[0]
+    assert sockets.socket_in(math, "Value") == next(s for s in math.inputs if s.identifier == "Value")
     second = sockets.socket_in(math, sockets.MATH_INPUTS[1])
     assert second.identifier == "Value_001" and not second.enabled
 

@@ -23,9 +23,9 @@ def evaluate():
         store = tree.nodes.new("GeometryNodeStoreNamedAttribute")
         store.data_type, store.domain = data_type, domain
         socket_in(store, "Name").default_value = "probe"
-        tree.links.new(given.outputs[0], socket_in(store, "Geometry"))
+        tree.links.new(socket_out(given, "Geometry"), socket_in(store, "Geometry"))
         tree.links.new(build(tree), socket_in(store, "Value"))
-        tree.links.new(socket_out(store, "Geometry"), out.inputs[0])
+        tree.links.new(socket_out(store, "Geometry"), socket_in(out, "Geometry"))
         modifier = obj.modifiers.new("probe", "NODES")
         modifier.node_group = tree
         mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
