@@ -5,7 +5,7 @@ float32, as a fraction of the brightest value (2.79 defaults and the tests' vari
     .venv-bpy5.3/bin/python bench/bench_blender_internal.py
 
 The node groups' per-pixel agreement with the numpy pass in Cycles is printed by
-    .venv-bpy5.3/bin/python -m pytest tests/blender/test_nodegroups.py -k blender_internal -s
+    .venv-bpy5.3/bin/python -m pytest tests/blender/test_nodes.py -k blender_internal -s
 """
 
 import itertools

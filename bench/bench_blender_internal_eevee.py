@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 
 from addon.blender.reading import scene as sm_scene  # noqa: E402
 from addon.core import bundled, shade_points  # noqa: E402
-from tests.blender import test_nodegroups as t  # noqa: E402
+from tests.blender import test_nodes as t  # noqa: E402
 
 OUT = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp())
 bpy.ops.wm.read_homefile(app_template="", use_factory_startup=True)

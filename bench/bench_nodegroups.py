@@ -3,7 +3,7 @@ BSDF on the same scene, and EEVEE shader compile time.
 
     .venv-bpy5.3/bin/python bench/bench_nodegroups.py [--no-eevee] [--size 128] [--samples 16]
 
-The scene is the test scene of tests/blender/test_nodegroups.py (a smooth sphere on a
+The scene is the test scene of tests/blender/test_nodes.py (a smooth sphere on a
 plane, orthographic camera) under a point light and a sun. Cycles: CPU, denoising off, the
 median of 3 renders after a warm-up render. EEVEE: Mesa's shader cache is disabled
 (MESA_SHADER_CACHE_DISABLE, set before bpy loads), the engine's own shaders are compiled by a
@@ -34,7 +34,7 @@ from addon.blender.backends import materials, nodes  # noqa: E402
 from addon.core import bundled  # noqa: E402
 
 _spec = importlib.util.spec_from_file_location(
-    "sm_harness", REPO / "tests" / "blender" / "test_nodegroups.py")
+    "sm_harness", REPO / "tests" / "blender" / "test_nodes.py")
 harness = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(harness)
 

@@ -1,5 +1,5 @@
 """ui.assets: the node groups as an asset library .blend, the open file left as it was.
-(The library's contents in full: test_nodegroups.py.)"""
+(The library's contents in full: test_nodes.py.)"""
 
 from pathlib import Path
 

@@ -26,7 +26,7 @@ from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 
 REPO = Path(__file__).resolve().parents[2]
 RELATIVE_TOLERANCE = 1e-4
-#: Below this radiance the comparison is absolute (as test_nodegroups.FLOOR): near a
+#: Below this radiance the comparison is absolute (as test_nodes.FLOOR): near a
 #: terminator a float32 rounding of the centroid is the whole value.
 FLOOR = 1e-3
 USER_MODEL = re.findall(r"```toml\n(.*?)```", (REPO / "docs" / "extending.md").read_text(),

@@ -18,7 +18,7 @@ from addon.core import bundled
 from tests.blender.fresh_util import OPEN_WITHOUT_EXTENSION
 
 _spec = importlib.util.spec_from_file_location(
-    "sm_test_nodegroups", Path(__file__).with_name("test_nodegroups.py"))
+    "sm_test_nodes", Path(__file__).with_name("test_nodes.py"))
 harness = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(harness)
 

@@ -25,7 +25,7 @@ from addon.blender.backends import materials, nodes  # noqa: E402
 from addon.blender.reading import scene as sm_scene  # noqa: E402
 from addon.blender.reading.sockets import socket_in, socket_out  # noqa: E402
 from addon.core import bundled, operations, shade_points  # noqa: E402
-from tests.blender import test_nodegroups as harness  # noqa: E402
+from tests.blender import test_nodes as harness  # noqa: E402
 from tests.core.test_ramps import BANDS, TOON  # noqa: E402
 
 #: |render - numpy| <= TOLERANCE * max(1, |numpy|), per channel.

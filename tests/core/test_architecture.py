@@ -303,17 +303,8 @@ TESTS = ADDON.parent / "tests"
 #: package: the extension's name; explorer_page: the explorer's HTML and script, run by the
 #: browser tests of test_explorer*).
 NO_BEHAVIOUR = {"__init__", "__main__", "numerics", "package", "explorer_page"}
-#: Modules whose tests still live under an older name: the file that tests each (it must
-#: name the module). A new module gets a file of its own.
-TESTED_IN = {"nodes": "blender/test_nodegroups.py", "render": "blender/test_cli.py",
-             "shadow_rays": "blender/test_geometry_nodes.py"}
-
-
 def test_every_module_has_a_test_file_named_after_it():
     tested = {p.stem.removeprefix("test_") for p in TESTS.rglob("test_*.py")}
-    for module, test_file in TESTED_IN.items():
-        assert module in (TESTS / test_file).read_text(), (module, test_file)
-    tested |= set(TESTED_IN)
     missing = sorted(str(p.relative_to(ADDON)) for p in FILES
                      if p.stem not in NO_BEHAVIOUR and p.stem not in tested)
     assert not missing, f"no tests/**/test_<module>.py for {missing}"
