@@ -166,10 +166,11 @@ def _print_json(report) -> None:
 # --------------------------------------------------------------------------- explore
 
 def _explore(args) -> int:
-    from .core.explorer import with_colorbands, write_explorer
+    from .core.explorer import write_explorer
 
-    registry = model_files.registry()  # with the user's models of --models-dir
-    models = [with_colorbands(registry[m]) for m in parse_models(args.models)]
+    # the full models, bands and all (the page's band editor), with --models-dir's
+    registry = model_files.registry(colorbands=True)
+    models = [registry[m] for m in parse_models(args.models)]
     path = write_explorer(writable_folder(args.out), models, progress)
     if args.json:
         print(json.dumps({"explorer": str(path), "models": [m.id for m in models]}))
@@ -184,8 +185,9 @@ def _compare(args) -> int:
     need_bpy(args.command)
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
-    params = parse_params(args.param, models)
+    params = parse_params(args.param, models, colorbands=not args.fit)  # a fit: ramps off
     scene, label = open_file(args.file, MAIN_SAMPLE if args.file is None else None)
+    params = jobs.resolve_band_references(params, models, label)
     objects, camera = scene_parts(args, scene)
     from .blender.batch import compare as bc, job_scene
 
@@ -352,9 +354,10 @@ def _bench(args) -> int:
         raise CliError("bench needs --time-vs-error (the only benchmark so far)")
     models = parse_models(args.models)
     frequencies = parse_frequencies(args.frequencies)
-    params = parse_params(args.param, models)
+    params = parse_params(args.param, models, colorbands=True)
     levels = parse_levels(args.levels)
     scene, label = open_file(args.file, BENCH_SAMPLE if args.file is None else None)
+    params = jobs.resolve_band_references(params, models, label)
     objects, camera = scene_parts(args, scene)
     from .blender.batch import compare as bc, job_scene
     from .core.imageio import write_png, write_text

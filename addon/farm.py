@@ -135,8 +135,9 @@ def _compare_task(task) -> dict:
     args = task["args"]
     models = bc.resolve_models(jobs.parse_models(args.models))
     frequencies = jobs.parse_frequencies(args.frequencies)
-    params = jobs.parse_params(args.param, [m.id for m in models])
-    scene, _ = jobs.open_file(args.file)
+    params = jobs.parse_params(args.param, [m.id for m in models], colorbands=True)
+    scene, label = jobs.open_file(args.file)
+    params = jobs.resolve_band_references(params, [m.id for m in models], label)
     objects, camera = jobs.scene_parts(args, scene)
     data = bc.SceneData(scene, objects, camera)
     if not data.meshes:

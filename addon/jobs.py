@@ -227,9 +227,10 @@ def _value(text: str):
     return numbers[0] if len(numbers) == 1 else tuple(numbers)
 
 
-#: The commands whose looks carry a colour band (the software pass): ``shade`` and
-#: ``render`` (its flat and Gouraud always, per pixel with --engine software).
-BAND_COMMANDS = ("shade", "render")
+#: The commands whose looks carry a colour band: the software pass, the node groups,
+#: the rasterizer's cells. A fit (``fit``, ``compare --fit``) takes the models with their
+#: ramps off.
+BAND_COMMANDS = ("shade", "render", "compare", "bench")
 #: The longest band text read (32 stops of [position, [r, g, b, a]] fit in under 3 KB).
 MAX_BAND_TEXT = 16 * 1024
 BAND_EXAMPLE = "'[[0,[0,0,0,1]],[0.5,[1,1,1,1]]]'"
@@ -289,7 +290,9 @@ def parse_params(values, models, colorbands: bool = False) -> dict:
             full = model_files.registry(colorbands=True)
             if not colorbands and any(name in full[m].inputs for m in ids if m in full):
                 raise CliError(f"--param {name[:60]}: colour bands and their settings reach "
-                               f"only {' and '.join(BAND_COMMANDS)} so far")
+                               f"{', '.join(BAND_COMMANDS[:-1])} and {BAND_COMMANDS[-1]}, "
+                               "not a fit (fit, compare --fit: the models with their ramps "
+                               "off)")
             raise CliError(f"--param {name[:60]}: none of the models {', '.join(ids)} has a "
                            f"parameter {name[:60]!r}")
         band = any(m.inputs[name].type == "colorband" for m in owners)
@@ -513,7 +516,7 @@ def check_looks(objects, models, params) -> None:
     from .blender.batch import compare as bc
     from .blender.backends import materials
 
-    registry = model_files.registry()
+    registry = model_files.registry(colorbands=True)  # an object's own bands checked too
     for obj in objects:
         look = bc.look_of(obj)
         where = f"{obj.name}, material {look['material']}" if look.get("material") \

@@ -44,13 +44,13 @@ from ...core.tracing import TracedScene
 from ..reading import colour as colour_io
 from ..reading import scene as scene_io
 from ..reading.colour import set_output_format  # noqa: F401  (bc.set_output_format)
+from ..backends import applying
 from ..backends.materials import material_look
 from ..ui.properties import own_params
 from ..reading import occluders, versions
 from ..reading.saved import Saved
 from .still_render import EXACT_CYCLES, reference_material, render_still  # noqa: F401
 from ..reading.camera import camera_from_object, meshes_from_scene
-
 from ...core.numerics import REFERENCE_SAMPLES  # noqa: E402  (compare.REFERENCE_SAMPLES)
 
 #: A look when an object has no Principled BSDF.
@@ -70,8 +70,6 @@ ENGINES = {"cycles": "CYCLES", "workbench": "BLENDER_WORKBENCH"}
 def engine_id(engine: str) -> str:
     return versions.eevee_engine() if engine == "eevee" else ENGINES[engine]
 
-
-# --------------------------------------------------------------------------- settings
 
 # --------------------------------------------------------------------------- the scene
 
@@ -96,7 +94,9 @@ def pick_objects(scene, names=None):
 
 
 def _first_material(obj):
-    return next((s.material for s in obj.material_slots if s.material is not None), None)
+    """The first slot's user material (behind a material Apply made: its original)."""
+    slots = (applying.original_material(obj, i) for i in range(len(obj.material_slots)))
+    return next((m for m in slots if m is not None), None)
 
 
 def look_of(obj) -> dict:
@@ -117,13 +117,18 @@ def cell_params(model, look: dict, extra: dict | None, fit: bool = False) -> dic
     has on top, validated (ValueError on a bad value). fit: the parameters fitted to the
     look's Principled BSDF as Cycles renders it (``fitting.look_params``; ``extra`` held)
     instead of the rule's."""
-    if fit:
+    if fit:  # the models with their ramps off: a fit varies no band setting
         from . import fitting
 
+        base = model_files.without_colorbands(model)
+        banded = sorted(k for k in extra or {} if k in model.inputs and k not in base.inputs)
+        if banded:
+            raise ValueError(f"a fit takes the models with their ramps off: leave out "
+                             f"{', '.join(banded)} (or the fit)")
         model.resolve({k: v for k, v in (extra or {}).items() if k in model.inputs})
-        return fitting.look_params(model, look, extra)
+        return fitting.look_params(base, look, extra)
     params = params_from_look(model, look)
-    own = look.get("own", {}).get(model.id, {})  # (a band there: only for a model with it)
+    own = look.get("own", {}).get(model.id, {})  # its bands too (the full models)
     params.update({k: v for k, v in own.items() if k in model.inputs})
     params.update({k: v for k, v in (extra or {}).items() if k in model.inputs})
     model.resolve(params)
@@ -330,9 +335,9 @@ def compare(scene, objects, models, frequencies, out_dir, *, samples=REFERENCE_S
 
 
 def resolve_models(models) -> list:
-    """Model ids or models -> models (the registry's)."""
-    registry = model_files.registry()
-    return [registry[m] if isinstance(m, str) else m for m in models]
+    """Model ids or models -> models (the registry's full models, colour bands and all:
+    the rasterizer, the lobes and the explorer carry them)."""
+    return [model_files.lookup(m, colorbands=True) for m in models]
 
 
 def cell_entry(model_id: str, frequency: str, cell: Cell, reference, ref_covered) -> dict:
@@ -507,8 +512,7 @@ def time_vs_error(scene, objects, models, frequencies=RENDERED, levels=range(6),
     software render time and the error against the per-pixel render of the same model at
     ``reference_level`` (default: one above the highest level), over all objects and per
     object. Returns {'rows': [...], 'per_object': [...], ...}."""
-    registry = model_files.registry()
-    models = [registry[m] if isinstance(m, str) else m for m in models]
+    models = resolve_models(models)
     levels = list(levels)
     reference_level = max(levels) + 1 if reference_level is None else int(reference_level)
     objects = list(objects)
