@@ -5,7 +5,6 @@ pass (``js_backend``), so its numbers are the numpy pass's (tested in Chromium).
 
     write_explorer(out_dir, models)   -> out_dir/explorer.html
     explorer_html(models)             the page's text
-    with_colorbands(model)            the model with its colour bands, for the band editor
 
 The page is assembled here from two parts: its fixed text (``explorer_page``: the HTML,
 the style sheet, the script) and the data it embeds (``explorer_data``), made once by the
@@ -27,23 +26,13 @@ import html
 import json
 from pathlib import Path
 
-from . import models as model_files
 from .explorer_bands import BAND_CSS, BAND_JS
 from .explorer_data import PAGE_ALBEDO_NODES, model_entry, page_data
 from .explorer_page import CSS, PAGE, UI_JS
 from .imageio import write_text
 from .js_backend import JS_RUNTIME, JsBackendError
 
-__all__ = ["PAGE_ALBEDO_NODES", "explorer_html", "with_colorbands", "write_explorer"]
-
-
-def with_colorbands(model):
-    """``model`` as its file declares it, colour bands and all: the registry holds each
-    model without its bands (``models.without_colorbands``: the Blender side cannot carry
-    one yet), the page runs them (its band editor), so ``explore`` gives it these."""
-    if not model.text:  # a model made in code: as it is
-        return model
-    return model_files.parse_model(model.text, model.path)
+__all__ = ["PAGE_ALBEDO_NODES", "explorer_html", "write_explorer"]
 
 
 def _script_json(value) -> str:

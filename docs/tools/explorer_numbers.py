@@ -127,13 +127,13 @@ def screenshot_bands(path: Path) -> None:
     above its diffuse band's editor, cut from a screenshot of the page."""
     import tempfile
 
-    from addon.core.explorer import explorer_html, with_colorbands
+    from addon.core.explorer import explorer_html
     from addon.core.imageio import read_png
     from tests import browser
 
     with tempfile.TemporaryDirectory() as folder:
         page = Path(folder) / "explorer.html"
-        page.write_text(explorer_html([with_colorbands(bundled()["blender_internal"])])
+        page.write_text(explorer_html([bundled(colorbands=True)["blender_internal"]])
                         .replace("</body>", CARD + "</body>"), encoding="utf-8")
         shot = Path(folder) / "shot.png"
         dom, console = browser.capture(f"{page.as_uri()}#{BANDS_VIEW}", shot, (1300, 2400))

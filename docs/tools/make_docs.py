@@ -109,10 +109,10 @@ def explorer_mb() -> str:
     """The size of the explorer page of every bundled model, as ``explore`` writes it (with
     their colour bands), in MB (docs/explorer.md)."""
     from addon.core import bundled
-    from addon.core.explorer import with_colorbands, write_explorer
+    from addon.core.explorer import write_explorer
 
     with tempfile.TemporaryDirectory() as folder:
-        page = write_explorer(folder, [with_colorbands(m) for m in bundled()])
+        page = write_explorer(folder, bundled(colorbands=True))
         return f"{page.stat().st_size / 1e6:.2f}"
 
 

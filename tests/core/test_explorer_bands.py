@@ -17,7 +17,7 @@ import pytest
 
 from addon.core import brdf, bundled, shade_points
 from addon.core.colour import to_display
-from addon.core.explorer import explorer_html, with_colorbands
+from addon.core.explorer import explorer_html
 from addon.core.lighting import Light, View
 from addon.core.lobes import LOBE_ANGLES, LUMINANCE
 from addon.core.looks import Look
@@ -230,5 +230,5 @@ def test_explore_gives_the_page_the_models_bands(tmp_path):
     text = (out / "explorer.html").read_text(encoding="utf-8")
     assert '"name":"diffuse_ramp","type":"colorband"' in text
     assert '"name":"specular_ramp","type":"colorband"' in text
-    assert "diffuse_ramp" not in bundled()[MODEL].inputs  # what the registry holds
-    assert "diffuse_ramp" in with_colorbands(bundled()[MODEL]).inputs
+    assert "diffuse_ramp" not in bundled()[MODEL].inputs  # the registry's default form
+    assert "diffuse_ramp" in bundled(colorbands=True)[MODEL].inputs  # what explore gives
