@@ -442,7 +442,14 @@ def test_a_bad_band_on_the_cli_is_one_line_and_the_file_is_unchanged(saved_scene
     assert Path(saved_scene).read_bytes() == before
 
 
-def test_cli_commands_without_bands_say_so(saved_scene, capfd):
-    code, out, err = call(capfd, "fit", saved_scene, "--model", MODEL, "--param",
+@pytest.mark.parametrize("command", [["fit", "--model", MODEL], ["compare", "--fit",
+                                                                 "--output", "OUT"]])
+def test_a_fit_takes_no_band_and_says_so(saved_scene, capfd, tmp_path, command):
+    command = [str(tmp_path / "out") if a == "OUT" else a for a in command]
+    code, out, err = call(capfd, command[0], saved_scene, *command[1:], "--param",
                           "diffuse_ramp=[[0,[0,0,0,1]]]")
-    assert code == 2 and "colour bands and their settings reach only shade and render" in err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1, err
+    assert "colour bands and their settings reach shade, render, compare and bench, " \
+        "not a fit" in lines[0]
+    assert not (tmp_path / "out").exists()
