@@ -146,3 +146,18 @@ def test_a_fit_in_compare_takes_no_band():
     look = {"base_color": (0.5, 0.5, 0.5), "roughness": 0.5, "ior": 1.45}
     with pytest.raises(ValueError, match="ramps off: leave out use_diffuse_ramp"):
         bc.cell_params(full, look, {"use_diffuse_ramp": True}, fit=True)
+
+
+def test_bench_carries_bands_too(tmp_path, capfd):
+    """bench --time-vs-error takes the full models as compare does: a band --param is
+    accepted, and the object's own bands give other errors than its ramps off."""
+    common = ["bench", "--time-vs-error", SAMPLE, "--models", MODEL, "--levels", "0",
+              "--repeats", "1", "--resolution", "48x36", "--object", "Cel", "--quiet"]
+    runs = {}
+    for name, params in (("own", []), ("node", ["--param", f"diffuse_ramp={CEL_NODE}"]),
+                         ("off", ["--param", "use_diffuse_ramp=false"])):
+        code, _, err = call(capfd, *common, *params, "--output", tmp_path / name)
+        assert code == 0, err
+        report = json.loads((tmp_path / name / "time_vs_error.json").read_text())
+        runs[name] = [row["rmse"] for row in report["rows"]]
+    assert runs["node"] == runs["own"] != runs["off"]
