@@ -10,7 +10,10 @@ the pages show, so a page cannot show a command that does not make its image):
   numbers        the numbers the pages state between <!-- number NAME --> and
                  <!-- /number --> (NUMBERS below: each measured from the code)
   commands       every ```sh block of README.md and docs/*.md that writes into
-                 docs/images/, run as shown (this Python in place of .venv-bpy*/bin/python)
+                 docs/images/, run as shown (this Python in place of .venv-bpy*/bin/python),
+                 but for the blocks a step of their own runs (BLOCK_STEPS):
+  ramps          the block of docs/models.md that makes docs/images/ramps_sheet.png (the
+                 comparison sheet of sample_blends/ramps.blend)
   demo           what make demo writes, its sheet copied to docs/images/lookdev_sheet.png
                  and its report's screenshot (report_chromium.png, where Chromium is)
   panel          docs/panel.txt and README's sketch of the panel (panel_sketch.py)
@@ -194,10 +197,27 @@ def run_block(block: str, cwd=ROOT) -> None:
     subprocess.run(["bash", "-e", "-c", runnable(block)], cwd=cwd, check=True)
 
 
-def commands() -> None:
+#: Steps that run one page block alone (``--only NAME``): step -> the image its block writes.
+BLOCK_STEPS = {"ramps": "ramps_sheet.png"}
+
+
+def block_step(block: str) -> str | None:
+    """The step of its own that runs ``block`` (BLOCK_STEPS), or None: the commands step."""
+    return next((step for step, image in BLOCK_STEPS.items()
+                 if f"docs/images/{image}" in block), None)
+
+
+def commands(step: str | None = None) -> None:
+    """The page blocks of ``step`` (None: every block no step of its own runs), as shown."""
     for page, block in image_blocks():
+        if block_step(block) != step:
+            continue
         print(f"{page.relative_to(ROOT)}:\n{block}", flush=True)
         run_block(block)
+
+
+def ramps() -> None:
+    commands("ramps")
 
 
 def write_measured(values: dict) -> None:
@@ -323,7 +343,7 @@ def fit() -> None:
 
 
 STEPS = {"inputs": write_text_steps, "numbers": write_text_steps, "commands": commands,
-         "demo": demo, "panel": panel, "explorer": explorer, "time-vs-error": time_vs_error,
+         "ramps": ramps, "demo": demo, "panel": panel, "explorer": explorer, "time-vs-error": time_vs_error,
          "fit": fit}
 
 
