@@ -434,11 +434,12 @@ _registry: Registry | None = None  # the models as loaded, colour bands and all
 def registry(*, colorbands: bool = False) -> Registry:
     """Every model the extension offers: bundled first, then the user's folders. A user file
     that fails is in ``errors``; it never stops the others (nor the bundled ones) loading.
-    By default each model in the form ``without_colorbands`` gives (what the shader and
-    Geometry Nodes groups, the comparison, the fit and the CLI's listing carry);
+    By default each model in the form ``without_colorbands`` gives (what a fit and the
+    CLI's listing carry, and the node groups of a look with its ramps off);
     ``colorbands=True``: the same load's full models, bands and all (what the Blender
     glue chooses, stores, applies and shades a look with: the settings, the panel, apply,
-    the software pass, the API, the CLI's ``shade``)."""
+    the software pass, the API, the CLI's ``shade`` and ``render``, the comparison sheet
+    and ``bench``, the explorer)."""
     global _registry
     if _registry is None:
         folders = [BUNDLED_MODELS, *(f for fs in _user_folders.values() for f in fs)]
