@@ -161,3 +161,24 @@ def test_bench_carries_bands_too(tmp_path, capfd):
         report = json.loads((tmp_path / name / "time_vs_error.json").read_text())
         runs[name] = [row["rmse"] for row in report["rows"]]
     assert runs["node"] == runs["own"] != runs["off"]
+
+
+def test_the_compare_looks_operator_carries_the_bands(registered, tmp_path):
+    """The panel's Compare Looks (every model, the selection): the ramp sphere's
+    blender_internal cells are compare's with the sphere's own bands, not with ramps off."""
+    scene = open_ramps((40, 30))
+    for obj in scene.objects:
+        obj.select_set(obj.name == "Cel")
+    bpy.context.view_layer.objects.active = scene.objects["Cel"]
+    assert bpy.ops.object.sm_compare(samples=1, heat_maps=False,
+                                     output=str(tmp_path / "op")) == {"FINISHED"}
+
+    def rmse(folder):
+        cells = json.loads((folder / "report.json").read_text())["cells"]
+        return {c["frequency"]: c["rmse"] for c in cells if c["model"] == MODEL}
+
+    objects = bc.pick_objects(scene, ["Cel"])
+    for name, params in (("on", None), ("off", RAMPS_OFF)):
+        bc.compare(scene, objects, [MODEL], FREQUENCIES, tmp_path / name, samples=1,
+                   params=params, heat_maps=False, report=lambda m: None)
+    assert rmse(tmp_path / "op") == rmse(tmp_path / "on") != rmse(tmp_path / "off")
