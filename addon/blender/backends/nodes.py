@@ -304,11 +304,20 @@ def build_group(group, model: Model) -> None:
 # Emitting nodes
 # --------------------------------------------------------------------------------------
 
-def _set_location(node, x: float, y: float) -> None:
-    if hasattr(node, "location_absolute"):  # 4.4+: location is relative to the parent
-        node.location_absolute = (x, y)
-    else:
-        node.location = (x, y)
+def _set_locations(tree, locations: dict) -> None:
+    """Place the nodes named in ``locations`` (name -> (x, y), absolute) in one
+    ``foreach_set``: setting a node's location one by one updates the whole tree each time
+    (Blender's cost per call grows with the tree), this does not. 4.4+: ``location`` is
+    relative to the parent, so the absolute one is written."""
+    if not locations:
+        return
+    key = "location_absolute" if hasattr(tree.nodes[0], "location_absolute") else "location"
+    values = [0.0] * (2 * len(tree.nodes))
+    tree.nodes.foreach_get(key, values)
+    for index, node in enumerate(tree.nodes):
+        if node.name in locations:
+            values[2 * index:2 * index + 2] = locations[node.name]
+    tree.nodes.foreach_set(key, values)
 
 
 def _node_height(node) -> float:
@@ -329,6 +338,7 @@ class TreeEmitter:
         self.inputs_per_term: dict[tuple, object] = {}  # (term, input name) -> socket
         self.bands: dict[tuple, object] = {}  # a ColorRamp node's band and Fac -> node
         self.keep = []
+        self.locations: dict[str, tuple] = {}  # node name -> where _layout puts it
 
     # -- ownership and order ---------------------------------------------------------
     def _assign_terms(self):
@@ -362,11 +372,9 @@ class TreeEmitter:
             frame.label_size = 14
             frame.shrink = True
             frames.append(frame)
-            for expr in members:
+            for expr in members:  # args first: each node linked while the tree is small
                 self._make_node(expr, index, frame)
-        for index, (name, label, members) in enumerate(self.terms):
-            for expr in members:
-                self._link_args(expr, index, frames[index])
+                self._link_args(expr, index, frame)
         direct = []  # outputs that are a group input as is (Lambert's ambient)
         for socket_name, expr in self.plan.outputs.items():
             frame = None
@@ -379,9 +387,9 @@ class TreeEmitter:
         for row, frame in enumerate(direct):
             for (term, _), socket in self.inputs_per_term.items():
                 if socket.node.parent == frame:
-                    x = (output.location_absolute if hasattr(output, "location_absolute")
-                         else output.location)[0]
-                    _set_location(socket.node, x - COLUMN_WIDTH, -200.0 - 120.0 * row)
+                    self.locations[socket.node.name] = (self.locations[output.name][0]
+                                                        - COLUMN_WIDTH, -200.0 - 120.0 * row)
+        _set_locations(self.tree, self.locations)
 
     # -- nodes -------------------------------------------------------------------------
     def _make_node(self, expr: ir.Expr, term: int, frame):
@@ -559,11 +567,11 @@ class TreeEmitter:
                 for c, nodes in columns.items():
                     row = y
                     for node in nodes:
-                        _set_location(node, x + (c - first) * COLUMN_WIDTH, row)
+                        self.locations[node.name] = (x + (c - first) * COLUMN_WIDTH, row)
                         row -= _node_height(node) + ROW_GAP
                 y -= height + FRAME_GAP
             x += band_width + FRAME_GAP
-        _set_location(output, x, 0.0)
+        self.locations[output.name] = (x, 0.0)
 
 
 # --------------------------------------------------------------------------------------
