@@ -50,6 +50,9 @@ class GroupPlan:
     outputs: dict
     terms: list = field(default_factory=list)
     inputs: dict = field(default_factory=dict)  # input name -> ir type, in socket order
+    #: How its colour-band operations become nodes (``for_nodes``): "nodes" a ColorRamp
+    #: node, "grouped" a group node of the band's expansion (``band_plan``).
+    colorbands: str = "nodes"
 
 
 # --------------------------------------------------------------------------------------
@@ -140,33 +143,51 @@ def _blend(mode: int, base, fac, color) -> ir.Expr:
     return ir.make("ramp_blend", ir.const(float(mode)), base, fac, color)
 
 
-def for_nodes(roots, colorbands: str = "nodes") -> list:
+def blend_choice(mode, base, fac, color) -> ir.Expr:
+    """ramp_blend of a mode read from a socket: one blend per mode, chosen by selects as
+    ``Components`` chooses (what ``blend_plan``'s group computes)."""
+    chosen = _blend(len(operations.RAMP_BLEND_MODES) - 1, base, fac, color)
+    for k in range(len(operations.RAMP_BLEND_MODES) - 2, -1, -1):
+        chosen = ir.make("select", ir.make("eq", mode, ir.const(float(k))),
+                         _blend(k, base, fac, color), chosen)
+    return chosen
+
+
+def band_expansion(band: ir.Expr, interpolation: ir.Expr, x: ir.Expr) -> tuple:
+    """(RGB, alpha) of 2.79's do_colorband on a constant band, in IR (``Components``)."""
+    if not (band.is_const and interpolation.is_const):
+        raise ValueError("a colour band in a node tree must be a constant (banded)")
+    return _IRComponents().colorband(band.value, interpolation.value, x)
+
+
+def for_nodes(roots, colorbands: str = "nodes", blends: str = "grouped") -> list:
     """``roots`` with the ramp operations in the forms the node emitters make: a blend of
-    a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula), of a mode
-    read from a socket one per mode chosen by selects, as ``Components`` chooses (the
-    emitters make ``luminance`` a dot product with ``operations.LUMINANCE_WEIGHTS``, in
-    the same order of sums); a colour band, with ``colorbands`` "nodes", the ColorRamp
-    node (Geometry Nodes evaluates it as 2.79 did) or, "expanded", 2.79's do_colorband in
-    Math, Vector Math and Mix nodes (``operations.Components.colorband``: Cycles reads a
-    ColorRamp node from a table of 256 entries, not the band)."""
-    components = _IRComponents()
+    a known mode its Mix node (or, for REBUILT_BLEND_MODES, 2.79's formula); of a mode
+    read from a socket, with ``blends`` "grouped", left as it is (the emitters make it a
+    group node of ``blend_plan``, one group for every use) or, "expanded", one per mode
+    chosen by selects (``blend_choice``; the emitters make ``luminance`` a dot product
+    with ``operations.LUMINANCE_WEIGHTS``, in the same order of sums); a colour band,
+    with ``colorbands`` "nodes", the ColorRamp node (Geometry Nodes evaluates it as 2.79
+    did), "expanded", 2.79's do_colorband in Math, Vector Math and Mix nodes
+    (``operations.Components.colorband``: Cycles reads a ColorRamp node from a table of
+    256 entries, not the band), or "grouped", left as it is for a group node holding
+    that expansion (``band_plan``: one group per band, every lookup of it an instance),
+    unless the expansion is a constant (a band of one stop)."""
 
     def lower(node, args):
         if node.op == "ramp_blend":
             mode, base, fac, color = args
             if mode.is_const:
                 return _blend(int(mode.value), base, fac, color)
-            chosen = _blend(len(operations.RAMP_BLEND_MODES) - 1, base, fac, color)
-            for k in range(len(operations.RAMP_BLEND_MODES) - 2, -1, -1):
-                chosen = ir.make("select", ir.make("eq", mode, ir.const(float(k))),
-                                 _blend(k, base, fac, color), chosen)
-            return chosen
-        if node.op in models.COLORBAND_OPERATIONS and colorbands == "expanded":
-            band, interpolation, x = args
-            if not (band.is_const and interpolation.is_const):
-                raise ValueError("a colour band in a node tree must be a constant (banded)")
-            rgb, alpha = components.colorband(band.value, interpolation.value, x)
-            return rgb if node.op == "colorband" else alpha
+            if blends == "grouped":
+                return ir.make(node.op, *args)
+            return blend_choice(mode, base, fac, color)
+        if node.op in models.COLORBAND_OPERATIONS and colorbands in ("expanded", "grouped"):
+            rgb, alpha = band_expansion(*args)
+            expanded = rgb if node.op == "colorband" else alpha
+            if colorbands == "grouped" and not expanded.is_const:
+                return ir.make(node.op, *args)
+            return expanded
         same = all(a is b for a, b in zip(args, node.args))
         return node if same else ir.make(node.op, *args)
 
@@ -207,7 +228,32 @@ def result_plan(model: Model, colorbands: str = "nodes") -> GroupPlan:
     inputs.update({models.summed_input(n): model.terms[n].type for n in summed_terms(model)})
     inputs[models.AMBIENT_LIGHT] = ir.COLOR
     inputs.update({n: t for n, t in lighting.PRELUDE_INPUTS.items() if n in read})
-    return GroupPlan({"Radiance": radiance}, terms, inputs)
+    return GroupPlan({"Radiance": radiance}, terms, inputs, colorbands)
+
+
+#: The inputs of a ramp-blend group (``blend_plan``): ramp_blend's arguments, in order.
+BLEND_INPUTS = {"Blend": ir.SCALAR, "Base": ir.COLOR, "Factor": ir.SCALAR, "Color": ir.COLOR}
+
+
+def blend_plan() -> GroupPlan:
+    """The group of a ramp_blend whose mode is a socket (``Blend``, the mode's index):
+    ``Color`` = ``blend_choice``, one frame per mode. It depends on no model or band: one
+    group serves every such blend of every look."""
+    mode, base, fac, color = (ir.inp(n, t) for n, t in BLEND_INPUTS.items())
+    terms = [(name, _blend(k, base, fac, color), name)
+             for k, name in enumerate(operations.RAMP_BLEND_MODES)]
+    return GroupPlan({"Color": blend_choice(mode, base, fac, color)}, terms, dict(BLEND_INPUTS))
+
+
+def band_plan(band: ir.Expr, interpolation: ir.Expr) -> GroupPlan:
+    """The group of a constant colour band: ``Color`` and ``Alpha`` of 2.79's
+    do_colorband at the input ``Fac`` (``band_expansion``)."""
+    x = ir.inp("Fac", ir.SCALAR)
+    rgb, alpha = band_expansion(band, interpolation, x)
+    name = operations.COLORBAND_INTERPOLATIONS[int(interpolation.value)]
+    return GroupPlan({"Color": rgb, "Alpha": alpha},
+                     [("colour", rgb, f"{name}, {len(band.value)} stops: colour"),
+                      ("alpha", alpha, "alpha")], {"Fac": ir.SCALAR})
 
 
 def _label(name: str, line: str, expr: ir.Expr) -> str:
@@ -239,7 +285,7 @@ def plan(model: Model, colorbands: str = "expanded") -> GroupPlan:
     terms = [(n, e, label) for (n, _, label), e in zip(named, exprs[len(outputs):])]
     inputs = {n: s.ir_type for n, s in model.inputs.items()}
     inputs.update({n: lighting.PRELUDE_INPUTS[n] for n in PRELUDE_SOCKETS})
-    return GroupPlan(outputs, terms, inputs)
+    return GroupPlan(outputs, terms, inputs, colorbands)
 
 
 

@@ -213,6 +213,23 @@ def test_ramps_off_is_todays_group_and_a_band_is_keyed_by_its_values():
         s.name for s in banded.interface.items_tree}
 
 
+@pytest.mark.slow
+def test_a_banded_group_instances_one_blend_group_and_one_group_per_band():
+    """The blends whose mode is a socket and the band lookups are group nodes
+    (``nodes.TreeEmitter``): the blend group serves every look, a band group every lookup
+    of its band (both ramps of RAMPS_ON read one band; the model and the Result group)."""
+    model = bundled(colorbands=True)["blender_internal"]
+    on = model.resolve(RAMPS_ON)
+    built = nodes.ensure_group(model, on), nodes.ensure_result_group(model, on)
+    inner = [n.node_tree for g in built for n in g.nodes if n.bl_idname == "ShaderNodeGroup"]
+    blend = nodes.ensure_blend_group()
+    bands = {g for g in inner if nodes.is_ours(g, nodes.BAND_KIND)}
+    assert inner.count(blend) == 4 and len(bands) == 1 and len(inner) == 8
+    assert not [n for n in nodes.ensure_group(bundled()["blender_internal"]).nodes
+                if n.bl_idname == "ShaderNodeGroup"]  # ramps off: no sub-group
+    assert nodes.node_count(built[0]) < 400 and nodes.node_count(built[1]) < 60
+
+
 # --------------------------------------------------------------------------------------
 # The Geometry Nodes backend: Gouraud colours of the same looks, per vertex
 # --------------------------------------------------------------------------------------
