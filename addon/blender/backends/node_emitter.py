@@ -71,6 +71,8 @@ class TreeEmitter:
         self.bands: dict[tuple, object] = {}  # a ColorRamp node's band and Fac -> node
         self.keep = []
         self.locations: dict[str, tuple] = {}  # node name -> where _layout puts it
+        self.pending: list = []  # links from group inputs, made last (_link_inputs)
+        self.boolean_inputs = None  # the interface's Boolean inputs, read once
 
     # -- ownership and order ---------------------------------------------------------
     def _assign_terms(self):
@@ -115,6 +117,7 @@ class TreeEmitter:
                 frame.name = frame.label = f"{socket_name.lower()} = {expr.value}"
                 direct.append(frame)
             self._connect(expr, output.inputs[socket_name], ("out", socket_name), frame)
+        self._link_inputs()
         self._layout(frames, output)
         for row, frame in enumerate(direct):
             for (term, _), socket in self.inputs_per_term.items():
@@ -256,23 +259,45 @@ class TreeEmitter:
             socket.default_value = value
             return
         if arg.op == "input":
-            source = self._input_socket(arg.value, term, frame)
-        else:
-            source = self.made[id(arg)]
+            if socket.type == "BOOLEAN" and not self._boolean_input(arg.value):
+                compare = self._truth(socket.node)
+                self.tree.links.new(socket_out(compare, "Result"), socket)
+                socket = socket_in(compare, "A")
+            self.pending.append((arg.value, term, frame, socket))  # see _link_inputs
+            return
+        source = self.made[id(arg)]
         if socket.type == "BOOLEAN" and source.type != "BOOLEAN" \
                 and not (arg.op in ("gt", "lt", "eq")):
-            source = self._truth(source, socket.node)  # select's condition is "!= 0"
+            compare = self._truth(socket.node)
+            self.tree.links.new(source, socket_in(compare, "A"))
+            source = socket_out(compare, "Result")
         self.tree.links.new(source, socket)
 
-    def _truth(self, source, beside):
-        """``source != 0`` as a boolean (Blender converts a float to a boolean as > 0)."""
+    def _boolean_input(self, name: str) -> bool:
+        if self.boolean_inputs is None:
+            self.boolean_inputs = {item.name for item in self.tree.interface.items_tree
+                                   if item.item_type == "SOCKET" and item.in_out == "INPUT"
+                                   and item.socket_type == "NodeSocketBool"}
+        return name in self.boolean_inputs
+
+    def _truth(self, beside):
+        """A Compare node ``A != 0`` beside ``beside`` (a select's condition is "!= 0";
+        Blender converts a float to a boolean as > 0)."""
         compare = self.tree.nodes.new("FunctionNodeCompare")
         compare.data_type, compare.operation = "FLOAT", "NOT_EQUAL"
         socket_in(compare, "B").default_value = 0.0
         socket_in(compare, "Epsilon").default_value = 0.0
         compare.parent, compare.width, compare.label = beside.parent, NODE_WIDTH, "!= 0"
-        self.tree.links.new(source, socket_in(compare, "A"))
-        return socket_out(compare, "Result")
+        return compare
+
+    def _link_inputs(self):
+        """The links from the group's inputs, last: each frame's Group Input node lists
+        every socket of the interface, and Blender's cost of each later node or link grows
+        with the sockets in the tree (100 such nodes made a link 25 times slower), so they
+        are made when nothing else is left to make, in the order they were asked for."""
+        for name, term, frame, socket in self.pending:
+            self.tree.links.new(self._input_socket(name, term, frame), socket)
+        self.pending = []
 
     def _input_socket(self, name: str, term, frame):
         key = (term, name)
