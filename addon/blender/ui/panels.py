@@ -110,24 +110,24 @@ def _draw_band(layout, params, name, spec):
     layout.template_color_ramp(node, "color_ramp", expand=True)
 
 
-class VIEW3D_PT_sm_shading(bpy.types.Panel):
+class ShadingPanel:
+    """The one panel, drawn by ``draw_shading`` wherever a subclass places it."""
     bl_label = "Shading Models"
+
+    def draw(self, context):
+        draw_shading(self.layout, context)
+
+
+class VIEW3D_PT_sm_shading(ShadingPanel, bpy.types.Panel):
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "Shading Models"
 
-    def draw(self, context):
-        draw_shading(self.layout, context)
 
-
-class MATERIAL_PT_sm_shading(bpy.types.Panel):
-    bl_label = "Shading Models"
+class MATERIAL_PT_sm_shading(ShadingPanel, bpy.types.Panel):
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
     bl_context = "material"
-
-    def draw(self, context):
-        draw_shading(self.layout, context)
 
 
 classes = (VIEW3D_PT_sm_shading, MATERIAL_PT_sm_shading)
