@@ -492,7 +492,8 @@ def render_job(args, check_folders: bool = True):
                       frames, args.engine)
     job = RenderJob(scene=scene, objects=objects, models=models, frequencies=frequencies,
                     frames=frames, engine=args.engine,
-                    path_for=functools.partial(output_patterns.output_path, args.output), suffix=suffix,
+                    path_for=functools.partial(output_patterns.output_path, args.output),
+                    suffix=suffix,
                     samples=args.samples, params=params, camera=camera,
                     view_transform=args.view_transform,
                     shadows=SHADOW_CHOICES[getattr(args, "shadows", "scene")], report=say,

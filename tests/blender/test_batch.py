@@ -8,7 +8,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon.blender.backends import software_pass
+from addon.blender.backends import pass_cache, software_pass
 
 
 def _light(kind, location, rotation=(0.0, 0.0, 0.0), **settings):
@@ -178,7 +178,7 @@ def test_two_threads_give_the_same_colors_bit_for_bit(scene, frequency, monkeypa
     # the same colors: a change of threads alone re-shades nothing
     assert {o.status for o in api.shade(scene, "blinn_phong", frequency, threads=2).objects} \
         == {"cached"}
-    software_pass.clear_cache()
+    pass_cache.clear_cache()
     two = api.shade(scene, "blinn_phong", frequency, threads=2)
     assert [o.status for o in two.objects] == ["done"] * len(scene)
     for obj in scene:

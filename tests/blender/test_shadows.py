@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import addon.api as sm
-from addon.blender.backends import software_pass
+from addon.blender.backends import pass_cache, software_pass
 
 from .test_software_pass import LIGHTS, colors, only_light
 
@@ -98,7 +98,7 @@ def test_the_sphere_shadows_the_plane(light, frequency):
 def test_shadows_off_is_todays_pass_exactly():
     plane, sphere, light_obj = scene_with_sphere("point")
     off, _ = shade(plane, "gouraud", shadows=False)
-    software_pass.clear_cache()
+    pass_cache.clear_cache()
     light_obj.data.use_shadow = False  # no light casts: also no ray at all
     none, entry = shade(plane, "gouraud")
     assert entry.shadow_rays == 0 and "shadows" not in entry.timings

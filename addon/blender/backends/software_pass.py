@@ -15,7 +15,8 @@ Per object:
   5. colors are written as FLOAT_COLOR attributes on the original mesh:
        sm_gouraud  POINT domain, or CORNER where the mesh has split normals
        sm_flat     CORNER domain, one color per face
-Where the modifiers change the topology (Subdivision), see ``reading.evaluated_mesh.topology_source``.
+Where the modifiers change the topology (Subdivision), see
+``reading.evaluated_mesh.topology_source``.
 
 An object whose mesh (depsgraph geometry updates, see ``handlers``), transform, lights,
 camera, model and parameters are unchanged since its last pass is reported 'cached' and
@@ -38,7 +39,6 @@ from ...core.transform import Transform, degenerate_reason
 from ..reading import evaluated_mesh, handlers, mesh_io, occluders, scene as scene_io
 from ..ui import preferences
 from . import pass_cache
-from .pass_cache import clear_cache  # noqa: F401  (the pass's API: forget every object's last pass)
 from .pass_report import ObjectReport, ShadeReport, Skip
 
 ATTRIBUTES = frequencies.ATTRIBUTES
@@ -422,8 +422,9 @@ def shade(objects, model="blinn_phong", frequency="gouraud", *, params=None, sce
     state = _scene_state(report, scene, shadows)
     # the look compares the formula's Exprs themselves (interned, kept alive by it), not
     # id(model), which a reloaded model could reuse
-    scene_key = pass_cache.scene_key((look, frequency, tuple(state.lights), tuple(state.light_notes),
-                            state.view, state.caster_version))
+    scene_key = pass_cache.scene_key((look, frequency, tuple(state.lights),
+                                      tuple(state.light_notes), state.view,
+                                      state.caster_version))
     epoch = handlers.epoch()
     jobs = _jobs_to_shade(report, objects, model, frequency, state, scene_key, epoch,
                           use_cache)
@@ -562,8 +563,8 @@ def _shade_and_write(jobs, look, frequency, state, scene_key, epoch, use_cache, 
     for job in jobs:
         try:
             _write(job, frequency)
-            pass_cache.entries[job.key] = pass_cache.Entry(scene_key, job.matrix, job.obj.data.as_pointer(), None,
-                                     epoch, job.report)
+            pass_cache.entries[job.key] = pass_cache.Entry(
+                scene_key, job.matrix, job.obj.data.as_pointer(), None, epoch, job.report)
             written.append(job)
         except Exception as exc:
             _fail(job, exc)

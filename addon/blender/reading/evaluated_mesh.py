@@ -47,7 +47,8 @@ def topology_source(obj, evaluated):
 def read_arrays(obj, evaluated, frequency, topology=False):
     """Object-space arrays for the pass, in the original mesh's topology. topology: Gouraud
     reads the faces too (corner_verts, face_offsets), for the own-face rule of shadow rays
-    (the software pass's ``_own_faces``); read here, with the rest, so the pass reads each mesh once."""
+    (the software pass's ``_own_faces``); read here, with the rest, so the pass reads each
+    mesh once."""
     source, keep, note = topology_source(obj, evaluated)
     original = obj.data
     mesh = source if source is not None else original
